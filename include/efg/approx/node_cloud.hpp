@@ -1,0 +1,267 @@
+#pragma once
+// NodeCloud<Dim>: node positions, per-node supports, and the query "which supports cover x".
+//
+// Supports are circular (a radius per node, the influence domain |x - x_I| < d_I) or
+// rectangular (a half-width per node and axis, |x_k - x_Ik| < d_Ik for every k; the seed's
+// tensor-product domains). Sizes may vary from node to node. The cloud is immutable once built
+// and cheap to copy (its data and kd-trees are shared), and every query is const and thread-safe.
+//
+// Covering query with varying sizes: nodes are grouped into levels whose support sizes lie
+// within a factor of two; each level has its own nanoflann kd-tree and is searched with the
+// largest support of that level, then filtered exactly. A strongly graded cloud thus costs a
+// few small searches, never a search with the largest support of the whole cloud.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nanoflann.hpp>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+
+namespace efg {
+
+enum class SupportShape { circular, rectangular };
+
+inline const char* to_string(SupportShape s) { return s == SupportShape::circular ? "circular" : "rectangular"; }
+
+namespace detail {
+
+#if NANOFLANN_VERSION >= 0x150
+using KdSearchParams = nanoflann::SearchParameters;
+#else
+using KdSearchParams = nanoflann::SearchParams;
+#endif
+
+/// nanoflann dataset over a subset of the columns of a position matrix.
+template <int Dim>
+struct PointSubset {
+  const Eigen::Matrix<double, Dim, Eigen::Dynamic>* positions = nullptr;
+  std::vector<Index> members;  // global node indices
+  std::size_t kdtree_get_point_count() const { return members.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return (*positions)(static_cast<Index>(d), members[i]);
+  }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+
+template <int Dim>
+using SubsetTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointSubset<Dim>>, PointSubset<Dim>, Dim,
+                                        std::uint32_t>;
+
+/// Collects every point closer than a squared radius; no sorting, no allocation once warm.
+struct RadiusCollector {
+  double radius_sq;
+  std::vector<std::uint32_t>* out;
+  std::size_t size() const { return out->size(); }
+  bool full() const { return true; }
+  double worstDist() const { return radius_sq; }
+  bool addPoint(double dist_sq, std::uint32_t index) {
+    if (dist_sq < radius_sq) out->push_back(index);
+    return true;
+  }
+};
+
+template <int Dim>
+struct SupportLevel {
+  PointSubset<Dim> subset;
+  double search_radius = 0;  // the largest circumscribed support radius in this level
+  std::unique_ptr<SubsetTree<Dim>> tree;
+};
+
+}  // namespace detail
+
+/// Reusable scratch space for covering queries (one per thread).
+struct CoverQueryBuffer {
+  std::vector<std::uint32_t> hits;
+};
+
+template <int Dim>
+class NodeCloud {
+  static_assert(Dim >= 1 && Dim <= 3, "NodeCloud: Dim must be 1, 2 or 3");
+
+public:
+  static constexpr int dim = Dim;
+  using Point = Eigen::Matrix<double, Dim, 1>;
+  using Points = Eigen::Matrix<double, Dim, Eigen::Dynamic>;
+
+  NodeCloud() = default;
+
+  /// Circular supports: `radii[I]` is the support radius d_I of node I (column I of positions).
+  NodeCloud(Points positions, const Eigen::VectorXd& radii) {
+    EFG_REQUIRE(radii.size() == positions.cols(), "NodeCloud: ", positions.cols(), " node positions but ",
+                radii.size(), " support radii; expected one radius per node");
+    Points half_widths = radii.transpose().replicate(Dim, 1);
+    build(std::move(positions), std::move(half_widths), SupportShape::circular);
+  }
+
+  /// Rectangular (tensor-product) supports: column I of `half_widths` holds d_Ik for each axis.
+  NodeCloud(Points positions, Points half_widths, SupportShape shape) {
+    EFG_REQUIRE(half_widths.cols() == positions.cols(), "NodeCloud: ", positions.cols(), " node positions but ",
+                half_widths.cols(), " support columns; expected one per node");
+    if (shape == SupportShape::circular) {
+      for (Index i = 0; i < half_widths.cols(); ++i)
+        EFG_REQUIRE((half_widths.col(i).array() == half_widths(0, i)).all(), "NodeCloud: node ", i,
+                    " has a circular support with unequal sizes per axis; expected one radius");
+    }
+    build(std::move(positions), std::move(half_widths), shape);
+  }
+
+  Index size() const { return data_ ? data_->positions.cols() : 0; }
+  bool empty() const { return size() == 0; }
+  SupportShape shape() const { return data_ ? data_->shape : SupportShape::circular; }
+  const Points& positions() const { return data_->positions; }
+  /// Support sizes, one column per node (for circular supports every row equals the radius).
+  const Points& support_sizes() const { return data_->half_widths; }
+  auto position(Index i) const { return data_->positions.col(i); }
+  /// Radius of the smallest ball around node i that contains its support.
+  double support_radius(Index i) const { return data_->outer_radius[static_cast<std::size_t>(i)]; }
+  double max_support_radius() const { return data_->max_outer_radius; }
+  int level_count() const { return static_cast<int>(data_->levels.size()); }
+
+  /// True when x lies strictly inside the support of node i (where its weight is nonzero).
+  bool covers(Index i, const Point& x) const {
+    const auto xi = data_->positions.col(i);
+    const auto h = data_->half_widths.col(i);
+    if (data_->shape == SupportShape::circular) return (x - xi).squaredNorm() < h[0] * h[0];
+    return ((x - xi).array().abs() < h.array()).all();
+  }
+
+  /// Indices, ascending, of all nodes whose support covers x (x finite).
+  void covering(const Point& x, std::vector<Index>& out, CoverQueryBuffer& buffer) const {
+    out.clear();
+    if (!data_) return;
+    for (const auto& level : data_->levels) {
+      buffer.hits.clear();
+      detail::RadiusCollector collector{level.search_radius * level.search_radius, &buffer.hits};
+      level.tree->findNeighbors(collector, x.data(), detail::KdSearchParams());
+      for (std::uint32_t local : buffer.hits) {
+        const Index node = level.subset.members[local];
+        if (covers(node, x)) out.push_back(node);
+      }
+    }
+    std::sort(out.begin(), out.end());
+  }
+
+  std::vector<Index> covering(const Point& x) const {
+    std::vector<Index> out;
+    CoverQueryBuffer buffer;
+    covering(x, out, buffer);
+    return out;
+  }
+
+  /// The k nearest nodes to x (itself included when x is a node), nearest first.
+  std::vector<Index> nearest(const Point& x, Index k) const {
+    EFG_REQUIRE(k >= 1 && k <= size(), "NodeCloud::nearest: k = ", k, ", expected 1 <= k <= ", size());
+    std::vector<std::uint32_t> idx(static_cast<std::size_t>(k));
+    std::vector<double> dist(static_cast<std::size_t>(k));
+    nanoflann::KNNResultSet<double, std::uint32_t> result(static_cast<std::size_t>(k));
+    result.init(idx.data(), dist.data());
+    data_->all.tree->findNeighbors(result, x.data(), detail::KdSearchParams());
+    std::vector<Index> out(static_cast<std::size_t>(result.size()));
+    for (std::size_t j = 0; j < out.size(); ++j) out[j] = data_->all.subset.members[idx[j]];
+    return out;
+  }
+
+private:
+  struct Data {
+    Points positions, half_widths;
+    SupportShape shape = SupportShape::circular;
+    std::vector<double> outer_radius;
+    double max_outer_radius = 0;
+    detail::SupportLevel<Dim> all;  // every node; for nearest-neighbour queries
+    std::vector<detail::SupportLevel<Dim>> levels;
+  };
+
+  static void make_tree(detail::SupportLevel<Dim>& level, const Points* positions) {
+    level.subset.positions = positions;
+    level.tree = std::make_unique<detail::SubsetTree<Dim>>(Dim, level.subset,
+                                                           nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  }
+
+  void build(Points positions, Points half_widths, SupportShape shape) {
+    const Index n = positions.cols();
+    EFG_REQUIRE(n > 0, "NodeCloud: the cloud is empty; expected at least one node");
+    EFG_REQUIRE(n < Index(std::numeric_limits<std::uint32_t>::max()), "NodeCloud: ", n,
+                " nodes exceed the supported maximum of 2^32 - 1");
+    for (Index i = 0; i < n; ++i) {
+      for (int d = 0; d < Dim; ++d) {
+        EFG_REQUIRE(std::isfinite(positions(d, i)), "NodeCloud: node ", i, " has coordinate ", d, " = ",
+                    positions(d, i), "; expected a finite number");
+        EFG_REQUIRE(std::isfinite(half_widths(d, i)) && half_widths(d, i) > 0, "NodeCloud: node ", i,
+                    " has support size ", half_widths(d, i), " along axis ", d, "; expected a finite positive size");
+      }
+    }
+    auto data = std::make_shared<Data>();
+    data->positions = std::move(positions);
+    data->half_widths = std::move(half_widths);
+    data->shape = shape;
+    data->outer_radius.resize(static_cast<std::size_t>(n));
+    for (Index i = 0; i < n; ++i) {
+      const double r = shape == SupportShape::circular ? data->half_widths(0, i) : data->half_widths.col(i).norm();
+      data->outer_radius[static_cast<std::size_t>(i)] = r;
+      data->max_outer_radius = std::max(data->max_outer_radius, r);
+    }
+    const double min_radius = *std::min_element(data->outer_radius.begin(), data->outer_radius.end());
+
+    data->all.subset.members.resize(static_cast<std::size_t>(n));
+    for (Index i = 0; i < n; ++i) data->all.subset.members[static_cast<std::size_t>(i)] = i;
+    make_tree(data->all, &data->positions);
+
+    // Levels: support radii within [min * 2^l, min * 2^(l+1)).
+    std::vector<std::vector<Index>> members;
+    std::vector<double> radius;
+    for (Index i = 0; i < n; ++i) {
+      const double r = data->outer_radius[static_cast<std::size_t>(i)];
+      const int l = std::min(60, static_cast<int>(std::floor(std::log2(r / min_radius))));
+      if (static_cast<int>(members.size()) <= l) {
+        members.resize(static_cast<std::size_t>(l + 1));
+        radius.resize(static_cast<std::size_t>(l + 1), 0.0);
+      }
+      members[static_cast<std::size_t>(l)].push_back(i);
+      radius[static_cast<std::size_t>(l)] = std::max(radius[static_cast<std::size_t>(l)], r);
+    }
+    for (std::size_t l = 0; l < members.size(); ++l) {
+      if (members[l].empty()) continue;
+      data->levels.emplace_back();
+      auto& level = data->levels.back();
+      level.subset.members = std::move(members[l]);
+      level.search_radius = radius[l] * (1 + 4 * std::numeric_limits<double>::epsilon());
+    }
+    for (auto& level : data->levels) make_tree(level, &data->positions);
+
+    // Duplicate nodes make the moment matrix rank deficient and are always a mistake.
+    if (n > 1) {
+      for (Index i = 0; i < n; ++i) {
+        const Point xi = data->positions.col(i);
+        std::uint32_t idx[2];
+        double dist[2];
+        nanoflann::KNNResultSet<double, std::uint32_t> result(2);
+        result.init(idx, dist);
+        data->all.tree->findNeighbors(result, xi.data(), detail::KdSearchParams());
+        const double tol = 1e-12 * data->outer_radius[static_cast<std::size_t>(i)];
+        for (std::size_t j = 0; j < result.size(); ++j) {
+          const Index other = static_cast<Index>(idx[j]);
+          EFG_REQUIRE(other == i || std::sqrt(dist[j]) > tol, "NodeCloud: nodes ", std::min(i, other), " and ",
+                      std::max(i, other), " coincide at distance ", std::sqrt(dist[j]),
+                      "; expected distinct node positions");
+        }
+      }
+    }
+    data_ = std::move(data);
+  }
+
+  std::shared_ptr<const Data> data_;
+};
+
+}  // namespace efg

@@ -1,0 +1,146 @@
+#pragma once
+// Containers for MLS shape functions: ShapeFunctions<Dim> at one point, ShapeTable<Dim> for many.
+//
+// Derivatives are packed per node: gradients as Dim numbers, Hessians as the upper triangle in
+// row order (2D: xx, xy, yy; 3D: xx, xy, xz, yy, yz, zz). Buffers only grow, so a container
+// reused across points stops allocating once it has seen the largest neighbourhood.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+
+namespace efg {
+
+/// Number of independent second derivatives in Dim dimensions.
+template <int Dim>
+constexpr int hessian_size = Dim * (Dim + 1) / 2;
+
+/// Position of d2/dx_i dx_j in the packed Hessian (symmetric in i, j).
+constexpr int hessian_index(int dim, int i, int j) {
+  if (i > j) {
+    const int t = i;
+    i = j;
+    j = t;
+  }
+  // rows 0..i-1 hold dim, dim-1, ... entries
+  return i * dim - i * (i - 1) / 2 + (j - i);
+}
+
+template <int Dim>
+class ShapeFunctions {
+public:
+  static constexpr int dim = Dim;
+  static constexpr int hsize = hessian_size<Dim>;
+
+  Index size() const { return static_cast<Index>(nodes_.size()); }
+  /// Highest derivative order held (0: values, 1: + gradients, 2: + Hessians).
+  int order() const { return order_; }
+  /// Cheap estimate of the reciprocal condition number of the equilibrated moment matrix
+  /// (squared ratio of the extreme Cholesky pivots; an upper bound of the true value).
+  double rcond() const { return rcond_; }
+
+  const std::vector<Index>& nodes() const { return nodes_; }
+  Index node(Index k) const { return nodes_[static_cast<std::size_t>(k)]; }
+  double value(Index k) const { return values_[static_cast<std::size_t>(k)]; }
+  double gradient(Index k, int i) const {
+    EFG_ASSERT(order_ >= 1);
+    return gradients_[static_cast<std::size_t>(k * Dim + i)];
+  }
+  double hessian(Index k, int i, int j) const {
+    EFG_ASSERT(order_ >= 2);
+    return hessians_[static_cast<std::size_t>(k * hsize + hessian_index(Dim, i, j))];
+  }
+
+  Eigen::Map<const Eigen::VectorXd> values() const { return {values_.data(), size()}; }
+  /// Column k holds the gradient of the k-th shape function.
+  Eigen::Map<const Eigen::Matrix<double, Dim, Eigen::Dynamic>> gradients() const {
+    EFG_REQUIRE(order_ >= 1, "ShapeFunctions::gradients: evaluated with derivative order ", order_,
+                ", expected order >= 1");
+    return {gradients_.data(), Dim, size()};
+  }
+  /// Column k holds the packed Hessian of the k-th shape function.
+  Eigen::Map<const Eigen::Matrix<double, hessian_size<Dim>, Eigen::Dynamic>> hessians() const {
+    EFG_REQUIRE(order_ >= 2, "ShapeFunctions::hessians: evaluated with derivative order ", order_,
+                ", expected order 2");
+    return {hessians_.data(), hsize, size()};
+  }
+
+  /// Sum over covering nodes of phi_I * u_I for a nodal field u.
+  double interpolate(const Eigen::Ref<const Eigen::VectorXd>& u) const {
+    double sum = 0;
+    for (Index k = 0; k < size(); ++k) sum += value(k) * u[node(k)];
+    return sum;
+  }
+
+  // Raw access for kernels that fill or stream the buffers.
+  std::vector<Index>& mutable_nodes() { return nodes_; }
+  void resize(Index n, int order) {
+    const auto m = static_cast<std::size_t>(n);
+    nodes_.resize(m);
+    values_.resize(m);
+    gradients_.resize(order >= 1 ? m * Dim : 0);
+    hessians_.resize(order >= 2 ? m * hsize : 0);
+    order_ = order;
+  }
+  double* value_data() { return values_.data(); }
+  double* gradient_data() { return gradients_.data(); }
+  double* hessian_data() { return hessians_.data(); }
+  const double* value_data() const { return values_.data(); }
+  const double* gradient_data() const { return gradients_.data(); }
+  const double* hessian_data() const { return hessians_.data(); }
+  void set_rcond(double r) { rcond_ = r; }
+
+private:
+  std::vector<Index> nodes_;
+  std::vector<double> values_, gradients_, hessians_;
+  int order_ = 0;
+  double rcond_ = 0;
+};
+
+/// Shape functions at many points in compressed-row form: the entries of point p are
+/// offsets[p] .. offsets[p+1]-1.
+template <int Dim>
+struct ShapeTable {
+  static constexpr int dim = Dim;
+  static constexpr int hsize = hessian_size<Dim>;
+  int order = 0;
+  std::vector<Index> offsets{0};
+  std::vector<Index> nodes;
+  std::vector<double> values, gradients, hessians;
+  std::vector<double> rconds;  // one per point
+
+  Index point_count() const { return static_cast<Index>(offsets.size()) - 1; }
+  Index entry_count() const { return static_cast<Index>(nodes.size()); }
+  Index begin(Index p) const { return offsets[static_cast<std::size_t>(p)]; }
+  Index end(Index p) const { return offsets[static_cast<std::size_t>(p + 1)]; }
+  Index node(Index e) const { return nodes[static_cast<std::size_t>(e)]; }
+  double value(Index e) const { return values[static_cast<std::size_t>(e)]; }
+  double gradient(Index e, int i) const { return gradients[static_cast<std::size_t>(e * Dim + i)]; }
+  double hessian(Index e, int i, int j) const {
+    return hessians[static_cast<std::size_t>(e * hsize + hessian_index(Dim, i, j))];
+  }
+
+  void append(const ShapeFunctions<Dim>& s) {
+    nodes.insert(nodes.end(), s.nodes().begin(), s.nodes().end());
+    values.insert(values.end(), s.value_data(), s.value_data() + s.size());
+    if (order >= 1) gradients.insert(gradients.end(), s.gradient_data(), s.gradient_data() + s.size() * Dim);
+    if (order >= 2) hessians.insert(hessians.end(), s.hessian_data(), s.hessian_data() + s.size() * hsize);
+    rconds.push_back(s.rcond());
+    offsets.push_back(static_cast<Index>(nodes.size()));
+  }
+
+  void append(const ShapeTable& other) {
+    const Index shift = entry_count();
+    for (std::size_t p = 1; p < other.offsets.size(); ++p) offsets.push_back(other.offsets[p] + shift);
+    nodes.insert(nodes.end(), other.nodes.begin(), other.nodes.end());
+    values.insert(values.end(), other.values.begin(), other.values.end());
+    gradients.insert(gradients.end(), other.gradients.begin(), other.gradients.end());
+    hessians.insert(hessians.end(), other.hessians.begin(), other.hessians.end());
+    rconds.insert(rconds.end(), other.rconds.begin(), other.rconds.end());
+  }
+};
+
+}  // namespace efg

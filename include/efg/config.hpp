@@ -1,0 +1,16 @@
+#pragma once
+// Version and project-wide types of efg.
+
+#include <cstddef>
+
+#define EFG_VERSION_MAJOR 0
+#define EFG_VERSION_MINOR 1
+#define EFG_VERSION_PATCH 0
+#define EFG_VERSION_STRING "0.1.0"
+
+namespace efg {
+
+/// Signed index type used for nodes, points and degrees of freedom (matches Eigen::Index).
+using Index = std::ptrdiff_t;
+
+}  // namespace efg
