@@ -316,7 +316,7 @@ private:
     }
     Matrix S;
     for (int b = 0; b < basis_size; ++b)
-      for (int a = b; a < basis_size; ++a) S(a, b) = A(a, b) * D[a] * D[b];
+      for (int a = b; a < basis_size; ++a) S(a, b) = S(b, a) = A(a, b) * D[a] * D[b];
     Eigen::LLT<Matrix, Eigen::Lower> llt;
     llt.compute(S);
     const auto L = llt.matrixLLT().diagonal();

@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+function(efg_add_bench name)
+  add_executable(bench_${name} ${name}.cpp)
+  set_target_properties(bench_${name} PROPERTIES OUTPUT_NAME ${name})
+  target_link_libraries(bench_${name} PRIVATE efg benchmark::benchmark ${ARGN})
+  efg_strict(bench_${name})
+endfunction()
+efg_add_bench(mls)

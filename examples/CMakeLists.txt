@@ -1,0 +1,7 @@
+find_package(CLI11 REQUIRED)
+function(efg_add_example name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE efg CLI11::CLI11 ${ARGN})
+  efg_strict(${name})
+endfunction()
+efg_add_example(mls_fit)

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the Debian packages efg builds, tests and benchmarks with. Idempotent: apt-get runs
+# only when a package is missing. Usage: scripts/install-deps.sh [core|all]
+#   core  compiler, CMake, Eigen, nanoflann, GoogleTest, Google Benchmark, CLI11
+#   all   core + the optional components (CHOLMOD, OpenCV, HDF5) and matplotlib for plots
+set -euo pipefail
+set_name=${1:-all}
+core=(g++ cmake ninja-build pkg-config libeigen3-dev libnanoflann-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev)
+optional=(libsuitesparse-dev libopenblas-dev libopencv-dev libhdf5-dev python3-matplotlib)
+case "$set_name" in
+  core) wanted=("${core[@]}") ;;
+  all) wanted=("${core[@]}" "${optional[@]}") ;;
+  *) echo "install-deps.sh: unknown set '$set_name', expected core or all" >&2; exit 2 ;;
+esac
+missing=()
+for p in "${wanted[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+echo "install-deps.sh: installing ${missing[*]}"
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

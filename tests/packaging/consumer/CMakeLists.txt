@@ -1,0 +1,13 @@
+# A downstream project that uses efg either installed (find_package) or vendored (add_subdirectory).
+cmake_minimum_required(VERSION 3.16)
+project(efg_consumer LANGUAGES CXX)
+if(EFG_CONSUMER_MODE STREQUAL "add_subdirectory")
+  add_subdirectory("${EFG_SOURCE_DIR}" efg)
+else()
+  find_package(efg 0.1 REQUIRED COMPONENTS ${EFG_CONSUMER_COMPONENTS})
+endif()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE efg::efg)
+foreach(component IN LISTS EFG_CONSUMER_COMPONENTS)
+  target_link_libraries(consumer PRIVATE efg::${component})
+endforeach()
