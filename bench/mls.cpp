@@ -1,2 +1,193 @@
+// bench/mls: MLS shape-function throughput on one thread (points per second).
+//
+// 2D jittered grid of nodes in the unit square, supports by the seed's eq. 14 with dmax chosen
+// so that an interior point is covered by about 12 nodes (linear basis) or 27 nodes (quadratic
+// basis); the cubic spline weight. Each case evaluates phi (deriv=0), phi + grad (deriv=1) or
+// phi + grad + Hessian (deriv=2) at interior points, either with the covering search
+// (evaluate with a workspace, search=1) or from precomputed covering lists (evaluate_nodes,
+// search=0). Google Benchmark flags apply (e.g. --benchmark_filter=linear).
+//
+// Output: the usual Google Benchmark table, then one line per case
+//   mls dim=2 basis=linear deriv=1 neighbours=12.4 search=0 points_per_s=5.1e+06
+// (the median over the repetitions) and the same figures in EFG_BENCH_RESULTS_DIR/mls.csv.
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
 #include <benchmark/benchmark.h>
-BENCHMARK_MAIN();
+#include <unistd.h>
+
+#include "efg/efg.hpp"
+
+namespace {
+
+constexpr int grid_side = 100;   // nodes per side: 10^4 nodes
+constexpr int point_count = 2048;  // distinct evaluation points, cycled through
+constexpr std::uint32_t seed = 20260101;
+
+// dmax for eq. 14 with k = basis size neighbours, measured to give about 12 (linear) and
+// 27 (quadratic) covering nodes on this jittered grid; the bench prints the measured mean.
+template <class Basis>
+constexpr double bench_dmax() {
+  return Basis::order == 1 ? 1.83 : 2.09;
+}
+
+struct Case {
+  std::string basis;
+  std::string weight;
+  int deriv = 0;
+  bool search = false;
+  double neighbours = 0;
+};
+
+std::map<std::string, Case>& cases() {
+  static std::map<std::string, Case> registry;
+  return registry;
+}
+
+efg::NodeCloud<2>::Points jittered_grid(std::mt19937& rng) {
+  const double h = 1.0 / (grid_side - 1);
+  std::uniform_real_distribution<double> jitter(-0.3 * h, 0.3 * h);
+  efg::NodeCloud<2>::Points nodes(2, grid_side * grid_side);
+  for (int j = 0; j < grid_side; ++j)
+    for (int i = 0; i < grid_side; ++i) {
+      const efg::Index c = j * grid_side + i;
+      nodes(0, c) = i * h + jitter(rng);
+      nodes(1, c) = j * h + jitter(rng);
+    }
+  return nodes;
+}
+
+/// Everything one basis needs: the approximant, interior points and their covering lists.
+template <class Basis>
+struct Fixture {
+  using MLS = efg::MLSApproximant<Basis, efg::CubicSpline>;
+  MLS mls;
+  efg::NodeCloud<2>::Points points;
+  std::vector<std::vector<efg::Index>> covering;
+  double mean_neighbours = 0;
+
+  static MLS make(std::mt19937& rng) {
+    efg::SupportRule rule;
+    rule.dmax = bench_dmax<Basis>();
+    rule.neighbours = Basis::size;
+    return MLS(efg::make_node_cloud<2>(jittered_grid(rng), rule));
+  }
+
+  explicit Fixture(std::mt19937& rng) : mls(make(rng)), points(2, point_count) {
+    std::uniform_real_distribution<double> inside(0.1, 0.9);  // away from the boundary
+    covering.resize(point_count);
+    for (int p = 0; p < point_count; ++p) {
+      points(0, p) = inside(rng);
+      points(1, p) = inside(rng);
+      covering[static_cast<std::size_t>(p)] = mls.cloud().covering(points.col(p));
+      mean_neighbours += static_cast<double>(covering[static_cast<std::size_t>(p)].size());
+    }
+    mean_neighbours /= point_count;
+  }
+};
+
+template <class Basis>
+void run_case(benchmark::State& state, const Fixture<Basis>& fx, int deriv, bool search) {
+  typename Fixture<Basis>::MLS::Workspace ws;
+  efg::ShapeFunctions<2> shape;
+  std::size_t p = 0;
+  for (auto _ : state) {
+    if (search)
+      fx.mls.evaluate(fx.points.col(static_cast<efg::Index>(p)), deriv, shape, ws);
+    else
+      fx.mls.evaluate_nodes(fx.points.col(static_cast<efg::Index>(p)), fx.covering[p], deriv, shape, ws);
+    benchmark::DoNotOptimize(shape.value_data());
+    benchmark::ClobberMemory();
+    if (++p == fx.covering.size()) p = 0;
+  }
+  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
+                                                      benchmark::Counter::kIsRate);
+  state.counters["neighbours"] = fx.mean_neighbours;
+}
+
+template <class Basis>
+void register_basis(const char* basis_name, const Fixture<Basis>& fx) {
+  for (int search = 1; search >= 0; --search)
+    for (int deriv = 0; deriv <= 2; ++deriv) {
+      const std::string name = std::string("mls2d/") + basis_name + "/deriv:" + std::to_string(deriv) +
+                               "/search:" + std::to_string(search);
+      cases()[name] = Case{basis_name, efg::CubicSpline::name, deriv, search == 1, fx.mean_neighbours};
+      benchmark::RegisterBenchmark(name.c_str(),
+                                   [&fx, deriv, search](benchmark::State& st) { run_case(st, fx, deriv, search == 1); })
+          ->MinTime(0.15)
+          ->Repetitions(3)
+          ->DisplayAggregatesOnly(true);
+    }
+}
+
+/// The console table as usual, and the median of each case kept for the summary.
+class CollectingReporter : public benchmark::ConsoleReporter {
+public:
+  struct Result {
+    Case what;
+    double points_per_s;
+  };
+  std::vector<Result> results;
+
+  explicit CollectingReporter(OutputOptions options) : ConsoleReporter(options) {}
+
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& run : runs) {
+      const bool single = run.run_type == Run::RT_Iteration && run.repetitions <= 1;
+      const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
+      if (run.error_occurred || !(single || median)) continue;
+      const auto it = cases().find(run.run_name.function_name);
+      const auto rate = run.counters.find("points_per_s");
+      if (it == cases().end() || rate == run.counters.end()) continue;
+      results.push_back({it->second, rate->second.value});
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+
+  std::mt19937 rng(seed);
+  const Fixture<efg::LinearBasis<2>> linear(rng);
+  const Fixture<efg::QuadraticBasis<2>> quadratic(rng);
+  register_basis("linear", linear);
+  register_basis("quadratic", quadratic);
+
+  // Colours only on a terminal, so that a log file stays plain text.
+  CollectingReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_ColorTabular
+                                                    : benchmark::ConsoleReporter::OO_Tabular);
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+
+  const std::filesystem::path dir = EFG_BENCH_RESULTS_DIR;
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path csv_path = dir / "mls.csv";
+  std::ofstream csv(csv_path);
+  csv << "dim,basis,weight,deriv,search,neighbours,points_per_s\n";
+  for (const auto& r : reporter.results) {
+    char line[256];
+    std::snprintf(line, sizeof line, "mls dim=2 basis=%s deriv=%d neighbours=%.1f search=%d points_per_s=%.3g",
+                  r.what.basis.c_str(), r.what.deriv, r.what.neighbours, r.what.search ? 1 : 0, r.points_per_s);
+    std::cout << line << '\n';
+    std::snprintf(line, sizeof line, "2,%s,%s,%d,%d,%.2f,%.4g", r.what.basis.c_str(), r.what.weight.c_str(),
+                  r.what.deriv, r.what.search ? 1 : 0, r.what.neighbours, r.points_per_s);
+    csv << line << '\n';
+  }
+  if (!csv) {
+    std::cerr << "bench/mls: could not write " << csv_path << '\n';
+    return 1;
+  }
+  std::cout << "wrote " << csv_path.string() << '\n';
+  return 0;
+}
