@@ -1,0 +1,226 @@
+#pragma once
+// SparseSPDSolver: a sparse symmetric positive definite solve through Eigen's SimplicialLDLT.
+//
+// Workflow: analyze(A) once per sparsity pattern (fill-reducing ordering and elimination tree),
+// factorize(A) whenever the values change, solve(b) as often as needed; compute(A) does both and
+// re-analyses only when the pattern differs from the analysed one. Only the lower triangle of
+// A is read, so both full symmetric and lower-triangular storage work.
+//
+// Numerical failure is information, misuse is an error:
+//  - after factorize(), info() is Eigen::Success, or Eigen::NumericalIssue with report() naming
+//    the failure: a pivot d_k <= 0 (the matrix is not positive definite) or a pivot that is tiny
+//    against its own diagonal entry, d_k / A_kk < singular_tolerance (singular to working
+//    precision, e.g. rigid-body modes left free by missing boundary conditions);
+//  - a non-square matrix, a pattern change between analyze() and factorize(), non-finite
+//    entries, solving without a successful factorisation, or a right-hand side of the wrong size
+//    throw efg::Error.
+// The relative pivot d_k / A_kk is the fraction of the diagonal left after elimination: 1 for a
+// diagonal matrix, about 1/cond for the weakest direction of an ill-conditioned one.
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+
+namespace efg {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
+
+enum class FactorStatus { none, success, not_positive_definite, singular };
+
+inline const char* to_string(FactorStatus s) {
+  switch (s) {
+    case FactorStatus::none: return "not factorized";
+    case FactorStatus::success: return "success";
+    case FactorStatus::not_positive_definite: return "not positive definite";
+    default: return "singular";
+  }
+}
+
+/// What a factorisation found. `column` is in the numbering of the input matrix.
+struct FactorReport {
+  FactorStatus status = FactorStatus::none;
+  Index column = -1;                  ///< the failing (or, on success, the weakest) column
+  double pivot = 0;                   ///< its pivot d_k (LDLT) or L_kk^2 (LLT)
+  double relative_pivot = 0;          ///< pivot / A_kk; on success the smallest over all columns
+  std::string message;                ///< a sentence for a person; empty on success
+};
+
+struct SPDSolverOptions {
+  /// Pivots with d_k / A_kk below this count as zero (singular matrix). About 100 eps: an exact
+  /// null space leaves round-off of order eps there, while the stiffest penalty systems met in
+  /// practice keep d_k / A_kk above 1e-13.
+  double singular_tolerance = 1e-14;
+};
+
+namespace detail {
+
+inline void check_square(const SparseMatrix& A, const char* who) {
+  EFG_REQUIRE(A.rows() == A.cols(), who, ": the matrix is ", A.rows(), " x ", A.cols(), "; expected a square matrix");
+  EFG_REQUIRE(A.rows() > 0, who, ": the matrix is empty; expected at least one row");
+}
+
+inline void check_finite(const SparseMatrix& A, const char* who) {
+  for (Index k = 0; k < A.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(A, k); it; ++it)
+      EFG_REQUIRE(std::isfinite(it.value()), who, ": matrix entry (", it.row(), ", ", it.col(), ") = ", it.value(),
+                  "; expected finite values");
+}
+
+/// FNV-1a over the sparsity pattern (sizes, column starts, row indices).
+inline std::uint64_t pattern_hash(const SparseMatrix& A) {
+  SparseMatrix compressed;
+  const SparseMatrix* M = &A;
+  if (!A.isCompressed()) {
+    compressed = A;
+    compressed.makeCompressed();
+    M = &compressed;
+  }
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](std::uint64_t v) {
+    h ^= v;
+    h *= 1099511628211ull;
+  };
+  mix(static_cast<std::uint64_t>(M->rows()));
+  mix(static_cast<std::uint64_t>(M->nonZeros()));
+  for (Index k = 0; k <= M->outerSize(); ++k) mix(static_cast<std::uint64_t>(M->outerIndexPtr()[k]));
+  for (Index k = 0; k < M->nonZeros(); ++k) mix(static_cast<std::uint64_t>(M->innerIndexPtr()[k]));
+  return h;
+}
+
+/// Fills `report` from the pivots d (in elimination order), the matrix diagonal in the same
+/// order, and the map from elimination order to input numbering.
+template <class Pivots, class Diagonal, class ToInput>
+void classify_pivots(const Pivots& d, const Diagonal& diag, const ToInput& to_input, double tolerance,
+                     const char* who, FactorReport& report) {
+  report = FactorReport{};
+  report.status = FactorStatus::success;
+  report.relative_pivot = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < d.size(); ++k) {
+    const double a = diag[k];
+    const double r = a > 0 ? d[k] / a : -1.0;
+    if (!(d[k] > 0) || !(a > 0)) {
+      report.status = d[k] == 0 ? FactorStatus::singular : FactorStatus::not_positive_definite;
+      report.column = to_input(k);
+      report.pivot = d[k];
+      report.relative_pivot = r;
+      report.message = detail::concat(who, ": the matrix is ", to_string(report.status), ": pivot ", d[k],
+                                      " at column ", report.column, " (diagonal entry ", a,
+                                      "); expected a symmetric positive definite matrix (check the essential "
+                                      "boundary conditions and the penalty factor)");
+      return;
+    }
+    if (r < report.relative_pivot) {
+      report.relative_pivot = r;
+      report.column = to_input(k);
+      report.pivot = d[k];
+    }
+  }
+  if (report.relative_pivot < tolerance) {
+    report.status = FactorStatus::singular;
+    report.message = detail::concat(who, ": the matrix is singular to working precision: pivot ", report.pivot,
+                                    " at column ", report.column, " is ", report.relative_pivot,
+                                    " of its diagonal entry (tolerance ", tolerance,
+                                    "); expected a positive definite matrix (rigid-body modes left free?)");
+  }
+}
+
+}  // namespace detail
+
+class SparseSPDSolver {
+public:
+  explicit SparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
+  explicit SparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
+    check_options();
+    compute(A);
+  }
+
+  /// Symbolic analysis of A's pattern (values ignored).
+  SparseSPDSolver& analyze(const SparseMatrix& A) {
+    detail::check_square(A, "SparseSPDSolver::analyze");
+    ldlt_.analyzePattern(A);
+    pattern_ = detail::pattern_hash(A);
+    rows_ = A.rows();
+    analysed_ = true;
+    factorized_ = false;
+    report_ = FactorReport{};
+    ++analyses_;
+    return *this;
+  }
+
+  /// Numeric factorisation of A, which must have the analysed pattern.
+  SparseSPDSolver& factorize(const SparseMatrix& A) {
+    detail::check_square(A, "SparseSPDSolver::factorize");
+    EFG_REQUIRE(analysed_, "SparseSPDSolver::factorize: no pattern analysed; call analyze() or compute() first");
+    EFG_REQUIRE(A.rows() == rows_ && detail::pattern_hash(A) == pattern_,
+                "SparseSPDSolver::factorize: the matrix (", A.rows(), " x ", A.cols(), ", ", A.nonZeros(),
+                " stored entries) does not have the analysed sparsity pattern; call analyze() or compute()");
+    detail::check_finite(A, "SparseSPDSolver::factorize");
+    ldlt_.factorize(A);
+    ++factorizations_;
+    const Eigen::VectorXd diag = A.diagonal();
+    const auto& pinv = ldlt_.permutationPinv();
+    // Row k of P A P^T is row pinv(k) of A.
+    Eigen::VectorXd permuted_diag(rows_);
+    for (Index k = 0; k < rows_; ++k) permuted_diag[k] = diag[pinv.indices()[k]];
+    const Eigen::VectorXd d = ldlt_.vectorD();
+    detail::classify_pivots(
+        d, permuted_diag, [&](Index k) { return static_cast<Index>(pinv.indices()[k]); }, options_.singular_tolerance,
+        "SparseSPDSolver", report_);
+    if (ldlt_.info() != Eigen::Success && report_.status == FactorStatus::success) {
+      report_.status = FactorStatus::singular;
+      report_.message = "SparseSPDSolver: SimplicialLDLT met a zero pivot; the matrix is singular";
+    }
+    factorized_ = report_.status == FactorStatus::success;
+    return *this;
+  }
+
+  /// analyze() when the pattern is new, then factorize().
+  SparseSPDSolver& compute(const SparseMatrix& A) {
+    detail::check_square(A, "SparseSPDSolver::compute");
+    if (!analysed_ || A.rows() != rows_ || detail::pattern_hash(A) != pattern_) analyze(A);
+    return factorize(A);
+  }
+
+  Eigen::ComputationInfo info() const {
+    return report_.status == FactorStatus::success ? Eigen::Success : Eigen::NumericalIssue;
+  }
+  const FactorReport& report() const { return report_; }
+  Index rows() const { return rows_; }
+  /// How often the pattern was analysed / the values factorised (to check analysis reuse).
+  int analyses() const { return analyses_; }
+  int factorizations() const { return factorizations_; }
+
+  template <class Rhs>
+  Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
+    EFG_REQUIRE(factorized_, "SparseSPDSolver::solve: no successful factorisation (",
+                report_.status == FactorStatus::none ? std::string("none was computed") : report_.message, ")");
+    EFG_REQUIRE(b.rows() == rows_, "SparseSPDSolver::solve: right-hand side has ", b.rows(), " rows; expected ",
+                rows_);
+    EFG_REQUIRE(b.allFinite(), "SparseSPDSolver::solve: the right-hand side has non-finite entries");
+    return ldlt_.solve(b);
+  }
+
+private:
+  void check_options() const {
+    EFG_REQUIRE(options_.singular_tolerance >= 0 && options_.singular_tolerance < 1,
+                "SparseSPDSolver: singular_tolerance = ", options_.singular_tolerance, ", expected 0 <= tolerance < 1");
+  }
+
+  SPDSolverOptions options_;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  std::uint64_t pattern_ = 0;
+  Index rows_ = 0;
+  bool analysed_ = false, factorized_ = false;
+  FactorReport report_;
+  int analyses_ = 0, factorizations_ = 0;
+};
+
+}  // namespace efg

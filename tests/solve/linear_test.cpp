@@ -1,0 +1,99 @@
+#include "efg/solve/linear.hpp"
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/fpe_guard.hpp"
+
+namespace {
+
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const efg::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// 1D Laplacian with Dirichlet ends (SPD), scaled by `scale`, plus `shift` on the diagonal.
+efg::SparseMatrix laplacian(int n, double scale = 1.0, double shift = 0.0) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) {
+    t.emplace_back(i, i, scale * 2 + shift);
+    if (i > 0) t.emplace_back(i, i - 1, -scale);
+    if (i + 1 < n) t.emplace_back(i, i + 1, -scale);
+  }
+  efg::SparseMatrix A(n, n);
+  A.setFromTriplets(t.begin(), t.end());
+  return A;
+}
+
+// A well-conditioned SPD system is solved to round-off.
+TEST(SparseSPDSolver, SolvesSPDSystem) {
+  const efg::SparseMatrix A = laplacian(50);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(50, -1, 2);
+  const Eigen::VectorXd b = A * x;
+  efg::SparseSPDSolver solver(A);
+  ASSERT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+  EXPECT_LT((solver.solve(b) - x).norm(), 1e-10 * x.norm());
+  EXPECT_GT(solver.report().relative_pivot, 0.0);
+}
+
+// New values on the same pattern reuse the symbolic analysis; a new pattern re-analyses.
+TEST(SparseSPDSolver, ReusesAnalysisWhenOnlyValuesChange) {
+  efg::SparseSPDSolver solver;
+  solver.compute(laplacian(20));
+  solver.compute(laplacian(20, 3.0, 0.5));
+  EXPECT_EQ(solver.analyses(), 1);
+  EXPECT_EQ(solver.factorizations(), 2);
+  const Eigen::VectorXd b = Eigen::VectorXd::Ones(20);
+  EXPECT_LT((laplacian(20, 3.0, 0.5) * solver.solve(b) - b).norm(), 1e-10);
+  solver.compute(laplacian(21));
+  EXPECT_EQ(solver.analyses(), 2);
+  EXPECT_THROW(solver.factorize(laplacian(20)), efg::Error);
+}
+
+// An indefinite matrix is reported (status, column, message), not solved.
+TEST(SparseSPDSolver, ReportsIndefiniteMatrix) {
+  efg::SparseMatrix A = laplacian(10);
+  A.coeffRef(4, 4) = -5.0;
+  efg::SparseSPDSolver solver(A);
+  EXPECT_EQ(solver.info(), Eigen::NumericalIssue);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::not_positive_definite);
+  EXPECT_NE(solver.report().message.find("not positive definite"), std::string::npos);
+  const std::string e = error_of([&] { solver.solve(Eigen::VectorXd::Ones(10)); });
+  EXPECT_NE(e.find("no successful factorisation"), std::string::npos);
+}
+
+// A Laplacian without Dirichlet ends has the constant null space: reported as singular.
+TEST(SparseSPDSolver, ReportsSingularMatrix) {
+  efg::SparseMatrix A = laplacian(10);
+  A.coeffRef(0, 0) = 1.0;
+  A.coeffRef(9, 9) = 1.0;
+  efg::SparseSPDSolver solver(A);
+  EXPECT_EQ(solver.info(), Eigen::NumericalIssue);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::singular);
+  EXPECT_NE(solver.report().message.find("singular"), std::string::npos);
+}
+
+TEST(SparseSPDSolver, BadInputNamed) {
+  efg::test::FpeTrapsOff guard;
+  efg::SparseMatrix rect(3, 4);
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(rect); }).find("3 x 4"), std::string::npos);
+  efg::SparseMatrix A = laplacian(5);
+  A.coeffRef(2, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(A); }).find("entry (2, 2)"), std::string::npos);
+  efg::SparseSPDSolver ok(laplacian(5));
+  EXPECT_NE(error_of([&] { ok.solve(Eigen::VectorXd::Ones(4)); }).find("4 rows; expected 5"), std::string::npos);
+  efg::SparseSPDSolver fresh;
+  EXPECT_NE(error_of([&] { fresh.factorize(laplacian(5)); }).find("no pattern analysed"), std::string::npos);
+  EXPECT_NE(error_of([] { efg::SparseSPDSolver s(efg::SPDSolverOptions{-1}); }).find("singular_tolerance = -1"),
+            std::string::npos);
+}
+
+}  // namespace
