@@ -1,0 +1,411 @@
+#pragma once
+// Edge maps and the gradient vector flow (GVF) of Xu & Prince (1998), Eigen only.
+//
+// Image convention (all of efg::vision): an image is an Eigen::ArrayXXd with rows = y and
+// cols = x; pixel (r, c) has its centre at x = c, y = r, unit spacing.
+//
+// GVF solves  mu * Laplacian(v) - |grad f|^2 (v - grad f) = 0  for v = (u, v) with zero normal
+// derivative on the image border. Discretised with the 5-point Laplacian (Neumann: a missing
+// neighbour is dropped), each component is the SPD linear system
+//     (G + mu * L) x = G * b,   G = diag(|grad f|^2),  L = -Laplacian >= 0,  b = f_x or f_y,
+// solved here by conjugate gradients preconditioned with one geometric multigrid V-cycle
+// (cell-centred, bilinear prolongation, red-black Gauss-Seidel, rediscretised coarse levels).
+// Unlike the explicit iteration of the original code (stable only for mu * dt <= 1/4) this is
+// stable for every mu > 0, and its cost per digit of accuracy does not grow with the image size.
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+
+namespace efg::vision {
+
+/// A 2D vector field on the pixel grid: u = x component, v = y component.
+struct VectorField {
+  Eigen::ArrayXXd u, v;
+  Index rows() const { return u.rows(); }
+  Index cols() const { return u.cols(); }
+};
+
+struct GVFOptions {
+  double mu = 0.2;            ///< regularisation (smoothness) weight, > 0
+  double tolerance = 1e-6;    ///< relative residual ||G b - A x|| / ||G b|| per component
+  int max_iterations = 200;   ///< preconditioned CG iterations per component
+};
+
+struct GVFResult {
+  VectorField field;
+  double residual = 0;  ///< the larger of the two components' relative residuals (recomputed, not recursive)
+  int iterations = 0;   ///< the larger of the two components' CG iteration counts (one V-cycle each)
+  bool converged = false;  ///< both residuals <= tolerance
+};
+
+namespace detail {
+
+inline void require_image(const Eigen::ArrayXXd& img, const char* who) {
+  EFG_REQUIRE(img.size() > 0, who, ": image is empty (", img.rows(), " x ", img.cols(),
+              "), expected at least one pixel");
+  for (Index c = 0; c < img.cols(); ++c)
+    for (Index r = 0; r < img.rows(); ++r)
+      EFG_REQUIRE(std::isfinite(img(r, c)), who, ": pixel (row ", r, ", col ", c, ") = ", img(r, c),
+                  ", expected a finite value");
+}
+
+// Index reflected into [0, n): ... 1 0 | 0 1 ... n-1 | n-1 n-2 ... (edge pixel repeated), any distance.
+inline Index reflect_index(Index i, Index n) {
+  if (n == 1) return 0;
+  const Index period = 2 * n;
+  i %= period;
+  if (i < 0) i += period;
+  return i < n ? i : period - 1 - i;
+}
+
+// Separable Gaussian blur, kernel truncated at 4 sigma and renormalised, reflected borders.
+inline Eigen::ArrayXXd gaussian_blur(const Eigen::ArrayXXd& img, double sigma) {
+  if (sigma == 0) return img;
+  const Index radius = static_cast<Index>(std::ceil(4.0 * sigma));
+  std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
+  double sum = 0;
+  for (Index k = -radius; k <= radius; ++k) {
+    const double w = std::exp(-0.5 * static_cast<double>(k * k) / (sigma * sigma));
+    kernel[static_cast<std::size_t>(k + radius)] = w;
+    sum += w;
+  }
+  for (double& w : kernel) w /= sum;
+  const Index rows = img.rows(), cols = img.cols();
+  Eigen::ArrayXXd along_y(rows, cols), out(rows, cols);
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) {
+      double acc = 0;
+      for (Index k = -radius; k <= radius; ++k)
+        acc += kernel[static_cast<std::size_t>(k + radius)] * img(reflect_index(r + k, rows), c);
+      along_y(r, c) = acc;
+    }
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) {
+      double acc = 0;
+      for (Index k = -radius; k <= radius; ++k)
+        acc += kernel[static_cast<std::size_t>(k + radius)] * along_y(r, reflect_index(c + k, cols));
+      out(r, c) = acc;
+    }
+  return out;
+}
+
+// One level of the multigrid hierarchy for (G + mu L) on a grid of spacing hx, hy (fine = 1).
+struct GVFLevel {
+  Index rows = 0, cols = 0;
+  double wx = 0, wy = 0;          // mu / hx^2, mu / hy^2: coupling to x and y neighbours
+  Eigen::ArrayXXd g, diag;        // reaction coefficient and operator diagonal
+  bool coarsen_x = false, coarsen_y = false;  // how the next coarser level was made
+  Eigen::ArrayXXd x, b, r;        // work arrays of this level's V-cycle
+};
+
+// y = A x on one level.
+inline void apply_operator(const GVFLevel& L, const Eigen::ArrayXXd& x, Eigen::ArrayXXd& y) {
+  const Index rows = L.rows, cols = L.cols;
+  for (Index c = 0; c < cols; ++c) {
+    const double* xc = &x(0, c);
+    const double* xl = c > 0 ? &x(0, c - 1) : nullptr;
+    const double* xr = c + 1 < cols ? &x(0, c + 1) : nullptr;
+    const double* diag = &L.diag(0, c);
+    double* yc = &y(0, c);
+    for (Index r = 0; r < rows; ++r) {
+      double off = 0;
+      if (r > 0) off += L.wy * xc[r - 1];
+      if (r + 1 < rows) off += L.wy * xc[r + 1];
+      if (xl) off += L.wx * xl[r];
+      if (xr) off += L.wx * xr[r];
+      yc[r] = diag[r] * xc[r] - off;
+    }
+  }
+}
+
+// One red-black Gauss-Seidel half sweep over cells with (r + c) % 2 == colour.
+inline void gauss_seidel_colour(GVFLevel& L, int colour) {
+  const Index rows = L.rows, cols = L.cols;
+  Eigen::ArrayXXd& x = L.x;
+  for (Index c = 0; c < cols; ++c) {
+    double* xc = &x(0, c);
+    const double* xl = c > 0 ? &x(0, c - 1) : nullptr;
+    const double* xr = c + 1 < cols ? &x(0, c + 1) : nullptr;
+    const double* diag = &L.diag(0, c);
+    const double* b = &L.b(0, c);
+    for (Index r = (c + colour) % 2; r < rows; r += 2) {
+      double off = 0;
+      if (r > 0) off += L.wy * xc[r - 1];
+      if (r + 1 < rows) off += L.wy * xc[r + 1];
+      if (xl) off += L.wx * xl[r];
+      if (xr) off += L.wx * xr[r];
+      xc[r] = (b[r] + off) / diag[r];
+    }
+  }
+}
+
+// Cell-centred bilinear prolongation weights along one axis: fine index i takes
+// 3/4 of its parent i/2 and 1/4 of the parent's neighbour on i's side (clamped = Neumann).
+struct AxisTransfer {
+  std::vector<Index> p0, p1;
+  std::vector<double> w0, w1;
+};
+
+inline AxisTransfer axis_transfer(Index fine, Index coarse, bool coarsened) {
+  AxisTransfer t;
+  const auto n = static_cast<std::size_t>(fine);
+  t.p0.resize(n); t.p1.resize(n); t.w0.resize(n); t.w1.resize(n);
+  for (Index i = 0; i < fine; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!coarsened) {
+      t.p0[k] = t.p1[k] = i; t.w0[k] = 1.0; t.w1[k] = 0.0;
+      continue;
+    }
+    const Index parent = i / 2;
+    const Index side = (i % 2 == 0) ? parent - 1 : parent + 1;
+    t.p0[k] = parent;
+    t.p1[k] = std::clamp<Index>(side, 0, coarse - 1);
+    t.w0[k] = 0.75; t.w1[k] = 0.25;
+  }
+  return t;
+}
+
+class GVFMultigrid {
+public:
+  GVFMultigrid(const Eigen::ArrayXXd& g, double mu) {
+    GVFLevel fine;
+    fine.rows = g.rows(); fine.cols = g.cols();
+    fine.wx = fine.wy = mu;
+    fine.g = g;
+    levels_.push_back(std::move(fine));
+    // Coarsen until the level is small enough for a dense Cholesky factorisation.
+    while (levels_.back().rows * levels_.back().cols > kCoarsestSize) {
+      GVFLevel& f = levels_.back();
+      f.coarsen_y = f.rows > 1;
+      f.coarsen_x = f.cols > 1;
+      GVFLevel c;
+      c.rows = f.coarsen_y ? (f.rows + 1) / 2 : f.rows;
+      c.cols = f.coarsen_x ? (f.cols + 1) / 2 : f.cols;
+      c.wy = f.coarsen_y ? f.wy / 4 : f.wy;
+      c.wx = f.coarsen_x ? f.wx / 4 : f.wx;
+      // Reaction coefficient: average over the fine cells each coarse cell covers.
+      c.g = Eigen::ArrayXXd::Zero(c.rows, c.cols);
+      Eigen::ArrayXXd count = Eigen::ArrayXXd::Zero(c.rows, c.cols);
+      for (Index j = 0; j < f.cols; ++j)
+        for (Index i = 0; i < f.rows; ++i) {
+          const Index ci = f.coarsen_y ? i / 2 : i, cj = f.coarsen_x ? j / 2 : j;
+          c.g(ci, cj) += f.g(i, j);
+          count(ci, cj) += 1;
+        }
+      c.g /= count;
+      ytransfer_.push_back(axis_transfer(f.rows, c.rows, f.coarsen_y));
+      xtransfer_.push_back(axis_transfer(f.cols, c.cols, f.coarsen_x));
+      levels_.push_back(std::move(c));
+    }
+    for (GVFLevel& L : levels_) {
+      L.diag = L.g;
+      for (Index c = 0; c < L.cols; ++c)
+        for (Index r = 0; r < L.rows; ++r)
+          L.diag(r, c) += L.wy * ((r > 0) + (r + 1 < L.rows)) + L.wx * ((c > 0) + (c + 1 < L.cols));
+      L.x.resize(L.rows, L.cols); L.b.resize(L.rows, L.cols); L.r.resize(L.rows, L.cols);
+    }
+    const GVFLevel& last = levels_.back();
+    const Index n = last.rows * last.cols;
+    Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
+    Eigen::ArrayXXd unit = Eigen::ArrayXXd::Zero(last.rows, last.cols), column(last.rows, last.cols);
+    for (Index k = 0; k < n; ++k) {
+      unit(k) = 1.0;
+      apply_operator(last, unit, column);
+      dense.col(k) = Eigen::Map<const Eigen::VectorXd>(column.data(), n);
+      unit(k) = 0.0;
+    }
+    coarse_solver_.compute(dense);
+    EFG_REQUIRE(coarse_solver_.info() == Eigen::Success,
+                "gradient_vector_flow: coarsest multigrid level is not positive definite (", n,
+                " unknowns); the edge map may be too close to constant");
+  }
+
+  const GVFLevel& finest() const { return levels_.front(); }
+
+  /// z = B r, one symmetric V-cycle (B is SPD, so it is a valid CG preconditioner).
+  void precondition(const Eigen::ArrayXXd& r, Eigen::ArrayXXd& z) {
+    levels_.front().b = r;
+    vcycle(0);
+    z = levels_.front().x;
+  }
+
+private:
+  static constexpr Index kCoarsestSize = 64;
+
+  void vcycle(std::size_t k) {
+    GVFLevel& L = levels_[k];
+    if (k + 1 == levels_.size()) {
+      const Index n = L.rows * L.cols;
+      Eigen::Map<Eigen::VectorXd>(L.x.data(), n) = coarse_solver_.solve(Eigen::Map<const Eigen::VectorXd>(L.b.data(), n));
+      return;
+    }
+    L.x.setZero();
+    gauss_seidel_colour(L, 0);
+    gauss_seidel_colour(L, 1);
+    apply_operator(L, L.x, L.r);
+    L.r = L.b - L.r;
+    GVFLevel& C = levels_[k + 1];
+    const AxisTransfer& ty = ytransfer_[k];
+    const AxisTransfer& tx = xtransfer_[k];
+    // Restriction = (prolongation)^T scaled by the coarse/fine cell-count ratio.
+    const double scale = 1.0 / ((L.coarsen_x ? 2.0 : 1.0) * (L.coarsen_y ? 2.0 : 1.0));
+    C.b.setZero();
+    for (Index j = 0; j < L.cols; ++j) {
+      const auto sj = static_cast<std::size_t>(j);
+      for (Index i = 0; i < L.rows; ++i) {
+        const auto si = static_cast<std::size_t>(i);
+        const double v = scale * L.r(i, j);
+        C.b(ty.p0[si], tx.p0[sj]) += ty.w0[si] * tx.w0[sj] * v;
+        C.b(ty.p1[si], tx.p0[sj]) += ty.w1[si] * tx.w0[sj] * v;
+        C.b(ty.p0[si], tx.p1[sj]) += ty.w0[si] * tx.w1[sj] * v;
+        C.b(ty.p1[si], tx.p1[sj]) += ty.w1[si] * tx.w1[sj] * v;
+      }
+    }
+    vcycle(k + 1);
+    for (Index j = 0; j < L.cols; ++j) {
+      const auto sj = static_cast<std::size_t>(j);
+      for (Index i = 0; i < L.rows; ++i) {
+        const auto si = static_cast<std::size_t>(i);
+        L.x(i, j) += ty.w0[si] * tx.w0[sj] * C.x(ty.p0[si], tx.p0[sj]) +
+                     ty.w1[si] * tx.w0[sj] * C.x(ty.p1[si], tx.p0[sj]) +
+                     ty.w0[si] * tx.w1[sj] * C.x(ty.p0[si], tx.p1[sj]) +
+                     ty.w1[si] * tx.w1[sj] * C.x(ty.p1[si], tx.p1[sj]);
+      }
+    }
+    // Post-smoothing in the reverse colour order keeps the V-cycle symmetric.
+    gauss_seidel_colour(L, 1);
+    gauss_seidel_colour(L, 0);
+  }
+
+  std::vector<GVFLevel> levels_;
+  std::vector<AxisTransfer> xtransfer_, ytransfer_;
+  Eigen::LLT<Eigen::MatrixXd> coarse_solver_;
+};
+
+struct ComponentSolve {
+  Eigen::ArrayXXd x;
+  double residual = 0;
+  int iterations = 0;
+};
+
+// Preconditioned CG for A x = rhs from x = 0; stops at ||rhs - A x|| <= tol ||rhs||.
+inline ComponentSolve solve_component(GVFMultigrid& mg, const Eigen::ArrayXXd& rhs, double tol, int max_iterations) {
+  const GVFLevel& A = mg.finest();
+  ComponentSolve out;
+  out.x = Eigen::ArrayXXd::Zero(rhs.rows(), rhs.cols());
+  const double rhs_norm = rhs.matrix().norm();
+  if (rhs_norm == 0) return out;  // x = 0 is exact
+  Eigen::ArrayXXd r = rhs, z(rhs.rows(), rhs.cols()), p, q(rhs.rows(), rhs.cols());
+  mg.precondition(r, z);
+  p = z;
+  double rz = (r * z).sum();
+  while (out.iterations < max_iterations) {
+    apply_operator(A, p, q);
+    const double alpha = rz / (p * q).sum();
+    out.x += alpha * p;
+    r -= alpha * q;
+    ++out.iterations;
+    if (r.matrix().norm() <= tol * rhs_norm) break;
+    mg.precondition(r, z);
+    const double rz_next = (r * z).sum();
+    p = z + (rz_next / rz) * p;
+    rz = rz_next;
+  }
+  apply_operator(A, out.x, q);
+  out.residual = (rhs - q).matrix().norm() / rhs_norm;
+  return out;
+}
+
+}  // namespace detail
+
+/// Central-difference gradient (one-sided at the border; 0 along an axis of length 1).
+inline VectorField gradient(const Eigen::ArrayXXd& img) {
+  detail::require_image(img, "gradient");
+  const Index rows = img.rows(), cols = img.cols();
+  VectorField g{Eigen::ArrayXXd::Zero(rows, cols), Eigen::ArrayXXd::Zero(rows, cols)};
+  for (Index c = 0; c < cols; ++c)
+    for (Index r = 0; r < rows; ++r) {
+      if (cols > 1) {
+        const Index lo = std::max<Index>(c - 1, 0), hi = std::min<Index>(c + 1, cols - 1);
+        g.u(r, c) = (img(r, hi) - img(r, lo)) / static_cast<double>(hi - lo);
+      }
+      if (rows > 1) {
+        const Index lo = std::max<Index>(r - 1, 0), hi = std::min<Index>(r + 1, rows - 1);
+        g.v(r, c) = (img(hi, c) - img(lo, c)) / static_cast<double>(hi - lo);
+      }
+    }
+  return g;
+}
+
+/// Edge map f = |grad(G_sigma * I)|^2 divided by its maximum, so f is in [0, 1] (all zero for a
+/// constant image). sigma = 0 means no smoothing.
+inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
+  detail::require_image(img, "edge_map");
+  EFG_REQUIRE(std::isfinite(sigma) && sigma >= 0, "edge_map: sigma = ", sigma,
+              ", expected a finite value >= 0 (pixels)");
+  const VectorField g = gradient(detail::gaussian_blur(img, sigma));
+  Eigen::ArrayXXd f = g.u.square() + g.v.square();
+  const double peak = f.maxCoeff();
+  if (peak > 0) f /= peak;
+  return f;
+}
+
+/// Gradient vector flow of the edge map f (see the file comment). Throws efg::Error for an empty
+/// or non-finite f or invalid options; a solve that hits max_iterations returns converged = false.
+inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions& options = {}) {
+  detail::require_image(f, "gradient_vector_flow");
+  EFG_REQUIRE(std::isfinite(options.mu) && options.mu > 0, "gradient_vector_flow: mu = ", options.mu,
+              ", expected a finite value > 0");
+  EFG_REQUIRE(std::isfinite(options.tolerance) && options.tolerance > 0 && options.tolerance < 1,
+              "gradient_vector_flow: tolerance = ", options.tolerance, ", expected 0 < tolerance < 1");
+  EFG_REQUIRE(options.max_iterations >= 1, "gradient_vector_flow: max_iterations = ", options.max_iterations,
+              ", expected >= 1");
+  const VectorField grad = gradient(f);
+  const Eigen::ArrayXXd g = grad.u.square() + grad.v.square();
+  GVFResult result;
+  if (g.maxCoeff() == 0) {  // constant edge map: the field is exactly zero
+    result.field = {Eigen::ArrayXXd::Zero(f.rows(), f.cols()), Eigen::ArrayXXd::Zero(f.rows(), f.cols())};
+    result.converged = true;
+    return result;
+  }
+  detail::GVFMultigrid mg(g, options.mu);
+  detail::ComponentSolve su = detail::solve_component(mg, g * grad.u, options.tolerance, options.max_iterations);
+  detail::ComponentSolve sv = detail::solve_component(mg, g * grad.v, options.tolerance, options.max_iterations);
+  result.residual = std::max(su.residual, sv.residual);
+  result.iterations = std::max(su.iterations, sv.iterations);
+  result.converged = su.residual <= options.tolerance && sv.residual <= options.tolerance;
+  result.field = {std::move(su.x), std::move(sv.x)};
+  return result;
+}
+
+/// Bilinear interpolation of img at (x, y); points outside the pixel-centre grid are clamped
+/// to its border.
+inline double sample(const Eigen::ArrayXXd& img, const Eigen::Vector2d& xy) {
+  EFG_REQUIRE(img.size() > 0, "sample: image is empty, expected at least one pixel");
+  EFG_REQUIRE(std::isfinite(xy.x()) && std::isfinite(xy.y()), "sample: point (", xy.x(), ", ", xy.y(),
+              ") is not finite");
+  const double x = std::clamp(xy.x(), 0.0, static_cast<double>(img.cols() - 1));
+  const double y = std::clamp(xy.y(), 0.0, static_cast<double>(img.rows() - 1));
+  const Index c0 = std::min<Index>(static_cast<Index>(x), std::max<Index>(img.cols() - 2, 0));
+  const Index r0 = std::min<Index>(static_cast<Index>(y), std::max<Index>(img.rows() - 2, 0));
+  const Index c1 = std::min<Index>(c0 + 1, img.cols() - 1), r1 = std::min<Index>(r0 + 1, img.rows() - 1);
+  const double tx = x - static_cast<double>(c0), ty = y - static_cast<double>(r0);
+  return (1 - ty) * ((1 - tx) * img(r0, c0) + tx * img(r0, c1)) + ty * ((1 - tx) * img(r1, c0) + tx * img(r1, c1));
+}
+
+/// Bilinear interpolation of both components at (x, y), clamped at the border.
+inline Eigen::Vector2d sample(const VectorField& field, const Eigen::Vector2d& xy) {
+  EFG_REQUIRE(field.u.rows() == field.v.rows() && field.u.cols() == field.v.cols(),
+              "sample: field components differ in size (u ", field.u.rows(), " x ", field.u.cols(), ", v ",
+              field.v.rows(), " x ", field.v.cols(), ")");
+  return {sample(field.u, xy), sample(field.v, xy)};
+}
+
+}  // namespace efg::vision
