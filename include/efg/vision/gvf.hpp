@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -357,8 +358,9 @@ inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
   return f;
 }
 
-/// Gradient vector flow of the edge map f (see the file comment). Throws efg::Error for an empty
-/// or non-finite f or invalid options; a solve that hits max_iterations returns converged = false.
+/// Gradient vector flow of the edge map f (see the file comment), from v = 0. A constant f gives
+/// v = 0 without iterating. Throws efg::Error for an empty or non-finite f or invalid options; a
+/// solve that hits max_iterations returns converged = false.
 inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions& options = {}) {
   detail::require_image(f, "gradient_vector_flow");
   EFG_REQUIRE(std::isfinite(options.mu) && options.mu > 0, "gradient_vector_flow: mu = ", options.mu,
@@ -370,7 +372,10 @@ inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions
   const VectorField grad = gradient(f);
   const Eigen::ArrayXXd g = grad.u.square() + grad.v.square();
   GVFResult result;
-  if (g.maxCoeff() == 0) {  // constant edge map: the field is exactly zero
+  // A constant edge map (up to rounding: gradients below ~1e-14 of f's magnitude) has the field
+  // v = 0; the operator would be singular or hopelessly ill-conditioned there.
+  const double rounding = 64 * std::numeric_limits<double>::epsilon() * f.abs().maxCoeff();
+  if (g.maxCoeff() <= rounding * rounding) {
     result.field = {Eigen::ArrayXXd::Zero(f.rows(), f.cols()), Eigen::ArrayXXd::Zero(f.rows(), f.cols())};
     result.converged = true;
     return result;
