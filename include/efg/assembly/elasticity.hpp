@@ -1,0 +1,475 @@
+#pragma once
+// ElasticityAssembler<MLS>: the EFG weak form of 2D linear elasticity (the seed's eqs. 17-23).
+//
+//   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
+//   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
+//   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20
+//   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
+//   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
+//
+// MLS is an MLSApproximant<Basis, Weight> of dimension 2. Unknowns are interleaved per node:
+// U = (u_0x, u_0y, u_1x, u_1y, ...). Each matrix is built by its own call, so a static problem
+// never evaluates or stores a mass matrix; report() counts what was built (and how often shape
+// functions and gradients were evaluated) so tests can check it.
+//
+// Layout and parallelism. The domain points' covering lists are found once (constructor) and
+// give the node-pair pattern (efg/assembly/sparsity.hpp); K and M are laid out from it, so K,
+// M and C share one pattern and C is a value-wise sum. Assembly walks the points in chunks
+// (bounded memory): shape functions of a chunk are evaluated in parallel (one MLS workspace per
+// thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
+// ranges balanced by work). Every entry is thus summed by one thread in point order: results
+// are bitwise identical for any thread count.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include "efg/approx/mls.hpp"
+#include "efg/assembly/material.hpp"
+#include "efg/assembly/parallel.hpp"
+#include "efg/assembly/penalty.hpp"
+#include "efg/assembly/sparsity.hpp"
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/solve/linear.hpp"
+
+namespace efg {
+
+/// Integration points with weights, and (boundaries only) outward unit normals.
+struct WeightedPoints2D {
+  Eigen::Matrix2Xd points;
+  Eigen::VectorXd weights;
+  Eigen::Matrix2Xd normals;  ///< empty, or one unit normal per point
+
+  Index size() const { return points.cols(); }
+
+  /// Copies `points`, `weights` and, when Q has them, `normals` from any rule type.
+  template <class Q>
+  static WeightedPoints2D from(const Q& q) {
+    WeightedPoints2D w;
+    w.points = q.points;
+    w.weights = q.weights;
+    if constexpr (has_normals<Q>::value) w.normals = q.normals;
+    return w;
+  }
+
+private:
+  template <class T, class = void>
+  struct has_normals : std::false_type {};
+  template <class T>
+  struct has_normals<T, std::void_t<decltype(std::declval<const T&>().normals)>> : std::true_type {};
+};
+
+struct AssemblyOptions {
+  int threads = 1;        ///< worker threads (results do not depend on it)
+  Index chunk = 16384;    ///< points whose shape functions are held at once
+
+  void check() const {
+    detail::require_threads(threads, "AssemblyOptions");
+    EFG_REQUIRE(chunk >= 1, "AssemblyOptions: chunk = ", chunk, ", expected >= 1");
+  }
+};
+
+/// What an assembler built, and where its time went (seconds of wall time).
+struct AssemblyReport {
+  int stiffness_assemblies = 0;
+  int mass_assemblies = 0;
+  int load_assemblies = 0;      ///< body-force and traction vectors
+  int penalty_assemblies = 0;
+  Index value_evaluations = 0;     ///< points whose shape functions were evaluated (any order)
+  Index gradient_evaluations = 0;  ///< of those, with first derivatives
+  Index node_pairs = 0;            ///< node pairs of the domain pattern (both orders)
+  double covering_seconds = 0, pattern_seconds = 0, shape_seconds = 0, accumulate_seconds = 0;
+};
+
+/// The penalty terms of eqs. 21-22 on their own pattern; add them to K and R.
+struct PenaltyTerms {
+  SparseMatrix K;
+  Eigen::VectorXd R;
+};
+
+template <class MLS>
+class ElasticityAssembler {
+  static_assert(MLS::dim == 2, "ElasticityAssembler: the MLS approximant must be two-dimensional");
+
+public:
+  using Vector2d = Eigen::Vector2d;
+  using BodyForce = std::function<Vector2d(const Vector2d& x)>;
+  using Traction = std::function<Vector2d(const Vector2d& x, const Vector2d& normal)>;
+
+  /// `domain` holds the integration points and weights of the domain (background cells).
+  ElasticityAssembler(const MLS& mls, Elasticity2D material, WeightedPoints2D domain, AssemblyOptions options = {})
+      : mls_(mls), material_(material), domain_(std::move(domain)), options_(options) {
+    options_.check();
+    check_points(domain_, "domain", false);
+    auto t0 = clock::now();
+    lists_ = covering_lists(mls_.cloud(), domain_.points, options_.threads);
+    for (Index p = 0; p < lists_.point_count(); ++p)
+      EFG_REQUIRE(lists_.size(p) >= MLS::basis_size, "ElasticityAssembler: domain point ", p, " (",
+                  domain_.points(0, p), ", ", domain_.points(1, p), ") is covered by ", lists_.size(p),
+                  " node(s); the basis needs at least ", MLS::basis_size, " (enlarge the supports or move the point)");
+    auto t1 = clock::now();
+    pattern_ = NodePairPattern(mls_.cloud().size(), {&lists_}, options_.threads);
+    split_columns();
+    auto t2 = clock::now();
+    report_.covering_seconds += seconds(t0, t1);
+    report_.pattern_seconds += seconds(t1, t2);
+    report_.node_pairs = pattern_.pair_count();
+  }
+
+  Index node_count() const { return mls_.cloud().size(); }
+  Index dof_count() const { return 2 * node_count(); }
+  const MLS& approximant() const { return mls_; }
+  const Elasticity2D& material() const { return material_; }
+  const WeightedPoints2D& domain() const { return domain_; }
+  const NodePairPattern& pattern() const { return pattern_; }
+  const AssemblyReport& report() const { return report_; }
+
+  /// Stiffness K (eq. 19). Full symmetric storage.
+  SparseMatrix stiffness() {
+    SparseMatrix K = pattern_.block_matrix(2);
+    assemble_domain(&K, nullptr);
+    ++report_.stiffness_assemblies;
+    return K;
+  }
+
+  /// Mass M (eq. 18); evaluates shape-function values only.
+  SparseMatrix mass() {
+    SparseMatrix M = pattern_.block_matrix(2);
+    assemble_domain(nullptr, &M);
+    ++report_.mass_assemblies;
+    return M;
+  }
+
+  /// K and M in one pass over the points (dynamic problems).
+  std::pair<SparseMatrix, SparseMatrix> stiffness_and_mass() {
+    SparseMatrix K = pattern_.block_matrix(2), M = pattern_.block_matrix(2);
+    assemble_domain(&K, &M);
+    ++report_.stiffness_assemblies;
+    ++report_.mass_assemblies;
+    return {std::move(K), std::move(M)};
+  }
+
+  /// C = lambda_1 M + lambda_2 K (eq. 20); M and K from this assembler (same pattern).
+  static SparseMatrix rayleigh_damping(const SparseMatrix& M, const SparseMatrix& K, double lambda_1,
+                                       double lambda_2) {
+    EFG_REQUIRE(std::isfinite(lambda_1) && std::isfinite(lambda_2) && lambda_1 >= 0 && lambda_2 >= 0,
+                "rayleigh_damping: lambda_1 = ", lambda_1, ", lambda_2 = ", lambda_2,
+                ", expected finite non-negative coefficients");
+    EFG_REQUIRE(M.rows() == K.rows() && M.nonZeros() == K.nonZeros() && M.isCompressed() && K.isCompressed() &&
+                    std::equal(M.outerIndexPtr(), M.outerIndexPtr() + M.outerSize() + 1, K.outerIndexPtr()) &&
+                    std::equal(M.innerIndexPtr(), M.innerIndexPtr() + M.nonZeros(), K.innerIndexPtr()),
+                "rayleigh_damping: M (", M.rows(), " x ", M.cols(), ", ", M.nonZeros(), " entries) and K (", K.rows(),
+                " x ", K.cols(), ", ", K.nonZeros(), " entries) do not share one pattern; assemble both with the "
+                "same ElasticityAssembler");
+    SparseMatrix C = M;
+    Eigen::Map<Eigen::VectorXd>(C.valuePtr(), C.nonZeros()) =
+        lambda_1 * Eigen::Map<const Eigen::VectorXd>(M.valuePtr(), M.nonZeros()) +
+        lambda_2 * Eigen::Map<const Eigen::VectorXd>(K.valuePtr(), K.nonZeros());
+    return C;
+  }
+
+  /// R_I = sum_q w_q phi_I(x_q) b(x_q) over the domain points.
+  Eigen::VectorXd body_force(const BodyForce& b) {
+    EFG_REQUIRE(static_cast<bool>(b), "ElasticityAssembler::body_force: empty function");
+    Eigen::VectorXd R = Eigen::VectorXd::Zero(dof_count());
+    for_each_point_values(domain_, lists_, [&](Index p, const std::int32_t* nodes, Index n, const double* phi) {
+      const Vector2d f = b(domain_.points.col(p));
+      require_finite(f, "body force", domain_.points.col(p));
+      add_load(R, nodes, n, phi, domain_.weights[p] * f);
+    });
+    ++report_.load_assemblies;
+    return R;
+  }
+
+  /// R_I = sum_q w_q phi_I(x_q) t(x_q, n_q) over boundary points with normals.
+  Eigen::VectorXd traction(const WeightedPoints2D& boundary, const Traction& t) {
+    EFG_REQUIRE(static_cast<bool>(t), "ElasticityAssembler::traction: empty function");
+    check_points(boundary, "traction boundary", true);
+    const CoveringLists lists = covering_lists(mls_.cloud(), boundary.points, options_.threads);
+    Eigen::VectorXd R = Eigen::VectorXd::Zero(dof_count());
+    for_each_point_values(boundary, lists, [&](Index p, const std::int32_t* nodes, Index n, const double* phi) {
+      const Vector2d f = t(boundary.points.col(p), boundary.normals.col(p));
+      require_finite(f, "traction", boundary.points.col(p));
+      add_load(R, nodes, n, phi, boundary.weights[p] * f);
+    });
+    ++report_.load_assemblies;
+    return R;
+  }
+
+  /// K^b and R^b (eqs. 21-22) for the given conditions; alpha from `penalty` (relative mode
+  /// needs the stiffness K for max diag(K)). Add the result: (K + terms.K) U = R + terms.R.
+  PenaltyTerms penalty(const std::vector<DisplacementCondition>& boundaries,
+                       const std::vector<PointDisplacement>& points, const Penalty& penalty,
+                       const SparseMatrix& K = SparseMatrix()) {
+    penalty.check();
+    double scale = 1.0;
+    if (penalty.scaling == Penalty::Scaling::relative) {
+      EFG_REQUIRE(K.rows() == dof_count() && K.cols() == dof_count(), "ElasticityAssembler::penalty: relative "
+                  "penalty needs the stiffness matrix (", dof_count(), " x ", dof_count(), "), got ", K.rows(), " x ",
+                  K.cols());
+      scale = K.diagonal().maxCoeff();
+      EFG_REQUIRE(std::isfinite(scale) && scale > 0, "ElasticityAssembler::penalty: max diag(K) = ", scale,
+                  ", expected a finite positive number");
+    }
+    // Points of every condition, with their alpha * weight and the prescribed values.
+    std::vector<Eigen::Matrix2Xd> point_sets;
+    for (std::size_t c = 0; c < boundaries.size(); ++c) {
+      const DisplacementCondition& d = boundaries[c];
+      EFG_REQUIRE(static_cast<bool>(d.value), "ElasticityAssembler::penalty: condition ", c, " has no value function");
+      EFG_REQUIRE(d.components.any(), "ElasticityAssembler::penalty: condition ", c, " prescribes no component");
+      WeightedPoints2D w{d.points, d.weights, {}};
+      check_points(w, "displacement condition", false);
+      point_sets.push_back(d.points);
+    }
+    Eigen::Matrix2Xd isolated(2, static_cast<Index>(points.size()));
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      EFG_REQUIRE(points[k].point.allFinite() && points[k].value.allFinite(), "ElasticityAssembler::penalty: point "
+                  "condition ", k, " at (", points[k].point.x(), ", ", points[k].point.y(), ") value (",
+                  points[k].value.x(), ", ", points[k].value.y(), ") is not finite");
+      EFG_REQUIRE(points[k].components.any(), "ElasticityAssembler::penalty: point condition ", k,
+                  " prescribes no component");
+      isolated.col(static_cast<Index>(k)) = points[k].point;
+    }
+    point_sets.push_back(isolated);
+
+    std::vector<CoveringLists> lists;
+    for (const auto& s : point_sets) lists.push_back(covering_lists(mls_.cloud(), s, options_.threads));
+    std::vector<const CoveringLists*> list_ptrs;
+    for (std::size_t s = 0; s < lists.size(); ++s) {
+      for (Index p = 0; p < lists[s].point_count(); ++p)
+        EFG_REQUIRE(lists[s].size(p) >= MLS::basis_size, "ElasticityAssembler::penalty: constraint point (",
+                    point_sets[s](0, p), ", ", point_sets[s](1, p), ") is covered by ", lists[s].size(p),
+                    " node(s); expected at least ", MLS::basis_size);
+      list_ptrs.push_back(&lists[s]);
+    }
+    const NodePairPattern pattern(node_count(), list_ptrs, options_.threads);
+    PenaltyTerms terms{pattern.block_matrix(2), Eigen::VectorXd::Zero(dof_count())};
+    double* values = terms.K.valuePtr();
+    auto accumulate = [&](const std::int32_t* nodes, Index n, const double* phi, double alpha_w, ComponentMask mask,
+                          const Vector2d& g) {
+      for (Index j = 0; j < n; ++j) {
+        const Index b = nodes[j];
+        const std::int32_t* adj = pattern.neighbours(b);
+        Index pos = 0;
+        const double s = alpha_w * phi[j];
+        for (int c = 0; c < 2; ++c)
+          if (mask[c]) terms.R[2 * b + c] += s * g[c];
+        for (Index i = 0; i < n; ++i) {
+          while (adj[pos] != nodes[i]) ++pos;
+          for (int c = 0; c < 2; ++c)
+            if (mask[c]) values[pattern.column_start(2, b, c) + 2 * pos + c] += s * phi[i];
+        }
+      }
+    };
+    for (std::size_t s = 0; s < lists.size(); ++s) {
+      const bool is_points = s + 1 == lists.size();
+      WeightedPoints2D set{point_sets[s], Eigen::VectorXd::Ones(point_sets[s].cols()), {}};
+      for_each_point_values(set, lists[s], [&](Index p, const std::int32_t* nodes, Index n, const double* phi) {
+        const Vector2d x = point_sets[s].col(p);
+        double alpha_w;
+        ComponentMask mask;
+        Vector2d g;
+        if (is_points) {
+          const PointDisplacement& c = points[static_cast<std::size_t>(p)];
+          alpha_w = penalty.scaling == Penalty::Scaling::relative ? penalty.value * scale : penalty.value;
+          mask = c.components;
+          g = c.value;
+        } else {
+          const DisplacementCondition& c = boundaries[s];
+          double alpha = penalty.value;
+          if (penalty.scaling == Penalty::Scaling::relative) {
+            double h = 0;
+            for (Index k = 0; k < n; ++k) h = std::max(h, mls_.cloud().support_radius(nodes[k]));
+            alpha = penalty.value * scale / h;
+          }
+          alpha_w = alpha * c.weights[p];
+          mask = c.components;
+          g = c.value(x);
+          require_finite(g, "prescribed displacement", x);
+        }
+        accumulate(nodes, n, phi, alpha_w, mask, g);
+      });
+    }
+    ++report_.penalty_assemblies;
+    return terms;
+  }
+
+private:
+  using clock = std::chrono::steady_clock;
+  using Shape = typename MLS::Shape;
+  using Workspace = typename MLS::Workspace;
+
+  static double seconds(clock::time_point a, clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  }
+
+  static void require_finite(const Vector2d& v, const char* what, const Vector2d& x) {
+    EFG_REQUIRE(v.allFinite(), "ElasticityAssembler: ", what, " at (", x.x(), ", ", x.y(), ") is (", v.x(), ", ",
+                v.y(), "); expected finite values");
+  }
+
+  static void check_points(const WeightedPoints2D& w, const char* what, bool need_normals) {
+    EFG_REQUIRE(w.weights.size() == w.points.cols(), "ElasticityAssembler: ", what, " has ", w.points.cols(),
+                " points but ", w.weights.size(), " weights; expected one weight per point");
+    for (Index p = 0; p < w.size(); ++p) {
+      EFG_REQUIRE(w.points.col(p).allFinite(), "ElasticityAssembler: ", what, " point ", p, " is not finite");
+      EFG_REQUIRE(std::isfinite(w.weights[p]) && w.weights[p] >= 0, "ElasticityAssembler: ", what, " weight ", p,
+                  " = ", w.weights[p], "; expected a finite non-negative weight");
+    }
+    if (need_normals) {
+      EFG_REQUIRE(w.normals.cols() == w.points.cols(), "ElasticityAssembler: ", what, " has ", w.points.cols(),
+                  " points but ", w.normals.cols(), " normals; expected one outward unit normal per point");
+      for (Index p = 0; p < w.size(); ++p)
+        EFG_REQUIRE(w.normals.col(p).allFinite() && std::abs(w.normals.col(p).norm() - 1) < 1e-6, "ElasticityAssembler: ",
+                    what, " normal ", p, " = (", w.normals(0, p), ", ", w.normals(1, p), "); expected a unit vector");
+    }
+  }
+
+  void add_load(Eigen::VectorXd& R, const std::int32_t* nodes, Index n, const double* phi, const Vector2d& f) const {
+    for (Index k = 0; k < n; ++k) {
+      R[2 * nodes[k]] += phi[k] * f.x();
+      R[2 * nodes[k] + 1] += phi[k] * f.y();
+    }
+  }
+
+  // Shape functions of points [first, last) of a set: values (and gradients) per entry, in the
+  // order of the covering lists; evaluated in parallel, entry layout independent of threads.
+  void evaluate_chunk(const WeightedPoints2D& set, const CoveringLists& lists, Index first, Index last, int order,
+                      std::vector<double>& values, std::vector<double>& gradients) {
+    const Index base = lists.begin(first), entries = lists.begin(last) - base;
+    values.resize(static_cast<std::size_t>(entries));
+    gradients.resize(order >= 1 ? static_cast<std::size_t>(2 * entries) : 0);
+    detail::parallel_blocks(last - first, options_.threads, [&](Index a, Index b, Index) {
+      Shape shape;
+      Workspace ws;
+      std::vector<Index> nodes;
+      for (Index p = first + a; p < first + b; ++p) {
+        nodes.assign(lists.data(p), lists.data(p) + lists.size(p));
+        mls_.evaluate_nodes(set.points.col(p), nodes, order, shape, ws);
+        const Index e = lists.begin(p) - base;
+        std::copy(shape.value_data(), shape.value_data() + shape.size(), values.data() + e);
+        if (order >= 1)
+          std::copy(shape.gradient_data(), shape.gradient_data() + 2 * shape.size(), gradients.data() + 2 * e);
+      }
+    });
+    report_.value_evaluations += last - first;
+    if (order >= 1) report_.gradient_evaluations += last - first;
+  }
+
+  // fn(point, nodes, n, phi) for every point of a set, in point order (serial accumulation).
+  template <class Fn>
+  void for_each_point_values(const WeightedPoints2D& set, const CoveringLists& lists, Fn&& fn) {
+    std::vector<double> values, gradients;
+    for (Index first = 0; first < set.size(); first += options_.chunk) {
+      const Index last = std::min(set.size(), first + options_.chunk);
+      evaluate_chunk(set, lists, first, last, 0, values, gradients);
+      const Index base = lists.begin(first);
+      for (Index p = first; p < last; ++p)
+        fn(p, lists.data(p), lists.size(p), values.data() + (lists.begin(p) - base));
+    }
+  }
+
+  // Column ranges of equal work: work(J) = sum over points covering J of the list length.
+  void split_columns() {
+    const Index n = node_count();
+    std::vector<double> work(static_cast<std::size_t>(n), 0.0);
+    for (Index p = 0; p < lists_.point_count(); ++p)
+      for (Index e = lists_.begin(p); e < lists_.end(p); ++e)
+        work[static_cast<std::size_t>(lists_.nodes[static_cast<std::size_t>(e)])] += static_cast<double>(lists_.size(p));
+    double total = 0;
+    for (double w : work) total += w;
+    const int T = options_.threads;
+    column_bounds_.assign(1, 0);
+    double acc = 0;
+    for (Index J = 0; J < n && static_cast<int>(column_bounds_.size()) < T; ++J) {
+      acc += work[static_cast<std::size_t>(J)];
+      if (acc >= total * static_cast<double>(column_bounds_.size()) / T) column_bounds_.push_back(J + 1);
+    }
+    if (column_bounds_.back() != n) column_bounds_.push_back(n);
+  }
+
+  void assemble_domain(SparseMatrix* K, SparseMatrix* M) {
+    const int order = K ? 1 : 0;
+    const Eigen::Matrix3d D = material_.D();
+    const double rho = material_.density();
+    double* kv = K ? K->valuePtr() : nullptr;
+    double* mv = M ? M->valuePtr() : nullptr;
+    std::vector<double> values, gradients;
+    for (Index first = 0; first < domain_.size(); first += options_.chunk) {
+      const Index last = std::min(domain_.size(), first + options_.chunk);
+      auto t0 = clock::now();
+      evaluate_chunk(domain_, lists_, first, last, order, values, gradients);
+      auto t1 = clock::now();
+      const Index base = lists_.begin(first);
+      detail::parallel_ranges(column_bounds_, [&](Index lo, Index hi, Index) {
+        for (Index p = first; p < last; ++p) {
+          const std::int32_t* nodes = lists_.data(p);
+          const Index n = lists_.size(p);
+          const std::int32_t* j0 = std::lower_bound(nodes, nodes + n, static_cast<std::int32_t>(lo));
+          const std::int32_t* j1 = std::lower_bound(j0, nodes + n, static_cast<std::int32_t>(hi));
+          if (j0 == j1) continue;
+          const double w = domain_.weights[p];
+          const Index e0 = lists_.begin(p) - base;
+          const double* phi = values.data() + e0;
+          const double* grad = gradients.data() + 2 * e0;
+          for (const std::int32_t* jb = j0; jb != j1; ++jb) {
+            const Index j = jb - nodes, b = *jb;
+            const std::int32_t* adj = pattern_.neighbours(b);
+            const Index s0 = pattern_.column_start(2, b, 0), s1 = pattern_.column_start(2, b, 1);
+            // D S_b w (3 x 2): columns for u_bx and u_by.
+            double db[3][2] = {};
+            if (kv) {
+              const double bx = grad[2 * j] * w, by = grad[2 * j + 1] * w;
+              for (int r = 0; r < 3; ++r) {
+                db[r][0] = D(r, 0) * bx + D(r, 2) * by;
+                db[r][1] = D(r, 1) * by + D(r, 2) * bx;
+              }
+            }
+            const double mb = mv ? w * rho * phi[j] : 0.0;
+            Index pos = 0;
+            for (Index i = 0; i < n; ++i) {
+              while (adj[pos] != nodes[i]) ++pos;
+              if (kv) {
+                // S_a^T (D S_b): rows u_ax = (ax, 0, ay) and u_ay = (0, ay, ax).
+                const double ax = grad[2 * i], ay = grad[2 * i + 1];
+                kv[s0 + 2 * pos] += ax * db[0][0] + ay * db[2][0];
+                kv[s0 + 2 * pos + 1] += ay * db[1][0] + ax * db[2][0];
+                kv[s1 + 2 * pos] += ax * db[0][1] + ay * db[2][1];
+                kv[s1 + 2 * pos + 1] += ay * db[1][1] + ax * db[2][1];
+              }
+              if (mv) {
+                const double m = mb * phi[i];
+                mv[s0 + 2 * pos] += m;
+                mv[s1 + 2 * pos + 1] += m;
+              }
+            }
+          }
+        }
+      });
+      auto t2 = clock::now();
+      report_.shape_seconds += seconds(t0, t1);
+      report_.accumulate_seconds += seconds(t1, t2);
+    }
+  }
+
+  MLS mls_;
+  Elasticity2D material_;
+  WeightedPoints2D domain_;
+  AssemblyOptions options_;
+  CoveringLists lists_;
+  NodePairPattern pattern_;
+  std::vector<Index> column_bounds_;
+  AssemblyReport report_;
+};
+
+}  // namespace efg

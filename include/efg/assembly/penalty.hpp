@@ -1,0 +1,85 @@
+#pragma once
+// Essential (displacement) conditions and the penalty parameter alpha of eqs. 21-22.
+//
+// A DisplacementCondition prescribes u = g(x) on a boundary given by integration points and
+// weights (any segment rule, e.g. Gauss points along tagged edges), for both components or
+// only one (a symmetry condition u_x = 0 constrains x alone). A PointDisplacement does the same
+// at an isolated point.
+//
+// Penalty scaling. The seed's rule alpha = f * max diag(K) leaves a length unit open (K^b is a
+// boundary integral, K is not). Here, in relative mode, a boundary point x gets
+//   alpha(x) = f * max diag(K) / h(x),   h(x) = largest support radius of the nodes covering x,
+// and an isolated point alpha = f * max diag(K). The penalty rows then dominate the stiffness
+// rows by about f whatever the units and the node spacing (all coordinates scaled by 1e-6 give
+// the same system), and f means the same thing on every cloud. Absolute mode takes alpha as
+// given (force per length^2 on boundaries, force per length at points).
+//
+// Choice of f: MLS shape functions do not interpolate, so a penalty forces the (approximate)
+// boundary trace onto g; too large an f over-constrains it and ruins the accuracy and the
+// conditioning, too small leaves the condition loose. default_penalty_factor was measured on
+// the Timoshenko cantilever (see tests/stability/elasticity_penalty_test.cpp).
+
+#include <array>
+#include <cmath>
+#include <functional>
+
+#include <Eigen/Core>
+
+#include "efg/error.hpp"
+
+namespace efg {
+
+/// The measured default of the relative penalty factor f (see the file comment).
+inline constexpr double default_penalty_factor = 1e4;
+
+struct Penalty {
+  enum class Scaling { relative, absolute };
+  Scaling scaling = Scaling::relative;
+  double value = default_penalty_factor;
+
+  /// alpha = f * max diag(K) / h (boundaries), f * max diag(K) (points).
+  static Penalty relative(double factor) { return Penalty{Scaling::relative, factor}; }
+  /// alpha given directly.
+  static Penalty absolute(double alpha) { return Penalty{Scaling::absolute, alpha}; }
+
+  void check() const {
+    EFG_REQUIRE(std::isfinite(value) && value > 0, "Penalty: ",
+                scaling == Scaling::relative ? "relative factor f = " : "absolute alpha = ", value,
+                ", expected a finite positive number");
+  }
+};
+
+/// Which displacement components a condition prescribes.
+struct ComponentMask {
+  bool x = true;
+  bool y = true;
+  static ComponentMask both() { return {true, true}; }
+  static ComponentMask only_x() { return {true, false}; }
+  static ComponentMask only_y() { return {false, true}; }
+  bool any() const { return x || y; }
+  bool operator[](int c) const { return c == 0 ? x : y; }
+};
+
+using PrescribedValue = std::function<Eigen::Vector2d(const Eigen::Vector2d&)>;
+
+/// u_c = g_c(x) on a boundary, for the components in `components`.
+struct DisplacementCondition {
+  Eigen::Matrix2Xd points;   ///< integration points on the boundary
+  Eigen::VectorXd weights;   ///< their weights (length elements)
+  PrescribedValue value;     ///< g(x); components not prescribed are ignored
+  ComponentMask components = ComponentMask::both();
+};
+
+/// u_c(x) = g_c at one point.
+struct PointDisplacement {
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();
+  Eigen::Vector2d value = Eigen::Vector2d::Zero();
+  ComponentMask components = ComponentMask::both();
+};
+
+/// g(x) = 0 (clamped or symmetry conditions).
+inline PrescribedValue zero_displacement() {
+  return [](const Eigen::Vector2d&) { return Eigen::Vector2d::Zero(); };
+}
+
+}  // namespace efg

@@ -1,0 +1,162 @@
+#pragma once
+// Shared set-ups for the EFG elasticity tests: tensor Gauss rules on rectangles and polar
+// patches, grid clouds, and the Timoshenko cantilever and Kirsch plate solved end to end.
+// Tests only: the library's own geometry and integration live in efg/geometry, efg/integration.
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "efg/assembly/elasticity.hpp"
+#include "efg/efg.hpp"
+#include "efg/post/exact_solutions.hpp"
+#include "efg/post/fields.hpp"
+#include "efg/solve/linear.hpp"
+
+namespace efg::test {
+
+/// n-point Gauss-Legendre rule on [-1, 1] by Golub-Welsch.
+inline void gauss_rule(int n, Eigen::VectorXd& x, Eigen::VectorXd& w) {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 1; k < n; ++k) J(k, k - 1) = J(k - 1, k) = k / std::sqrt(4.0 * k * k - 1);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(J);
+  x = eig.eigenvalues();
+  w = 2 * eig.eigenvectors().row(0).transpose().array().square();
+}
+
+/// cx x cy cells on [x0, x1] x [y0, y1], n x n Gauss points each.
+inline WeightedPoints2D rectangle_rule(double x0, double x1, double y0, double y1, int cx, int cy, int n) {
+  Eigen::VectorXd g, gw;
+  gauss_rule(n, g, gw);
+  WeightedPoints2D q;
+  q.points.resize(2, static_cast<Index>(cx) * cy * n * n);
+  q.weights.resize(q.points.cols());
+  const double hx = (x1 - x0) / cx, hy = (y1 - y0) / cy;
+  Index k = 0;
+  for (int j = 0; j < cy; ++j)
+    for (int i = 0; i < cx; ++i)
+      for (int b = 0; b < n; ++b)
+        for (int a = 0; a < n; ++a) {
+          q.points(0, k) = x0 + hx * (i + 0.5 * (1 + g[a]));
+          q.points(1, k) = y0 + hy * (j + 0.5 * (1 + g[b]));
+          q.weights[k++] = 0.25 * hx * hy * gw[a] * gw[b];
+        }
+  return q;
+}
+
+/// The segment a -> b in m pieces with n Gauss points each; normals set to `normal`.
+inline WeightedPoints2D segment_rule(const Eigen::Vector2d& a, const Eigen::Vector2d& b, int m, int n,
+                                     const Eigen::Vector2d& normal) {
+  Eigen::VectorXd g, gw;
+  gauss_rule(n, g, gw);
+  WeightedPoints2D q;
+  q.points.resize(2, static_cast<Index>(m) * n);
+  q.weights.resize(q.points.cols());
+  q.normals = normal.replicate(1, q.points.cols());
+  const double len = (b - a).norm() / m;
+  Index k = 0;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double t = (i + 0.5 * (1 + g[j])) / m;
+      q.points.col(k) = a + t * (b - a);
+      q.weights[k++] = 0.5 * len * gw[j];
+    }
+  return q;
+}
+
+/// nx x ny grid on the rectangle; interior nodes moved by up to `jitter` spacings (seeded).
+inline Eigen::Matrix2Xd grid_cloud(double x0, double x1, double y0, double y1, int nx, int ny, double jitter = 0,
+                                   unsigned seed = 7) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix2Xd p(2, static_cast<Index>(nx) * ny);
+  const double hx = (x1 - x0) / (nx - 1), hy = (y1 - y0) / (ny - 1);
+  Index k = 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      double x = x0 + i * hx, y = y0 + j * hy;
+      const double dx = u(rng), dy = u(rng);
+      if (i > 0 && i < nx - 1) x += jitter * hx * dx;
+      if (j > 0 && j < ny - 1) y += jitter * hy * dy;
+      p(0, k) = x;
+      p(1, k++) = y;
+    }
+  return p;
+}
+
+template <class Basis, class Weight = CubicSpline>
+MLSApproximant<Basis, Weight> make_mls(const Eigen::Matrix2Xd& nodes, double dmax) {
+  SupportRule rule;
+  rule.dmax = dmax;
+  rule.neighbours = Basis::size;
+  return MLSApproximant<Basis, Weight>(make_node_cloud<2>(nodes, rule));
+}
+
+struct CantileverSettings {
+  int nx = 33, ny = 9;       ///< nodes along x and y
+  double jitter = 0;         ///< node perturbation in spacings
+  int gauss = 4;             ///< n x n Gauss points per cell (cells = node spacings)
+  double dmax = 2.0;
+  Penalty penalty{};
+  double scale = 1.0;        ///< all lengths multiplied by this (the load P scaled to keep stresses)
+  int threads = 1;
+  bool lagrange = false;     ///< impose x = 0 by multipliers instead of the penalty
+};
+
+struct CantileverResult {
+  ErrorNorms errors;
+  double tip_deflection = 0;      ///< u_y(L, 0), divided by `scale`
+  double exact_tip = 0;
+  Index dofs = 0;
+  FactorReport factor;
+  bool solved = false;
+  double h = 0;
+};
+
+/// The Timoshenko cantilever (plane stress, L = 48, D = 12, E = 3e7, nu = 0.3, P = 1000) solved
+/// by EFG with the exact displacement imposed on x = 0 and the parabolic traction on x = L.
+template <class Basis, class Weight = CubicSpline>
+CantileverResult solve_cantilever(const CantileverSettings& s) {
+  TimoshenkoCantilever beam;  // defaults L = 48, D = 12
+  const double c = s.scale;
+  const double L = beam.L * c, D = beam.D * c;
+  // Scaling lengths by c with the traction unchanged scales u by c: stresses stay put.
+  const Eigen::Matrix2Xd nodes = grid_cloud(0, L, -D / 2, D / 2, s.nx, s.ny, s.jitter);
+  const auto mls = make_mls<Basis, Weight>(nodes, s.dmax);
+  const Elasticity2D material{PlaneStress{beam.E, beam.nu}};
+  const int cx = s.nx - 1, cy = s.ny - 1;
+  AssemblyOptions options;
+  options.threads = s.threads;
+  ElasticityAssembler<MLSApproximant<Basis, Weight>> assembler(mls, material, rectangle_rule(0, L, -D / 2, D / 2, cx, cy, s.gauss),
+                                                      options);
+  const SparseMatrix K = assembler.stiffness();
+  const auto end = segment_rule({L, -D / 2}, {L, D / 2}, cy, s.gauss, {1, 0});
+  const Eigen::VectorXd R = assembler.traction(end, [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
+    return beam.traction(x / c, n);
+  });
+  const auto fixed = segment_rule({0, -D / 2}, {0, D / 2}, cy, s.gauss, {-1, 0});
+  auto exact_u = [&](const Eigen::Vector2d& x) -> Eigen::Vector2d { return c * beam.displacement(x / c); };
+  auto exact_s = [&](const Eigen::Vector2d& x) -> Eigen::Vector3d { return beam.stress(x / c); };
+  CantileverResult r;
+  r.dofs = assembler.dof_count();
+  r.h = L / cx / c;
+  Eigen::VectorXd U;
+  if (!s.lagrange) {
+    const PenaltyTerms pen = assembler.penalty({DisplacementCondition{fixed.points, fixed.weights, exact_u}}, {}, s.penalty, K);
+    SparseSPDSolver solver(SparseMatrix(K + pen.K));
+    r.factor = solver.report();
+    if (solver.info() != Eigen::Success) return r;
+    U = solver.solve(R + pen.R);
+  }
+  r.solved = true;
+  const ElasticField<MLSApproximant<Basis, Weight>> field(mls, material, U);
+  const auto eq = rectangle_rule(0, L, -D / 2, D / 2, cx, cy, 5);
+  r.errors = error_norms(field, eq.points, eq.weights, exact_u, exact_s);
+  r.tip_deflection = field.displacement({L, 0}).y() / c;
+  r.exact_tip = beam.tip_deflection();
+  return r;
+}
+
+}  // namespace efg::test

@@ -1,0 +1,112 @@
+#include "efg/solve/cholmod.hpp"
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "assembly/efg_problems.hpp"
+#include "support/fpe_guard.hpp"
+
+namespace {
+
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const efg::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+efg::SparseMatrix laplacian(int n, double scale = 1.0, double shift = 0.0) {
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i) {
+    t.emplace_back(i, i, scale * 2 + shift);
+    if (i > 0) t.emplace_back(i, i - 1, -scale);
+    if (i + 1 < n) t.emplace_back(i, i + 1, -scale);
+  }
+  efg::SparseMatrix A(n, n);
+  A.setFromTriplets(t.begin(), t.end());
+  return A;
+}
+
+// The cantilever system (K + K^b from EFG): CHOLMOD and SimplicialLDLT solve the same SPD
+// system, so their solutions agree to a few digits less than the condition number allows.
+TEST(CholmodSolver, AgreesWithSimplicialLDLTOnEfgSystem) {
+  efg::test::CantileverSettings s;
+  s.nx = 25;
+  s.ny = 7;
+  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 48, -6, 6, s.nx, s.ny, 0.2);
+  const auto mls = efg::test::make_mls<efg::LinearBasis<2>>(nodes, 2.0);
+  const efg::Elasticity2D material{efg::PlaneStress{3e7, 0.3}};
+  efg::ElasticityAssembler<std::decay_t<decltype(mls)>> assembler(
+      mls, material, efg::test::rectangle_rule(0, 48, -6, 6, 24, 6, 4));
+  const efg::SparseMatrix K = assembler.stiffness();
+  const auto fixed = efg::test::segment_rule({0, -6}, {0, 6}, 6, 4, {-1, 0});
+  const auto pen = assembler.penalty({efg::DisplacementCondition{fixed.points, fixed.weights, efg::zero_displacement()}},
+                                     {}, efg::Penalty{}, K);
+  const efg::SparseMatrix A = K + pen.K;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1, 1) * 1e3;
+  efg::CholmodSolver chol(A);
+  efg::SparseSPDSolver ldlt(A);
+  ASSERT_EQ(chol.info(), Eigen::Success) << chol.report().message;
+  ASSERT_EQ(ldlt.info(), Eigen::Success) << ldlt.report().message;
+  const Eigen::VectorXd x1 = chol.solve(b), x2 = ldlt.solve(b);
+  EXPECT_LT((x1 - x2).norm(), 1e-8 * x2.norm());
+  EXPECT_LT((A * x1 - b).norm(), 1e-9 * b.norm());
+  // Both report the same weakest pivot ratio up to the different orderings' round-off.
+  EXPECT_GT(chol.report().relative_pivot, 0.0);
+}
+
+// New values on the same pattern reuse CHOLMOD's symbolic analysis.
+TEST(CholmodSolver, ReusesAnalysisWhenOnlyValuesChange) {
+  efg::CholmodSolver solver;
+  solver.compute(laplacian(30));
+  solver.compute(laplacian(30, 2.0, 1.0));
+  EXPECT_EQ(solver.analyses(), 1);
+  EXPECT_EQ(solver.factorizations(), 2);
+  const Eigen::VectorXd b = Eigen::VectorXd::Ones(30);
+  EXPECT_LT((laplacian(30, 2.0, 1.0) * solver.solve(b) - b).norm(), 1e-10);
+  EXPECT_THROW(solver.factorize(laplacian(31)), efg::Error);
+}
+
+// A negative diagonal makes CHOLMOD stop: reported with the column, no solve possible.
+TEST(CholmodSolver, ReportsNotPositiveDefinite) {
+  efg::SparseMatrix A = laplacian(12);
+  A.coeffRef(5, 5) = -1.0;
+  efg::CholmodSolver solver(A);
+  EXPECT_EQ(solver.info(), Eigen::NumericalIssue);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::not_positive_definite);
+  EXPECT_NE(solver.report().message.find("not positive definite"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.solve(Eigen::VectorXd::Ones(12)); }).find("no successful factorisation"),
+            std::string::npos);
+}
+
+// The free-free Laplacian (constant null space) is singular: its last pivot is round-off of
+// either sign, so CHOLMOD either stops (not positive definite) or the pivot test flags it.
+TEST(CholmodSolver, ReportsSingular) {
+  efg::SparseMatrix A = laplacian(12);
+  A.coeffRef(0, 0) = 1.0;
+  A.coeffRef(11, 11) = 1.0;
+  efg::CholmodSolver solver(A);
+  EXPECT_EQ(solver.info(), Eigen::NumericalIssue);
+  EXPECT_NE(solver.report().status, efg::FactorStatus::success);
+  const std::string& m = solver.report().message;
+  EXPECT_TRUE(m.find("singular") != std::string::npos || m.find("not positive definite") != std::string::npos) << m;
+}
+
+TEST(CholmodSolver, BadInputNamed) {
+  efg::test::FpeTrapsOff guard;
+  efg::SparseMatrix A = laplacian(5);
+  A.coeffRef(1, 1) = std::numeric_limits<double>::infinity();
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(A); }).find("entry (1, 1)"), std::string::npos);
+  efg::CholmodSolver ok(laplacian(5));
+  EXPECT_NE(error_of([&] { ok.solve(Eigen::VectorXd::Ones(6)); }).find("6 rows; expected 5"), std::string::npos);
+  efg::SparseMatrix rect(2, 3);
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(rect); }).find("2 x 3"), std::string::npos);
+}
+
+}  // namespace
