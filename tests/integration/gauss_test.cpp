@@ -89,6 +89,34 @@ TEST(Gauss, MappedIntervalAndTensorRuleOnARectangle) {
     }
 }
 
+TEST(Gauss, CollapsedTriangleRule) {
+  // On the reference triangle (0,0), (1,0), (0,1): integral of x^p y^q = p! q! / (p + q + 2)!,
+  // reproduced to round-off for p + q <= 2n - 2; all points strictly inside, weights positive.
+  auto factorial = [](int k) { return std::tgamma(k + 1.0); };
+  for (int n : {1, 2, 3, 4, 6}) {
+    const auto q = efg::triangle_gauss_rule(n, {0, 0}, {1, 0}, {0, 1});
+    ASSERT_EQ(q.size(), n * n);
+    for (efg::Index k = 0; k < q.size(); ++k) {
+      EXPECT_GT(q.weights[k], 0.0);
+      EXPECT_GT(q.points(0, k), 0.0);
+      EXPECT_GT(q.points(1, k), 0.0);
+      EXPECT_LT(q.points(0, k) + q.points(1, k), 1.0);
+    }
+    for (int p = 0; p <= 2 * n - 2; ++p)
+      for (int r = 0; p + r <= 2 * n - 2; ++r) {
+        double sum = 0;
+        for (efg::Index k = 0; k < q.size(); ++k) sum += q.weights[k] * std::pow(q.points(0, k), p) * std::pow(q.points(1, k), r);
+        EXPECT_NEAR(sum, factorial(p) * factorial(r) / factorial(p + r + 2), 1e-15) << n << " " << p << " " << r;
+      }
+  }
+  // Any vertex order and size: area and centroid of (2,1), (-1,3), (0,-2) (area 6.5).
+  const auto q = efg::triangle_gauss_rule(3, {2, 1}, {-1, 3}, {0, -2});
+  EXPECT_NEAR(q.weights.sum(), 6.5, 1e-14);
+  EXPECT_NEAR((q.points.row(0).transpose().array() * q.weights.array()).sum(), 6.5 * 1.0 / 3, 1e-13);
+  EXPECT_NEAR((q.points.row(1).transpose().array() * q.weights.array()).sum(), 6.5 * 2.0 / 3, 1e-13);
+  expect_error([] { efg::triangle_gauss_rule(2, {0, 0}, {1, 1}, {2, 2}); }, "degenerate triangle");
+}
+
 TEST(Gauss, BadInputIsNamed) {
   expect_error([] { efg::gauss_legendre(0); }, "order n = 0");
   expect_error([] { efg::gauss_legendre(-3); }, "order n = -3");

@@ -176,6 +176,57 @@ TEST(BackgroundCells, MomentsOfThePlateWithAHole) {
   }
 }
 
+TEST(BackgroundCells, ClipRuleIntegratesThePolygonExactly) {
+  // CutCellRule::clip integrates each cut leaf on its clipped, triangulated polygon: area and
+  // moments up to degree 2 are exact to round-off (relative 1e-12) at any subdivision depth,
+  // where dropping points leaves 1e-4..1e-6. Every cut leaf of these domains is crossed by one
+  // chain, so every one is clipped; all points lie inside the domain.
+  const Domain2D plate = Domain2D::quarter_plate_with_hole(5, 1, 256);
+  const Domain2D ring = Domain2D::annulus({0.5, -0.25}, 1, 2, 512, 256);
+  for (const Domain2D* d : {&plate, &ring}) {
+    const Eigen::Matrix2Xd nodes = efg::grid_nodes(*d, 0.25);
+    for (int levels : {0, 2}) {
+      BackgroundCellOptions o;
+      o.cut_cells = efg::CutCellRule::clip;
+      o.boundary_subdivision_levels = levels;
+      const BackgroundCells cells(*d, nodes, o);
+      const auto& q = cells.quadrature();
+      Index cut = 0, clipped = 0;
+      for (const auto& c : cells.cells()) {
+        cut += c.cut;
+        clipped += c.clipped;
+        const double cell_weight = q.weights.segment(c.first_point, c.point_count).sum();
+        EXPECT_LE(cell_weight, c.box.volume() * (1 + 1e-12));
+      }
+      EXPECT_GT(cut, 0);
+      EXPECT_EQ(clipped, cut);
+      for (auto [p, r] : {std::pair{0, 0}, {1, 0}, {0, 1}, {2, 0}, {1, 1}, {0, 2}}) {
+        const double exact = polygon_moment(*d, p, r);
+        EXPECT_NEAR(quadrature_moment(q, p, r), exact, 1e-12 * std::max(1.0, std::abs(exact)))
+            << "levels " << levels << " x^" << p << " y^" << r;
+      }
+      for (Index k = 0; k < q.size(); ++k) EXPECT_EQ(d->locate(q.points.col(k)), efg::PointLocation::inside);
+    }
+  }
+}
+
+TEST(BackgroundCells, ClipRuleFallsBackWhereTheCutIsNotOneChain) {
+  // One cell over the whole annulus holds both circles: not one chain, so the leaf falls back
+  // to dropping outside points and reports clipped = false (same result as the seed's rule).
+  const Domain2D ring = Domain2D::annulus({0, 0}, 1, 2, 64, 32);
+  BackgroundCellOptions o;
+  o.cells_x = 1;
+  o.boundary_subdivision_levels = 0;
+  o.cut_cells = efg::CutCellRule::clip;
+  const BackgroundCells clipped(ring, Eigen::Matrix2Xd(2, 0), o);
+  ASSERT_EQ(clipped.cells().size(), 1u);
+  EXPECT_TRUE(clipped.cells()[0].cut);
+  EXPECT_FALSE(clipped.cells()[0].clipped);
+  o.cut_cells = efg::CutCellRule::drop_outside_points;
+  const BackgroundCells dropped(ring, Eigen::Matrix2Xd(2, 0), o);
+  EXPECT_EQ(clipped.quadrature().weights, dropped.quadrature().weights);
+}
+
 TEST(BackgroundCells, ExtremeScalesAndAspectRatio) {
   // Scaling by 1e-6 or 1e6 scales the cells and points; the area follows to round-off
   // (relative 1e-12) of the unscaled scheme's result, so nothing depends on absolute size.

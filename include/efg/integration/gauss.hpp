@@ -113,4 +113,34 @@ inline QuadratureRule2D tensor_gauss_rule(int n, const Eigen::AlignedBox2d& box)
   return tensor_gauss_rule(gauss_legendre(n), box);
 }
 
+/// An n x n collapsed (Duffy) rule on the triangle (a, b, c): the square [0,1]^2 mapped by
+/// x = a + u (b - a) + u v (c - b), Jacobian 2 |T| u. All n^2 points lie inside the triangle,
+/// weights are positive and sum to its area, and polynomials of degree <= 2n - 2 are exact.
+inline QuadratureRule2D triangle_gauss_rule(const GaussRule1D& reference, const Eigen::Vector2d& a,
+                                            const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+  const int n = reference.order();
+  EFG_REQUIRE(n >= 1, "triangle_gauss_rule: empty reference rule");
+  EFG_REQUIRE(a.allFinite() && b.allFinite() && c.allFinite(), "triangle_gauss_rule: non-finite vertex");
+  const double twice_area = std::abs((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
+  EFG_REQUIRE(twice_area > 0, "triangle_gauss_rule: degenerate triangle (zero area)");
+  QuadratureRule2D q;
+  q.points.resize(2, n * n);
+  q.weights.resize(n * n);
+  for (int i = 0; i < n; ++i) {
+    const double u = 0.5 * (1 + reference.points[i]), wu = 0.5 * reference.weights[i];
+    for (int j = 0; j < n; ++j) {
+      const double v = 0.5 * (1 + reference.points[j]), wv = 0.5 * reference.weights[j];
+      const Index k = static_cast<Index>(i) * n + j;
+      q.points.col(k) = a + u * (b - a) + u * v * (c - b);
+      q.weights[k] = twice_area * u * wu * wv;
+    }
+  }
+  return q;
+}
+
+inline QuadratureRule2D triangle_gauss_rule(int n, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                            const Eigen::Vector2d& c) {
+  return triangle_gauss_rule(gauss_legendre(n), a, b, c);
+}
+
 }  // namespace efg

@@ -17,6 +17,7 @@
 // of (leaf size)^2 per cut leaf that shrinks with every subdivision level (tests state it).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -30,6 +31,17 @@
 
 namespace efg {
 
+/// How a leaf cell the boundary passes through is integrated.
+enum class CutCellRule {
+  /// The seed's visibility scheme: the leaf's n_Q x n_Q points, minus those outside.
+  drop_outside_points,
+  /// The leaf clipped to the domain polygon, triangulated, n_Q x n_Q collapsed Gauss points per
+  /// triangle: exact area when the boundary crosses the leaf as one chain (the common case once
+  /// cells are small); other leaves (several chains, a vertex on the cell edge, a whole hole
+  /// inside) fall back to dropping outside points.
+  clip
+};
+
 struct BackgroundCellOptions {
   int cells_x = 0;  ///< cells along x; 0: from the seed's rule (or from cells_y and the aspect ratio)
   int cells_y = 0;  ///< cells along y; 0: likewise
@@ -37,13 +49,15 @@ struct BackgroundCellOptions {
   int max_nodes_per_cell = 0;  ///< split cells holding more nodes than this; 0: no density refinement
   int max_density_levels = 6;  ///< at most this many density splits below a grid cell
   int boundary_subdivision_levels = 3;  ///< splits of cells the boundary passes through
+  CutCellRule cut_cells = CutCellRule::drop_outside_points;  ///< the seed's scheme by default
 };
 
 /// One leaf cell that carries quadrature points.
 struct BackgroundCell {
   Eigen::AlignedBox2d box;
   int level = 0;           ///< number of splits below its grid cell
-  bool cut = false;        ///< the boundary passes through it (points outside were dropped)
+  bool cut = false;        ///< the boundary passes through it
+  bool clipped = false;    ///< cut and integrated on its clipped polygon (CutCellRule::clip)
   Index node_count = 0;    ///< nodes inside the cell (half-open box)
   int gauss_order = 0;     ///< n_Q of its n_Q x n_Q rule
   Index first_point = 0;   ///< its points are [first_point, first_point + point_count)
@@ -58,6 +72,83 @@ struct QuadraturePoints2D {
   Index size() const { return weights.size(); }
 };
 
+namespace detail {
+
+/// Liang–Barsky: the parameter range [t0, t1] of a + t (b - a), t in [0, 1], inside the closed
+/// box; false when the segment misses it.
+inline bool clip_segment_to_box(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::AlignedBox2d& box,
+                                double& t0, double& t1) {
+  t0 = 0;
+  t1 = 1;
+  const Eigen::Vector2d d = b - a;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double lo = box.min()[axis] - a[axis], hi = box.max()[axis] - a[axis];
+    if (d[axis] == 0) {
+      if (lo > 0 || hi < 0) return false;
+      continue;
+    }
+    double ta = lo / d[axis], tb = hi / d[axis];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+/// Ear clipping of a simple counter-clockwise polygon into triangles. Vertices with no turn
+/// (collinear neighbours) are removed first; false if no ear is found (not simple, or too
+/// degenerate to trust), so the caller can fall back.
+inline bool ear_clip(std::vector<Eigen::Vector2d> poly, std::vector<std::array<Eigen::Vector2d, 3>>& triangles) {
+  triangles.clear();
+  double scale = 0;
+  for (const auto& p : poly) scale = std::max(scale, (p - poly.front()).squaredNorm());
+  const double flat = 1e-13 * scale;  // |cross| below this is no turn
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+    return orient(a, b, c);
+  };
+  bool removed = true;
+  while (removed && poly.size() >= 3) {
+    removed = false;
+    for (std::size_t i = 0; i < poly.size() && poly.size() >= 3; ++i) {
+      const std::size_t n = poly.size();
+      const auto& prev = poly[(i + n - 1) % n];
+      const auto& next = poly[(i + 1) % n];
+      if (std::abs(cross(prev, poly[i], next)) <= flat && (poly[i] - prev).dot(next - poly[i]) >= 0) {
+        poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(i));
+        removed = true;
+      }
+    }
+  }
+  if (poly.size() < 3) return false;
+  while (poly.size() > 3) {
+    const std::size_t n = poly.size();
+    bool clipped = false;
+    for (std::size_t i = 0; i < n && !clipped; ++i) {
+      const Eigen::Vector2d& a = poly[(i + n - 1) % n];
+      const Eigen::Vector2d& b = poly[i];
+      const Eigen::Vector2d& c = poly[(i + 1) % n];
+      if (cross(a, b, c) <= flat) continue;  // reflex or flat: not an ear
+      bool empty = true;
+      for (std::size_t j = 0; j < n && empty; ++j) {
+        if (j == i || j == (i + n - 1) % n || j == (i + 1) % n) continue;
+        const Eigen::Vector2d& p = poly[j];
+        if (cross(a, b, p) >= 0 && cross(b, c, p) >= 0 && cross(c, a, p) >= 0) empty = false;
+      }
+      if (!empty) continue;
+      triangles.push_back({a, b, c});
+      poly.erase(poly.begin() + static_cast<std::ptrdiff_t>(i));
+      clipped = true;
+    }
+    if (!clipped) return false;
+  }
+  if (cross(poly[0], poly[1], poly[2]) <= flat) return false;
+  triangles.push_back({poly[0], poly[1], poly[2]});
+  return true;
+}
+
+}  // namespace detail
+
 class BackgroundCells {
 public:
   /// Cells over `domain` for the cloud `nodes` (one column per node; may be empty when the cell
@@ -70,6 +161,11 @@ public:
     choose_counts(nodes.cols(), extent);
     nodes_ = &nodes;
     tolerance_ = domain.boundary_tolerance();
+    Index offset = 0;
+    for (const auto& loop : domain.loops()) {
+      loop_offset_.push_back(offset);
+      offset += loop.size();
+    }
 
     // Bucket nodes and segments into the grid cells.
     const Eigen::Vector2d cell_size(extent.x() / nx_, extent.y() / ny_);
@@ -134,6 +230,7 @@ private:
   std::vector<BackgroundCell> cells_;
   QuadraturePoints2D quadrature_;
   std::vector<GaussRule1D> rules_;  // rules_[n] is the n-point rule, made on first use
+  std::vector<Index> loop_offset_;  // index of each loop's first segment in domain.segments()
 
   void validate(const Eigen::Matrix2Xd& nodes) const {
     const auto& o = options_;
@@ -184,6 +281,93 @@ private:
     return r;
   }
 
+  // The leaf's part inside the domain as a counter-clockwise polygon, when the boundary crosses
+  // the leaf as one chain of consecutive segments of one loop that enters and leaves through
+  // the leaf's edges with all its inner vertices strictly inside. The material lies left of the
+  // chain, so the polygon is the chain followed by the leaf's edge walked counter-clockwise
+  // from the exit back to the entry.
+  bool clip_leaf(const Eigen::AlignedBox2d& box, const std::vector<Index>& cutting,
+                 std::vector<Eigen::Vector2d>& polygon) const {
+    const auto& segments = domain_->segments();
+    const Index loop = segments[static_cast<std::size_t>(cutting.front())].loop;
+    for (Index s : cutting)
+      if (segments[static_cast<std::size_t>(s)].loop != loop) return false;
+    const Index n = domain_->loops()[static_cast<std::size_t>(loop)].size();
+    const Index offset = loop_offset_[static_cast<std::size_t>(loop)];
+    const Index count = static_cast<Index>(cutting.size());
+    if (count >= n) return false;
+    std::vector<bool> in(static_cast<std::size_t>(n), false);
+    for (Index s : cutting) in[static_cast<std::size_t>(s - offset)] = true;
+    Index first = -1;
+    for (Index i = 0; i < n; ++i)
+      if (in[static_cast<std::size_t>(i)] && !in[static_cast<std::size_t>((i + n - 1) % n)]) {
+        if (first >= 0) return false;  // more than one chain
+        first = i;
+      }
+    if (first < 0) return false;
+    auto seg = [&](Index k) -> const BoundarySegment& {
+      return segments[static_cast<std::size_t>(offset + (first + k) % n)];
+    };
+    const Eigen::AlignedBox2d interior(box.min() + Eigen::Vector2d::Constant(tolerance_),
+                                       box.max() - Eigen::Vector2d::Constant(tolerance_));
+    for (Index k = 0; k + 1 < count; ++k)
+      if (!interior.contains(seg(k).end)) return false;  // the chain touches the edge midway
+    if (interior.contains(seg(0).start) || interior.contains(seg(count - 1).end)) return false;
+    double t0 = 0, t1 = 1, u0 = 0, u1 = 1;
+    if (!detail::clip_segment_to_box(seg(0).start, seg(0).end, box, t0, t1)) return false;
+    if (!detail::clip_segment_to_box(seg(count - 1).start, seg(count - 1).end, box, u0, u1)) return false;
+    const Eigen::Vector2d entry = snap_to_edge(seg(0).start + t0 * (seg(0).end - seg(0).start), box);
+    const Eigen::Vector2d exit =
+        snap_to_edge(seg(count - 1).start + u1 * (seg(count - 1).end - seg(count - 1).start), box);
+    polygon.clear();
+    polygon.push_back(entry);
+    for (Index k = 0; k + 1 < count; ++k) polygon.push_back(seg(k).end);
+    polygon.push_back(exit);
+    // Walk the edge counter-clockwise from exit to entry, adding the corners passed.
+    const double p_exit = edge_parameter(exit, box), p_entry = edge_parameter(entry, box);
+    double gap = p_entry - p_exit;
+    if (gap <= 0) gap += 4;
+    if (gap < 1e-12 || gap > 4 - 1e-12) return false;  // entry and exit coincide
+    const Eigen::Vector2d corners[4] = {Eigen::Vector2d(box.max().x(), box.min().y()), box.max(),
+                                        Eigen::Vector2d(box.min().x(), box.max().y()), box.min()};
+    for (int c = static_cast<int>(std::floor(p_exit)) + 1;; ++c) {
+      const double pc = static_cast<double>(c);
+      if (pc - p_exit >= gap) break;
+      polygon.push_back(corners[(c - 1) % 4]);
+    }
+    double twice_area = 0;
+    for (std::size_t i = 0; i < polygon.size(); ++i) {
+      const auto& a = polygon[i];
+      const auto& b = polygon[(i + 1) % polygon.size()];
+      twice_area += a.x() * b.y() - a.y() * b.x();
+    }
+    const double box_area = box.volume();
+    return twice_area > 0 && 0.5 * twice_area <= box_area * (1 + 1e-9);
+  }
+
+  // A point within round-off of the box's edge, moved exactly onto the nearest side.
+  static Eigen::Vector2d snap_to_edge(Eigen::Vector2d p, const Eigen::AlignedBox2d& box) {
+    const double d[4] = {std::abs(p.y() - box.min().y()), std::abs(p.x() - box.max().x()),
+                         std::abs(p.y() - box.max().y()), std::abs(p.x() - box.min().x())};
+    const int side = static_cast<int>(std::min_element(d, d + 4) - d);
+    if (side == 0) p.y() = box.min().y();
+    if (side == 1) p.x() = box.max().x();
+    if (side == 2) p.y() = box.max().y();
+    if (side == 3) p.x() = box.min().x();
+    p = p.cwiseMax(box.min()).cwiseMin(box.max());
+    return p;
+  }
+
+  // Position along the box's edge, counter-clockwise from the lower-left corner: side s covers
+  // [s, s + 1) (bottom, right, top, left).
+  static double edge_parameter(const Eigen::Vector2d& p, const Eigen::AlignedBox2d& box) {
+    const Eigen::Vector2d lo = box.min(), hi = box.max(), size = box.sizes();
+    if (p.y() == lo.y() && p.x() < hi.x()) return (p.x() - lo.x()) / size.x();
+    if (p.x() == hi.x() && p.y() < hi.y()) return 1 + (p.y() - lo.y()) / size.y();
+    if (p.y() == hi.y() && p.x() > lo.x()) return 2 + (hi.x() - p.x()) / size.x();
+    return 3 + (hi.y() - p.y()) / size.y();  // left side (p.x() == lo.x())
+  }
+
   void refine(const Eigen::AlignedBox2d& box, int level, int density_level, int boundary_level,
               const std::vector<Index>& nodes, const std::vector<Index>& candidates,
               std::vector<Eigen::Vector2d>& points, std::vector<double>& weights) {
@@ -221,7 +405,6 @@ private:
     const int order = options_.gauss_order > 0
                           ? options_.gauss_order
                           : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(m)) - 1e-12)) + 2;
-    const QuadratureRule2D q = tensor_gauss_rule(rule(order), box);
     BackgroundCell cell;
     cell.box = box;
     cell.level = level;
@@ -229,12 +412,30 @@ private:
     cell.node_count = m;
     cell.gauss_order = order;
     cell.first_point = static_cast<Index>(points.size());
-    for (Index k = 0; k < q.size(); ++k) {
-      const Eigen::Vector2d p = q.points.col(k);
-      if (cut && !domain_->contains(p)) continue;  // the visibility scheme
-      points.push_back(p);
-      weights.push_back(q.weights[k]);
-      quadrature_.cell.push_back(static_cast<Index>(cells_.size()));
+    std::vector<Eigen::Vector2d> polygon;
+    if (cut && options_.cut_cells == CutCellRule::clip && clip_leaf(box, cutting, polygon)) {
+      std::vector<std::array<Eigen::Vector2d, 3>> triangles;
+      if (detail::ear_clip(polygon, triangles)) {
+        cell.clipped = true;
+        for (const auto& t : triangles) {
+          const QuadratureRule2D q = triangle_gauss_rule(rule(order), t[0], t[1], t[2]);
+          for (Index k = 0; k < q.size(); ++k) {
+            points.push_back(q.points.col(k));
+            weights.push_back(q.weights[k]);
+            quadrature_.cell.push_back(static_cast<Index>(cells_.size()));
+          }
+        }
+      }
+    }
+    if (!cell.clipped) {
+      const QuadratureRule2D q = tensor_gauss_rule(rule(order), box);
+      for (Index k = 0; k < q.size(); ++k) {
+        const Eigen::Vector2d p = q.points.col(k);
+        if (cut && !domain_->contains(p)) continue;  // the visibility scheme
+        points.push_back(p);
+        weights.push_back(q.weights[k]);
+        quadrature_.cell.push_back(static_cast<Index>(cells_.size()));
+      }
     }
     cell.point_count = static_cast<Index>(points.size()) - cell.first_point;
     if (cell.point_count > 0) cells_.push_back(cell);
