@@ -227,7 +227,7 @@ TEST(KirschPlate, BadInputIsNamed) {
   efg::test::FpeTrapsOff guard;
   efg::KirschPlate plate;
   try {
-    plate.stress({0.5, 0});
+    plate.stress({0.4, 0});
     ADD_FAILURE() << "a point inside the hole was accepted";
   } catch (const efg::Error& e) {
     EXPECT_NE(std::string(e.what()).find("inside the hole"), std::string::npos) << e.what();

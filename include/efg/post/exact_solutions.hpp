@@ -139,8 +139,11 @@ struct KirschPlate {
     EFG_REQUIRE(std::isfinite(sigma), "KirschPlate: remote stress sigma = ", sigma, ", expected a finite value");
     detail::require_isotropic_parameters("KirschPlate", E, nu, plane_strain);
     detail::require_finite_point("KirschPlate", p);
-    EFG_REQUIRE(p.norm() >= a * (1 - 1e-12), "KirschPlate: point (", p.x(), ", ", p.y(), ") at r = ", p.norm(),
-                " lies inside the hole of radius a = ", a);
+    // The formulas continue analytically inside r < a; that is used where a polygonal or
+    // quadratic approximation of the hole cuts slightly into it (FEM meshes). A point deeper
+    // than a / 2 is surely a mistake.
+    EFG_REQUIRE(p.norm() >= a / 2, "KirschPlate: point (", p.x(), ", ", p.y(), ") at r = ", p.norm(),
+                " lies inside the hole of radius a = ", a, "; expected r >= a (r >= a / 2 is tolerated)");
   }
 };
 

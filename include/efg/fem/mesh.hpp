@@ -1,0 +1,284 @@
+#pragma once
+// Meshes for the FEM reference: Mesh<Element> with tagged boundary sides, a validity check, and
+// structured generators for the cantilever rectangle and the quarter plate with a hole.
+//
+// Element requirements (P1, Q4, P2 in efg/fem/{p1,q4,p2}.hpp provide them):
+//   name, num_nodes, num_vertices, order, is_simplex, num_sides, side_nodes, sides (local node
+//   indices of each side: start, end[, middle], counter-clockwise), Values / Gradients types,
+//   shape(xi), shape_gradients(xi) on the reference cell, stiffness_rule(affine),
+//   accurate_rule(n).
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/fem/p1.hpp"
+#include "efg/fem/p2.hpp"
+#include "efg/fem/q4.hpp"
+#include "efg/fem/quadrature.hpp"
+
+namespace efg::fem {
+
+/// Shape functions of a boundary side on s in [-1, 1]; nodes (start, end[, middle]).
+template <int SideNodes>
+Eigen::Matrix<double, SideNodes, 1> side_shape(double s) {
+  static_assert(SideNodes == 2 || SideNodes == 3, "side_shape: sides have 2 or 3 nodes");
+  Eigen::Matrix<double, SideNodes, 1> n;
+  if constexpr (SideNodes == 2)
+    n << (1 - s) / 2, (1 + s) / 2;
+  else
+    n << s * (s - 1) / 2, s * (s + 1) / 2, 1 - s * s;
+  return n;
+}
+
+template <int SideNodes>
+Eigen::Matrix<double, SideNodes, 1> side_shape_derivative(double s) {
+  Eigen::Matrix<double, SideNodes, 1> d;
+  if constexpr (SideNodes == 2)
+    d << -0.5, 0.5;
+  else
+    d << s - 0.5, s + 0.5, -2 * s;
+  return d;
+}
+
+template <class Element>
+struct Mesh {
+  using Connectivity = Eigen::Matrix<Index, Element::num_nodes, Eigen::Dynamic>;
+  using Sides = Eigen::Matrix<Index, Element::side_nodes, Eigen::Dynamic>;
+
+  Eigen::Matrix2Xd nodes;   ///< node positions, one column per node
+  Connectivity elements;    ///< node indices of each element, one column per element
+  /// Boundary sides by tag, each oriented with the domain on its left (outward normal =
+  /// tangent rotated clockwise).
+  std::map<std::string, Sides> boundaries;
+
+  Index num_nodes() const { return nodes.cols(); }
+  Index num_elements() const { return elements.cols(); }
+  Index num_dofs() const { return 2 * nodes.cols(); }
+
+  const Sides& boundary(const std::string& tag) const {
+    const auto it = boundaries.find(tag);
+    if (it == boundaries.end()) {
+      std::string known;
+      for (const auto& [name, sides] : boundaries) known += (known.empty() ? "" : ", ") + name;
+      ::efg::detail::throw_error("fem mesh: no boundary tagged '", tag, "'; the mesh has: ", known);
+    }
+    return it->second;
+  }
+
+  /// Node positions of element e as a 2 x num_nodes matrix.
+  Eigen::Matrix<double, 2, Element::num_nodes> element_nodes(Index e) const {
+    Eigen::Matrix<double, 2, Element::num_nodes> X;
+    for (int a = 0; a < Element::num_nodes; ++a) X.col(a) = nodes.col(elements(a, e));
+    return X;
+  }
+
+  /// Index of the node closest to x.
+  Index nearest_node(const Eigen::Vector2d& x) const {
+    EFG_REQUIRE(num_nodes() > 0, "fem mesh: nearest_node on an empty mesh");
+    Index best = 0;
+    (nodes.colwise() - x).colwise().squaredNorm().minCoeff(&best);
+    return best;
+  }
+};
+
+namespace detail {
+
+/// Whether a P2 element's middle nodes sit at the midpoints of straight sides (then the map is
+/// affine); linear elements: whether the map is affine (triangle always, Q4 a parallelogram).
+template <class Element>
+bool is_affine(const Eigen::Matrix<double, 2, Element::num_nodes>& X) {
+  const double h = (X.col(1) - X.col(0)).norm() + (X.col(2) - X.col(1)).norm();
+  if constexpr (Element::order == 2) {
+    for (const auto& side : Element::sides)
+      if ((X.col(side[2]) - (X.col(side[0]) + X.col(side[1])) / 2).norm() > 1e-12 * h) return false;
+    return true;
+  } else if constexpr (!Element::is_simplex) {
+    return (X.col(0) + X.col(2) - X.col(1) - X.col(3)).norm() <= 1e-12 * h;
+  } else {
+    return true;
+  }
+}
+
+}  // namespace detail
+
+/// Checks node indices, finite coordinates, boundary sides, and that every element has a
+/// positive Jacobian at its vertices and its stiffness quadrature points (no degenerate or
+/// inverted element). Throws efg::Error naming the element.
+template <class Element>
+void validate(const Mesh<Element>& mesh) {
+  const Index n = mesh.num_nodes();
+  EFG_REQUIRE(n > 0 && mesh.num_elements() > 0, "fem mesh (", Element::name, "): ", n, " nodes and ",
+              mesh.num_elements(), " elements; expected a non-empty mesh");
+  EFG_REQUIRE(mesh.nodes.allFinite(), "fem mesh (", Element::name, "): node coordinates must be finite");
+  for (Index e = 0; e < mesh.num_elements(); ++e)
+    for (int a = 0; a < Element::num_nodes; ++a)
+      EFG_REQUIRE(mesh.elements(a, e) >= 0 && mesh.elements(a, e) < n, "fem mesh (", Element::name, "): element ", e,
+                  " refers to node ", mesh.elements(a, e), "; expected 0 <= node < ", n);
+  for (const auto& [tag, sides] : mesh.boundaries)
+    for (Index k = 0; k < sides.size(); ++k)
+      EFG_REQUIRE(sides(k) >= 0 && sides(k) < n, "fem mesh (", Element::name, "): boundary '", tag,
+                  "' refers to node ", sides(k), "; expected 0 <= node < ", n);
+
+  // Checked points: the vertices and the stiffness quadrature points.
+  Eigen::Matrix2Xd vertices(2, Element::num_vertices);
+  if constexpr (Element::is_simplex)
+    vertices << 0, 1, 0, 0, 0, 1;
+  else
+    vertices << -1, 1, 1, -1, -1, -1, 1, 1;
+  for (Index e = 0; e < mesh.num_elements(); ++e) {
+    const auto X = mesh.element_nodes(e);
+    double h2 = 0;
+    for (int a = 0; a < Element::num_vertices; ++a)
+      h2 = std::max(h2, (X.col(a) - X.col((a + 1) % Element::num_vertices)).squaredNorm());
+    const QuadratureRule rule = Element::stiffness_rule(detail::is_affine<Element>(X));
+    for (int set = 0; set < 2; ++set) {
+      const Eigen::Matrix2Xd& points = set == 0 ? vertices : rule.points;
+      for (Index q = 0; q < points.cols(); ++q) {
+        const Eigen::Matrix2d J = X * Element::shape_gradients(points.col(q)).transpose();
+        const double det = J.determinant();
+        EFG_REQUIRE(det > 1e-12 * h2, "fem mesh (", Element::name, "): element ", e,
+                    " is degenerate or inverted: det J = ", det, " at reference point (", points(0, q), ", ",
+                    points(1, q), "), nodes ", mesh.elements.col(e).transpose(),
+                    "; expected a positive Jacobian (counter-clockwise, non-collinear nodes)");
+      }
+    }
+  }
+}
+
+/// A structured mesh of the image of [0, 1]^2 under `map` (orientation preserving), with nx x ny
+/// cells (each split into two triangles for P1 / P2, along the diagonal from (i, j) to
+/// (i + 1, j + 1)). P2 middle nodes are the midpoints of the straight sides. Boundary tags:
+/// "s0", "s1", "t0", "t1" for the sides s = 0, s = 1, t = 0, t = 1.
+template <class Element>
+Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vector2d(double, double)>& map) {
+  EFG_REQUIRE(nx >= 1 && ny >= 1, "structured_mesh (", Element::name, "): ", nx, " x ", ny,
+              " cells; expected at least 1 x 1");
+  EFG_REQUIRE(nx <= 100000 && ny <= 100000 && nx * ny <= 20000000, "structured_mesh (", Element::name, "): ", nx,
+              " x ", ny, " cells is too many; expected at most 2e7 cells");
+  constexpr int p = Element::order;
+  const Index gx = p * nx + 1, gy = p * ny + 1;
+  auto id = [gx](Index i, Index j) { return i + gx * j; };
+  Mesh<Element> mesh;
+  mesh.nodes.resize(2, gx * gy);
+  for (Index j = 0; j < gy; j += p)
+    for (Index i = 0; i < gx; i += p) mesh.nodes.col(id(i, j)) = map(double(i) / (gx - 1), double(j) / (gy - 1));
+  if constexpr (p == 2) {
+    for (Index j = 0; j < gy; ++j)
+      for (Index i = 0; i < gx; ++i) {
+        if (i % 2 == 0 && j % 2 == 0) continue;
+        const Index i0 = i - i % 2, j0 = j - j % 2, i1 = i0 + (i % 2) * 2, j1 = j0 + (j % 2) * 2;
+        mesh.nodes.col(id(i, j)) = (mesh.nodes.col(id(i0, j0)) + mesh.nodes.col(id(i1, j1))) / 2;
+      }
+  }
+
+  const Index cells = nx * ny;
+  mesh.elements.resize(Element::num_nodes, Element::is_simplex ? 2 * cells : cells);
+  for (Index cj = 0; cj < ny; ++cj)
+    for (Index ci = 0; ci < nx; ++ci) {
+      const Index i = p * ci, j = p * cj, c = ci + nx * cj;
+      const Index v00 = id(i, j), v10 = id(i + p, j), v11 = id(i + p, j + p), v01 = id(i, j + p);
+      if constexpr (std::is_same_v<Element, Q4>) {
+        mesh.elements.col(c) << v00, v10, v11, v01;
+      } else if constexpr (p == 1) {
+        mesh.elements.col(2 * c) << v00, v10, v11;
+        mesh.elements.col(2 * c + 1) << v00, v11, v01;
+      } else {
+        mesh.elements.col(2 * c) << v00, v10, v11, id(i + 1, j), id(i + 2, j + 1), id(i + 1, j + 1);
+        mesh.elements.col(2 * c + 1) << v00, v11, v01, id(i + 1, j + 1), id(i + 1, j + 2), id(i, j + 1);
+      }
+    }
+
+  // Sides oriented with the domain on the left: t0 along +s, s1 along +t, t1 along -s, s0 along -t.
+  auto side_list = [&](Index count, auto node_at) {
+    typename Mesh<Element>::Sides sides(Element::side_nodes, count);
+    for (Index k = 0; k < count; ++k) {
+      sides(0, k) = node_at(p * k);
+      sides(1, k) = node_at(p * k + p);
+      if constexpr (p == 2) sides(2, k) = node_at(p * k + 1);
+    }
+    return sides;
+  };
+  mesh.boundaries["t0"] = side_list(nx, [&](Index k) { return id(k, 0); });
+  mesh.boundaries["s1"] = side_list(ny, [&](Index k) { return id(gx - 1, k); });
+  mesh.boundaries["t1"] = side_list(nx, [&](Index k) { return id(gx - 1 - k, gy - 1); });
+  mesh.boundaries["s0"] = side_list(ny, [&](Index k) { return id(0, gy - 1 - k); });
+  return mesh;
+}
+
+/// The rectangle [lower, upper] with nx x ny cells. Tags: "left", "right", "bottom", "top".
+template <class Element>
+Mesh<Element> rectangle_mesh(const Eigen::Vector2d& lower, const Eigen::Vector2d& upper, Index nx, Index ny) {
+  EFG_REQUIRE(lower.allFinite() && upper.allFinite() && upper.x() > lower.x() && upper.y() > lower.y(),
+              "rectangle_mesh: corners (", lower.x(), ", ", lower.y(), ") and (", upper.x(), ", ", upper.y(),
+              "); expected finite corners with upper > lower in x and y");
+  Mesh<Element> mesh = structured_mesh<Element>(nx, ny, [&](double s, double t) {
+    return Eigen::Vector2d(lower.x() + s * (upper.x() - lower.x()), lower.y() + t * (upper.y() - lower.y()));
+  });
+  auto rename = [&](const char* from, const char* to) {
+    auto node = mesh.boundaries.extract(from);
+    node.key() = to;
+    mesh.boundaries.insert(std::move(node));
+  };
+  rename("s0", "left");
+  rename("s1", "right");
+  rename("t0", "bottom");
+  rename("t1", "top");
+  return mesh;
+}
+
+/// The quarter plate [0, b]^2 minus the disc of radius a at the origin, as one mapped grid:
+/// s runs from the hole (s = 0) to the outer edges (s = 1) with nodes at s^grading (grading > 1
+/// packs them towards the hole), t runs counter-clockwise from y = 0 to x = 0; the straight line
+/// from the arc point at angle t pi/2 to the outer point at arc length 2 t b along
+/// (b, 0) -> (b, b) -> (0, b). n_angular must be even so the corner (b, b) is a node. P2 middle
+/// nodes on the hole lie on the circle. Tags: "hole", "bottom" (y = 0), "left" (x = 0),
+/// "right" (x = b), "top" (y = b).
+template <class Element>
+Mesh<Element> quarter_plate_with_hole_mesh(double a, double b, Index n_radial, Index n_angular, double grading = 1.0) {
+  EFG_REQUIRE(std::isfinite(a) && std::isfinite(b) && a > 0 && b > a, "quarter_plate_with_hole_mesh: hole radius a = ",
+              a, " and plate half-width b = ", b, "; expected 0 < a < b");
+  EFG_REQUIRE(n_angular >= 2 && n_angular % 2 == 0, "quarter_plate_with_hole_mesh: n_angular = ", n_angular,
+              "; expected an even number >= 2 (the corner (b, b) must be a node)");
+  EFG_REQUIRE(std::isfinite(grading) && grading >= 1 && grading <= 4, "quarter_plate_with_hole_mesh: grading = ",
+              grading, "; expected 1 <= grading <= 4");
+  const double half_pi = 1.57079632679489661923;
+  Mesh<Element> mesh = structured_mesh<Element>(n_radial, n_angular, [&](double s, double t) {
+    const Eigen::Vector2d inner(a * std::cos(t * half_pi), a * std::sin(t * half_pi));
+    const Eigen::Vector2d outer = t <= 0.5 ? Eigen::Vector2d(b, 2 * t * b) : Eigen::Vector2d((2 - 2 * t) * b, b);
+    const double r = std::pow(s, grading);
+    return Eigen::Vector2d((1 - r) * inner + r * outer);
+  });
+  if constexpr (Element::order == 2) {
+    const auto& hole = mesh.boundaries.at("s0");
+    for (Index k = 0; k < hole.cols(); ++k) mesh.nodes.col(hole(2, k)) *= a / mesh.nodes.col(hole(2, k)).norm();
+  }
+  using Sides = typename Mesh<Element>::Sides;
+  // The outer side s = 1: its first half is x = b, its second y = b.
+  const Sides outer = mesh.boundaries.at("s1");
+  const Index half = outer.cols() / 2;
+  mesh.boundaries["right"] = outer.leftCols(half);
+  mesh.boundaries["top"] = outer.rightCols(outer.cols() - half);
+  mesh.boundaries.erase("s1");
+  auto rename = [&](const char* from, const char* to) {
+    auto node = mesh.boundaries.extract(from);
+    node.key() = to;
+    mesh.boundaries.insert(std::move(node));
+  };
+  rename("s0", "hole");
+  rename("t0", "bottom");
+  rename("t1", "left");
+  return mesh;
+}
+
+}  // namespace efg::fem

@@ -1,0 +1,152 @@
+// Structured meshes: counts, areas, boundary tags with outward normals, P2 middle nodes on the
+// hole; validate() names degenerate / inverted elements and bad indices.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "efg/fem/mesh.hpp"
+
+namespace {
+
+using efg::Index;
+using efg::fem::P1;
+using efg::fem::P2;
+using efg::fem::Q4;
+
+template <class Element>
+double mesh_area(const efg::fem::Mesh<Element>& mesh) {
+  const auto rule = Element::accurate_rule(3);
+  double area = 0;
+  for (Index e = 0; e < mesh.num_elements(); ++e) {
+    const auto X = mesh.element_nodes(e);
+    for (Index q = 0; q < rule.size(); ++q)
+      area += rule.weights[q] * (X * Element::shape_gradients(rule.points.col(q)).transpose()).determinant();
+  }
+  return area;
+}
+
+template <class Element>
+std::string message_of_validate(const efg::fem::Mesh<Element>& mesh) {
+  try {
+    efg::fem::validate(mesh);
+  } catch (const efg::Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+template <class T>
+class MeshOf : public ::testing::Test {};
+using Elements = ::testing::Types<P1, Q4, P2>;
+TYPED_TEST_SUITE(MeshOf, Elements);
+
+TYPED_TEST(MeshOf, RectangleCountsAreaAndBoundaries) {
+  using E = TypeParam;
+  const auto mesh = efg::fem::rectangle_mesh<E>({0, -6}, {48, 6}, 8, 2);
+  const Index grid = E::order * 8 + 1, grid_y = E::order * 2 + 1;
+  EXPECT_EQ(mesh.num_nodes(), grid * grid_y);
+  EXPECT_EQ(mesh.num_elements(), E::is_simplex ? 32 : 16);
+  EXPECT_NO_THROW(efg::fem::validate(mesh));
+  EXPECT_NEAR(mesh_area(mesh), 48.0 * 12.0, 1e-10);  // exact geometry, round-off
+  // Each tagged side lies on its edge, and the outward normal (tangent turned clockwise) points out.
+  const struct { const char* tag; Eigen::Vector2d normal; Index count; } expected[] = {
+      {"left", {-1, 0}, 2}, {"right", {1, 0}, 2}, {"bottom", {0, -1}, 8}, {"top", {0, 1}, 8}};
+  ASSERT_EQ(mesh.boundaries.size(), 4u);
+  for (const auto& side : expected) {
+    const auto& sides = mesh.boundary(side.tag);
+    EXPECT_EQ(sides.cols(), side.count) << side.tag;
+    for (Index k = 0; k < sides.cols(); ++k) {
+      const Eigen::Vector2d t = mesh.nodes.col(sides(1, k)) - mesh.nodes.col(sides(0, k));
+      EXPECT_NEAR((Eigen::Vector2d(t.y(), -t.x()).normalized() - side.normal).norm(), 0.0, 1e-14) << side.tag;
+      if constexpr (E::side_nodes == 3) {
+        const Eigen::Vector2d mid = (mesh.nodes.col(sides(0, k)) + mesh.nodes.col(sides(1, k))) / 2;
+        EXPECT_NEAR((mesh.nodes.col(sides(2, k)) - mid).norm(), 0.0, 1e-13) << side.tag;
+      }
+    }
+  }
+  EXPECT_EQ(mesh.nearest_node({48, 0}), mesh.nearest_node({47.9, 0.1}));
+  EXPECT_NEAR((mesh.nodes.col(mesh.nearest_node({48, 0})) - Eigen::Vector2d(48, 0)).norm(), 0.0, 1e-14);
+}
+
+TYPED_TEST(MeshOf, PlateWithHoleIsValidAndConvergesToTheTrueArea) {
+  using E = TypeParam;
+  // Area b^2 - pi a^2 / 4; the polygonal hole of the linear elements misses O(h^2) of it, the
+  // quadratic hole O(h^4): the error must fall by ~4 (linear) or ~16 (P2) per halving.
+  const double a = 1, b = 5, exact = b * b - 3.14159265358979323846 / 4;
+  double previous = 0;
+  for (Index n : {4, 8, 16}) {
+    const auto mesh = efg::fem::quarter_plate_with_hole_mesh<E>(a, b, n, 2 * n, 1.5);
+    EXPECT_NO_THROW(efg::fem::validate(mesh));
+    const double error = std::abs(mesh_area(mesh) - exact);
+    if (previous > 0) {
+      EXPECT_GT(previous / error, E::order == 2 ? 12.0 : 3.5) << "n " << n;
+    }
+    previous = error;
+    for (const char* tag : {"hole", "bottom", "left", "right", "top"}) EXPECT_GT(mesh.boundary(tag).cols(), 0) << tag;
+    const auto& hole = mesh.boundary("hole");
+    for (Index k = 0; k < hole.size(); ++k) EXPECT_NEAR(mesh.nodes.col(hole(k)).norm(), a, 1e-14);
+    for (Index k = 0; k < mesh.boundary("right").size(); ++k)
+      EXPECT_NEAR(mesh.nodes(0, mesh.boundary("right")(k)), b, 1e-14);
+    for (Index k = 0; k < mesh.boundary("top").size(); ++k)
+      EXPECT_NEAR(mesh.nodes(1, mesh.boundary("top")(k)), b, 1e-14);
+    for (Index k = 0; k < mesh.boundary("left").size(); ++k)
+      EXPECT_NEAR(mesh.nodes(0, mesh.boundary("left")(k)), 0.0, 1e-14);
+  }
+}
+
+TEST(Mesh, DegenerateAndInvertedElementsAreNamed) {
+  auto mesh = efg::fem::rectangle_mesh<P1>({0, 0}, {2, 1}, 2, 1);
+  // Collapse element 1 (nodes v00, v11, v01) by moving v11 onto the line through the others.
+  auto collapsed = mesh;
+  collapsed.nodes.col(collapsed.elements(1, 1)) = collapsed.nodes.col(collapsed.elements(0, 1));
+  std::string message = message_of_validate(collapsed);
+  EXPECT_NE(message.find("element 0"), std::string::npos) << message;  // shares the moved node
+  EXPECT_NE(message.find("degenerate or inverted"), std::string::npos) << message;
+  // Clockwise node order inverts the element.
+  auto inverted = mesh;
+  std::swap(inverted.elements(1, 2), inverted.elements(2, 2));
+  message = message_of_validate(inverted);
+  EXPECT_NE(message.find("element 2"), std::string::npos) << message;
+  // A Q4 folded into a bow tie has a negative Jacobian at a corner.
+  auto quad = efg::fem::rectangle_mesh<Q4>({0, 0}, {1, 1}, 1, 1);
+  std::swap(quad.elements(2, 0), quad.elements(3, 0));
+  message = message_of_validate(quad);
+  EXPECT_NE(message.find("element 0"), std::string::npos) << message;
+  // A P2 middle node pushed past the vertex folds the element.
+  auto p2 = efg::fem::rectangle_mesh<P2>({0, 0}, {1, 1}, 1, 1);
+  p2.nodes.col(p2.elements(3, 0)) = Eigen::Vector2d(1.2, -0.1);
+  message = message_of_validate(p2);
+  EXPECT_NE(message.find("degenerate or inverted"), std::string::npos) << message;
+}
+
+TEST(Mesh, BadIndicesTagsAndParametersAreNamed) {
+  auto mesh = efg::fem::rectangle_mesh<Q4>({0, 0}, {1, 1}, 2, 2);
+  auto bad = mesh;
+  bad.elements(3, 1) = 99;
+  std::string message = message_of_validate(bad);
+  EXPECT_NE(message.find("refers to node 99"), std::string::npos) << message;
+  bad = mesh;
+  bad.boundaries["left"](0, 0) = -1;
+  message = message_of_validate(bad);
+  EXPECT_NE(message.find("boundary 'left' refers to node -1"), std::string::npos) << message;
+  try {
+    mesh.boundary("hole");
+    ADD_FAILURE() << "unknown tag accepted";
+  } catch (const efg::Error& e) {
+    message = e.what();
+    EXPECT_NE(message.find("'hole'"), std::string::npos) << message;
+    EXPECT_NE(message.find("bottom, left, right, top"), std::string::npos) << message;  // what exists
+  }
+  try {
+    efg::fem::quarter_plate_with_hole_mesh<P1>(1, 5, 4, 3);
+    ADD_FAILURE() << "odd n_angular accepted";
+  } catch (const efg::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("n_angular = 3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(efg::fem::quarter_plate_with_hole_mesh<P1>(2, 1, 4, 4), efg::Error);  // b < a
+  EXPECT_THROW(efg::fem::rectangle_mesh<P1>({0, 0}, {1, 1}, 0, 3), efg::Error);
+  EXPECT_THROW(efg::fem::rectangle_mesh<P1>({0, 0}, {-1, 1}, 2, 3), efg::Error);
+}
+
+}  // namespace
