@@ -1,0 +1,376 @@
+#pragma once
+// HDF5 storage of node clouds and their fields (the efg::hdf5 component; HDF5 C API).
+//
+// Layout of a node file (entities are rows, components columns, as h5dump shows them):
+//   /nodes                 n x dim     node positions (dim 2 or 3)
+//   /supports              n  or n x dim   support radii, or rectangular half-widths (optional)
+//   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
+//   /points                m x dim     sample points, e.g. Gauss points (optional)
+//   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
+// write_node_data(path, data) writes it and an XDMF file beside it (same name, extension .xmf)
+// with one Polyvertex grid for the nodes and one for the points, so ParaView opens the pair.
+// In memory every array is Eigen column-per-entity (components x count), like
+// NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
+//
+// Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
+// detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
+// missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
+// the file and the dataset. HDF5's own error printing is suspended while efg calls it (and
+// restored afterwards), so errors reach the caller only as efg::Error.
+//
+// This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/io/xdmf.hpp"
+
+namespace efg::io {
+
+namespace detail {
+
+/// Suspends HDF5's automatic error printing for a scope and restores the previous handler.
+class QuietHdf5 {
+public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &function_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, function_, data_); }
+  QuietHdf5(const QuietHdf5&) = delete;
+  QuietHdf5& operator=(const QuietHdf5&) = delete;
+
+private:
+  H5E_auto2_t function_ = nullptr;
+  void* data_ = nullptr;
+};
+
+/// The innermost message on HDF5's error stack (why the last call failed), or "".
+inline std::string hdf5_reason() {
+  std::string reason;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
+        auto& text = *static_cast<std::string*>(out);
+        if (e->desc && *e->desc) text = e->desc;  // the last one walked is the innermost
+        return 0;
+      },
+      &reason);
+  H5Eclear2(H5E_DEFAULT);
+  return reason.empty() ? std::string() : " (HDF5: " + reason + ")";
+}
+
+/// An owned HDF5 identifier closed with its matching H5?close.
+class Handle {
+public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer close) : id_(id), close_(close) {}
+  Handle(Handle&& other) noexcept : id_(std::exchange(other.id_, -1)), close_(other.close_) {}
+  Handle& operator=(Handle&& other) noexcept {
+    if (this != &other) {
+      reset();
+      id_ = std::exchange(other.id_, -1);
+      close_ = other.close_;
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { reset(); }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = -1;
+  }
+
+private:
+  hid_t id_ = -1;
+  Closer close_ = nullptr;
+};
+
+inline bool valid_name(const std::string& name) {
+  if (name.empty() || name == "." || name == "..") return false;
+  return std::none_of(name.begin(), name.end(), [](char c) { return c == '/' || static_cast<unsigned char>(c) < 32; });
+}
+
+}  // namespace detail
+
+/// An HDF5 file of double datasets. Read-only when opened, truncated when created.
+class Hdf5File {
+public:
+  /// Creates (or truncates) `path` for writing.
+  static Hdf5File create(const std::filesystem::path& path) {
+    detail::QuietHdf5 quiet;
+    Hdf5File file(path);
+    file.file_ = detail::Handle(H5Fcreate(path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    EFG_REQUIRE(file.file_.valid(), "hdf5: cannot create '", path.string(), "'", detail::hdf5_reason());
+    file.writable_ = true;
+    return file;
+  }
+
+  /// Opens an existing file read-only.
+  static Hdf5File open(const std::filesystem::path& path) {
+    detail::QuietHdf5 quiet;
+    std::error_code ec;
+    EFG_REQUIRE(std::filesystem::is_regular_file(path, ec), "hdf5: file '", path.string(), "' does not exist");
+    const htri_t is_hdf5 = H5Fis_hdf5(path.string().c_str());
+    EFG_REQUIRE(is_hdf5 > 0, "hdf5: file '", path.string(), "' is not an HDF5 file (no valid superblock",
+                std::filesystem::file_size(path, ec) == 0 ? "; it is empty" : "", ")", detail::hdf5_reason());
+    Hdf5File file(path);
+    file.file_ = detail::Handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    EFG_REQUIRE(file.file_.valid(), "hdf5: cannot open '", path.string(), "': corrupt or truncated file",
+                detail::hdf5_reason());
+    return file;
+  }
+
+  const std::filesystem::path& path() const { return path_; }
+
+  /// Whether an object (dataset or group) exists at the absolute path `dataset`.
+  bool contains(const std::string& dataset) const {
+    detail::QuietHdf5 quiet;
+    check_path(dataset);
+    // Check each link on the way, as H5Lexists requires the parents to exist.
+    std::string prefix;
+    std::size_t start = 1;
+    while (start <= dataset.size()) {
+      const std::size_t end = std::min(dataset.find('/', start), dataset.size());
+      prefix = dataset.substr(0, end);
+      if (H5Lexists(file_.get(), prefix.c_str(), H5P_DEFAULT) <= 0) {
+        H5Eclear2(H5E_DEFAULT);
+        return false;
+      }
+      start = end + 1;
+    }
+    return true;
+  }
+
+  /// Names of the members of a group ("" when the group does not exist).
+  std::vector<std::string> members(const std::string& group) const {
+    detail::QuietHdf5 quiet;
+    std::vector<std::string> names;
+    if (!contains(group)) return names;
+    const detail::Handle g(H5Gopen2(file_.get(), group.c_str(), H5P_DEFAULT), H5Gclose);
+    EFG_REQUIRE(g.valid(), "hdf5: file '", path_.string(), "': '", group, "' is not a group", detail::hdf5_reason());
+    H5G_info_t info;
+    EFG_REQUIRE(H5Gget_info(g.get(), &info) >= 0, "hdf5: file '", path_.string(), "': cannot list group '", group,
+                "'", detail::hdf5_reason());
+    for (hsize_t k = 0; k < info.nlinks; ++k) {
+      const ssize_t size = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, nullptr, 0, H5P_DEFAULT);
+      EFG_REQUIRE(size >= 0, "hdf5: file '", path_.string(), "': cannot read member ", k, " of '", group, "'",
+                  detail::hdf5_reason());
+      std::string name(static_cast<std::size_t>(size), '\0');
+      H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, name.data(), name.size() + 1, H5P_DEFAULT);
+      names.push_back(name);
+    }
+    return names;
+  }
+
+  /// Writes `values` (components x count) as the dataset `dataset` (count, or count x
+  /// components), creating the parent groups.
+  void write(const std::string& dataset, const Eigen::MatrixXd& values) {
+    detail::QuietHdf5 quiet;
+    check_path(dataset);
+    EFG_REQUIRE(writable_, "hdf5: file '", path_.string(), "' is open read-only; cannot write '", dataset, "'");
+    EFG_REQUIRE(values.allFinite(), "hdf5: file '", path_.string(), "', dataset '", dataset,
+                "': values must be finite");
+    EFG_REQUIRE(!contains(dataset), "hdf5: file '", path_.string(), "' already has '", dataset, "'");
+    const hsize_t count = static_cast<hsize_t>(values.cols()), components = static_cast<hsize_t>(values.rows());
+    EFG_REQUIRE(count > 0 && components > 0, "hdf5: file '", path_.string(), "', dataset '", dataset, "' would be ",
+                values.cols(), " x ", values.rows(), "; expected a non-empty array");
+    const int rank = components == 1 ? 1 : 2;
+    const hsize_t dims[2] = {count, components};
+    // Chunks of at most ~1 MiB; the checksum filter needs chunked storage.
+    const hsize_t chunk_rows = std::max<hsize_t>(1, std::min<hsize_t>(count, (1u << 17) / components));
+    const hsize_t chunk[2] = {chunk_rows, components};
+    const detail::Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+    const detail::Handle create(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    const detail::Handle links(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    const bool ok = space.valid() && create.valid() && links.valid() && H5Pset_chunk(create.get(), rank, chunk) >= 0 &&
+                    H5Pset_fletcher32(create.get()) >= 0 && H5Pset_create_intermediate_group(links.get(), 1) >= 0;
+    EFG_REQUIRE(ok, "hdf5: file '", path_.string(), "', dataset '", dataset, "': cannot set up the dataset",
+                detail::hdf5_reason());
+    const detail::Handle set(
+        H5Dcreate2(file_.get(), dataset.c_str(), H5T_IEEE_F64LE, space.get(), links.get(), create.get(), H5P_DEFAULT),
+        H5Dclose);
+    EFG_REQUIRE(set.valid(), "hdf5: file '", path_.string(), "': cannot create dataset '", dataset, "'",
+                detail::hdf5_reason());
+    EFG_REQUIRE(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
+                "hdf5: file '", path_.string(), "': writing dataset '", dataset, "' failed", detail::hdf5_reason());
+  }
+
+  /// Reads a rank-1 (count) or rank-2 (count x components) numeric dataset as components x count.
+  Eigen::MatrixXd read(const std::string& dataset) const {
+    detail::QuietHdf5 quiet;
+    EFG_REQUIRE(contains(dataset), "hdf5: file '", path_.string(), "' has no dataset '", dataset, "'");
+    const detail::Handle set(H5Dopen2(file_.get(), dataset.c_str(), H5P_DEFAULT), H5Dclose);
+    EFG_REQUIRE(set.valid(), "hdf5: file '", path_.string(), "': '", dataset, "' is not a readable dataset",
+                detail::hdf5_reason());
+    const detail::Handle type(H5Dget_type(set.get()), H5Tclose);
+    const H5T_class_t type_class = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
+    EFG_REQUIRE(type_class == H5T_FLOAT || type_class == H5T_INTEGER, "hdf5: file '", path_.string(), "', dataset '",
+                dataset, "': expected a numeric (float or integer) dataset");
+    const detail::Handle space(H5Dget_space(set.get()), H5Sclose);
+    const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+    EFG_REQUIRE(rank == 1 || rank == 2, "hdf5: file '", path_.string(), "', dataset '", dataset, "' has rank ", rank,
+                "; expected 1 (count) or 2 (count x components)");
+    hsize_t dims[2] = {0, 1};
+    H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+    EFG_REQUIRE(dims[0] > 0 && dims[1] > 0 && dims[0] < (hsize_t(1) << 40) / dims[1], "hdf5: file '", path_.string(),
+                "', dataset '", dataset, "' is ", dims[0], " x ", dims[1], "; expected a non-empty array of sane size");
+    Eigen::MatrixXd values(static_cast<Index>(dims[1]), static_cast<Index>(dims[0]));
+    EFG_REQUIRE(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
+                "hdf5: file '", path_.string(), "': reading dataset '", dataset,
+                "' failed: corrupt data (checksum mismatch) or truncated file", detail::hdf5_reason());
+    return values;
+  }
+
+  /// Flushes and closes; errors (e.g. a full disk) raise efg::Error. The destructor closes too.
+  void close() {
+    detail::QuietHdf5 quiet;
+    if (!file_.valid()) return;
+    const hid_t id = file_.get();
+    const herr_t flushed = writable_ ? H5Fflush(id, H5F_SCOPE_LOCAL) : 0;
+    const std::string reason = flushed < 0 ? detail::hdf5_reason() : std::string();
+    file_.reset();
+    EFG_REQUIRE(flushed >= 0, "hdf5: writing '", path_.string(), "' failed on close", reason);
+  }
+
+private:
+  explicit Hdf5File(std::filesystem::path path) : path_(std::move(path)) {}
+
+  void check_path(const std::string& dataset) const {
+    EFG_REQUIRE(file_.valid(), "hdf5: file '", path_.string(), "' is closed");
+    EFG_REQUIRE(dataset.size() > 1 && dataset[0] == '/' && dataset.back() != '/' &&
+                    dataset.find("//") == std::string::npos,
+                "hdf5: file '", path_.string(), "': dataset path '", dataset, "'; expected an absolute path like /a/b");
+  }
+
+  std::filesystem::path path_;
+  detail::Handle file_;
+  bool writable_ = false;
+};
+
+/// Nodes, supports and fields of one node file; see the layout at the top.
+struct NodeData {
+  Eigen::MatrixXd nodes;                               ///< dim x n
+  Eigen::MatrixXd supports;                            ///< 1 x n or dim x n; 0 x 0 when absent
+  std::map<std::string, Eigen::MatrixXd> fields;       ///< components x n each
+  Eigen::MatrixXd points;                              ///< dim x m; 0 x 0 when absent
+  std::map<std::string, Eigen::MatrixXd> point_fields; ///< components x m each
+};
+
+/// NodeData with the positions and support radii of a node cloud (anything with size(),
+/// position(i) and support_radius(i), such as efg::NodeCloud<Dim>).
+template <class Cloud>
+NodeData node_data_of(const Cloud& cloud) {
+  NodeData data;
+  const Index n = cloud.size();
+  EFG_REQUIRE(n > 0, "node_data_of: the node cloud is empty");
+  data.nodes.resize(cloud.position(0).size(), n);
+  data.supports.resize(1, n);
+  for (Index i = 0; i < n; ++i) {
+    data.nodes.col(i) = cloud.position(i);
+    data.supports(0, i) = cloud.support_radius(i);
+  }
+  return data;
+}
+
+/// The XDMF file written beside an HDF5 file: same name, extension .xmf.
+inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
+  std::filesystem::path p = h5_path;
+  p.replace_extension(".xmf");
+  return p;
+}
+
+namespace detail {
+
+/// Checks the sizes of `data`; `where` starts the message (the file, and whether reading or
+/// writing), the dataset is named after it.
+inline void check_node_data(const NodeData& data, const std::string& where) {
+  const Index n = data.nodes.cols(), dim = data.nodes.rows();
+  EFG_REQUIRE(n > 0 && (dim == 2 || dim == 3), where, ", dataset '/nodes': ", n, " nodes of dimension ", dim,
+              "; expected at least one node of dimension 2 or 3");
+  EFG_REQUIRE(data.nodes.allFinite(), where, ", dataset '/nodes': coordinates must be finite");
+  if (data.supports.size() > 0) {
+    EFG_REQUIRE(data.supports.cols() == n, where, ", dataset '/supports' has ", data.supports.cols(),
+                " entries; expected ", n, " (the number of nodes in /nodes)");
+    EFG_REQUIRE(data.supports.rows() == 1 || data.supports.rows() == dim, where, ", dataset '/supports' has ",
+                data.supports.rows(), " components; expected 1 (radius) or ", dim, " (half-widths)");
+    EFG_REQUIRE(data.supports.allFinite() && (data.supports.array() > 0).all(), where,
+                ", dataset '/supports': support sizes must be finite and positive");
+  }
+  for (const auto& [name, values] : data.fields) {
+    EFG_REQUIRE(valid_name(name), where, ": field name '", name, "' must be non-empty without '/'");
+    EFG_REQUIRE(values.cols() == n && values.rows() >= 1, where, ", dataset '/fields/", name, "' has ",
+                values.cols(), " entries; expected ", n, " (the number of nodes in /nodes)");
+  }
+  const Index m = data.points.cols();
+  if (data.points.size() > 0)
+    EFG_REQUIRE(data.points.rows() == dim && data.points.allFinite(), where, ", dataset '/points' has dimension ",
+                data.points.rows(), "; expected ", dim, " (that of /nodes) and finite coordinates");
+  for (const auto& [name, values] : data.point_fields) {
+    EFG_REQUIRE(valid_name(name), where, ": point field name '", name, "' must be non-empty without '/'");
+    EFG_REQUIRE(m > 0 && values.cols() == m && values.rows() >= 1, where, ", dataset '/point_fields/", name,
+                "' has ", values.cols(), " entries; expected ", m, " (the number of points in /points)");
+  }
+}
+
+}  // namespace detail
+
+/// Writes `data` to `h5_path` and its XDMF description to xdmf_path_for(h5_path).
+inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
+  detail::check_node_data(data, "write_node_data for '" + h5_path.string() + "'");
+  Hdf5File file = Hdf5File::create(h5_path);
+  file.write("/nodes", data.nodes);
+  const Index n = data.nodes.cols(), m = data.points.cols(), dim = data.nodes.rows();
+  XdmfPointGrid node_grid{"nodes", {"/nodes", n, dim}, {}};
+  if (data.supports.size() > 0) {
+    file.write("/supports", data.supports);
+    node_grid.attributes.push_back({"support", {"/supports", n, data.supports.rows()}});
+  }
+  for (const auto& [name, values] : data.fields) {
+    file.write("/fields/" + name, values);
+    node_grid.attributes.push_back({name, {"/fields/" + name, n, values.rows()}});
+  }
+  std::vector<XdmfPointGrid> grids{node_grid};
+  if (m > 0) {
+    file.write("/points", data.points);
+    XdmfPointGrid point_grid{"points", {"/points", m, dim}, {}};
+    for (const auto& [name, values] : data.point_fields) {
+      file.write("/point_fields/" + name, values);
+      point_grid.attributes.push_back({name, {"/point_fields/" + name, m, values.rows()}});
+    }
+    grids.push_back(point_grid);
+  }
+  file.close();
+  write_xdmf(xdmf_path_for(h5_path), h5_path.filename().string(), grids);
+}
+
+/// Reads a node file written by write_node_data (or any file with the same layout).
+inline NodeData read_node_data(const std::filesystem::path& h5_path) {
+  const Hdf5File file = Hdf5File::open(h5_path);
+  NodeData data;
+  data.nodes = file.read("/nodes");
+  if (file.contains("/supports")) data.supports = file.read("/supports");
+  for (const std::string& name : file.members("/fields")) data.fields[name] = file.read("/fields/" + name);
+  if (file.contains("/points")) data.points = file.read("/points");
+  for (const std::string& name : file.members("/point_fields"))
+    data.point_fields[name] = file.read("/point_fields/" + name);
+  detail::check_node_data(data, "hdf5: file '" + h5_path.string() + "'");
+  return data;
+}
+
+}  // namespace efg::io

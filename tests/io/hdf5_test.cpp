@@ -1,0 +1,325 @@
+// HDF5 node files: exact round trips, the XDMF beside them (well-formed, referencing the right
+// datasets with the right sizes), and rejection of missing, foreign, empty, truncated and
+// corrupted files, missing datasets and mismatched sizes, each with an efg::Error naming the
+// file and the dataset.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "efg/io/hdf5.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using efg::io::Hdf5File;
+using efg::io::NodeData;
+
+class Hdf5Test : public ::testing::Test {
+protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("efg_io_" + std::to_string(::getpid()) + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path file(const std::string& name) const { return dir_ / name; }
+
+  fs::path dir_;
+};
+
+Eigen::MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-10, 10);
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index k = 0; k < m.size(); ++k) m(k) = u(rng);
+  return m;
+}
+
+NodeData sample_data(Eigen::Index n, Eigen::Index m) {
+  NodeData data;
+  data.nodes = random_matrix(2, n, 1);
+  data.supports = random_matrix(1, n, 2).cwiseAbs().array() + 0.5;
+  data.fields["displacement"] = random_matrix(2, n, 3);
+  data.fields["von_mises"] = random_matrix(1, n, 4);
+  data.points = random_matrix(2, m, 5);
+  data.point_fields["stress"] = random_matrix(3, m, 6);
+  return data;
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+template <class F>
+std::string message_of(F&& f) {
+  try {
+    f();
+  } catch (const efg::Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Minimal XML well-formedness check: declaration, balanced and properly nested tags, quoted
+// attributes, no stray '<' or unescaped '&' in text or attribute values.
+bool well_formed_xml(const std::string& xml, std::string& why) {
+  std::vector<std::string> open;
+  std::size_t i = 0;
+  if (xml.rfind("<?xml", 0) != 0) return why = "no XML declaration", false;
+  i = xml.find("?>") + 2;
+  auto check_text = [&](const std::string& text) {
+    for (std::size_t k = 0; k < text.size(); ++k)
+      if (text[k] == '&') {
+        const std::size_t semi = text.find(';', k);
+        const std::string entity = semi == std::string::npos ? "" : text.substr(k, semi - k + 1);
+        if (entity != "&amp;" && entity != "&lt;" && entity != "&gt;" && entity != "&quot;" && entity != "&apos;")
+          return false;
+      }
+    return text.find('<') == std::string::npos && text.find('>') == std::string::npos;
+  };
+  bool root_seen = false;
+  while (true) {
+    const std::size_t lt = xml.find('<', i);
+    if (!check_text(xml.substr(i, lt == std::string::npos ? std::string::npos : lt - i)))
+      return why = "bad text near offset " + std::to_string(i), false;
+    if (lt == std::string::npos) break;
+    if (open.empty() && root_seen) return why = "content after the root element", false;
+    const std::size_t gt = xml.find('>', lt);
+    if (gt == std::string::npos) return why = "unterminated tag", false;
+    std::string tag = xml.substr(lt + 1, gt - lt - 1);
+    i = gt + 1;
+    if (tag[0] == '/') {
+      if (open.empty() || open.back() != tag.substr(1)) return why = "mismatched </" + tag.substr(1) + ">", false;
+      open.pop_back();
+      continue;
+    }
+    const bool self_closing = tag.back() == '/';
+    if (self_closing) tag.pop_back();
+    const std::size_t space = tag.find(' ');
+    const std::string name = tag.substr(0, space);
+    // attributes: name="value" pairs
+    std::size_t k = space == std::string::npos ? tag.size() : space;
+    while (k < tag.size()) {
+      while (k < tag.size() && tag[k] == ' ') ++k;
+      if (k >= tag.size()) break;
+      const std::size_t eq = tag.find('=', k);
+      if (eq == std::string::npos || eq + 1 >= tag.size() || tag[eq + 1] != '"') return why = "unquoted attribute in <" + name, false;
+      const std::size_t close = tag.find('"', eq + 2);
+      if (close == std::string::npos || !check_text(tag.substr(eq + 2, close - eq - 2)))
+        return why = "bad attribute value in <" + name, false;
+      k = close + 1;
+    }
+    root_seen = true;
+    if (!self_closing) open.push_back(name);
+  }
+  if (!open.empty()) return why = "unclosed <" + open.back() + ">", false;
+  return root_seen || (why = "no root element", false);
+}
+
+TEST_F(Hdf5Test, NodeDataRoundTripsExactly) {
+  // Doubles are stored as IEEE binary64: the values read back are bit-identical.
+  const NodeData data = sample_data(37, 11);
+  const fs::path path = file("cloud.h5");
+  efg::io::write_node_data(path, data);
+  ASSERT_TRUE(fs::exists(path));
+  ASSERT_TRUE(fs::exists(file("cloud.xmf")));
+  const NodeData back = efg::io::read_node_data(path);
+  EXPECT_EQ(back.nodes, data.nodes);
+  EXPECT_EQ(back.supports, data.supports);
+  EXPECT_EQ(back.points, data.points);
+  ASSERT_EQ(back.fields.size(), 2u);
+  EXPECT_EQ(back.fields.at("displacement"), data.fields.at("displacement"));
+  EXPECT_EQ(back.fields.at("von_mises"), data.fields.at("von_mises"));
+  ASSERT_EQ(back.point_fields.size(), 1u);
+  EXPECT_EQ(back.point_fields.at("stress"), data.point_fields.at("stress"));
+}
+
+TEST_F(Hdf5Test, ThreeDimensionalNodesWithRectangularSupportsAndNothingElse) {
+  NodeData data;
+  data.nodes = random_matrix(3, 5, 9);
+  data.supports = Eigen::MatrixXd::Constant(3, 5, 0.25);
+  efg::io::write_node_data(file("box.h5"), data);
+  const NodeData back = efg::io::read_node_data(file("box.h5"));
+  EXPECT_EQ(back.nodes, data.nodes);
+  EXPECT_EQ(back.supports, data.supports);
+  EXPECT_TRUE(back.fields.empty());
+  EXPECT_EQ(back.points.size(), 0);
+  const std::string xml = slurp(file("box.xmf"));
+  EXPECT_NE(xml.find("GeometryType=\"XYZ\""), std::string::npos);
+  EXPECT_EQ(xml.find("Name=\"points\""), std::string::npos);  // no point grid without points
+}
+
+TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
+  NodeData data = sample_data(37, 11);
+  data.fields["a<b&c"] = random_matrix(1, 37, 7);  // a name that must be escaped in XML
+  efg::io::write_node_data(file("cloud.h5"), data);
+  const std::string xml = slurp(file("cloud.xmf"));
+  std::string why;
+  EXPECT_TRUE(well_formed_xml(xml, why)) << why << "\n" << xml;
+  // The checker itself rejects broken XML.
+  EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a><b></a></b>", why));
+  EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a x=1/>", why));
+  EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a>x & y</a>", why));
+
+  const auto has = [&](const std::string& s) { return xml.find(s) != std::string::npos; };
+  EXPECT_TRUE(has("<Xdmf Version=\"3.0\">"));
+  EXPECT_TRUE(has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"37\" NodesPerElement=\"1\"/>"));
+  EXPECT_TRUE(has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"11\" NodesPerElement=\"1\"/>"));
+  EXPECT_TRUE(has("<Geometry GeometryType=\"XY\">"));
+  const std::string item = "NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">cloud.h5:";
+  EXPECT_TRUE(has("Dimensions=\"37 2\" " + item + "/nodes<"));
+  EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/supports<"));
+  EXPECT_TRUE(has("Dimensions=\"37 2\" " + item + "/fields/displacement<"));
+  EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/von_mises<"));
+  EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/a&lt;b&amp;c<"));
+  EXPECT_TRUE(has("Dimensions=\"11 2\" " + item + "/points<"));
+  EXPECT_TRUE(has("Dimensions=\"11 3\" " + item + "/point_fields/stress<"));
+  EXPECT_TRUE(has("<Attribute Name=\"displacement\" AttributeType=\"Matrix\" Center=\"Node\">"));
+  EXPECT_TRUE(has("<Attribute Name=\"von_mises\" AttributeType=\"Scalar\" Center=\"Node\">"));
+  EXPECT_TRUE(has("<Attribute Name=\"a&lt;b&amp;c\" AttributeType=\"Scalar\" Center=\"Node\">"));
+  // Every dataset the XDMF names exists in the HDF5 file with the stated size.
+  const Hdf5File h5 = Hdf5File::open(file("cloud.h5"));
+  for (const auto& [dataset, rows, cols] : std::vector<std::tuple<std::string, long, long>>{
+           {"/nodes", 37, 2}, {"/supports", 37, 1}, {"/fields/displacement", 37, 2}, {"/fields/a<b&c", 37, 1},
+           {"/points", 11, 2}, {"/point_fields/stress", 11, 3}}) {
+    const Eigen::MatrixXd values = h5.read(dataset);
+    EXPECT_EQ(values.cols(), rows) << dataset;
+    EXPECT_EQ(values.rows(), cols) << dataset;
+  }
+}
+
+TEST_F(Hdf5Test, LowLevelFileApi) {
+  {
+    Hdf5File h5 = Hdf5File::create(file("raw.h5"));
+    h5.write("/a/b/c", random_matrix(4, 3, 1));
+    h5.write("/a/d", random_matrix(1, 2, 2));
+    EXPECT_TRUE(h5.contains("/a/b/c"));
+    EXPECT_TRUE(h5.contains("/a/b"));
+    EXPECT_FALSE(h5.contains("/a/x/c"));
+    const std::string m = message_of([&] { h5.write("/a/d", random_matrix(1, 2, 2)); });
+    EXPECT_NE(m.find("already has '/a/d'"), std::string::npos) << m;
+    EXPECT_NE(message_of([&] { h5.write("relative", random_matrix(1, 2, 2)); }).find("absolute path"),
+              std::string::npos);
+    h5.close();
+    EXPECT_NE(message_of([&] { h5.read("/a/d"); }).find("is closed"), std::string::npos);
+  }
+  Hdf5File h5 = Hdf5File::open(file("raw.h5"));
+  EXPECT_EQ(h5.read("/a/b/c"), random_matrix(4, 3, 1));
+  EXPECT_EQ(h5.members("/a"), (std::vector<std::string>{"b", "d"}));
+  EXPECT_TRUE(h5.members("/nothing").empty());
+  std::string m = message_of([&] { h5.write("/e", random_matrix(1, 2, 2)); });
+  EXPECT_NE(m.find("read-only"), std::string::npos) << m;
+  m = message_of([&] { h5.read("/a/b"); });
+  EXPECT_NE(m.find("'/a/b' is not a readable dataset"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, MissingForeignAndEmptyFilesAreRejected) {
+  std::string m = message_of([&] { efg::io::read_node_data(file("absent.h5")); });
+  EXPECT_NE(m.find("absent.h5' does not exist"), std::string::npos) << m;
+  std::ofstream(file("text.h5")) << "this is not an HDF5 file, just text of some length to look like data\n";
+  m = message_of([&] { efg::io::read_node_data(file("text.h5")); });
+  EXPECT_NE(m.find("text.h5' is not an HDF5 file"), std::string::npos) << m;
+  std::ofstream(file("empty.h5")).close();
+  m = message_of([&] { efg::io::read_node_data(file("empty.h5")); });
+  EXPECT_NE(m.find("empty.h5' is not an HDF5 file"), std::string::npos) << m;
+  EXPECT_NE(m.find("empty"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, TruncatedFileIsRejected) {
+  NodeData data;
+  data.nodes = random_matrix(2, 20000, 3);  // 320 kB of coordinates
+  const fs::path path = file("big.h5");
+  efg::io::write_node_data(path, data);
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size * 6 / 10);
+  const std::string m = message_of([&] { efg::io::read_node_data(path); });
+  EXPECT_NE(m.find("big.h5"), std::string::npos) << m;
+  EXPECT_NE(m.find("truncated"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, CorruptDataIsDetectedByTheChecksum) {
+  // A field of one repeated value: find its bytes in the file and flip one; Fletcher-32
+  // makes the read fail instead of returning a wrong number.
+  NodeData data;
+  data.nodes = random_matrix(2, 500, 3);
+  data.fields["marker"] = Eigen::MatrixXd::Constant(1, 500, 0.1234567);
+  const fs::path path = file("marked.h5");
+  efg::io::write_node_data(path, data);
+  std::string bytes = slurp(path);
+  const double marker = 0.1234567;
+  const std::string pattern(reinterpret_cast<const char*>(&marker), sizeof marker);
+  const std::size_t at = bytes.find(pattern + pattern + pattern);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 8 * 100 + 3] ^= 0x10;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  const std::string m = message_of([&] { efg::io::read_node_data(path); });
+  EXPECT_NE(m.find("marked.h5"), std::string::npos) << m;
+  EXPECT_NE(m.find("'/fields/marker'"), std::string::npos) << m;
+  EXPECT_NE(m.find("checksum"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, MissingDatasetIsNamed) {
+  {
+    Hdf5File h5 = Hdf5File::create(file("nonodes.h5"));
+    h5.write("/supports", Eigen::MatrixXd::Ones(1, 4));
+    h5.close();
+  }
+  const std::string m = message_of([&] { efg::io::read_node_data(file("nonodes.h5")); });
+  EXPECT_NE(m.find("nonodes.h5' has no dataset '/nodes'"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, MismatchedSizesAreRejectedOnReadAndWrite) {
+  {
+    Hdf5File h5 = Hdf5File::create(file("mismatch.h5"));
+    h5.write("/nodes", random_matrix(2, 10, 1));
+    h5.write("/fields/u", random_matrix(2, 9, 2));
+    h5.close();
+  }
+  std::string m = message_of([&] { efg::io::read_node_data(file("mismatch.h5")); });
+  EXPECT_NE(m.find("mismatch.h5"), std::string::npos) << m;
+  EXPECT_NE(m.find("'/fields/u' has 9 entries; expected 10"), std::string::npos) << m;
+
+  NodeData data = sample_data(8, 3);
+  data.supports = Eigen::MatrixXd::Ones(1, 7);
+  m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
+  EXPECT_NE(m.find("'/supports' has 7 entries; expected 8"), std::string::npos) << m;
+  EXPECT_FALSE(fs::exists(file("w.h5")));  // checked before anything is written
+
+  data = sample_data(8, 3);
+  data.point_fields["stress"] = random_matrix(3, 4, 1);
+  m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
+  EXPECT_NE(m.find("'/point_fields/stress' has 4 entries; expected 3"), std::string::npos) << m;
+
+  data = sample_data(8, 3);
+  data.points = random_matrix(3, 3, 1);  // 3D points with 2D nodes
+  m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
+  EXPECT_NE(m.find("'/points' has dimension 3; expected 2"), std::string::npos) << m;
+
+  data = sample_data(8, 3);
+  data.fields["bad/name"] = random_matrix(1, 8, 1);
+  m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
+  EXPECT_NE(m.find("field name 'bad/name'"), std::string::npos) << m;
+
+  data = sample_data(8, 3);
+  data.supports(0, 2) = -1;
+  m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
+  EXPECT_NE(m.find("finite and positive"), std::string::npos) << m;
+}
+
+TEST_F(Hdf5Test, UnwritableLocationIsNamed) {
+  const std::string m = message_of([&] { efg::io::write_node_data(file("no/such/dir/x.h5"), sample_data(4, 2)); });
+  EXPECT_NE(m.find("cannot create"), std::string::npos) << m;
+  EXPECT_NE(m.find("x.h5"), std::string::npos) << m;
+}
+
+}  // namespace
