@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fpe_guard.hpp"
+
 namespace {
 
 using efg::Domain2D;
@@ -179,6 +181,7 @@ TEST(Domain, ExtremeScalesGiveExactlyScaledAreasAndContainment) {
 }
 
 TEST(Domain, BadInputIsNamed) {
+  efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   Eigen::Matrix2Xd two(2, 2);
   two << 0, 1, 0, 1;
   expect_error([&] { Domain2D(efg::ClosedPolyline(two, 1)); }, "2 vertices, expected at least 3");

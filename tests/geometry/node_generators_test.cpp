@@ -3,10 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "support/fpe_guard.hpp"
 
 namespace {
 
@@ -132,7 +135,15 @@ TEST(NodeGenerators, GradedNodesAreDenserNearThePointOrCurve) {
   const Domain2D square = Domain2D::rectangle({0, 0}, {1, 1});
   const Eigen::Matrix2Xd nodes = efg::graded_nodes(square, 0.02, 0.2, efg::distance_to_point({0, 0}), 0.5, 3);
   expect_all_inside(square, nodes);
-  EXPECT_GT(min_separation(nodes), 1e-3);
+  // No crowding relative to the local spacing: each node's nearest neighbour is at least
+  // 0.25 h(x) away (measured 0.35: leaf centres moved by 0.2 leaf sizes, boundary gap h / 2).
+  const efg::SpacingFunction h = efg::graded_spacing(0.02, 0.2, efg::distance_to_point({0, 0}), 0.5);
+  for (Index i = 0; i < nodes.cols(); ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (Index j = 0; j < nodes.cols(); ++j)
+      if (j != i) nearest = std::min(nearest, (nodes.col(i) - nodes.col(j)).norm());
+    EXPECT_GT(nearest, 0.25 * h(nodes.col(i))) << "node " << i;
+  }
   Index near = 0, far = 0;
   for (Index i = 0; i < nodes.cols(); ++i) {
     const double r = nodes.col(i).norm();
@@ -177,6 +188,7 @@ TEST(NodeGenerators, ExtremeScalesAndAspectRatio) {
 }
 
 TEST(NodeGenerators, BadInputIsNamed) {
+  efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   const Domain2D d = Domain2D::rectangle({0, 0}, {1, 1});
   expect_error([&] { efg::grid_nodes(d, 0.0); }, "spacing = 0");
   expect_error([&] { efg::grid_nodes(d, std::nan("")); }, "spacing = nan");

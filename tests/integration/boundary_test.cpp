@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fpe_guard.hpp"
+
 namespace {
 
 using efg::Domain2D;
@@ -83,6 +85,7 @@ TEST(BoundaryQuadrature, ExtremeScales) {
 }
 
 TEST(BoundaryQuadrature, BadInputIsNamed) {
+  efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   const Domain2D d = Domain2D::rectangle({0, 0}, {1, 1});
   expect_error([&] { efg::boundary_quadrature(d, {42}, 2); }, "tag 42 is not used");
   expect_error([&] { efg::boundary_quadrature(d, {}, 0); }, "gauss_order = 0");

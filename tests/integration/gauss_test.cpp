@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fpe_guard.hpp"
+
 namespace {
 
 template <class F>
@@ -118,6 +120,7 @@ TEST(Gauss, CollapsedTriangleRule) {
 }
 
 TEST(Gauss, BadInputIsNamed) {
+  efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   expect_error([] { efg::gauss_legendre(0); }, "order n = 0");
   expect_error([] { efg::gauss_legendre(-3); }, "order n = -3");
   expect_error([] { efg::gauss_legendre(2, 1.0, 1.0); }, "interval [1, 1]");

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fpe_guard.hpp"
+
 #include "efg/geometry/node_generators.hpp"
 
 namespace {
@@ -251,6 +253,7 @@ TEST(BackgroundCells, ExtremeScalesAndAspectRatio) {
 }
 
 TEST(BackgroundCells, BadInputIsNamed) {
+  efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   const Domain2D square = Domain2D::rectangle({0, 0}, {1, 1});
   const Eigen::Matrix2Xd nodes = efg::grid_nodes(square, 0.25);
   BackgroundCellOptions o;

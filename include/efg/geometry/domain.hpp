@@ -30,6 +30,18 @@
 
 namespace efg {
 
+namespace detail {
+/// Every coefficient finite. (Eigen's allFinite() computes x - x, which raises FE_INVALID on
+/// infinities and would trip floating-point traps before the clear error could be thrown.)
+template <class Derived>
+bool all_finite(const Eigen::DenseBase<Derived>& m) {
+  for (Index j = 0; j < m.cols(); ++j)
+    for (Index i = 0; i < m.rows(); ++i)
+      if (!std::isfinite(m(i, j))) return false;
+  return true;
+}
+}  // namespace detail
+
 /// Default tags used by the Domain2D factories. Users may pass any integers of their own.
 namespace boundary_tag {
 inline constexpr int bottom = 1;
@@ -99,7 +111,7 @@ inline Eigen::Vector2d unit_direction(double angle) {
 /// end > begin), `segments` chords, so segments + 1 columns including both ends.
 inline Eigen::Matrix2Xd arc_points(const Eigen::Vector2d& centre, double radius, double begin_angle,
                                    double end_angle, int segments) {
-  EFG_REQUIRE(centre.allFinite(), "arc_points: centre = (", centre.x(), ", ", centre.y(), "), expected finite");
+  EFG_REQUIRE(detail::all_finite(centre), "arc_points: centre = (", centre.x(), ", ", centre.y(), "), expected finite");
   EFG_REQUIRE(std::isfinite(radius) && radius > 0, "arc_points: radius = ", radius, ", expected finite and > 0");
   EFG_REQUIRE(std::isfinite(begin_angle) && std::isfinite(end_angle) && begin_angle != end_angle,
               "arc_points: angles ", begin_angle, " and ", end_angle, ", expected finite and different");
@@ -263,7 +275,7 @@ public:
 
   /// Axis-aligned rectangle [lo, hi], sides tagged by `tags`.
   static Domain2D rectangle(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, const RectangleTags& tags = {}) {
-    EFG_REQUIRE(lo.allFinite() && hi.allFinite(), "Domain2D::rectangle: corners (", lo.x(), ", ", lo.y(), ") and (",
+    EFG_REQUIRE(detail::all_finite(lo) && detail::all_finite(hi), "Domain2D::rectangle: corners (", lo.x(), ", ", lo.y(), ") and (",
                 hi.x(), ", ", hi.y(), "), expected finite");
     EFG_REQUIRE(hi.x() > lo.x() && hi.y() > lo.y(), "Domain2D::rectangle: hi = (", hi.x(), ", ", hi.y(),
                 ") must exceed lo = (", lo.x(), ", ", lo.y(), ") in both coordinates");
@@ -346,7 +358,7 @@ public:
 
   /// Inside, outside or on the boundary (within boundary_tolerance()).
   PointLocation locate(const Eigen::Vector2d& x) const {
-    EFG_REQUIRE(x.allFinite(), "Domain2D::locate: point (", x.x(), ", ", x.y(), "), expected finite");
+    EFG_REQUIRE(detail::all_finite(x), "Domain2D::locate: point (", x.x(), ", ", x.y(), "), expected finite");
     const double tol = tolerance_;
     if (x.x() < box_.min().x() - tol || x.x() > box_.max().x() + tol || x.y() < box_.min().y() - tol ||
         x.y() > box_.max().y() + tol)
@@ -398,7 +410,7 @@ private:
     EFG_REQUIRE(static_cast<Index>(l.tags.size()) == n, "Domain2D: ", loop_label(k), " has ", l.tags.size(), " segment tags for ", n,
                 " vertices, expected one tag per segment");
     for (Index i = 0; i < n; ++i)
-      EFG_REQUIRE(l.vertices.col(i).allFinite(), "Domain2D: ", loop_label(k), " vertex ", i, " = (", l.vertices(0, i), ", ",
+      EFG_REQUIRE(detail::all_finite(l.vertices.col(i)), "Domain2D: ", loop_label(k), " vertex ", i, " = (", l.vertices(0, i), ", ",
                   l.vertices(1, i), "), expected finite coordinates");
     for (Index i = 0; i < n; ++i) {
       const Index j = (i + 1) % n;

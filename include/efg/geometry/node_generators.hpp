@@ -313,7 +313,7 @@ inline Eigen::Matrix2Xd graded_nodes(const Domain2D& domain, double h_min, doubl
 
 /// Distance to a point.
 inline DistanceFunction distance_to_point(const Eigen::Vector2d& p) {
-  EFG_REQUIRE(p.allFinite(), "distance_to_point: point (", p.x(), ", ", p.y(), "), expected finite");
+  EFG_REQUIRE(detail::all_finite(p), "distance_to_point: point (", p.x(), ", ", p.y(), "), expected finite");
   return [p](const Eigen::Vector2d& x) { return (x - p).norm(); };
 }
 
@@ -321,7 +321,7 @@ inline DistanceFunction distance_to_point(const Eigen::Vector2d& p) {
 /// segment). A single point is allowed.
 inline DistanceFunction distance_to_polyline(const Eigen::Matrix2Xd& points, bool closed = false) {
   EFG_REQUIRE(points.cols() >= 1, "distance_to_polyline: no points, expected at least 1");
-  EFG_REQUIRE(points.allFinite(), "distance_to_polyline: non-finite coordinates, expected finite");
+  EFG_REQUIRE(detail::all_finite(points), "distance_to_polyline: non-finite coordinates, expected finite");
   return [points, closed](const Eigen::Vector2d& x) {
     const Index n = points.cols();
     double best = (x - points.col(0)).squaredNorm();

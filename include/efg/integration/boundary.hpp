@@ -38,7 +38,7 @@ inline BoundaryQuadrature boundary_quadrature(const Domain2D& domain, const std:
                                               double max_segment_length = std::numeric_limits<double>::infinity()) {
   EFG_REQUIRE(gauss_order >= 1 && gauss_order <= 64, "boundary_quadrature: gauss_order = ", gauss_order,
               ", expected 1..64");
-  EFG_REQUIRE(max_segment_length > 0 && !std::isnan(max_segment_length), "boundary_quadrature: max_segment_length = ",
+  EFG_REQUIRE(!std::isnan(max_segment_length) && max_segment_length > 0, "boundary_quadrature: max_segment_length = ",
               max_segment_length, ", expected > 0 (infinity: no subdivision)");
   for (int t : tags)
     EFG_REQUIRE(domain.has_tag(t), "boundary_quadrature: tag ", t, " is not used by the domain's boundary");

@@ -92,8 +92,9 @@ inline QuadratureRule2D tensor_gauss_rule(const GaussRule1D& reference, const Ei
   const int n = reference.order();
   EFG_REQUIRE(n >= 1, "tensor_gauss_rule: empty reference rule");
   const Eigen::Vector2d lo = box.min(), hi = box.max();
-  EFG_REQUIRE(lo.allFinite() && hi.allFinite() && hi.x() > lo.x() && hi.y() > lo.y(), "tensor_gauss_rule: box [(",
-              lo.x(), ", ", lo.y(), "), (", hi.x(), ", ", hi.y(), ")], expected finite with positive extent");
+  const bool finite = std::isfinite(lo.x()) && std::isfinite(lo.y()) && std::isfinite(hi.x()) && std::isfinite(hi.y());
+  EFG_REQUIRE(finite && hi.x() > lo.x() && hi.y() > lo.y(), "tensor_gauss_rule: box [(", lo.x(), ", ", lo.y(), "), (",
+              hi.x(), ", ", hi.y(), ")], expected finite with positive extent");
   const Eigen::Vector2d half = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
   const double jacobian = half.x() * half.y();
   QuadratureRule2D q;
@@ -120,7 +121,8 @@ inline QuadratureRule2D triangle_gauss_rule(const GaussRule1D& reference, const 
                                             const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   const int n = reference.order();
   EFG_REQUIRE(n >= 1, "triangle_gauss_rule: empty reference rule");
-  EFG_REQUIRE(a.allFinite() && b.allFinite() && c.allFinite(), "triangle_gauss_rule: non-finite vertex");
+  EFG_REQUIRE(std::isfinite(a.x()) && std::isfinite(a.y()) && std::isfinite(b.x()) && std::isfinite(b.y()) &&
+                  std::isfinite(c.x()) && std::isfinite(c.y()), "triangle_gauss_rule: non-finite vertex");
   const double twice_area = std::abs((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
   EFG_REQUIRE(twice_area > 0, "triangle_gauss_rule: degenerate triangle (zero area)");
   QuadratureRule2D q;

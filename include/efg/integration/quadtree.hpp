@@ -210,7 +210,8 @@ public:
       quadrature_.points.col(static_cast<Index>(i)) = points[i];
       quadrature_.weights[static_cast<Index>(i)] = weights[i];
     }
-    nodes_ = nullptr;
+    nodes_ = nullptr;  // neither the nodes nor the domain is kept
+    domain_ = nullptr;
   }
 
   /// The leaves that carry quadrature points, in the order their points appear.
@@ -222,7 +223,7 @@ public:
   const BackgroundCellOptions& options() const { return options_; }
 
 private:
-  const Domain2D* domain_;
+  const Domain2D* domain_;                   // valid during construction only
   BackgroundCellOptions options_;
   const Eigen::Matrix2Xd* nodes_ = nullptr;  // valid during construction only
   double tolerance_ = 0;
@@ -247,7 +248,7 @@ private:
     EFG_REQUIRE(o.boundary_subdivision_levels >= 0 && o.boundary_subdivision_levels <= 20,
                 "BackgroundCells: boundary_subdivision_levels = ", o.boundary_subdivision_levels, ", expected 0..20");
     for (Index k = 0; k < nodes.cols(); ++k)
-      EFG_REQUIRE(nodes.col(k).allFinite(), "BackgroundCells: node ", k, " = (", nodes(0, k), ", ", nodes(1, k),
+      EFG_REQUIRE(detail::all_finite(nodes.col(k)), "BackgroundCells: node ", k, " = (", nodes(0, k), ", ", nodes(1, k),
                   "), expected finite coordinates");
     const bool needs_nodes = (o.cells_x == 0 && o.cells_y == 0) || o.gauss_order == 0 || o.max_nodes_per_cell > 0;
     EFG_REQUIRE(nodes.cols() > 0 || !needs_nodes,
