@@ -93,6 +93,10 @@ TEST(EdgeMap, BadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("sigma = -1")));
   EXPECT_THAT([] { efg::vision::edge_map(Eigen::ArrayXXd::Zero(4, 4), std::nan("")); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("sigma = nan")));
+  Eigen::ArrayXXd huge = Eigen::ArrayXXd::Zero(4, 4);
+  huge(1, 1) = 1e300;  // finite, but its squared gradient is not
+  EXPECT_THAT([&] { efg::vision::edge_map(huge, 0.0); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("squared gradients overflow")));
   Eigen::ArrayXXd bad = Eigen::ArrayXXd::Zero(4, 5);
   bad(2, 3) = std::numeric_limits<double>::infinity();
   EXPECT_THAT([&] { efg::vision::edge_map(bad, 1.0); },
@@ -309,6 +313,10 @@ TEST(GradientVectorFlow, BadInputIsRejected) {
   bad_iter.max_iterations = 0;
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(f, bad_iter); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("max_iterations = 0")));
+  Eigen::ArrayXXd huge = f;
+  huge(2, 2) = 1e160;  // |grad f|^2 ~ 1e320 overflows
+  EXPECT_THAT([&] { efg::vision::gradient_vector_flow(huge); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("|grad f|^2 overflows")));
   Eigen::ArrayXXd nan_map = f;
   nan_map(3, 4) = std::nan("");
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(nan_map); },

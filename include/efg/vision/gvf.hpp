@@ -104,6 +104,7 @@ struct GVFLevel {
   Eigen::ArrayXXd g, diag;        // reaction coefficient and operator diagonal
   bool coarsen_x = false, coarsen_y = false;  // how the next coarser level was made
   Eigen::ArrayXXd x, b, r;        // work arrays of this level's V-cycle
+  Eigen::ArrayXd transfer;        // one column of the next coarser level, for the grid transfers
 };
 
 // y = A x on one level.
@@ -152,6 +153,10 @@ inline void gauss_seidel_colour(GVFLevel& L, int colour) {
 struct AxisTransfer {
   std::vector<Index> p0, p1;
   std::vector<double> w0, w1;
+  // The transpose (restriction) as compressed rows: coarse index I gathers fine[k] * weight[k]
+  // for k in [offsets[I], offsets[I + 1]).
+  std::vector<Index> offsets, fine;
+  std::vector<double> weight;
 };
 
 inline AxisTransfer axis_transfer(Index fine, Index coarse, bool coarsened) {
@@ -169,6 +174,19 @@ inline AxisTransfer axis_transfer(Index fine, Index coarse, bool coarsened) {
     t.p0[k] = parent;
     t.p1[k] = std::clamp<Index>(side, 0, coarse - 1);
     t.w0[k] = 0.75; t.w1[k] = 0.25;
+  }
+  std::vector<std::vector<std::pair<Index, double>>> rows(static_cast<std::size_t>(coarse));
+  for (std::size_t k = 0; k < n; ++k) {
+    rows[static_cast<std::size_t>(t.p0[k])].emplace_back(static_cast<Index>(k), t.w0[k]);
+    if (t.w1[k] != 0) rows[static_cast<std::size_t>(t.p1[k])].emplace_back(static_cast<Index>(k), t.w1[k]);
+  }
+  t.offsets.push_back(0);
+  for (const auto& row : rows) {
+    for (const auto& [index, w] : row) {
+      t.fine.push_back(index);
+      t.weight.push_back(w);
+    }
+    t.offsets.push_back(static_cast<Index>(t.fine.size()));
   }
   return t;
 }
@@ -212,6 +230,7 @@ public:
           L.diag(r, c) += L.wy * ((r > 0) + (r + 1 < L.rows)) + L.wx * ((c > 0) + (c + 1 < L.cols));
       L.x.resize(L.rows, L.cols); L.b.resize(L.rows, L.cols); L.r.resize(L.rows, L.cols);
     }
+    for (std::size_t k = 0; k + 1 < levels_.size(); ++k) levels_[k].transfer.resize(levels_[k + 1].rows);
     const GVFLevel& last = levels_.back();
     const Index n = last.rows * last.cols;
     Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
@@ -255,29 +274,33 @@ private:
     GVFLevel& C = levels_[k + 1];
     const AxisTransfer& ty = ytransfer_[k];
     const AxisTransfer& tx = xtransfer_[k];
-    // Restriction = (prolongation)^T scaled by the coarse/fine cell-count ratio.
+    // Restriction = (prolongation)^T scaled by the coarse/fine cell-count ratio, done per fine
+    // column: gather along y, then add the column into its (at most two) coarse columns.
     const double scale = 1.0 / ((L.coarsen_x ? 2.0 : 1.0) * (L.coarsen_y ? 2.0 : 1.0));
     C.b.setZero();
+    Eigen::ArrayXd& column = L.transfer;
     for (Index j = 0; j < L.cols; ++j) {
       const auto sj = static_cast<std::size_t>(j);
-      for (Index i = 0; i < L.rows; ++i) {
-        const auto si = static_cast<std::size_t>(i);
-        const double v = scale * L.r(i, j);
-        C.b(ty.p0[si], tx.p0[sj]) += ty.w0[si] * tx.w0[sj] * v;
-        C.b(ty.p1[si], tx.p0[sj]) += ty.w1[si] * tx.w0[sj] * v;
-        C.b(ty.p0[si], tx.p1[sj]) += ty.w0[si] * tx.w1[sj] * v;
-        C.b(ty.p1[si], tx.p1[sj]) += ty.w1[si] * tx.w1[sj] * v;
+      const double* r = &L.r(0, j);
+      for (Index I = 0; I < C.rows; ++I) {
+        double acc = 0;
+        for (Index e = ty.offsets[static_cast<std::size_t>(I)]; e < ty.offsets[static_cast<std::size_t>(I) + 1]; ++e)
+          acc += ty.weight[static_cast<std::size_t>(e)] * r[ty.fine[static_cast<std::size_t>(e)]];
+        column(I) = scale * acc;
       }
+      C.b.col(tx.p0[sj]) += tx.w0[sj] * column;
+      if (tx.w1[sj] != 0) C.b.col(tx.p1[sj]) += tx.w1[sj] * column;
     }
     vcycle(k + 1);
+    // Prolongation per fine column: blend its two coarse columns, then interpolate along y.
     for (Index j = 0; j < L.cols; ++j) {
       const auto sj = static_cast<std::size_t>(j);
+      column = tx.w0[sj] * C.x.col(tx.p0[sj]);
+      if (tx.w1[sj] != 0) column += tx.w1[sj] * C.x.col(tx.p1[sj]);
+      double* x = &L.x(0, j);
       for (Index i = 0; i < L.rows; ++i) {
         const auto si = static_cast<std::size_t>(i);
-        L.x(i, j) += ty.w0[si] * tx.w0[sj] * C.x(ty.p0[si], tx.p0[sj]) +
-                     ty.w1[si] * tx.w0[sj] * C.x(ty.p1[si], tx.p0[sj]) +
-                     ty.w0[si] * tx.w1[sj] * C.x(ty.p0[si], tx.p1[sj]) +
-                     ty.w1[si] * tx.w1[sj] * C.x(ty.p1[si], tx.p1[sj]);
+        x[i] += ty.w0[si] * column(ty.p0[si]) + ty.w1[si] * column(ty.p1[si]);
       }
     }
     // Post-smoothing in the reverse colour order keeps the V-cycle symmetric.
@@ -353,6 +376,8 @@ inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
               ", expected a finite value >= 0 (pixels)");
   const VectorField g = gradient(detail::gaussian_blur(img, sigma));
   Eigen::ArrayXXd f = g.u.square() + g.v.square();
+  EFG_REQUIRE(f.allFinite(), "edge_map: squared gradients overflow (image values up to ", img.abs().maxCoeff(),
+              "); rescale the image");
   const double peak = f.maxCoeff();
   if (peak > 0) f /= peak;
   return f;
@@ -371,6 +396,8 @@ inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions
               ", expected >= 1");
   const VectorField grad = gradient(f);
   const Eigen::ArrayXXd g = grad.u.square() + grad.v.square();
+  EFG_REQUIRE((g * g).allFinite(), "gradient_vector_flow: |grad f|^2 overflows (edge map values up to ",
+              f.abs().maxCoeff(), "); use a normalised edge map such as edge_map()");
   GVFResult result;
   // A constant edge map (up to rounding: gradients below ~1e-14 of f's magnitude) has the field
   // v = 0; the operator would be singular or hopelessly ill-conditioned there.
