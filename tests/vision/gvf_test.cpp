@@ -69,6 +69,23 @@ TEST(EdgeMap, NormalisedToUnitMaximum) {
   EXPECT_LT(f(31, 31), 1e-6);        // centre is 20 px (> 13 sigma) from any edge
 }
 
+TEST(EdgeMap, StepEdgeHasGaussianProfile) {
+  // A vertical step between x = 31 and x = 32 blurred with G_sigma has derivative
+  // G_sigma(x - 31.5), so the normalised edge map is exp(-((x - 31.5)^2 - 1/4) / sigma^2) (peak
+  // at the two pixels next to the step). Central differences and the pixel grid add an error
+  // O(1 / sigma^2): measured 0.0099 at sigma = 3, tolerance 0.02 (a 10% error in sigma would
+  // show as 0.07). Rows are identical (no y dependence).
+  Eigen::ArrayXXd img = Eigen::ArrayXXd::Zero(5, 64);
+  img.rightCols(32).setOnes();
+  const double sigma = 3.0;
+  const Eigen::ArrayXXd f = efg::vision::edge_map(img, sigma);
+  for (Index c = 0; c < 64; ++c) {
+    const double x = c - 31.5;
+    EXPECT_NEAR(f(2, c), std::exp(-(x * x - 0.25) / (sigma * sigma)), 0.02) << "column " << c;
+  }
+  EXPECT_EQ((f.row(0) - f.row(4)).abs().maxCoeff(), 0.0);
+}
+
 TEST(EdgeMap, RampWithoutSmoothingIsUniform) {
   // A linear ramp has the same central and one-sided difference everywhere, so the normalised
   // edge map is exactly 1 at every pixel.
@@ -93,6 +110,8 @@ TEST(EdgeMap, BadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("sigma = -1")));
   EXPECT_THAT([] { efg::vision::edge_map(Eigen::ArrayXXd::Zero(4, 4), std::nan("")); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("sigma = nan")));
+  EXPECT_THAT([] { efg::vision::edge_map(Eigen::ArrayXXd::Zero(4, 6), 1e9); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("expected 0 <= sigma <= 6 pixels")));
   Eigen::ArrayXXd huge = Eigen::ArrayXXd::Zero(4, 4);
   huge(1, 1) = 1e300;  // finite, but its squared gradient is not
   EXPECT_THAT([&] { efg::vision::edge_map(huge, 0.0); },

@@ -369,11 +369,13 @@ inline VectorField gradient(const Eigen::ArrayXXd& img) {
 }
 
 /// Edge map f = |grad(G_sigma * I)|^2 divided by its maximum, so f is in [0, 1] (all zero for a
-/// constant image). sigma = 0 means no smoothing.
+/// constant image). G_sigma: Gaussian of standard deviation sigma pixels, truncated at 4 sigma,
+/// borders reflected; sigma = 0 means no smoothing. Cost O(pixels * sigma).
 inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
   detail::require_image(img, "edge_map");
-  EFG_REQUIRE(std::isfinite(sigma) && sigma >= 0, "edge_map: sigma = ", sigma,
-              ", expected a finite value >= 0 (pixels)");
+  const auto longest = static_cast<double>(std::max(img.rows(), img.cols()));
+  EFG_REQUIRE(std::isfinite(sigma) && sigma >= 0 && sigma <= longest, "edge_map: sigma = ", sigma,
+              ", expected 0 <= sigma <= ", longest, " pixels (the longer image side)");
   const VectorField g = gradient(detail::gaussian_blur(img, sigma));
   Eigen::ArrayXXd f = g.u.square() + g.v.square();
   EFG_REQUIRE(f.allFinite(), "edge_map: squared gradients overflow (image values up to ", img.abs().maxCoeff(),
