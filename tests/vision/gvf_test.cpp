@@ -151,6 +151,21 @@ TEST(GradientVectorFlow, StableAndConvergedFromSmallToLargeMu) {
   }
 }
 
+TEST(GradientVectorFlow, ExtremeMuStillConverges) {
+  // Far outside the useful range (mu = 1e-6 is nearly no smoothing, 1e6 nearly a constant
+  // field) the system stays SPD and the preconditioned solve must still reach the tolerance.
+  const Eigen::ArrayXXd f = disk_edge_map(64, 20, 1.0);
+  for (double mu : {1e-6, 1e6}) {
+    GVFOptions options;
+    options.mu = mu;
+    const GVFResult result = efg::vision::gradient_vector_flow(f, options);
+    SCOPED_TRACE("mu = " + std::to_string(mu));
+    EXPECT_TRUE(result.converged);
+    const Residuals check = recomputed_residuals(f, mu, result.field);
+    EXPECT_LE(std::max(check.u, check.v), options.tolerance);
+  }
+}
+
 TEST(GradientVectorFlow, IterationCountDoesNotGrowWithImageSize) {
   // The multigrid preconditioner makes the CG iteration count (nearly) independent of the grid:
   // from 32^2 to 512^2 it stays within a few iterations. Plain or Jacobi-preconditioned CG would
