@@ -204,6 +204,18 @@ TEST(Domain, BadInputIsNamed) {
   bowtie << 0, 2, 2, 0, 0, 2, 0, 1;  // (0,0) (2,2) (2,0) (0,1): signed area -1
   expect_error([&] { Domain2D(efg::ClosedPolyline(bowtie, 1)); }, "crosses");
   expect_error([&] { Domain2D(efg::ClosedPolyline(square(0, 1), {1, 2, 3})); }, "3 segment tags for 4 vertices");
+  // A loop touching itself at a vertex (two triangles joined at (1, 1)) is not simple.
+  Eigen::Matrix2Xd touching(2, 6);
+  touching << 0, 1, 2, 2, 1, 0, 0, 1, 0, 2, 1, 2;
+  expect_error([&] { Domain2D(efg::ClosedPolyline(touching, 1)); }, "crosses");
+  // A triangle is fine; a spike folding back onto itself is not (its tip segment returns onto
+  // the previous one, which the next segment then touches).
+  Eigen::Matrix2Xd triangle(2, 3);
+  triangle << 0, 1, 0, 0, 0, 1;
+  EXPECT_EQ(Domain2D(efg::ClosedPolyline(triangle, 1)).area(), 0.5);
+  Eigen::Matrix2Xd spike(2, 5);
+  spike << 0, 1, 1, 1, 0, 0, 0, 2, 1, 1;  // up to (1, 2), then back down to (1, 1)
+  expect_error([&] { Domain2D(efg::ClosedPolyline(spike, 1)); }, "crosses");
   // Holes outside, crossing the outer boundary, nested in another hole.
   expect_error([&] { Domain2D(efg::ClosedPolyline(square(0, 1), 1), {efg::ClosedPolyline(square(2, 3), 2)}); },
                "hole 0 (first vertex (2, 2)) lies outside the outer boundary");

@@ -193,7 +193,8 @@ struct BoundarySegment {
   Eigen::Vector2d start;
   Eigen::Vector2d end;
   int tag = 0;
-  Index loop = 0;  ///< 0: outer boundary; 1 + k: hole k
+  Index loop = 0;   ///< 0: outer boundary; 1 + k: hole k
+  Index index = 0;  ///< position within its loop: it joins vertices index and index + 1
   Eigen::Vector2d tangent() const { return (end - start).normalized(); }
   Eigen::Vector2d normal() const {  ///< unit outward normal
     const Eigen::Vector2d d = (end - start).normalized();
@@ -435,6 +436,7 @@ private:
         s.end = l.vertices.col((i + 1) % n);
         s.tag = l.tags[static_cast<std::size_t>(i)];
         s.loop = static_cast<Index>(k);
+        s.index = i;
         segments_.push_back(s);
         box_.extend(s.start);
       }
@@ -456,12 +458,15 @@ private:
       for (std::size_t q = p + 1; q < order.size() && xmin(order[q]) <= xmax(i); ++q) {
         const Index j = order[q];
         const auto& sj = segments_[static_cast<std::size_t>(j)];
-        const bool adjacent = si.loop == sj.loop && (si.end == sj.start || sj.end == si.start);
-        if (adjacent) {
-          // Neighbours share a vertex; they must not fold back onto each other.
-          const Eigen::Vector2d shared = si.end == sj.start ? si.end : si.start;
-          const Eigen::Vector2d pi = si.end == sj.start ? si.start : si.end;
-          const Eigen::Vector2d pj = si.end == sj.start ? sj.end : sj.start;
+        const Index n = loops_[static_cast<std::size_t>(si.loop)].size();
+        const bool i_then_j = si.loop == sj.loop && (si.index + 1) % n == sj.index;
+        const bool j_then_i = si.loop == sj.loop && (sj.index + 1) % n == si.index;
+        if (i_then_j || j_then_i) {
+          // Neighbours share a vertex; they must not fold back onto each other, and must not
+          // meet anywhere else (impossible for straight segments unless they fold).
+          const Eigen::Vector2d shared = i_then_j ? si.end : si.start;
+          const Eigen::Vector2d pi = i_then_j ? si.start : si.end;
+          const Eigen::Vector2d pj = i_then_j ? sj.end : sj.start;
           const bool folds = detail::orient(pi, shared, pj) == 0 && (pi - shared).dot(pj - shared) > 0;
           EFG_REQUIRE(!folds, "Domain2D: boundary folds back on itself at (", shared.x(), ", ", shared.y(),
                       "), expected a simple polygon");
