@@ -84,6 +84,15 @@ TEST(EdgeMap, StepEdgeHasGaussianProfile) {
     EXPECT_NEAR(f(2, c), std::exp(-(x * x - 0.25) / (sigma * sigma)), 0.02) << "column " << c;
   }
   EXPECT_EQ((f.row(0) - f.row(4)).abs().maxCoeff(), 0.0);
+  // The blur along y and along x are separate code paths: the transposed image must give the
+  // transposed map; sigma = 20 makes the kernel (radius 80) reflect several times at the border.
+  Eigen::ArrayXXd texture(23, 31);
+  for (Index c = 0; c < 31; ++c)
+    for (Index r = 0; r < 23; ++r) texture(r, c) = std::sin(0.7 * r + 0.2 * c * c) + (r > c ? 1.0 : 0.0);
+  for (double s : {2.5, 20.0}) {
+    const Eigen::ArrayXXd ft = efg::vision::edge_map(texture.transpose(), s);
+    EXPECT_LT((ft.transpose() - efg::vision::edge_map(texture, s)).abs().maxCoeff(), 1e-12) << "sigma " << s;
+  }
 }
 
 TEST(EdgeMap, RampWithoutSmoothingIsUniform) {

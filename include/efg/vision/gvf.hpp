@@ -79,21 +79,22 @@ inline Eigen::ArrayXXd gaussian_blur(const Eigen::ArrayXXd& img, double sigma) {
   }
   for (double& w : kernel) w /= sum;
   const Index rows = img.rows(), cols = img.cols();
-  Eigen::ArrayXXd along_y(rows, cols), out(rows, cols);
-  for (Index c = 0; c < cols; ++c)
+  // Along y (contiguous columns): copy each column into a reflected, padded buffer first.
+  Eigen::ArrayXXd along_y(rows, cols);
+  Eigen::ArrayXd padded(rows + 2 * radius);
+  for (Index c = 0; c < cols; ++c) {
+    for (Index i = 0; i < padded.size(); ++i) padded(i) = img(reflect_index(i - radius, rows), c);
     for (Index r = 0; r < rows; ++r) {
       double acc = 0;
-      for (Index k = -radius; k <= radius; ++k)
-        acc += kernel[static_cast<std::size_t>(k + radius)] * img(reflect_index(r + k, rows), c);
+      for (Index k = 0; k <= 2 * radius; ++k) acc += kernel[static_cast<std::size_t>(k)] * padded(r + k);
       along_y(r, c) = acc;
     }
+  }
+  // Along x: whole columns weighted and summed.
+  Eigen::ArrayXXd out = Eigen::ArrayXXd::Zero(rows, cols);
   for (Index c = 0; c < cols; ++c)
-    for (Index r = 0; r < rows; ++r) {
-      double acc = 0;
-      for (Index k = -radius; k <= radius; ++k)
-        acc += kernel[static_cast<std::size_t>(k + radius)] * along_y(r, reflect_index(c + k, cols));
-      out(r, c) = acc;
-    }
+    for (Index k = -radius; k <= radius; ++k)
+      out.col(c) += kernel[static_cast<std::size_t>(k + radius)] * along_y.col(reflect_index(c + k, cols));
   return out;
 }
 
