@@ -145,22 +145,22 @@ TEST(Cantilever, BadInputIsNamed) {
   EXPECT_NE(m.find("positive definite"), std::string::npos) << m;
   // An unknown boundary tag is named.
   efg::fem::ElasticityProblem typo = efg::fem::cantilever_problem(beam);
-  typo.tractions[0].boundary = "rihgt";
+  typo.tractions[0].boundary = efg::boundary_tag::hole;
   m = message_of([&] { efg::fem::solve(mesh, material, typo); });
-  EXPECT_NE(m.find("'rihgt'"), std::string::npos) << m;
+  EXPECT_NE(m.find("no boundary tagged 5"), std::string::npos) << m;
   // Non-finite prescribed values and tractions are named with the boundary and the point.
   efg::test::FpeTrapsOff guard;  // NaN on purpose
   efg::fem::ElasticityProblem nan_value = efg::fem::cantilever_problem(beam);
   nan_value.displacements[0].value = [](const Eigen::Vector2d&) { return Eigen::Vector2d(std::nan(""), 0); };
   m = message_of([&] { efg::fem::solve(mesh, material, nan_value); });
-  EXPECT_NE(m.find("displacement on 'left'"), std::string::npos) << m;
+  EXPECT_NE(m.find("displacement on boundary 4"), std::string::npos) << m;
   EXPECT_NE(m.find("expected finite values"), std::string::npos) << m;
   efg::fem::ElasticityProblem nan_traction = efg::fem::cantilever_problem(beam);
   nan_traction.tractions[0].value = [](const Eigen::Vector2d&, const Eigen::Vector2d&) {
     return Eigen::Vector2d(0, std::nan(""));
   };
   m = message_of([&] { efg::fem::solve(mesh, material, nan_traction); });
-  EXPECT_NE(m.find("traction on 'right'"), std::string::npos) << m;
+  EXPECT_NE(m.find("traction on boundary 2"), std::string::npos) << m;
   // A displacement vector of the wrong size is refused by the post-processing.
   m = message_of([&] { efg::fem::error_norms(mesh, material, Eigen::VectorXd::Zero(5), beam); });
   EXPECT_NE(m.find("has 5 entries"), std::string::npos) << m;

@@ -50,8 +50,9 @@ TYPED_TEST(MeshOf, RectangleCountsAreaAndBoundaries) {
   EXPECT_NO_THROW(efg::fem::validate(mesh));
   EXPECT_NEAR(mesh_area(mesh), 48.0 * 12.0, 1e-10);  // exact geometry, round-off
   // Each tagged side lies on its edge, and the outward normal (tangent turned clockwise) points out.
-  const struct { const char* tag; Eigen::Vector2d normal; Index count; } expected[] = {
-      {"left", {-1, 0}, 2}, {"right", {1, 0}, 2}, {"bottom", {0, -1}, 8}, {"top", {0, 1}, 8}};
+  namespace tag = efg::boundary_tag;
+  const struct { int tag; Eigen::Vector2d normal; Index count; } expected[] = {
+      {tag::left, {-1, 0}, 2}, {tag::right, {1, 0}, 2}, {tag::bottom, {0, -1}, 8}, {tag::top, {0, 1}, 8}};
   ASSERT_EQ(mesh.boundaries.size(), 4u);
   for (const auto& side : expected) {
     const auto& sides = mesh.boundary(side.tag);
@@ -76,22 +77,26 @@ TYPED_TEST(MeshOf, PlateWithHoleIsValidAndConvergesToTheTrueArea) {
   const double a = 1, b = 5, exact = b * b - 3.14159265358979323846 / 4;
   double previous = 0;
   for (Index n : {4, 8, 16}) {
-    const auto mesh = efg::fem::quarter_plate_with_hole_mesh<E>(a, b, n, 2 * n, 1.5);
+    const auto mesh = efg::fem::quarter_plate_with_hole_mesh<E>(b, a, n, 2 * n, 1.5);
     EXPECT_NO_THROW(efg::fem::validate(mesh));
     const double error = std::abs(mesh_area(mesh) - exact);
     if (previous > 0) {
       EXPECT_GT(previous / error, E::order == 2 ? 12.0 : 3.5) << "n " << n;
     }
     previous = error;
-    for (const char* tag : {"hole", "bottom", "left", "right", "top"}) EXPECT_GT(mesh.boundary(tag).cols(), 0) << tag;
-    const auto& hole = mesh.boundary("hole");
+    namespace tag = efg::boundary_tag;
+    ASSERT_EQ(mesh.boundaries.size(), 5u);
+    for (int t : {tag::hole, tag::bottom, tag::left, tag::right, tag::top}) EXPECT_EQ(mesh.boundary(t).cols(), t == tag::hole ? 2 * n : n) << t;
+    const auto& hole = mesh.boundary(tag::hole);
     for (Index k = 0; k < hole.size(); ++k) EXPECT_NEAR(mesh.nodes.col(hole(k)).norm(), a, 1e-14);
-    for (Index k = 0; k < mesh.boundary("right").size(); ++k)
-      EXPECT_NEAR(mesh.nodes(0, mesh.boundary("right")(k)), b, 1e-14);
-    for (Index k = 0; k < mesh.boundary("top").size(); ++k)
-      EXPECT_NEAR(mesh.nodes(1, mesh.boundary("top")(k)), b, 1e-14);
-    for (Index k = 0; k < mesh.boundary("left").size(); ++k)
-      EXPECT_NEAR(mesh.nodes(0, mesh.boundary("left")(k)), 0.0, 1e-14);
+    for (Index k = 0; k < mesh.boundary(tag::right).size(); ++k)
+      EXPECT_NEAR(mesh.nodes(0, mesh.boundary(tag::right)(k)), b, 1e-14);
+    for (Index k = 0; k < mesh.boundary(tag::top).size(); ++k)
+      EXPECT_NEAR(mesh.nodes(1, mesh.boundary(tag::top)(k)), b, 1e-14);
+    for (Index k = 0; k < mesh.boundary(tag::left).size(); ++k)
+      EXPECT_NEAR(mesh.nodes(0, mesh.boundary(tag::left)(k)), 0.0, 1e-14);
+    for (Index k = 0; k < mesh.boundary(tag::bottom).size(); ++k)
+      EXPECT_NEAR(mesh.nodes(1, mesh.boundary(tag::bottom)(k)), 0.0, 1e-14);
   }
 }
 
@@ -127,24 +132,28 @@ TEST(Mesh, BadIndicesTagsAndParametersAreNamed) {
   std::string message = message_of_validate(bad);
   EXPECT_NE(message.find("refers to node 99"), std::string::npos) << message;
   bad = mesh;
-  bad.boundaries["left"](0, 0) = -1;
+  bad.boundaries[efg::boundary_tag::left](0, 0) = -1;
   message = message_of_validate(bad);
-  EXPECT_NE(message.find("boundary 'left' refers to node -1"), std::string::npos) << message;
+  EXPECT_NE(message.find("boundary tag 4 refers to node -1"), std::string::npos) << message;
   try {
-    mesh.boundary("hole");
+    mesh.boundary(efg::boundary_tag::hole);
     ADD_FAILURE() << "unknown tag accepted";
   } catch (const efg::Error& e) {
     message = e.what();
-    EXPECT_NE(message.find("'hole'"), std::string::npos) << message;
-    EXPECT_NE(message.find("bottom, left, right, top"), std::string::npos) << message;  // what exists
+    EXPECT_NE(message.find("no boundary tagged 5"), std::string::npos) << message;
+    EXPECT_NE(message.find("the mesh has tags 1, 2, 3, 4"), std::string::npos) << message;  // what exists
   }
+  efg::RectangleTags same;
+  same.top = same.bottom;
+  EXPECT_THROW(efg::fem::rectangle_mesh<P1>({0, 0}, {1, 1}, 2, 2, same), efg::Error);
+  EXPECT_THROW(efg::fem::quarter_plate_with_hole_mesh<P1>(5, 1, 4, 4, 1.0, {}, efg::boundary_tag::top), efg::Error);
   try {
-    efg::fem::quarter_plate_with_hole_mesh<P1>(1, 5, 4, 3);
+    efg::fem::quarter_plate_with_hole_mesh<P1>(5, 1, 4, 3);
     ADD_FAILURE() << "odd n_angular accepted";
   } catch (const efg::Error& e) {
     EXPECT_NE(std::string(e.what()).find("n_angular = 3"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(efg::fem::quarter_plate_with_hole_mesh<P1>(2, 1, 4, 4), efg::Error);  // b < a
+  EXPECT_THROW(efg::fem::quarter_plate_with_hole_mesh<P1>(1, 2, 4, 4), efg::Error);  // side < radius
   EXPECT_THROW(efg::fem::rectangle_mesh<P1>({0, 0}, {1, 1}, 0, 3), efg::Error);
   EXPECT_THROW(efg::fem::rectangle_mesh<P1>({0, 0}, {-1, 1}, 2, 3), efg::Error);
 }

@@ -68,14 +68,15 @@ void run_patch(bool curve, bool with_tractions) {
   const auto exact_u = [&](const Eigen::Vector2d& x) { return field.displacement(x); };
   efg::fem::ElasticityProblem problem;
   if (with_tractions) {
-    problem.displacements.push_back({"left", exact_u});
+    problem.displacements.push_back({efg::boundary_tag::left, exact_u});
     const auto traction = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
       const Eigen::Vector3d s = field.stress(x);
       return Eigen::Vector2d(s(0) * n.x() + s(2) * n.y(), s(2) * n.x() + s(1) * n.y());
     };
-    for (const char* tag : {"right", "bottom", "top"}) problem.tractions.push_back({tag, traction});
+    for (int tag : {efg::boundary_tag::right, efg::boundary_tag::bottom, efg::boundary_tag::top})
+      problem.tractions.push_back({tag, traction});
   } else {
-    for (const char* tag : {"left", "right", "bottom", "top"}) problem.displacements.push_back({tag, exact_u});
+    for (const auto& [tag, sides] : mesh.boundaries) problem.displacements.push_back({tag, exact_u});
   }
   const auto solution = efg::fem::solve(mesh, material, problem);
   double worst = 0;
@@ -121,7 +122,7 @@ TEST(PatchTest, P2ReproducesQuadraticFieldsWithBodyForce) {
   const Eigen::Vector2d body(-(dsdx(0) + dsdy(2)), -(dsdx(2) + dsdy(1)));
   efg::fem::ElasticityProblem problem;
   problem.body_force = [&](const Eigen::Vector2d&) { return body; };
-  for (const char* tag : {"left", "right", "bottom", "top"}) problem.displacements.push_back({tag, u});
+  for (const auto& [tag, sides] : mesh.boundaries) problem.displacements.push_back({tag, u});
   const auto solution = efg::fem::solve(mesh, material, problem);
   double worst = 0;
   for (Index i = 0; i < mesh.num_nodes(); ++i) worst = std::max(worst, (solution.u.segment<2>(2 * i) - u(mesh.nodes.col(i))).norm());

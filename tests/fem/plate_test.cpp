@@ -19,16 +19,17 @@ std::vector<double> plate_errors(const std::vector<Index>& ns, double* last_hole
   const auto problem = efg::fem::plate_with_hole_problem(plate);
   std::vector<double> energy;
   for (Index n : ns) {
-    const auto mesh = efg::fem::quarter_plate_with_hole_mesh<Element>(plate.a, 5.0, n, 2 * n, 1.0);
+    const auto mesh = efg::fem::quarter_plate_with_hole_mesh<Element>(5.0, plate.a, n, 2 * n, 1.0);
     const auto solution = efg::fem::solve(mesh, material, problem);
     const auto norms = efg::fem::error_norms(mesh, material, solution.u, plate, 5);
     std::printf("[ %s plate ] n %3ld dofs %6ld  L2 %.4e  energy %.4e\n", Element::name, long(n), long(mesh.num_dofs()),
                 norms.relative_l2(), norms.relative_energy());
     energy.push_back(norms.relative_energy());
     // Symmetry conditions are imposed exactly.
-    for (Index k = 0; k < mesh.boundary("left").size(); ++k) EXPECT_EQ(solution.u[2 * mesh.boundary("left")(k)], 0.0);
-    for (Index k = 0; k < mesh.boundary("bottom").size(); ++k)
-      EXPECT_EQ(solution.u[2 * mesh.boundary("bottom")(k) + 1], 0.0);
+    const auto& left = mesh.boundary(efg::boundary_tag::left);
+    const auto& bottom = mesh.boundary(efg::boundary_tag::bottom);
+    for (Index k = 0; k < left.size(); ++k) EXPECT_EQ(solution.u[2 * left(k)], 0.0);
+    for (Index k = 0; k < bottom.size(); ++k) EXPECT_EQ(solution.u[2 * bottom(k) + 1], 0.0);
     if (last_hole_stress) {
       // sigma_xx in the element at the top of the hole, at its node (0, a).
       const Index top = mesh.nearest_node({0, plate.a});

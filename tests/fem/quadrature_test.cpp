@@ -21,23 +21,16 @@ double integrate(const efg::fem::QuadratureRule& rule, int p, int q) {
   return sum;
 }
 
-TEST(Quadrature, GaussLegendreIsExactToDegree2nMinus1) {
+TEST(Quadrature, LineRuleIsExactToDegree2nMinus1) {
   // int_{-1}^{1} x^k = 2 / (k + 1) for even k, 0 for odd k; round-off tolerance.
-  for (int n : {1, 2, 3, 4, 7, 12, 20}) {
-    Eigen::VectorXd x, w;
-    efg::fem::gauss_legendre(n, x, w);
-    for (int k = 0; k <= 2 * n - 1; ++k) {
-      double sum = 0;
-      for (int i = 0; i < n; ++i) sum += w[i] * std::pow(x[i], k);
-      EXPECT_NEAR(sum, k % 2 == 0 ? 2.0 / (k + 1) : 0.0, 1e-14) << "n " << n << " degree " << k;
-    }
-    // Degree 2n is not integrated exactly (checked where the miss is far above round-off).
-    if (n <= 7) {
-      double sum = 0;
-      for (int i = 0; i < n; ++i) sum += w[i] * std::pow(x[i], 2 * n);
-      EXPECT_GT(std::abs(sum - 2.0 / (2 * n + 1)), 1e-6) << "n " << n;
-    }
-    for (int i = 1; i < n; ++i) EXPECT_LT(x[i - 1], x[i]);
+  for (int n : {1, 2, 3, 4, 7}) {
+    const auto rule = efg::fem::line_rule(n);
+    ASSERT_EQ(rule.size(), n);
+    for (int k = 0; k <= 2 * n - 1; ++k)
+      EXPECT_NEAR(integrate(rule, k, 0), k % 2 == 0 ? 2.0 / (k + 1) : 0.0, 1e-14) << "n " << n << " degree " << k;
+    // Degree 2n is not integrated exactly: the rule is what it claims, no more.
+    EXPECT_GT(std::abs(integrate(rule, 2 * n, 0) - 2.0 / (2 * n + 1)), 1e-6) << "n " << n;
+    EXPECT_EQ(rule.points.row(1).norm(), 0.0);
   }
 }
 
@@ -68,12 +61,11 @@ TEST(Quadrature, SquareRuleIsTensorGauss) {
 }
 
 TEST(Quadrature, BadPointCountIsNamed) {
-  Eigen::VectorXd x, w;
   try {
-    efg::fem::gauss_legendre(0, x, w);
+    efg::fem::line_rule(0);
     ADD_FAILURE() << "n = 0 accepted";
   } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("n = 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("line_rule: n = 0"), std::string::npos) << e.what();
   }
   EXPECT_THROW(efg::fem::triangle_rule(65), efg::Error);
 }

@@ -7,7 +7,8 @@
 //       columns move to the right-hand side), tractions are integrated with Gauss points on the
 //       boundary sides, the body force with the element's stiffness rule.
 //   solve(mesh, material, problem)     assemble + factorise + solve; all 2 n_nodes DOFs back,
-//       with the time spent in each stage.
+//       with the time spent in each stage; solve_with<Solver>(...) picks the solver (e.g.
+//       CholmodSolver of the efg::cholmod component).
 //   error_norms(mesh, material, u, exact, n)   L2 and energy norms of u_h - u and of u, with an
 //       n-point-per-direction rule on each element (exact to degree 2n - 2).
 //
@@ -28,6 +29,7 @@
 #include <Eigen/SparseCore>
 
 #include "efg/assembly/material.hpp"
+#include "efg/assembly/penalty.hpp"
 #include "efg/config.hpp"
 #include "efg/error.hpp"
 #include "efg/fem/mesh.hpp"
@@ -35,27 +37,30 @@
 
 namespace efg::fem {
 
-using VectorField = std::function<Eigen::Vector2d(const Eigen::Vector2d& x)>;
+// Conventions shared with the EFG assembly: PrescribedValue g(x) and ComponentMask from
+// efg/assembly/penalty.hpp, tractions t(x, outward unit normal), integer boundary tags of
+// efg/geometry/domain.hpp.
+using BodyForce = std::function<Eigen::Vector2d(const Eigen::Vector2d& x)>;
+using Traction = std::function<Eigen::Vector2d(const Eigen::Vector2d& x, const Eigen::Vector2d& normal)>;
 
-/// Displacement prescribed on the nodes of a tagged boundary; fix_x / fix_y choose the
-/// components (a symmetry plane fixes one).
+/// u_c = g_c at the nodes of a tagged boundary, for the components in `components` (a
+/// symmetry plane prescribes one).
 struct DisplacementCondition {
-  std::string boundary;
-  VectorField value;
-  bool fix_x = true;
-  bool fix_y = true;
+  int boundary = 0;
+  PrescribedValue value;
+  ComponentMask components = ComponentMask::both();
 };
 
 /// Traction t(x, outward unit normal) on a tagged boundary.
 struct TractionCondition {
-  std::string boundary;
-  std::function<Eigen::Vector2d(const Eigen::Vector2d& x, const Eigen::Vector2d& normal)> value;
+  int boundary = 0;
+  Traction value;
 };
 
 struct ElasticityProblem {
   std::vector<DisplacementCondition> displacements;
   std::vector<TractionCondition> tractions;
-  VectorField body_force;  ///< force per unit area; empty means none
+  BodyForce body_force;  ///< force per unit area; empty means none
   int boundary_points = 4; ///< Gauss points per boundary side (exact to degree 7)
 };
 
@@ -149,10 +154,10 @@ void node_adjacency(const Mesh<Element>& mesh, std::vector<Index>& offsets, std:
   }
 }
 
-inline void require_finite_value(const Eigen::Vector2d& v, const char* what, const std::string& tag,
+inline void require_finite_value(const Eigen::Vector2d& v, const char* what, const char* where, int tag,
                                  const Eigen::Vector2d& x) {
-  EFG_REQUIRE(v.allFinite(), "fem ", what, " on '", tag, "' at (", x.x(), ", ", x.y(), ") is (", v.x(), ", ", v.y(),
-              "); expected finite values");
+  EFG_REQUIRE(v.allFinite(), "fem ", what, " on ", where, tag, " at (", x.x(), ", ", x.y(), ") is (", v.x(), ", ",
+              v.y(), "); expected finite values");
 }
 
 }  // namespace detail
@@ -170,16 +175,17 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
   std::vector<char> fixed(n_dofs, 0);
   system.prescribed = Eigen::VectorXd::Zero(n_dofs);
   for (const DisplacementCondition& c : problem.displacements) {
-    EFG_REQUIRE(static_cast<bool>(c.value), "fem displacement condition on '", c.boundary, "' has no value function");
-    EFG_REQUIRE(c.fix_x || c.fix_y, "fem displacement condition on '", c.boundary, "' fixes no component");
+    EFG_REQUIRE(static_cast<bool>(c.value), "fem displacement condition on boundary ", c.boundary,
+                " has no value function");
+    EFG_REQUIRE(c.components.any(), "fem displacement condition on boundary ", c.boundary, " fixes no component");
     const auto& sides = mesh.boundary(c.boundary);
     for (Index k = 0; k < sides.size(); ++k) {
       const Index node = sides(k);
       const Eigen::Vector2d x = mesh.nodes.col(node);
       const Eigen::Vector2d v = c.value(x);
-      detail::require_finite_value(v, "displacement", c.boundary, x);
+      detail::require_finite_value(v, "displacement", "boundary ", c.boundary, x);
       for (int d = 0; d < 2; ++d)
-        if (d == 0 ? c.fix_x : c.fix_y) {
+        if (c.components[d]) {
           fixed[2 * node + d] = 1;
           system.prescribed[2 * node + d] = v[d];
         }
@@ -236,7 +242,7 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
       if (problem.body_force) {
         const Eigen::Vector2d x = X * rule.values[q];
         const Eigen::Vector2d b = problem.body_force(x);
-        detail::require_finite_value(b, "body force", "domain", x);
+        detail::require_finite_value(b, "body force", "element ", static_cast<int>(e), x);
         for (int a = 0; a < N; ++a) fe.template segment<2>(2 * a) += w * rule.values[q][a] * b;
       }
     }
@@ -270,7 +276,8 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
   const QuadratureRule line = line_rule(problem.boundary_points);
   constexpr int S = Element::side_nodes;
   for (const TractionCondition& c : problem.tractions) {
-    EFG_REQUIRE(static_cast<bool>(c.value), "fem traction condition on '", c.boundary, "' has no value function");
+    EFG_REQUIRE(static_cast<bool>(c.value), "fem traction condition on boundary ", c.boundary,
+                " has no value function");
     const auto& sides = mesh.boundary(c.boundary);
     for (Index k = 0; k < sides.cols(); ++k) {
       Eigen::Matrix<double, 2, S> X;
@@ -281,10 +288,10 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
         const Eigen::Vector2d x = X * Ns;
         const Eigen::Vector2d tangent = X * side_shape_derivative<S>(s);
         const double length = tangent.norm();
-        EFG_REQUIRE(length > 0, "fem traction on '", c.boundary, "': side ", k, " has zero length");
+        EFG_REQUIRE(length > 0, "fem traction on boundary ", c.boundary, ": side ", k, " has zero length");
         const Eigen::Vector2d normal(tangent.y() / length, -tangent.x() / length);
         const Eigen::Vector2d t = c.value(x, normal);
-        detail::require_finite_value(t, "traction", c.boundary, x);
+        detail::require_finite_value(t, "traction", "boundary ", c.boundary, x);
         for (int a = 0; a < S; ++a)
           for (int d = 0; d < 2; ++d) {
             const Index row = free_index[2 * sides(a, k) + d];
@@ -296,16 +303,18 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
   return system;
 }
 
-/// Assembles and solves; throws efg::Error with the solver's report when K is not SPD (e.g.
+/// Assembles and solves with `Solver` (SparseSPDSolver, or CholmodSolver from
+/// efg/solve/cholmod.hpp: anything constructible from SPDSolverOptions with compute(K), info(),
+/// report() and solve(f)); throws efg::Error with the solver's report when K is not SPD (e.g.
 /// too few displacement conditions to remove the rigid-body modes).
-template <class Element>
-FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
-                  SPDSolverOptions options = {}) {
+template <class Solver, class Element>
+FemSolution solve_with(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
+                       SPDSolverOptions options = {}) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   FemSystem system = assemble(mesh, material, problem);
   const auto t1 = Clock::now();
-  SparseSPDSolver solver(options);
+  Solver solver(options);
   solver.compute(system.K);
   EFG_REQUIRE(solver.info() == Eigen::Success, "fem solve (", Element::name, ", ", system.K.rows(),
               " free DOFs): ", solver.report().message);
@@ -320,6 +329,13 @@ FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const
   solution.assemble_seconds = std::chrono::duration<double>(t1 - t0).count();
   solution.solve_seconds = std::chrono::duration<double>(t2 - t1).count();
   return solution;
+}
+
+/// solve_with<SparseSPDSolver> (Eigen's SimplicialLDLT, core only).
+template <class Element>
+FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
+                  SPDSolverOptions options = {}) {
+  return solve_with<SparseSPDSolver>(mesh, material, problem, options);
 }
 
 namespace detail {

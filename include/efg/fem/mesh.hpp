@@ -9,6 +9,7 @@
 //   accurate_rule(n).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -26,6 +27,7 @@
 #include "efg/fem/p2.hpp"
 #include "efg/fem/q4.hpp"
 #include "efg/fem/quadrature.hpp"
+#include "efg/geometry/domain.hpp"
 
 namespace efg::fem {
 
@@ -58,20 +60,20 @@ struct Mesh {
 
   Eigen::Matrix2Xd nodes;   ///< node positions, one column per node
   Connectivity elements;    ///< node indices of each element, one column per element
-  /// Boundary sides by tag, each oriented with the domain on its left (outward normal =
-  /// tangent rotated clockwise).
-  std::map<std::string, Sides> boundaries;
+  /// Boundary sides by tag (the integer tags of efg/geometry/domain.hpp, boundary_tag::left
+  /// etc.), each oriented with the domain on its left (outward normal = tangent turned clockwise).
+  std::map<int, Sides> boundaries;
 
   Index num_nodes() const { return nodes.cols(); }
   Index num_elements() const { return elements.cols(); }
   Index num_dofs() const { return 2 * nodes.cols(); }
 
-  const Sides& boundary(const std::string& tag) const {
+  const Sides& boundary(int tag) const {
     const auto it = boundaries.find(tag);
     if (it == boundaries.end()) {
       std::string known;
-      for (const auto& [name, sides] : boundaries) known += (known.empty() ? "" : ", ") + name;
-      ::efg::detail::throw_error("fem mesh: no boundary tagged '", tag, "'; the mesh has: ", known);
+      for (const auto& [name, sides] : boundaries) known += (known.empty() ? "" : ", ") + std::to_string(name);
+      ::efg::detail::throw_error("fem mesh: no boundary tagged ", tag, "; the mesh has tags ", known);
     }
     return it->second;
   }
@@ -127,8 +129,8 @@ void validate(const Mesh<Element>& mesh) {
                   " refers to node ", mesh.elements(a, e), "; expected 0 <= node < ", n);
   for (const auto& [tag, sides] : mesh.boundaries)
     for (Index k = 0; k < sides.size(); ++k)
-      EFG_REQUIRE(sides(k) >= 0 && sides(k) < n, "fem mesh (", Element::name, "): boundary '", tag,
-                  "' refers to node ", sides(k), "; expected 0 <= node < ", n);
+      EFG_REQUIRE(sides(k) >= 0 && sides(k) < n, "fem mesh (", Element::name, "): boundary tag ", tag,
+                  " refers to node ", sides(k), "; expected 0 <= node < ", n);
 
   // Checked points: the vertices and the stiffness quadrature points.
   Eigen::Matrix2Xd vertices(2, Element::num_vertices);
@@ -158,14 +160,18 @@ void validate(const Mesh<Element>& mesh) {
 
 /// A structured mesh of the image of [0, 1]^2 under `map` (orientation preserving), with nx x ny
 /// cells (each split into two triangles for P1 / P2, along the diagonal from (i, j) to
-/// (i + 1, j + 1)). P2 middle nodes are the midpoints of the straight sides. Boundary tags:
-/// "s0", "s1", "t0", "t1" for the sides s = 0, s = 1, t = 0, t = 1.
+/// (i + 1, j + 1)). P2 middle nodes are the midpoints of the straight sides. The sides s = 0,
+/// s = 1, t = 0, t = 1 get the tags side_tags[0..3] (distinct).
 template <class Element>
-Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vector2d(double, double)>& map) {
+Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vector2d(double, double)>& map,
+                              const std::array<int, 4>& side_tags) {
   EFG_REQUIRE(nx >= 1 && ny >= 1, "structured_mesh (", Element::name, "): ", nx, " x ", ny,
               " cells; expected at least 1 x 1");
   EFG_REQUIRE(nx <= 100000 && ny <= 100000 && nx * ny <= 20000000, "structured_mesh (", Element::name, "): ", nx,
               " x ", ny, " cells is too many; expected at most 2e7 cells");
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b)
+      EFG_REQUIRE(side_tags[a] != side_tags[b], "structured_mesh: side tags ", side_tags[a], " repeated; expected four distinct tags");
   constexpr int p = Element::order;
   const Index gx = p * nx + 1, gy = p * ny + 1;
   auto id = [gx](Index i, Index j) { return i + gx * j; };
@@ -209,75 +215,71 @@ Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vec
     }
     return sides;
   };
-  mesh.boundaries["t0"] = side_list(nx, [&](Index k) { return id(k, 0); });
-  mesh.boundaries["s1"] = side_list(ny, [&](Index k) { return id(gx - 1, k); });
-  mesh.boundaries["t1"] = side_list(nx, [&](Index k) { return id(gx - 1 - k, gy - 1); });
-  mesh.boundaries["s0"] = side_list(ny, [&](Index k) { return id(0, gy - 1 - k); });
+  mesh.boundaries[side_tags[2]] = side_list(nx, [&](Index k) { return id(k, 0); });
+  mesh.boundaries[side_tags[1]] = side_list(ny, [&](Index k) { return id(gx - 1, k); });
+  mesh.boundaries[side_tags[3]] = side_list(nx, [&](Index k) { return id(gx - 1 - k, gy - 1); });
+  mesh.boundaries[side_tags[0]] = side_list(ny, [&](Index k) { return id(0, gy - 1 - k); });
   return mesh;
 }
 
-/// The rectangle [lower, upper] with nx x ny cells. Tags: "left", "right", "bottom", "top".
+/// The rectangle [lower, upper] with nx x ny cells, sides tagged as Domain2D::rectangle does.
 template <class Element>
-Mesh<Element> rectangle_mesh(const Eigen::Vector2d& lower, const Eigen::Vector2d& upper, Index nx, Index ny) {
+Mesh<Element> rectangle_mesh(const Eigen::Vector2d& lower, const Eigen::Vector2d& upper, Index nx, Index ny,
+                             const RectangleTags& tags = {}) {
   EFG_REQUIRE(lower.allFinite() && upper.allFinite() && upper.x() > lower.x() && upper.y() > lower.y(),
               "rectangle_mesh: corners (", lower.x(), ", ", lower.y(), ") and (", upper.x(), ", ", upper.y(),
               "); expected finite corners with upper > lower in x and y");
-  Mesh<Element> mesh = structured_mesh<Element>(nx, ny, [&](double s, double t) {
-    return Eigen::Vector2d(lower.x() + s * (upper.x() - lower.x()), lower.y() + t * (upper.y() - lower.y()));
-  });
-  auto rename = [&](const char* from, const char* to) {
-    auto node = mesh.boundaries.extract(from);
-    node.key() = to;
-    mesh.boundaries.insert(std::move(node));
-  };
-  rename("s0", "left");
-  rename("s1", "right");
-  rename("t0", "bottom");
-  rename("t1", "top");
-  return mesh;
+  return structured_mesh<Element>(
+      nx, ny,
+      [&](double s, double t) {
+        return Eigen::Vector2d(lower.x() + s * (upper.x() - lower.x()), lower.y() + t * (upper.y() - lower.y()));
+      },
+      {tags.left, tags.right, tags.bottom, tags.top});
 }
 
-/// The quarter plate [0, b]^2 minus the disc of radius a at the origin, as one mapped grid:
+/// The quarter plate [0, side]^2 minus the disc of `radius` at the origin, as one mapped grid:
 /// s runs from the hole (s = 0) to the outer edges (s = 1) with nodes at s^grading (grading > 1
 /// packs them towards the hole), t runs counter-clockwise from y = 0 to x = 0; the straight line
-/// from the arc point at angle t pi/2 to the outer point at arc length 2 t b along
-/// (b, 0) -> (b, b) -> (0, b). n_angular must be even so the corner (b, b) is a node. P2 middle
-/// nodes on the hole lie on the circle. Tags: "hole", "bottom" (y = 0), "left" (x = 0),
-/// "right" (x = b), "top" (y = b).
+/// from the arc point at angle t pi/2 to the outer point at arc length 2 t side along
+/// (side, 0) -> (side, side) -> (0, side). n_angular must be even so the corner is a node. P2
+/// middle nodes on the hole lie on the circle. Tags as Domain2D::quarter_plate_with_hole: y = 0
+/// bottom, x = side right, y = side top, x = 0 left, the arc hole_tag.
 template <class Element>
-Mesh<Element> quarter_plate_with_hole_mesh(double a, double b, Index n_radial, Index n_angular, double grading = 1.0) {
-  EFG_REQUIRE(std::isfinite(a) && std::isfinite(b) && a > 0 && b > a, "quarter_plate_with_hole_mesh: hole radius a = ",
-              a, " and plate half-width b = ", b, "; expected 0 < a < b");
+Mesh<Element> quarter_plate_with_hole_mesh(double side, double radius, Index n_radial, Index n_angular,
+                                           double grading = 1.0, const RectangleTags& tags = {},
+                                           int hole_tag = boundary_tag::hole) {
+  EFG_REQUIRE(std::isfinite(side) && std::isfinite(radius) && radius > 0 && side > radius,
+              "quarter_plate_with_hole_mesh: side = ", side, ", radius = ", radius, "; expected 0 < radius < side");
   EFG_REQUIRE(n_angular >= 2 && n_angular % 2 == 0, "quarter_plate_with_hole_mesh: n_angular = ", n_angular,
-              "; expected an even number >= 2 (the corner (b, b) must be a node)");
+              "; expected an even number >= 2 (the corner (side, side) must be a node)");
   EFG_REQUIRE(std::isfinite(grading) && grading >= 1 && grading <= 4, "quarter_plate_with_hole_mesh: grading = ",
               grading, "; expected 1 <= grading <= 4");
+  EFG_REQUIRE(tags.right != tags.top, "quarter_plate_with_hole_mesh: right and top tags are both ", tags.top,
+              "; expected distinct tags");
   const double half_pi = 1.57079632679489661923;
-  Mesh<Element> mesh = structured_mesh<Element>(n_radial, n_angular, [&](double s, double t) {
-    const Eigen::Vector2d inner(a * std::cos(t * half_pi), a * std::sin(t * half_pi));
-    const Eigen::Vector2d outer = t <= 0.5 ? Eigen::Vector2d(b, 2 * t * b) : Eigen::Vector2d((2 - 2 * t) * b, b);
-    const double r = std::pow(s, grading);
-    return Eigen::Vector2d((1 - r) * inner + r * outer);
-  });
+  // The outer side s = 1 first gets the right tag for all of it, then its second half is moved to top.
+  Mesh<Element> mesh = structured_mesh<Element>(
+      n_radial, n_angular,
+      [&](double s, double t) {
+        const Eigen::Vector2d inner(radius * std::cos(t * half_pi), radius * std::sin(t * half_pi));
+        const Eigen::Vector2d outer =
+            t <= 0.5 ? Eigen::Vector2d(side, 2 * t * side) : Eigen::Vector2d((2 - 2 * t) * side, side);
+        const double r = std::pow(s, grading);
+        return Eigen::Vector2d((1 - r) * inner + r * outer);
+      },
+      {hole_tag, tags.right, tags.bottom, tags.left});
+  EFG_REQUIRE(mesh.boundaries.count(tags.top) == 0, "quarter_plate_with_hole_mesh: top tag ", tags.top,
+              " repeats another tag; expected five distinct tags");
   if constexpr (Element::order == 2) {
-    const auto& hole = mesh.boundaries.at("s0");
-    for (Index k = 0; k < hole.cols(); ++k) mesh.nodes.col(hole(2, k)) *= a / mesh.nodes.col(hole(2, k)).norm();
+    const auto& hole = mesh.boundaries.at(hole_tag);
+    for (Index k = 0; k < hole.cols(); ++k)
+      mesh.nodes.col(hole(2, k)) *= radius / mesh.nodes.col(hole(2, k)).norm();
   }
   using Sides = typename Mesh<Element>::Sides;
-  // The outer side s = 1: its first half is x = b, its second y = b.
-  const Sides outer = mesh.boundaries.at("s1");
+  const Sides outer = mesh.boundaries.at(tags.right);
   const Index half = outer.cols() / 2;
-  mesh.boundaries["right"] = outer.leftCols(half);
-  mesh.boundaries["top"] = outer.rightCols(outer.cols() - half);
-  mesh.boundaries.erase("s1");
-  auto rename = [&](const char* from, const char* to) {
-    auto node = mesh.boundaries.extract(from);
-    node.key() = to;
-    mesh.boundaries.insert(std::move(node));
-  };
-  rename("s0", "hole");
-  rename("t0", "bottom");
-  rename("t1", "left");
+  mesh.boundaries[tags.right] = outer.leftCols(half);
+  mesh.boundaries[tags.top] = outer.rightCols(outer.cols() - half);
   return mesh;
 }
 

@@ -1,10 +1,12 @@
 #pragma once
 // The benchmark problems of issue 4 as FEM boundary-value problems:
 //   cantilever_problem(beam)   Timoshenko cantilever on rectangle_mesh({0, -D/2}, {L, D/2}, ...):
-//                              exact displacements on "left", the parabolic end load on "right".
-//   plate_with_hole_problem(plate)   Kirsch plate on quarter_plate_with_hole_mesh(a, b, ...):
-//                              symmetry on "left" (u_x = 0) and "bottom" (u_y = 0), exact
-//                              tractions on "right" and "top", the hole traction-free.
+//                              exact displacements on the left side, the parabolic end load on
+//                              the right one.
+//   plate_with_hole_problem(plate)   Kirsch plate on quarter_plate_with_hole_mesh(side, a, ...):
+//                              symmetry on the left (u_x = 0) and bottom (u_y = 0) sides, exact
+//                              tractions on the right and top ones, the hole traction-free.
+// Tags are those of the default RectangleTags (efg/geometry/domain.hpp).
 
 #include "efg/fem/elasticity.hpp"
 #include "efg/post/exact_solutions.hpp"
@@ -14,20 +16,21 @@ namespace efg::fem {
 inline ElasticityProblem cantilever_problem(const TimoshenkoCantilever& beam) {
   beam.check(Eigen::Vector2d::Zero());
   ElasticityProblem problem;
-  problem.displacements.push_back({"left", [beam](const Eigen::Vector2d& x) { return beam.fixed_end_displacement(x.y()); }});
-  problem.tractions.push_back(
-      {"right", [beam](const Eigen::Vector2d& x, const Eigen::Vector2d&) { return beam.end_traction(x.y()); }});
+  problem.displacements.push_back(
+      {boundary_tag::left, [beam](const Eigen::Vector2d& x) { return beam.fixed_end_displacement(x.y()); }});
+  problem.tractions.push_back({boundary_tag::right, [beam](const Eigen::Vector2d& x, const Eigen::Vector2d&) {
+                                 return beam.end_traction(x.y());
+                               }});
   return problem;
 }
 
 inline ElasticityProblem plate_with_hole_problem(const KirschPlate& plate) {
   ElasticityProblem problem;
-  const auto zero = [](const Eigen::Vector2d&) { return Eigen::Vector2d::Zero().eval(); };
-  problem.displacements.push_back({"left", zero, true, false});
-  problem.displacements.push_back({"bottom", zero, false, true});
+  problem.displacements.push_back({boundary_tag::left, zero_displacement(), ComponentMask::only_x()});
+  problem.displacements.push_back({boundary_tag::bottom, zero_displacement(), ComponentMask::only_y()});
   const auto exact = [plate](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return plate.traction(x, n); };
-  problem.tractions.push_back({"right", exact});
-  problem.tractions.push_back({"top", exact});
+  problem.tractions.push_back({boundary_tag::right, exact});
+  problem.tractions.push_back({boundary_tag::top, exact});
   return problem;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Quadrature rules on the FEM reference cells:
-//   line      [-1, 1]                       Gauss-Legendre, n points, exact to degree 2n - 1
+//   line      [-1, 1]                       Gauss-Legendre (efg/integration/gauss.hpp), n points,
+//                                           exact to degree 2n - 1
 //   square    [-1, 1]^2                     n x n Gauss-Legendre
 //   triangle  (0,0), (1,0), (0,1)           the 3-point degree-2 and 6-point degree-4 symmetric
 //                                           rules, and the collapsed (Duffy) n x n Gauss rule,
@@ -13,61 +14,24 @@
 
 #include "efg/config.hpp"
 #include "efg/error.hpp"
+#include "efg/integration/gauss.hpp"
 
 namespace efg::fem {
 
-/// Points (one column each) and weights of a rule on a reference cell.
-struct QuadratureRule {
-  Eigen::Matrix2Xd points;
-  Eigen::VectorXd weights;
-  Index size() const { return weights.size(); }
-};
+/// Points (one column each) and weights of a rule on a reference cell (the 2D rule type of
+/// efg/integration/gauss.hpp, whose Gauss-Legendre points these rules are built from).
+using QuadratureRule = QuadratureRule2D;
 
 namespace detail {
-/// P_n(x) and P_n'(x) by the three-term recurrence (|x| < 1).
-inline void legendre(int n, double x, double& p, double& dp) {
-  double p0 = 1, p1 = x;
-  for (int k = 2; k <= n; ++k) {
-    const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
-    p0 = p1;
-    p1 = p2;
-  }
-  p = n == 0 ? 1.0 : p1;
-  dp = n == 0 ? 0.0 : n * (x * p1 - p0) / (x * x - 1);
+inline GaussRule1D checked_gauss(int n, const char* who) {
+  EFG_REQUIRE(n >= 1 && n <= 64, who, ": n = ", n, " points per direction, expected 1 <= n <= 64");
+  return gauss_legendre(n);
 }
 }  // namespace detail
 
-/// Gauss-Legendre points (ascending) and weights on [-1, 1]: Newton on P_n from the usual
-/// cosine guesses, converged to round-off.
-inline void gauss_legendre(int n, Eigen::VectorXd& points, Eigen::VectorXd& weights) {
-  EFG_REQUIRE(n >= 1 && n <= 64, "gauss_legendre: n = ", n, " points, expected 1 <= n <= 64");
-  points.resize(n);
-  weights.resize(n);
-  const double pi = 3.14159265358979323846;
-  for (int i = 0; i < n / 2; ++i) {
-    double x = std::cos(pi * (i + 0.75) / (n + 0.5)), p = 0, dp = 1;
-    for (int iteration = 0; iteration < 100; ++iteration) {
-      detail::legendre(n, x, p, dp);
-      const double step = p / dp;
-      x -= step;
-      if (std::abs(step) < 1e-16) break;
-    }
-    detail::legendre(n, x, p, dp);
-    points[i] = -x;
-    points[n - 1 - i] = x;
-    weights[i] = weights[n - 1 - i] = 2 / ((1 - x * x) * dp * dp);
-  }
-  if (n % 2 == 1) {
-    double p = 0, dp = 1;
-    detail::legendre(n, 0.0, p, dp);
-    points[n / 2] = 0;
-    weights[n / 2] = 2 / (dp * dp);
-  }
-}
-
 inline QuadratureRule line_rule(int n) {
-  Eigen::VectorXd x, w;
-  gauss_legendre(n, x, w);
+  const GaussRule1D g = detail::checked_gauss(n, "line_rule");
+  const Eigen::VectorXd &x = g.points, &w = g.weights;
   QuadratureRule rule;
   rule.points = Eigen::Matrix2Xd::Zero(2, n);
   rule.points.row(0) = x.transpose();
@@ -76,8 +40,8 @@ inline QuadratureRule line_rule(int n) {
 }
 
 inline QuadratureRule square_rule(int n) {
-  Eigen::VectorXd x, w;
-  gauss_legendre(n, x, w);
+  const GaussRule1D g = detail::checked_gauss(n, "square_rule");
+  const Eigen::VectorXd &x = g.points, &w = g.weights;
   QuadratureRule rule;
   rule.points.resize(2, n * n);
   rule.weights.resize(n * n);
@@ -91,8 +55,8 @@ inline QuadratureRule square_rule(int n) {
 
 /// Collapsed Gauss rule on the reference triangle: (u, v) in [0, 1]^2 maps to (u, v (1 - u)).
 inline QuadratureRule triangle_rule(int n) {
-  Eigen::VectorXd x, w;
-  gauss_legendre(n, x, w);
+  const GaussRule1D g = detail::checked_gauss(n, "triangle_rule");
+  const Eigen::VectorXd &x = g.points, &w = g.weights;
   QuadratureRule rule;
   rule.points.resize(2, n * n);
   rule.weights.resize(n * n);
