@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "efg/assembly/elasticity.hpp"
+#include "efg/assembly/lagrange.hpp"
 #include "efg/efg.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
@@ -87,8 +88,10 @@ inline Eigen::Matrix2Xd grid_cloud(double x0, double x1, double y0, double y1, i
 }
 
 template <class Basis, class Weight = CubicSpline>
-MLSApproximant<Basis, Weight> make_mls(const Eigen::Matrix2Xd& nodes, double dmax) {
+MLSApproximant<Basis, Weight> make_mls(const Eigen::Matrix2Xd& nodes, double dmax,
+                                       SupportShape shape = SupportShape::circular) {
   SupportRule rule;
+  rule.shape = shape;
   rule.dmax = dmax;
   rule.neighbours = Basis::size;
   return MLSApproximant<Basis, Weight>(make_node_cloud<2>(nodes, rule));
@@ -102,7 +105,10 @@ struct CantileverSettings {
   Penalty penalty{};
   double scale = 1.0;        ///< all lengths multiplied by this (the load P scaled to keep stresses)
   int threads = 1;
-  bool lagrange = false;     ///< impose x = 0 by multipliers instead of the penalty
+  bool lagrange = false;     ///< impose x = 0 by multipliers (collocated at its nodes) instead of the penalty
+  double L = 48, D = 12, nu = 0.3;
+  bool plane_strain = false;
+  SupportShape shape = SupportShape::circular;
 };
 
 struct CantileverResult {
@@ -119,13 +125,18 @@ struct CantileverResult {
 /// by EFG with the exact displacement imposed on x = 0 and the parabolic traction on x = L.
 template <class Basis, class Weight = CubicSpline>
 CantileverResult solve_cantilever(const CantileverSettings& s) {
-  TimoshenkoCantilever beam;  // defaults L = 48, D = 12
+  TimoshenkoCantilever beam;
+  beam.L = s.L;
+  beam.D = s.D;
+  beam.nu = s.nu;
+  beam.plane_strain = s.plane_strain;
   const double c = s.scale;
   const double L = beam.L * c, D = beam.D * c;
   // Scaling lengths by c with the traction unchanged scales u by c: stresses stay put.
   const Eigen::Matrix2Xd nodes = grid_cloud(0, L, -D / 2, D / 2, s.nx, s.ny, s.jitter);
-  const auto mls = make_mls<Basis, Weight>(nodes, s.dmax);
-  const Elasticity2D material{PlaneStress{beam.E, beam.nu}};
+  const auto mls = make_mls<Basis, Weight>(nodes, s.dmax, s.shape);
+  const Elasticity2D material = s.plane_strain ? Elasticity2D{PlaneStrain{beam.E, beam.nu}}
+                                               : Elasticity2D{PlaneStress{beam.E, beam.nu}};
   const int cx = s.nx - 1, cy = s.ny - 1;
   AssemblyOptions options;
   options.threads = s.threads;
@@ -149,6 +160,13 @@ CantileverResult solve_cantilever(const CantileverSettings& s) {
     r.factor = solver.report();
     if (solver.info() != Eigen::Success) return r;
     U = solver.solve(R + pen.R);
+  } else {
+    std::vector<PointDisplacement> at;
+    for (Index I = 0; I < nodes.cols(); ++I)
+      if (nodes(0, I) == 0.0) at.push_back({nodes.col(I), exact_u(nodes.col(I)), ComponentMask::both()});
+    const SaddlePointSolution sol = solve_saddle_point(K, R, collocation_constraints(mls, at));
+    if (sol.info != Eigen::Success) return r;
+    U = sol.U;
   }
   r.solved = true;
   const ElasticField<MLSApproximant<Basis, Weight>> field(mls, material, U);

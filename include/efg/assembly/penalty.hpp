@@ -16,8 +16,16 @@
 //
 // Choice of f: MLS shape functions do not interpolate, so a penalty forces the (approximate)
 // boundary trace onto g; too large an f over-constrains it and ruins the accuracy and the
-// conditioning, too small leaves the condition loose. default_penalty_factor was measured on
-// the Timoshenko cantilever (see tests/stability/elasticity_penalty_test.cpp).
+// conditioning, too small leaves the condition loose. Measured on the Timoshenko cantilever
+// (linear basis, dmax 2, 4x4 Gauss, 65 x 17 nodes; tests/stability/elasticity_extreme_test.cpp):
+//   f        1e1     1e2     1e3     1e4     1e5     1e6     1e7     1e9     1e13
+//   energy   8.3e-3  5.3e-3  5.2e-3  5.2e-3  5.5e-3  1.2e-2  4.7e-2  8.1e-2  1.1    (relative)
+//   L2       2.3e-2  2.2e-3  1.8e-4  2.6e-5  9.0e-6  4.6e-4  2.6e-3  4.2e-3  3.7e-2
+// On 129 x 33 and 257 x 65 nodes f = 1e4 lets the L2 error stall (3.4e-6, 3.7e-6) while 1e5
+// keeps converging (1.7e-6, 2.7e-7). f = 1e5 keeps the energy error within 6% of its best and
+// the L2 error and tip deflection at their best; from 1e6 on the boundary over-constrains.
+// The penalty's consistency error is
+// O(1/f): a patch test needs f ~ 1e8 to show the quadrature error alone.
 
 #include <array>
 #include <cmath>
@@ -30,7 +38,7 @@
 namespace efg {
 
 /// The measured default of the relative penalty factor f (see the file comment).
-inline constexpr double default_penalty_factor = 1e4;
+inline constexpr double default_penalty_factor = 1e5;
 
 struct Penalty {
   enum class Scaling { relative, absolute };
