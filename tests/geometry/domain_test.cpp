@@ -56,6 +56,21 @@ TEST(Domain, RectangleAreaBoxTagsAndNormals) {
   }
 }
 
+TEST(Domain, JunctionsOfTags) {
+  // The cantilever's clamped edge x = 0 (left) meets the top and bottom at (0, 6) and (0, -6);
+  // left and right never meet; the plate's arc meets the bottom at (1, 0).
+  const Domain2D beam = Domain2D::rectangle({0, -6}, {48, 6});
+  const Eigen::Matrix2Xd top_left = beam.junctions(efg::boundary_tag::left, efg::boundary_tag::top);
+  ASSERT_EQ(top_left.cols(), 1);
+  EXPECT_EQ(Vector2d(top_left.col(0)), Vector2d(0, 6));
+  EXPECT_EQ(Vector2d(beam.junctions(efg::boundary_tag::bottom, efg::boundary_tag::left).col(0)), Vector2d(0, -6));
+  EXPECT_EQ(beam.junctions(efg::boundary_tag::left, efg::boundary_tag::right).cols(), 0);
+  const Domain2D plate = Domain2D::quarter_plate_with_hole(5, 1, 16);
+  const Eigen::Matrix2Xd j = plate.junctions(efg::boundary_tag::hole, efg::boundary_tag::bottom);
+  ASSERT_EQ(j.cols(), 1);
+  EXPECT_EQ(Vector2d(j.col(0)), Vector2d(1, 0));
+}
+
 TEST(Domain, OrientationIsNormalisedWhateverTheInput) {
   // Outer given clockwise, hole given counter-clockwise: the domain flips both, keeping tags
   // on their segments, and the area is outer minus hole.

@@ -85,8 +85,10 @@ TEST(Gauss, MappedIntervalAndTensorRuleOnARectangle) {
   for (int a = 0; a <= 7; ++a)
     for (int b = 0; b <= 7; ++b) {
       double sum = 0;
-      for (efg::Index k = 0; k < q.size(); ++k) sum += q.weights[k] * std::pow(q.points(0, k), a) * std::pow(q.points(1, k), b);
-      const double exact = (std::pow(3.0, a + 1) - 1) / (a + 1) * (std::pow(0.5, b + 1) - std::pow(-2.0, b + 1)) / (b + 1);
+      for (efg::Index k = 0; k < q.size(); ++k)
+        sum += q.weights[k] * std::pow(q.points(0, k), a) * std::pow(q.points(1, k), b);
+      const double exact =
+          (std::pow(3.0, a + 1) - 1) / (a + 1) * (std::pow(0.5, b + 1) - std::pow(-2.0, b + 1)) / (b + 1);
       EXPECT_NEAR(sum, exact, 1e-12 * std::max(1.0, std::abs(exact))) << a << " " << b;
     }
 }
@@ -107,7 +109,8 @@ TEST(Gauss, CollapsedTriangleRule) {
     for (int p = 0; p <= 2 * n - 2; ++p)
       for (int r = 0; p + r <= 2 * n - 2; ++r) {
         double sum = 0;
-        for (efg::Index k = 0; k < q.size(); ++k) sum += q.weights[k] * std::pow(q.points(0, k), p) * std::pow(q.points(1, k), r);
+        for (efg::Index k = 0; k < q.size(); ++k)
+          sum += q.weights[k] * std::pow(q.points(0, k), p) * std::pow(q.points(1, k), r);
         EXPECT_NEAR(sum, factorial(p) * factorial(r) / factorial(p + r + 2), 1e-15) << n << " " << p << " " << r;
       }
   }

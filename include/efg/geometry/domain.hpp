@@ -276,7 +276,8 @@ public:
 
   /// Axis-aligned rectangle [lo, hi], sides tagged by `tags`.
   static Domain2D rectangle(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, const RectangleTags& tags = {}) {
-    EFG_REQUIRE(detail::all_finite(lo) && detail::all_finite(hi), "Domain2D::rectangle: corners (", lo.x(), ", ", lo.y(), ") and (",
+    EFG_REQUIRE(detail::all_finite(lo) && detail::all_finite(hi), "Domain2D::rectangle: corners (", lo.x(), ", ",
+                lo.y(), ") and (",
                 hi.x(), ", ", hi.y(), "), expected finite");
     EFG_REQUIRE(hi.x() > lo.x() && hi.y() > lo.y(), "Domain2D::rectangle: hi = (", hi.x(), ", ", hi.y(),
                 ") must exceed lo = (", lo.x(), ", ", lo.y(), ") in both coordinates");
@@ -331,6 +332,25 @@ public:
     for (const auto& s : segments_)
       if (s.tag == tag) return true;
     return false;
+  }
+
+  /// The vertices where a segment tagged `tag_a` meets one tagged `tag_b` (in either order
+  /// along the loop), e.g. the corner where a clamped edge meets a loaded one, for conditions
+  /// imposed at isolated points. One column per vertex, in loop order.
+  Eigen::Matrix2Xd junctions(int tag_a, int tag_b) const {
+    std::vector<Eigen::Vector2d> found;
+    for (const auto& l : loops_) {
+      const Index n = l.size();
+      for (Index i = 0; i < n; ++i) {
+        const int before = l.tags[static_cast<std::size_t>((i + n - 1) % n)];
+        const int after = l.tags[static_cast<std::size_t>(i)];
+        if ((before == tag_a && after == tag_b) || (before == tag_b && after == tag_a))
+          found.push_back(l.vertices.col(i));
+      }
+    }
+    Eigen::Matrix2Xd m(2, static_cast<Index>(found.size()));
+    for (std::size_t k = 0; k < found.size(); ++k) m.col(static_cast<Index>(k)) = found[k];
+    return m;
   }
 
   Eigen::AlignedBox2d bounding_box() const { return box_; }
@@ -408,19 +428,23 @@ private:
     const Index n = l.vertices.cols();
     EFG_REQUIRE(n >= 3, "Domain2D: ", loop_label(k),
                 " has ", n, " vertices, expected at least 3");
-    EFG_REQUIRE(static_cast<Index>(l.tags.size()) == n, "Domain2D: ", loop_label(k), " has ", l.tags.size(), " segment tags for ", n,
+    EFG_REQUIRE(static_cast<Index>(l.tags.size()) == n, "Domain2D: ", loop_label(k), " has ", l.tags.size(),
+                " segment tags for ", n,
                 " vertices, expected one tag per segment");
     for (Index i = 0; i < n; ++i)
-      EFG_REQUIRE(detail::all_finite(l.vertices.col(i)), "Domain2D: ", loop_label(k), " vertex ", i, " = (", l.vertices(0, i), ", ",
+      EFG_REQUIRE(detail::all_finite(l.vertices.col(i)), "Domain2D: ", loop_label(k), " vertex ", i,
+                  " = (", l.vertices(0, i), ", ",
                   l.vertices(1, i), "), expected finite coordinates");
     for (Index i = 0; i < n; ++i) {
       const Index j = (i + 1) % n;
-      EFG_REQUIRE(l.vertices.col(i) != l.vertices.col(j), "Domain2D: ", loop_label(k), " segment ", i, " from vertex ", i, " to vertex ", j,
+      EFG_REQUIRE(l.vertices.col(i) != l.vertices.col(j), "Domain2D: ", loop_label(k), " segment ", i,
+                  " from vertex ", i, " to vertex ", j,
                   " has zero length at (", l.vertices(0, i), ", ", l.vertices(1, i), ")",
                   j == 0 ? "; do not repeat the first vertex at the end" : "");
     }
     const double extent = (l.vertices.rowwise().maxCoeff() - l.vertices.rowwise().minCoeff()).norm();
-    EFG_REQUIRE(std::abs(l.signed_area()) > 1e-14 * extent * extent, "Domain2D: ", loop_label(k), " encloses zero area (", l.signed_area(),
+    EFG_REQUIRE(std::abs(l.signed_area()) > 1e-14 * extent * extent, "Domain2D: ", loop_label(k),
+                " encloses zero area (", l.signed_area(),
                 "), expected a proper polygon");
   }
 

@@ -78,8 +78,12 @@ inline std::vector<bool> near_boundary(const Domain2D& domain, const std::vector
   const double bucket = std::max(reach, cap);
   const int bx = std::max(1, static_cast<int>(std::ceil(extent.x() / bucket)));
   const int by = std::max(1, static_cast<int>(std::ceil(extent.y() / bucket)));
-  auto cx = [&](double x) { return static_cast<int>(std::clamp(std::floor((x - origin.x()) / bucket), 0.0, bx - 1.0)); };
-  auto cy = [&](double y) { return static_cast<int>(std::clamp(std::floor((y - origin.y()) / bucket), 0.0, by - 1.0)); };
+  auto cx = [&](double x) {
+    return static_cast<int>(std::clamp(std::floor((x - origin.x()) / bucket), 0.0, bx - 1.0));
+  };
+  auto cy = [&](double y) {
+    return static_cast<int>(std::clamp(std::floor((y - origin.y()) / bucket), 0.0, by - 1.0));
+  };
   std::vector<std::vector<Index>> buckets(static_cast<std::size_t>(bx) * static_cast<std::size_t>(by));
   for (std::size_t i = 0; i < points.size(); ++i)
     buckets[static_cast<std::size_t>(cy(points[i].y())) * bx + cx(points[i].x())].push_back(static_cast<Index>(i));
@@ -173,7 +177,8 @@ inline std::vector<Eigen::Vector2d> interior_grid(const Domain2D& domain, double
   EFG_REQUIRE(std::isfinite(spacing) && spacing > 0, who, ": spacing = ", spacing, ", expected finite and > 0");
   const Eigen::AlignedBox2d box = domain.bounding_box();
   const Eigen::Vector2d extent = box.sizes();
-  const double nxd = std::max(1.0, std::round(extent.x() / spacing)), nyd = std::max(1.0, std::round(extent.y() / spacing));
+  const double nxd = std::max(1.0, std::round(extent.x() / spacing));
+  const double nyd = std::max(1.0, std::round(extent.y() / spacing));
   EFG_REQUIRE((nxd + 1) * (nyd + 1) <= 1e8, who, ": spacing = ", spacing, " gives a ", nxd, " x ", nyd,
               " grid, expected at most 1e8 grid points");
   const int nx = static_cast<int>(nxd), ny = static_cast<int>(nyd);

@@ -190,7 +190,8 @@ public:
       const int r0 = row(std::min(seg.start.y(), seg.end.y()) - tolerance_);
       const int r1 = row(std::max(seg.start.y(), seg.end.y()) + tolerance_);
       for (int r = r0; r <= r1; ++r)
-        for (int c = c0; c <= c1; ++c) cell_segments[static_cast<std::size_t>(r) * nx_ + c].push_back(static_cast<Index>(s));
+        for (int c = c0; c <= c1; ++c)
+          cell_segments[static_cast<std::size_t>(r) * nx_ + c].push_back(static_cast<Index>(s));
     }
 
     std::vector<Eigen::Vector2d> points;
@@ -382,7 +383,8 @@ private:
       if (detail::segment_meets_box(seg.start, seg.end, interior)) cutting.push_back(s);
     }
     const bool cut = !cutting.empty();
-    const bool dense = options_.max_nodes_per_cell > 0 && static_cast<Index>(nodes.size()) > options_.max_nodes_per_cell &&
+    const bool dense = options_.max_nodes_per_cell > 0 &&
+                       static_cast<Index>(nodes.size()) > options_.max_nodes_per_cell &&
                        density_level < options_.max_density_levels;
     if (!cut && !domain_->contains(box.center())) return;  // wholly outside
     if (dense || (cut && boundary_level < options_.boundary_subdivision_levels)) {
@@ -393,10 +395,11 @@ private:
         quarter_nodes[(p.x() < mid.x() ? 0 : 1) + (p.y() < mid.y() ? 0 : 2)].push_back(k);
       }
       const Eigen::Vector2d lo = box.min(), hi = box.max();
-      const Eigen::AlignedBox2d quarters[4] = {Eigen::AlignedBox2d(lo, mid),
-                                               Eigen::AlignedBox2d(Eigen::Vector2d(mid.x(), lo.y()), Eigen::Vector2d(hi.x(), mid.y())),
-                                               Eigen::AlignedBox2d(Eigen::Vector2d(lo.x(), mid.y()), Eigen::Vector2d(mid.x(), hi.y())),
-                                               Eigen::AlignedBox2d(mid, hi)};
+      const Eigen::AlignedBox2d quarters[4] = {
+          Eigen::AlignedBox2d(lo, mid),
+          Eigen::AlignedBox2d(Eigen::Vector2d(mid.x(), lo.y()), Eigen::Vector2d(hi.x(), mid.y())),
+          Eigen::AlignedBox2d(Eigen::Vector2d(lo.x(), mid.y()), Eigen::Vector2d(mid.x(), hi.y())),
+          Eigen::AlignedBox2d(mid, hi)};
       for (int q = 0; q < 4; ++q)
         refine(quarters[q], level + 1, density_level + (dense ? 1 : 0), boundary_level + (dense ? 0 : 1),
                quarter_nodes[q], cutting, points, weights);
