@@ -13,6 +13,8 @@
 // thousands of constraints. Failure (a singular system, e.g. dependent constraints) is reported
 // in SaddlePointSolution::info and ::message, never as NaN.
 
+#include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -74,7 +76,7 @@ struct SaddlePointSolution {
   Eigen::ComputationInfo info = Eigen::InvalidInput;
   std::string message;         ///< why it failed; empty on success
   Eigen::VectorXd U;           ///< nodal parameters
-  Eigen::VectorXd multipliers; ///< one per constraint (minus the reaction force)
+  Eigen::VectorXd multipliers; ///< one per constraint: minus the reaction force it exerts
 };
 
 /// The saddle-point matrix [K G^T; G 0] in compressed column storage, built column by column.
@@ -122,9 +124,13 @@ inline SaddlePointSolution solve_saddle_point(const SparseMatrix& K, const Eigen
   Eigen::VectorXd b(K.rows() + c.count());
   b << R, c.g;
   const Eigen::VectorXd x = lu.solve(b);
-  if (!x.allFinite()) {
+  // A singular system can still factorise with round-off pivots: check the residual.
+  const double residual = x.allFinite() ? (A * x - b).norm() : std::numeric_limits<double>::infinity();
+  if (!(residual <= 1e-8 * b.norm())) {
     out.info = Eigen::NumericalIssue;
-    out.message = "solve_saddle_point: the solution is not finite; the saddle-point system is singular";
+    out.message = detail::concat("solve_saddle_point: the saddle-point system is singular (relative residual ",
+                                 residual / b.norm(), "); the constraints are dependent and conflicting, or the "
+                                 "unconstrained part is singular");
     return out;
   }
   out.U = x.head(K.rows());
