@@ -2,6 +2,7 @@
 #include "efg/geometry/domain.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -116,6 +117,50 @@ TEST(Domain, ContainsKnownPointsIncludingVerticesAndHoles) {
   EXPECT_FALSE(d.contains({-1e-9, -1e-9}));
   EXPECT_FALSE(d.contains({1 + 1e-9, 1 + 1e-9}));
   EXPECT_TRUE(d.contains({1 - 1e-9, 1 - 1e-9}));
+}
+
+// Winding number of a closed polygon about x (independent of Domain2D's crossing rule).
+int winding_number(const Eigen::Matrix2Xd& v, const Vector2d& x) {
+  int w = 0;
+  for (Eigen::Index i = 0; i < v.cols(); ++i) {
+    const Vector2d a = v.col(i), b = v.col((i + 1) % v.cols());
+    const double side = (b.x() - a.x()) * (x.y() - a.y()) - (x.x() - a.x()) * (b.y() - a.y());
+    if (a.y() <= x.y()) {
+      if (b.y() > x.y() && side > 0) ++w;
+    } else if (b.y() <= x.y() && side < 0) {
+      --w;
+    }
+  }
+  return w;
+}
+
+TEST(Domain, ContainsAgreesWithWindingNumbersOnARandomStarWithHoles) {
+  // A 300-vertex star-shaped outer loop (radius 1.5..2.5 by a fixed pseudo-random sequence)
+  // with two holes; 20000 pseudo-random points (none within 1e-9 of the boundary in
+  // practice) are classified as the winding numbers say: inside the outer and not in a hole.
+  Eigen::Matrix2Xd star(2, 300);
+  std::uint64_t state = 12345;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < 300; ++i) {
+    const double r = 1.5 + uniform(), t = 2 * pi * i / 300;
+    star.col(i) = r * Vector2d(std::cos(t), std::sin(t));
+  }
+  const efg::ClosedPolyline hole_a = efg::circle_polyline({0.5, 0.2}, 0.4, 50, 2);
+  const efg::ClosedPolyline hole_b = efg::circle_polyline({-0.6, -0.5}, 0.3, 7, 3);
+  const Domain2D d(efg::ClosedPolyline(star, 1), {hole_a, hole_b});
+  int inside = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Vector2d x(5 * uniform() - 2.5, 5 * uniform() - 2.5);
+    const bool expected = winding_number(star, x) != 0 && winding_number(hole_a.vertices, x) == 0 &&
+                          winding_number(hole_b.vertices, x) == 0;
+    ASSERT_EQ(d.contains(x), expected) << "point (" << x.x() << ", " << x.y() << ")";
+    inside += expected;
+  }
+  EXPECT_GT(inside, 5000);  // both outcomes are exercised
+  EXPECT_LT(inside, 15000);
 }
 
 TEST(Domain, ContainsOnAConcavePolygon) {
