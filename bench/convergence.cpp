@@ -1,0 +1,624 @@
+// bench/convergence: error against run time for EFG and FEM (P1, Q4, P2) on the Timoshenko
+// cantilever and the Kirsch plate with a hole (issue 4; the seed's Figure 1, with timings).
+//
+// Every run builds what a user would build — nodes, support sizes, background cells, matrices,
+// CHOLMOD factorisation, solve — and is timed stage by stage; the errors are measured afterwards
+// and are not timed. Output: one line per run on stdout, EFG_BENCH_RESULTS_DIR/convergence.csv
+// (one row per run) and convergence.png drawn by bench/plot_convergence.py (Debian's python3 +
+// matplotlib), which also prints the times to reach given errors.
+//
+// Timing columns (seconds of wall time):
+//   t_shape     EFG: covering search and shape functions + gradients at the domain points (0 for FEM)
+//   t_assemble  EFG: node-pair pattern, accumulation of K, boundary loads, penalty terms, K + K^b;
+//               FEM: fem::assemble (pattern, element matrices, loads, elimination of prescribed DOFs)
+//   t_solve     CHOLMOD (both methods): symbolic analysis + numeric factorisation + triangular solve
+//   t_total     from the first node generated to the solution vector, so it also holds the setup
+//               (node generation, support sizes and kd-tree, background cells; FEM: the mesh)
+// peak_rss_mb is the peak resident set of the run: each run is a child process of its own
+// (fork), so memory kept by an earlier run's allocator does not count.
+//
+// Usage: convergence [--quick] [--depth N] [--max-dofs N] [--threads N] [--problems LIST]
+//                    [--no-levers] [--no-plot] [--csv FILE]
+
+#include <dlfcn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "efg/assembly/elasticity.hpp"
+#include "efg/efg.hpp"
+#include "efg/fem/elasticity.hpp"
+#include "efg/fem/mesh.hpp"
+#include "efg/fem/p1.hpp"
+#include "efg/fem/p2.hpp"
+#include "efg/fem/problems.hpp"
+#include "efg/fem/q4.hpp"
+#include "efg/geometry/domain.hpp"
+#include "efg/geometry/node_generators.hpp"
+#include "efg/integration/boundary.hpp"
+#include "efg/integration/quadtree.hpp"
+#include "efg/post/exact_solutions.hpp"
+#include "efg/post/fields.hpp"
+#include "efg/solve/cholmod.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using efg::Index;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// User + system CPU time of the process (all threads): with the machine shared, cpu / wall
+// shows how much of the 2 cores a run actually got.
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string one, five, fifteen;
+  f >> one >> five >> fifteen;
+  return one + " " + five + " " + fifteen;
+}
+
+// ---- peak resident set ----------------------------------------------------------------------
+// Every run happens in its own child process (see Bench::isolated), so the process's peak
+// resident set is the run's own: getrusage's ru_maxrss (kB on Linux).
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+// OpenBLAS (CHOLMOD's BLAS on Debian) reads its thread count from its own API; looked up at run
+// time so the bench does not link OpenBLAS by name. Returns false when the symbol is absent.
+bool set_blas_threads(int threads) {
+  using SetThreads = void (*)(int);
+  void* symbol = dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
+  if (!symbol) return false;
+  reinterpret_cast<SetThreads>(symbol)(threads);
+  return true;
+}
+
+// ---- one row of the CSV ---------------------------------------------------------------------
+
+struct Row {
+  std::string problem, method, basis = "-", weight = "-", dmax = "-";
+  Index nodes = 0, dofs = 0;
+  double h = 0, err_l2 = 0, err_energy = 0;
+  double t_shape = 0, t_assemble = 0, t_solve = 0, t_total = 0, peak_rss_mb = 0;
+  // Not in the CSV: the solve split and setup, printed per run.
+  double t_analyse = 0, t_factor = 0, t_backsolve = 0;
+  Index nonzeros = 0, points = 0;
+  double lnz = 0, flops = 0;  // factor entries and flops (fixed orderings only)
+  double cpu = 0;             // CPU seconds over t_total
+  double tip = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The side file convergence_detail.csv: what the main CSV has no column for (the solve split,
+// the factor's size, CPU time and the machine's load, which tells how far the wall times were
+// stretched by other processes on the shared cores).
+const char* detail_header =
+    "problem,method,basis,weight,dmax,dofs,t_analyse_s,t_factor_s,t_backsolve_s,cpu_s,matrix_nnz,quadrature_points,"
+    "factor_nnz,factor_gflop,tip_deflection,load_1min";
+
+std::string load_average();
+
+std::string detail_line(const Row& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%s,%s,%s,%s,%s,%td,%.6f,%.6f,%.6f,%.4f,%td,%td,%.0f,%.4f,%.6e,%s", r.problem.c_str(),
+                r.method.c_str(), r.basis.c_str(), r.weight.c_str(), r.dmax.c_str(), r.dofs, r.t_analyse, r.t_factor,
+                r.t_backsolve, r.cpu, r.nonzeros, r.points, r.lnz, r.flops * 1e-9, r.tip,
+                load_average().substr(0, load_average().find(' ')).c_str());
+  return buf;
+}
+
+const char* csv_header =
+    "problem,method,basis,weight,dmax,nodes,dofs,h,err_l2,err_energy,t_shape_s,t_assemble_s,t_solve_s,t_total_s,"
+    "peak_rss_mb";
+
+std::string csv_line(const Row& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%s,%s,%s,%s,%s,%td,%td,%.6g,%.6e,%.6e,%.6f,%.6f,%.6f,%.6f,%.1f", r.problem.c_str(),
+                r.method.c_str(), r.basis.c_str(), r.weight.c_str(), r.dmax.c_str(), r.nodes, r.dofs, r.h, r.err_l2,
+                r.err_energy, r.t_shape, r.t_assemble, r.t_solve, r.t_total, r.peak_rss_mb);
+  return buf;
+}
+
+void print_row(const Row& r) {
+  std::printf("%-10s %-12s %-9s %-7s %-4s dofs %7td h %.4f | L2 %.3e  energy %.3e | shape %7.3f asm %7.3f "
+              "solve %7.3f (analyse %.3f factor %.3f backsolve %.3f) total %7.3f s cpu %.2f s | nnz %.1fM points %td rss %.0f MB",
+              r.problem.c_str(), r.method.c_str(), r.basis.c_str(), r.weight.c_str(), r.dmax.c_str(), r.dofs, r.h,
+              r.err_l2, r.err_energy, r.t_shape, r.t_assemble, r.t_solve, r.t_analyse, r.t_factor, r.t_backsolve,
+              r.t_total, r.cpu, static_cast<double>(r.nonzeros) * 1e-6, r.points, r.peak_rss_mb);
+  if (std::isfinite(r.tip)) std::printf(" | tip %.5e", r.tip);
+  if (r.lnz > 0) std::printf(" | L %.1fM entries, %.2f Gflop", r.lnz * 1e-6, r.flops * 1e-9);
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+enum class Ordering { library, amd, metis };
+
+// Gap in efg::CholmodSolver: it keeps CHOLMOD's settings private, so the fill-reducing ordering
+// (cholmod_common::method) cannot be chosen and the factor's size (lnz, flops) cannot be read.
+// CHOLMOD's default tries AMD and then, when the fill is large (as for EFG's wide stencils),
+// METIS as well, and keeps the better one: both orderings are paid for in every analysis. This
+// local solver fixes one ordering, for the ordering lever (method EFG-amd).
+class OrderedCholmod : public Eigen::CholmodSupernodalLLT<efg::SparseMatrix, Eigen::Lower> {
+public:
+  explicit OrderedCholmod(Ordering ordering) {
+    cholmod().print = 0;
+    cholmod().nmethods = 1;
+    cholmod().method[0].ordering = ordering == Ordering::metis ? CHOLMOD_METIS : CHOLMOD_AMD;
+    cholmod().postorder = 1;
+  }
+};
+
+struct FactorSize {
+  double lnz = 0, flops = 0;
+};
+
+// CHOLMOD analysis, factorisation and solve, timed apart; a failed factorisation throws.
+Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row, Ordering ordering) {
+  Eigen::VectorXd x;
+  if (ordering == Ordering::library) {
+    efg::CholmodSolver solver;
+    auto t0 = Clock::now();
+    solver.analyze(A);
+    row.t_analyse = seconds_since(t0);
+    auto t1 = Clock::now();
+    solver.factorize(A);
+    row.t_factor = seconds_since(t1);
+    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
+    auto t2 = Clock::now();
+    x = solver.solve(b);
+    row.t_backsolve = seconds_since(t2);
+  } else {
+    OrderedCholmod solver(ordering);
+    auto t0 = Clock::now();
+    solver.analyzePattern(A);
+    row.t_analyse = seconds_since(t0);
+    auto t1 = Clock::now();
+    solver.factorize(A);
+    row.t_factor = seconds_since(t1);
+    EFG_REQUIRE(solver.info() == Eigen::Success, "CHOLMOD (fixed ordering): the factorisation failed");
+    row.lnz = solver.cholmod().lnz;
+    row.flops = solver.cholmod().fl;
+    auto t2 = Clock::now();
+    x = solver.solve(b);
+    row.t_backsolve = seconds_since(t2);
+  }
+  row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
+  row.nonzeros = A.nonZeros();
+  return x;
+}
+
+// ---- the two problems -----------------------------------------------------------------------
+
+const efg::TimoshenkoCantilever beam{};  // L = 48, D = 12, E = 3e7, nu = 0.3, P = 1000, plane stress
+const efg::KirschPlate plate{};          // a = 1, sigma = 1, E = 1e3, nu = 0.3, plane stress
+constexpr double plate_side = 5.0;       // quarter model [0, 5]^2 minus the unit disc
+
+// Refinement parameter k: cantilever k = cells across the depth (4k along the length); plate
+// k = cells along one side of the square (EFG) or radial cells (FEM, 2k angular).
+const std::vector<int> ladder = {4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 160, 200, 256, 320};
+
+// ---- EFG ------------------------------------------------------------------------------------
+
+struct EfgConfig {
+  int basis_order = 1;  // 1 linear, 2 quadratic
+  bool quartic = false;
+  double dmax = 2.0;
+  int gauss = 4;        // n_Q x n_Q per background cell
+  int cell_factor = 1;  // background cell = cell_factor node spacings
+  Ordering ordering = Ordering::library;
+  std::string method() const {
+    std::string m = "EFG";
+    if (ordering == Ordering::amd) m += "-amd";
+    if (ordering == Ordering::metis) m += "-metis";
+    if (gauss != 4) m += "-g" + std::to_string(gauss);
+    if (cell_factor != 1) m += "-c" + std::to_string(cell_factor);
+    return m;
+  }
+};
+
+std::string format_dmax(double d) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", d);
+  return buf;
+}
+
+/// The nodes' mean spacing sqrt(area / nodes): one measure of h for every method.
+double mean_spacing(double area, Index nodes) { return std::sqrt(area / static_cast<double>(nodes)); }
+
+template <class Basis, class Weight>
+Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) {
+  using MLS = efg::MLSApproximant<Basis, Weight>;
+  const efg::Elasticity2D material =
+      problem == "cantilever" ? efg::fem::material_of(beam) : efg::fem::material_of(plate);
+  Row row;
+  row.problem = problem;
+  row.method = c.method();
+  row.basis = c.basis_order == 1 ? "linear" : "quadratic";
+  row.weight = Weight::name;
+  row.dmax = format_dmax(c.dmax);
+  const double cpu0 = cpu_seconds();
+  const auto t0 = Clock::now();
+
+  const bool cantilever = problem == "cantilever";
+  const double spacing = cantilever ? beam.D / k : plate_side / k;
+  // The quarter arc in chords no longer than a quarter spacing (polygon error well below the
+  // discretisation error).
+  const int arc_segments = std::max(8, static_cast<int>(std::ceil(std::acos(-1.0) / 2 * plate.a / (0.25 * spacing))));
+  const efg::Domain2D domain = cantilever ? efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2})
+                                          : efg::Domain2D::quarter_plate_with_hole(plate_side, plate.a, arc_segments);
+  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
+  efg::SupportRule rule;
+  rule.dmax = c.dmax;
+  rule.neighbours = Basis::size;
+  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
+  efg::BackgroundCellOptions cells;
+  const int cells_per_side = std::max(1, k / c.cell_factor);
+  cells.cells_y = cells_per_side;
+  cells.cells_x = cantilever ? 4 * cells_per_side : cells_per_side;
+  cells.gauss_order = c.gauss;
+  cells.boundary_subdivision_levels = 1;  // cut cells are clipped exactly: no need to go deeper
+  cells.cut_cells = efg::CutCellRule::clip;
+  const efg::QuadraturePoints2D quadrature = efg::domain_quadrature(domain, nodes, cells);
+  row.points = quadrature.size();
+
+  efg::AssemblyOptions options;
+  options.threads = threads;
+  efg::ElasticityAssembler<MLS> assembler(mls, material, efg::WeightedPoints2D{quadrature.points, quadrature.weights, {}},
+                                          options);
+  const auto t_assembly = Clock::now();
+  const efg::SparseMatrix K = assembler.stiffness();
+  const int boundary_gauss = std::max(4, c.gauss);
+  auto boundary = [&](int tag) {
+    return efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {tag}, boundary_gauss, spacing));
+  };
+  Eigen::VectorXd R;
+  std::vector<efg::DisplacementCondition> conditions;
+  if (cantilever) {
+    R = assembler.traction(boundary(efg::boundary_tag::right), [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
+      return beam.traction(x, n);
+    });
+    const auto left = boundary(efg::boundary_tag::left);
+    conditions.push_back({left.points, left.weights, [](const Eigen::Vector2d& x) { return beam.displacement(x); }});
+  } else {
+    auto exact = [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return plate.traction(x, n); };
+    R = assembler.traction(boundary(efg::boundary_tag::right), exact) +
+        assembler.traction(boundary(efg::boundary_tag::top), exact);
+    const auto left = boundary(efg::boundary_tag::left), bottom = boundary(efg::boundary_tag::bottom);
+    conditions.push_back({left.points, left.weights, efg::zero_displacement(), efg::ComponentMask::only_x()});
+    conditions.push_back({bottom.points, bottom.weights, efg::zero_displacement(), efg::ComponentMask::only_y()});
+  }
+  const efg::PenaltyTerms penalty = assembler.penalty(conditions, {}, efg::Penalty{}, K);
+  const efg::SparseMatrix A = K + penalty.K;
+  const Eigen::VectorXd b = R + penalty.R;
+  const double assembly_seconds = seconds_since(t_assembly);
+  const efg::AssemblyReport& report = assembler.report();
+  row.t_shape = report.covering_seconds + report.shape_seconds;
+  row.t_assemble = report.pattern_seconds + (assembly_seconds - report.shape_seconds);
+  Eigen::VectorXd U = cholmod_solve(A, b, row, c.ordering);
+  row.t_total = seconds_since(t0);
+  row.cpu = cpu_seconds() - cpu0;
+  row.peak_rss_mb = peak_rss_mb();
+
+  // Errors (untimed): 5 x 5 Gauss points per background cell (6 x 6 for the quadratic basis).
+  efg::BackgroundCellOptions error_cells = cells;
+  error_cells.gauss_order = std::max(5, c.gauss + 1);
+  const efg::QuadraturePoints2D eq = efg::domain_quadrature(domain, nodes, error_cells);
+  const efg::ElasticField<MLS> field(mls, material, std::move(U));
+  const efg::ErrorNorms e =
+      cantilever
+          ? efg::error_norms(field, eq.points, eq.weights, [](const Eigen::Vector2d& x) { return beam.displacement(x); },
+                             [](const Eigen::Vector2d& x) { return beam.stress(x); }, threads)
+          : efg::error_norms(field, eq.points, eq.weights, [](const Eigen::Vector2d& x) { return plate.displacement(x); },
+                             [](const Eigen::Vector2d& x) { return plate.stress(x); }, threads);
+  row.nodes = nodes.cols();
+  row.dofs = 2 * nodes.cols();
+  row.h = mean_spacing(domain.area(), nodes.cols());
+  row.err_l2 = e.relative_l2();
+  row.err_energy = e.relative_energy();
+  if (cantilever) row.tip = field.displacement({beam.L, 0}).y();
+  return row;
+}
+
+Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) {
+  if (c.basis_order == 1)
+    return c.quartic ? run_efg<efg::LinearBasis<2>, efg::QuarticSpline>(problem, k, c, threads)
+                     : run_efg<efg::LinearBasis<2>, efg::CubicSpline>(problem, k, c, threads);
+  return c.quartic ? run_efg<efg::QuadraticBasis<2>, efg::QuarticSpline>(problem, k, c, threads)
+                   : run_efg<efg::QuadraticBasis<2>, efg::CubicSpline>(problem, k, c, threads);
+}
+
+Index efg_dofs_estimate(const std::string& problem, int k) {
+  if (problem == "cantilever") return 2 * static_cast<Index>(4 * k + 1) * (k + 1);
+  const double h = plate_side / k;
+  return 2 * static_cast<Index>((plate_side * plate_side - std::acos(-1.0) / 4) / (h * h) + 4 * k);
+}
+
+// ---- FEM ------------------------------------------------------------------------------------
+
+template <class Element>
+efg::fem::Mesh<Element> fem_mesh(const std::string& problem, int k) {
+  if (problem == "cantilever")
+    return efg::fem::rectangle_mesh<Element>({0, -beam.D / 2}, {beam.L, beam.D / 2}, 4 * k, k);
+  return efg::fem::quarter_plate_with_hole_mesh<Element>(plate_side, plate.a, k, 2 * k);
+}
+
+template <class Element>
+Index fem_dofs_estimate(const std::string& problem, int k) {
+  const Index s = Element::order;  // nodes per cell side
+  const Index nx = problem == "cantilever" ? 4 * k : k, ny = problem == "cantilever" ? k : 2 * k;
+  return 2 * (s * nx + 1) * (s * ny + 1);
+}
+
+template <class Element>
+Row run_fem(const std::string& problem, int k, Ordering ordering) {
+  const bool cantilever = problem == "cantilever";
+  const efg::Elasticity2D material = cantilever ? efg::fem::material_of(beam) : efg::fem::material_of(plate);
+  Row row;
+  row.problem = problem;
+  row.method = Element::name;
+  const double cpu0 = cpu_seconds();
+  const auto t0 = Clock::now();
+  const efg::fem::Mesh<Element> mesh = fem_mesh<Element>(problem, k);
+  const efg::fem::ElasticityProblem bvp =
+      cantilever ? efg::fem::cantilever_problem(beam) : efg::fem::plate_with_hole_problem(plate);
+  const auto t1 = Clock::now();
+  const efg::fem::FemSystem system = efg::fem::assemble(mesh, material, bvp);
+  row.t_assemble = seconds_since(t1);
+  const Eigen::VectorXd x = cholmod_solve(system.K, system.f, row, ordering);
+  Eigen::VectorXd u = system.prescribed;
+  for (Index g = 0; g < mesh.num_dofs(); ++g)
+    if (system.free_index[static_cast<std::size_t>(g)] >= 0) u[g] = x[system.free_index[static_cast<std::size_t>(g)]];
+  row.t_total = seconds_since(t0);
+  row.cpu = cpu_seconds() - cpu0;
+  row.peak_rss_mb = peak_rss_mb();
+  const efg::fem::ErrorNorms e = cantilever ? efg::fem::error_norms(mesh, material, u, beam, 5)
+                                            : efg::fem::error_norms(mesh, material, u, plate, 5);
+  row.nodes = mesh.num_nodes();
+  row.dofs = mesh.num_dofs();
+  const double area =
+      cantilever ? beam.L * beam.D : plate_side * plate_side - std::acos(-1.0) / 4 * plate.a * plate.a;
+  row.h = mean_spacing(area, mesh.num_nodes());
+  row.err_l2 = e.relative_l2();
+  row.err_energy = e.relative_energy();
+  if (cantilever) {
+    // Tip deflection at the node nearest (L, 0) (a node of every structured mesh here).
+    row.tip = u[2 * mesh.nearest_node(Eigen::Vector2d(beam.L, 0)) + 1];
+  }
+  return row;
+}
+
+// ---- driver ---------------------------------------------------------------------------------
+
+struct Settings {
+  bool quick = false;
+  int depth = 0;  // ladder points per configuration; 0: all up to max_dofs
+  Index max_dofs = 210000;
+  int threads = 2;
+  std::vector<std::string> problems = {"cantilever", "plate"};
+  std::vector<std::string> only;  // run only configurations whose label contains every one of these
+  int first_k = 0;                // skip ladder points below this refinement parameter
+  double max_run_seconds = 25;    // stop a ladder after a run that took longer than this
+  bool levers = true;
+  bool plot = true;
+  std::string csv = std::string(EFG_BENCH_RESULTS_DIR) + "/convergence.csv";
+};
+
+class Bench {
+public:
+  explicit Bench(const Settings& s) : s_(s), out_(s.csv), detail_(detail_path(s.csv)) {
+    EFG_REQUIRE(out_.good(), "convergence: cannot write '", s.csv, "'");
+    EFG_REQUIRE(detail_.good(), "convergence: cannot write '", detail_path(s.csv), "'");
+    out_ << csv_header << "\n";
+    detail_ << detail_header << "\n";
+  }
+
+  static std::string detail_path(const std::string& csv) {
+    const bool ext = csv.size() > 4 && csv.substr(csv.size() - 4) == ".csv";
+    return (ext ? csv.substr(0, csv.size() - 4) : csv) + "_detail.csv";
+  }
+
+  // Runs `run(k)` over the ladder while the estimated size stays within max_dofs.
+  void ladder_run(const std::function<Index(int)>& dofs_of, const std::function<Row(int)>& run, const std::string& what,
+                  Index max_dofs) {
+    for (const std::string& word : s_.only)
+      if (what.find(word) == std::string::npos) return;
+    int done = 0;
+    const int depth = s_.depth > 0 ? s_.depth : std::numeric_limits<int>::max();
+    for (int k : ladder) {
+      if (done >= depth || dofs_of(k) > max_dofs) break;
+      if (k < s_.first_k) continue;
+      ++done;
+      double t_total = 0;
+      if (!isolated([&] { return run(k); }, what + " k = " + std::to_string(k), t_total)) {
+        ++failures_;
+        continue;
+      }
+      if (t_total > s_.max_run_seconds) break;
+    }
+  }
+
+  // Runs `run` in a child process, which prints its line and sends back its CSV line and total
+  // time through a pipe; false (after printing why) if the run threw or the child died.
+  bool isolated(const std::function<Row()>& run, const std::string& what, double& t_total) {
+    std::fflush(stdout);
+    int fd[2];
+    EFG_REQUIRE(pipe(fd) == 0, "convergence: pipe() failed");
+    const pid_t pid = fork();
+    EFG_REQUIRE(pid >= 0, "convergence: fork() failed");
+    if (pid == 0) {
+      close(fd[0]);
+      int code = 0;
+      std::string message;
+      try {
+        set_blas_threads(s_.threads);
+        const Row row = run();
+        print_row(row);
+        char total[64];
+        std::snprintf(total, sizeof total, "%.9g\n", row.t_total);
+        message = csv_line(row) + "\n" + detail_line(row) + "\n" + total;
+      } catch (const std::exception& e) {
+        std::printf("%s FAILED: %s\n", what.c_str(), e.what());
+        code = 2;
+      }
+      std::fflush(stdout);
+      const char* p = message.data();
+      std::size_t left = message.size();
+      while (left > 0) {
+        const ssize_t w = write(fd[1], p, left);
+        if (w <= 0) break;
+        p += w;
+        left -= static_cast<std::size_t>(w);
+      }
+      close(fd[1]);
+      _exit(code);
+    }
+    close(fd[1]);
+    std::string message;
+    char buf[4096];
+    ssize_t r;
+    while ((r = read(fd[0], buf, sizeof buf)) > 0) message.append(buf, static_cast<std::size_t>(r));
+    close(fd[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      if (!WIFEXITED(status)) std::printf("%s: the run died (signal %d)\n", what.c_str(), WTERMSIG(status));
+      return false;
+    }
+    const std::size_t first = message.find('\n'), second = message.find('\n', first + 1);
+    out_ << message.substr(0, first + 1);
+    out_.flush();
+    detail_ << message.substr(first + 1, second - first);
+    detail_.flush();
+    t_total = std::strtod(message.c_str() + second + 1, nullptr);
+    return true;
+  }
+
+  void efg(const std::string& problem, const EfgConfig& c, Index max_dofs) {
+    ladder_run([&](int k) { return efg_dofs_estimate(problem, k); },
+               [&](int k) { return run_efg(problem, k, c, s_.threads); },
+               problem + " " + c.method() + " " + (c.basis_order == 1 ? "linear" : "quadratic") + " " +
+                   (c.quartic ? "quartic" : "cubic") + " " + format_dmax(c.dmax),
+               max_dofs);
+  }
+
+  template <class Element>
+  void fem(const std::string& problem) {
+    ladder_run([&](int k) { return fem_dofs_estimate<Element>(problem, k); },
+               [&](int k) { return run_fem<Element>(problem, k, Ordering::library); }, problem + " " + Element::name, s_.max_dofs);
+  }
+
+  int failures() const { return failures_; }
+
+private:
+  Settings s_;
+  std::ofstream out_, detail_;
+  int failures_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Settings s;
+  CLI::App app{"EFG and FEM error against run time (Timoshenko cantilever, Kirsch plate with a hole)"};
+  app.add_flag("--quick", s.quick, "smoke run: the three coarsest ladder points, no lever study");
+  app.add_option("--depth", s.depth, "ladder points per configuration (0: all up to --max-dofs)")->check(CLI::NonNegativeNumber);
+  app.add_option("--max-dofs", s.max_dofs, "largest system size of the ladder")->check(CLI::PositiveNumber);
+  app.add_option("--threads", s.threads, "threads for EFG assembly and OpenBLAS")->check(CLI::Range(1, 64));
+  app.add_option("--problems", s.problems, "cantilever and/or plate")->delimiter(',')->check(CLI::IsMember({"cantilever", "plate"}));
+  bool no_levers = false, no_plot = false;
+  app.add_flag("--no-levers", no_levers, "skip the lever study (quadrature order, cell size) on the cantilever");
+  app.add_flag("--no-plot", no_plot, "do not run bench/plot_convergence.py at the end");
+  app.add_option("--csv", s.csv, "output CSV file");
+  app.add_option("--only", s.only,
+                 "run only configurations whose label ('problem method basis weight dmax', e.g. 'cantilever EFG "
+                 "linear cubic 2') contains every given word")->delimiter(',');
+  app.add_option("--first-k", s.first_k, "skip ladder points with a smaller refinement parameter k");
+  app.add_option("--max-run-seconds", s.max_run_seconds,
+                 "end a configuration's ladder after a run slower than this (the next is ~2-3x slower)")
+      ->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  s.levers = !no_levers && !s.quick;
+  s.plot = !no_plot;
+  if (s.quick && s.depth == 0) s.depth = 3;
+
+  // Only looked up here: the BLAS threads are set in each run's child process (see Bench::isolated).
+  const bool blas = dlsym(RTLD_DEFAULT, "openblas_set_num_threads") != nullptr;
+  std::printf("convergence: %d thread(s) for assembly%s; CSV %s; load average %s\n", s.threads,
+              blas ? " and OpenBLAS" : " (openblas_set_num_threads not found: BLAS threads unset)", s.csv.c_str(),
+              load_average().c_str());
+
+  Bench bench(s);
+  for (const std::string& problem : s.problems) {
+    bench.fem<efg::fem::P1>(problem);
+    bench.fem<efg::fem::Q4>(problem);
+    bench.fem<efg::fem::P2>(problem);
+    for (int order : {1, 2})
+      for (bool quartic : {false, true})
+        for (double dmax : {1.5, 2.0, 3.0}) {
+          EfgConfig c;
+          c.basis_order = order;
+          c.quartic = quartic;
+          c.dmax = dmax;
+          bench.efg(problem, c, s.max_dofs);
+        }
+    if (s.levers && problem == "cantilever") {
+      // Levers on the cost of EFG at equal error: quadrature points per cell and cell size.
+      for (int order : {1, 2})
+        for (int gauss : {2, 3, 5}) {
+          EfgConfig c;
+          c.basis_order = order;
+          c.gauss = gauss;
+          bench.efg(problem, c, s.max_dofs);
+        }
+      for (int order : {1, 2}) {
+        EfgConfig c;
+        c.basis_order = order;
+        c.cell_factor = 2;
+        bench.efg(problem, c, s.max_dofs);
+      }
+      // Solver lever: one fixed ordering (AMD) instead of CHOLMOD's default AMD-then-METIS trial.
+      for (int order : {1, 2}) {
+        EfgConfig c;
+        c.basis_order = order;
+        c.ordering = Ordering::amd;
+        bench.efg(problem, c, s.max_dofs);
+      }
+    }
+  }
+
+  if (s.plot) {
+    const std::string script = std::string(EFG_BENCH_RESULTS_DIR) + "/../plot_convergence.py";
+    const std::string png = s.csv.substr(0, s.csv.size() - (s.csv.size() > 4 && s.csv.substr(s.csv.size() - 4) == ".csv" ? 4 : 0)) + ".png";
+    const std::string command = "/usr/bin/python3 '" + script + "' '" + s.csv + "' '" + png + "'";
+    std::printf("plot: %s\n", command.c_str());
+    std::fflush(stdout);
+    if (std::system(command.c_str()) != 0) std::printf("plot: the script failed (see above)\n");
+  }
+  std::printf("load average at the end: %s\n", load_average().c_str());
+  if (bench.failures() > 0) std::printf("%d run(s) failed\n", bench.failures());
+  return bench.failures() > 0 ? 1 : 0;
+}

@@ -1,0 +1,240 @@
+// examples/elasticity: the Timoshenko cantilever (plane stress, L = 48, D = 12, E = 3e7,
+// nu = 0.3, P = 1000) solved by EFG end to end, with nothing but built-in settings:
+//
+//   grid nodes -> MLS supports (eq. 14) -> background cells (4 x 4 Gauss) -> K, end traction,
+//   penalty on x = 0 (the exact displacements) -> CHOLMOD -> errors, HDF5 + XDMF, sigma_xx PNG.
+//
+// It prints the relative L2 and energy-norm errors against the exact solution, the tip
+// deflection against the exact -8.900e-3, and where the time went. Files written to --out:
+//   cantilever.h5 / cantilever.xmf   nodes, support radii, nodal parameters, displacement and
+//                                    stress at the nodes, and a raster of sample points with
+//                                    displacement, stress and the exact sigma_xx (ParaView opens
+//                                    the .xmf with the Xdmf3 reader)
+//   sigma_xx.png                     the sigma_xx field over the beam, colour-mapped (blue
+//                                    compression, red tension, symmetric range), x to the right
+//
+// Run with no arguments; see --help for the options.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "efg/assembly/elasticity.hpp"
+#include "efg/efg.hpp"
+#include "efg/geometry/domain.hpp"
+#include "efg/geometry/node_generators.hpp"
+#include "efg/integration/boundary.hpp"
+#include "efg/integration/quadtree.hpp"
+#include "efg/io/hdf5.hpp"
+#include "efg/post/exact_solutions.hpp"
+#include "efg/post/fields.hpp"
+#include "efg/solve/cholmod.hpp"
+#include "efg/vision/image.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using efg::Index;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Settings {
+  int nodes_x = 65;      // nodes along the length (spacing L / (nodes_x - 1))
+  double spacing = 0;    // overrides nodes_x when > 0
+  std::string basis = "linear";
+  std::string weight = "cubic";
+  double dmax = 2.0;
+  double penalty = efg::default_penalty_factor;
+  int gauss = 4;
+  int threads = 2;
+  std::string out = "elasticity_out";
+  int image_width = 960;
+};
+
+// sigma_xx on a width x height raster of the beam as a colour PNG: values mapped to [0, 1]
+// over the symmetric range [-smax, smax] (0 in the middle) and coloured by OpenCV's JET map.
+// efg::vision::save_image writes gray only, so the colour map is applied here with OpenCV
+// (reached through efg/vision/image.hpp, the one header of efg that includes it).
+void save_colour_field(const std::string& path, const Eigen::ArrayXXd& field, double smax) {
+  cv::Mat gray(static_cast<int>(field.rows()), static_cast<int>(field.cols()), CV_8UC1);
+  for (Index r = 0; r < field.rows(); ++r)
+    for (Index c = 0; c < field.cols(); ++c) {
+      const double t = std::clamp(0.5 + 0.5 * field(r, c) / smax, 0.0, 1.0);
+      gray.at<std::uint8_t>(static_cast<int>(r), static_cast<int>(c)) = static_cast<std::uint8_t>(std::lround(255 * t));
+    }
+  cv::Mat colour;
+  cv::applyColorMap(gray, colour, cv::COLORMAP_JET);
+  EFG_REQUIRE(cv::imwrite(path, colour), "elasticity: cannot write '", path, "'");
+}
+
+template <class Basis, class Weight>
+int run(const Settings& s) {
+  using MLS = efg::MLSApproximant<Basis, Weight>;
+  const efg::TimoshenkoCantilever beam;  // the defaults
+  const efg::Elasticity2D material{efg::PlaneStress{beam.E, beam.nu}};
+
+  const auto t0 = Clock::now();
+  const double spacing = s.spacing > 0 ? s.spacing : beam.L / (s.nodes_x - 1);
+  const int cells_x = std::max(1, static_cast<int>(std::lround(beam.L / spacing)));
+  const int cells_y = std::max(1, static_cast<int>(std::lround(beam.D / spacing)));
+  const efg::Domain2D domain = efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2});
+  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
+  efg::SupportRule rule;
+  rule.dmax = s.dmax;
+  rule.neighbours = Basis::size;
+  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
+  efg::BackgroundCellOptions cell_options;
+  cell_options.cells_x = cells_x;
+  cell_options.cells_y = cells_y;
+  cell_options.gauss_order = s.gauss;
+  const efg::QuadraturePoints2D quadrature = efg::domain_quadrature(domain, nodes, cell_options);
+  const double t_setup = seconds_since(t0);
+
+  const auto t1 = Clock::now();
+  efg::AssemblyOptions options;
+  options.threads = s.threads;
+  efg::ElasticityAssembler<MLS> assembler(mls, material, {quadrature.points, quadrature.weights, {}}, options);
+  const efg::SparseMatrix K = assembler.stiffness();
+  const auto end = efg::boundary_quadrature(domain, {efg::boundary_tag::right}, std::max(4, s.gauss), spacing);
+  const Eigen::VectorXd R = assembler.traction(
+      efg::WeightedPoints2D::from(end), [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return beam.traction(x, n); });
+  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, std::max(4, s.gauss), spacing);
+  const efg::PenaltyTerms penalty = assembler.penalty(
+      {efg::DisplacementCondition{fixed.points, fixed.weights, [&](const Eigen::Vector2d& x) { return beam.displacement(x); }}},
+      {}, efg::Penalty::relative(s.penalty), K);
+  const efg::SparseMatrix A = K + penalty.K;
+  const double t_assembly = seconds_since(t1);
+
+  const auto t2 = Clock::now();
+  efg::CholmodSolver solver(A);
+  if (solver.info() != Eigen::Success) {
+    std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
+    return 1;
+  }
+  Eigen::VectorXd U = solver.solve(R + penalty.R);
+  const double t_solve = seconds_since(t2);
+  const double t_total = seconds_since(t0);
+
+  // Errors with 5 x 5 Gauss points per cell (one more than the stiffness rule at least).
+  const auto t3 = Clock::now();
+  efg::BackgroundCellOptions error_options = cell_options;
+  error_options.gauss_order = std::max(5, s.gauss + 1);
+  const efg::QuadraturePoints2D eq = efg::domain_quadrature(domain, nodes, error_options);
+  const efg::ElasticField<MLS> field(mls, material, U);
+  const efg::ErrorNorms e = efg::error_norms(
+      field, eq.points, eq.weights, [&](const Eigen::Vector2d& x) { return beam.displacement(x); },
+      [&](const Eigen::Vector2d& x) { return beam.stress(x); }, s.threads);
+  const double tip = field.displacement({beam.L, 0}).y();
+  const double t_errors = seconds_since(t3);
+
+  const efg::AssemblyReport& report = assembler.report();
+  std::printf("EFG cantilever: %s basis, %s weight, dmax %g, %td nodes (%d x %d cells, spacing %.4g), %td DOFs, "
+              "%td Gauss points (%d x %d per cell), penalty factor %g, %d thread(s)\n",
+              s.basis.c_str(), s.weight.c_str(), s.dmax, nodes.cols(), cells_x, cells_y, spacing, assembler.dof_count(),
+              quadrature.size(), s.gauss, s.gauss, s.penalty, s.threads);
+  std::printf("  relative L2 error     %.3e\n", e.relative_l2());
+  std::printf("  relative energy error %.3e\n", e.relative_energy());
+  std::printf("  tip deflection        %.5e (exact %.5e, relative error %.2e)\n", tip, beam.tip_deflection(),
+              std::abs(tip / beam.tip_deflection() - 1));
+  std::printf("  time: setup %.3f s, assembly %.3f s (shape functions %.3f s, accumulation %.3f s), solve %.3f s, "
+              "total %.3f s; errors %.3f s\n",
+              t_setup, t_assembly, report.covering_seconds + report.shape_seconds, report.accumulate_seconds, t_solve,
+              t_total, t_errors);
+
+  // Raster of the beam for the image and the point fields (pixel centres; row 0 at the top).
+  const int width = s.image_width;
+  const int height = std::max(1, static_cast<int>(std::lround(width * beam.D / beam.L)));
+  Eigen::Matrix2Xd raster(2, static_cast<Index>(width) * height);
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c)
+      raster.col(static_cast<Index>(r) * width + c) =
+          Eigen::Vector2d(beam.L * (c + 0.5) / width, beam.D / 2 - beam.D * (r + 0.5) / height);
+  const std::vector<efg::FieldSample> samples = field.samples(raster, s.threads);
+  const std::vector<efg::FieldSample> at_nodes = field.samples(nodes, s.threads);
+
+  std::filesystem::create_directories(s.out);
+  efg::io::NodeData data = efg::io::node_data_of(mls.cloud());
+  const Index n = nodes.cols(), m = raster.cols();
+  // The file's sample points: every 4th pixel of the raster in each direction (keeps it small).
+  constexpr int stride = 4;
+  std::vector<Index> kept;
+  for (int r = stride / 2; r < height; r += stride)
+    for (int c = stride / 2; c < width; c += stride) kept.push_back(static_cast<Index>(r) * width + c);
+  const Index mk = static_cast<Index>(kept.size());
+  Eigen::MatrixXd parameters = Eigen::Map<const Eigen::MatrixXd>(U.data(), 2, n);
+  Eigen::MatrixXd u_nodes(2, n), s_nodes(3, n), points(2, mk), u_points(2, mk), s_points(3, mk), exact_sxx(1, mk);
+  for (Index i = 0; i < n; ++i) {
+    u_nodes.col(i) = at_nodes[static_cast<std::size_t>(i)].displacement;
+    s_nodes.col(i) = at_nodes[static_cast<std::size_t>(i)].stress;
+  }
+  Eigen::ArrayXXd sxx(height, width);
+  double smax = 0;
+  for (Index p = 0; p < m; ++p) {
+    const efg::FieldSample& f = samples[static_cast<std::size_t>(p)];
+    sxx(p / width, p % width) = f.stress[0];
+    smax = std::max(smax, std::abs(f.stress[0]));
+  }
+  for (Index k = 0; k < mk; ++k) {
+    const Index p = kept[static_cast<std::size_t>(k)];
+    const efg::FieldSample& f = samples[static_cast<std::size_t>(p)];
+    points.col(k) = raster.col(p);
+    u_points.col(k) = f.displacement;
+    s_points.col(k) = f.stress;
+    exact_sxx(0, k) = beam.stress(raster.col(p))[0];
+  }
+  data.fields["parameters"] = parameters;
+  data.fields["displacement"] = u_nodes;
+  data.fields["stress"] = s_nodes;
+  data.points = points;
+  data.point_fields["displacement"] = u_points;
+  data.point_fields["stress"] = s_points;
+  data.point_fields["exact_stress_xx"] = exact_sxx;
+  const std::filesystem::path h5 = std::filesystem::path(s.out) / "cantilever.h5";
+  efg::io::write_node_data(h5, data);
+  const std::string png = (std::filesystem::path(s.out) / "sigma_xx.png").string();
+  save_colour_field(png, sxx, smax);
+  std::printf("  wrote %s, %s and %s (sigma_xx from %.4g to %.4g, colour range +-%.4g)\n", h5.string().c_str(),
+              efg::io::xdmf_path_for(h5).string().c_str(), png.c_str(), sxx.minCoeff(), sxx.maxCoeff(), smax);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Settings s;
+  CLI::App app{"EFG on the Timoshenko cantilever: errors, run time, HDF5 + XDMF and a sigma_xx image"};
+  app.add_option("--nodes-x", s.nodes_x, "nodes along the length (spacing = 48 / (nodes-x - 1))")
+      ->check(CLI::Range(3, 100000))
+      ->capture_default_str();
+  app.add_option("--spacing", s.spacing, "node spacing (overrides --nodes-x)")->check(CLI::PositiveNumber);
+  app.add_option("--basis", s.basis, "MLS basis")->check(CLI::IsMember({"linear", "quadratic"}))->capture_default_str();
+  app.add_option("--weight", s.weight, "weight function")->check(CLI::IsMember({"cubic", "quartic"}))->capture_default_str();
+  app.add_option("--dmax", s.dmax, "support scale d_max of eq. 14")->check(CLI::Range(1.0, 10.0))->capture_default_str();
+  app.add_option("--penalty", s.penalty, "relative penalty factor f (alpha = f max diag(K) / h)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--gauss", s.gauss, "Gauss points per cell and direction")->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--threads", s.threads, "threads for assembly and post-processing")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--out", s.out, "output directory")->capture_default_str();
+  app.add_option("--image-width", s.image_width, "width of the sigma_xx image in pixels")
+      ->check(CLI::Range(16, 8192))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const bool quartic = s.weight == "quartic";
+    if (s.basis == "linear")
+      return quartic ? run<efg::LinearBasis<2>, efg::QuarticSpline>(s) : run<efg::LinearBasis<2>, efg::CubicSpline>(s);
+    return quartic ? run<efg::QuadraticBasis<2>, efg::QuarticSpline>(s) : run<efg::QuadraticBasis<2>, efg::CubicSpline>(s);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "elasticity: %s\n", e.what());
+    return 1;
+  }
+}
