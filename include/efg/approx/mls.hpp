@@ -22,8 +22,10 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <thread>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -36,6 +38,14 @@
 #include "efg/approx/weight.hpp"
 #include "efg/config.hpp"
 #include "efg/error.hpp"
+
+// Inline every call inside the per-neighbour loops (weight function, basis), which GCC otherwise
+// leaves out-of-line once a translation unit has instantiated many kernels.
+#if defined(__GNUC__) || defined(__clang__)
+#define EFG_MLS_FLATTEN __attribute__((flatten))
+#else
+#define EFG_MLS_FLATTEN
+#endif
 
 namespace efg {
 
@@ -67,6 +77,36 @@ struct is_weight : std::false_type {};
 template <class T>
 struct is_weight<T, std::enable_if_t<std::is_same<decltype(std::declval<const T&>()(0.0)), WeightDerivatives>::value>>
     : std::true_type {};
+}  // namespace detail
+
+namespace detail {
+// Calls f(std::integral_constant<int, I>{}) for I = 0, 1, ...: loops of a compile-time length
+// fully unrolled, so that small accumulators live in registers.
+template <class F, int... I>
+inline void unroll(std::integer_sequence<int, I...>, F&& f) {
+  (f(std::integral_constant<int, I>{}), ...);
+}
+
+// Row and column of the t-th entry of the lower triangle of an m x m matrix, column by column.
+template <int M>
+struct LowerTriangle {
+  static constexpr int size = M * (M + 1) / 2;
+  struct Entries {
+    int row[size], col[size];
+  };
+  static constexpr Entries make() {
+    Entries e{};
+    int t = 0;
+    for (int b = 0; b < M; ++b)
+      for (int a = b; a < M; ++a) {
+        e.row[t] = a;
+        e.col[t] = b;
+        ++t;
+      }
+    return e;
+  }
+  static constexpr Entries entries = make();
+};
 }  // namespace detail
 
 template <class Basis, class Weight = CubicSpline>
@@ -127,15 +167,18 @@ public:
     EFG_REQUIRE(n >= basis_size, "MLSApproximant: point ", format(x), " is covered by ", n,
                 " node(s); the basis of ", basis_size, " terms needs at least ", basis_size,
                 " (enlarge the supports, e.g. a larger dmax)");
-    for (Index k = 0; k < n; ++k) {
-      const Index I = nodes[static_cast<std::size_t>(k)];
+    // One pass validates the indices and finds the local scale s, the largest support radius.
+    double s = 0;
+    for (const Index I : nodes) {
       EFG_REQUIRE(I >= 0 && I < cloud_.size(), "MLSApproximant: node index ", I, " out of range [0, ",
                   cloud_.size(), ")");
+      s = std::max(s, cloud_.support_radius(I));
     }
+    const bool circular = cloud_.shape() == SupportShape::circular;
     switch (order) {
-      case 0: compute<0>(x, nodes, out, ws); break;
-      case 1: compute<1>(x, nodes, out, ws); break;
-      default: compute<2>(x, nodes, out, ws); break;
+      case 0: circular ? compute<0, true>(x, nodes, s, out, ws) : compute<0, false>(x, nodes, s, out, ws); break;
+      case 1: circular ? compute<1, true>(x, nodes, s, out, ws) : compute<1, false>(x, nodes, s, out, ws); break;
+      default: circular ? compute<2, true>(x, nodes, s, out, ws) : compute<2, false>(x, nodes, s, out, ws); break;
     }
   }
 
@@ -284,67 +327,154 @@ private:
     return o[0];
   }
 
+  // w_I(x) and its x-derivatives up to Order for a circular support of radius d, with
+  // dx = x - x_I; as weight_at() but with one division instead of three.
   template <int Order>
-  void compute(const Point& x, const std::vector<Index>& nodes, Shape& out, Workspace& ws) const {
-    const Index n = static_cast<Index>(nodes.size());
-    const auto un = static_cast<std::size_t>(n);
-    ws.p.resize(un);
-    ws.weights.resize(un * weight_stride);
-    ws.dots.resize(un * (1 + dim));
-    const double s = local_scale(nodes);
-    const double inv_s = 1.0 / s;
+  double circular_weight(const Point& dx, double d, double* o) const {
+    const double rho2 = dx.squaredNorm();
+    const double rho = std::sqrt(rho2);
+    if (Order == 0) {
+      o[0] = weight_(rho / d).w;
+      return o[0];
+    }
+    const double rd = rho * d;
+    if (!(rd >= std::numeric_limits<double>::min())) {
+      // At the node itself (or so close that rho * d underflows): the limits of the formulas below.
+      const WeightDerivatives W = weight_(rho / d);
+      const double inv_d2 = 1.0 / (d * d);
+      const double q = rho > 0 ? W.dw / (rho / d) : W.d2w;
+      o[0] = W.w;
+      for (int i = 0; i < dim; ++i) o[1 + i] = q * dx[i] * inv_d2;
+      if (Order >= 2)
+        for (int i = 0; i < dim; ++i)
+          for (int j = i; j < dim; ++j) o[1 + dim + hessian_index(dim, i, j)] = i == j ? q * inv_d2 : 0.0;
+      return o[0];
+    }
+    // r = rho / d; dw/dx_i = w'(r) dx_i / (rho d); d2w/dx_i dx_j = c dx_i dx_j + delta_ij w'(r) / (rho d)
+    // with c = (w''(r) - w'(r) / r) / (rho d)^2.
+    const double inv_rd = 1.0 / rd;
+    const WeightDerivatives W = weight_(rho2 * inv_rd);
+    const double g = W.dw * inv_rd;
+    o[0] = W.w;
+    for (int i = 0; i < dim; ++i) o[1 + i] = g * dx[i];
+    if (Order >= 2) {
+      const double c = (W.d2w - g * d * d) * inv_rd * inv_rd;
+      for (int i = 0; i < dim; ++i)
+        for (int j = i; j < dim; ++j)
+          o[1 + dim + hessian_index(dim, i, j)] = c * dx[i] * dx[j] + (i == j ? g : 0.0);
+    }
+    return o[0];
+  }
 
-    // Moment matrix A = sum w_I p_I p_I^T (lower triangle).
-    Matrix A = Matrix::Zero();
+  template <class T>
+  static void grow(std::vector<T>& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  }
+
+  // Cholesky factor of the equilibrated moment matrix, fixed size, fully unrolled by the
+  // compiler (Eigen's LLT runs generic blocked loops, slow at this size).
+  struct Factor {
+    double L[basis_size][basis_size];  // lower triangle
+    double inv_diag[basis_size];
+    BasisVector D;                     // equilibration: S = D A D has a unit diagonal
+
+    // A^{-1} rhs = D S^{-1} D rhs.
+    BasisVector solve(const BasisVector& rhs) const {
+      double z[basis_size];
+      for (int i = 0; i < basis_size; ++i) {
+        double v = D[i] * rhs[i];
+        for (int k = 0; k < i; ++k) v -= L[i][k] * z[k];
+        z[i] = v * inv_diag[i];
+      }
+      BasisVector u;
+      for (int i = basis_size - 1; i >= 0; --i) {
+        double v = z[i];
+        for (int k = i + 1; k < basis_size; ++k) v -= L[k][i] * u[k];
+        u[i] = v * inv_diag[i];
+      }
+      return D.cwiseProduct(u);
+    }
+  };
+
+  // Per covering node: the weight and its derivatives (ws.weights), p_I = p((x_I - x) / s)
+  // (ws.p), and A += w_I p_I p_I^T (lower triangle). Zero weights add exact zeros.
+  template <int Order, bool Circular>
+  EFG_MLS_FLATTEN void accumulate_moments(const Point& x, const std::vector<Index>& nodes, double inv_s, Workspace& ws,
+                                          double (&A)[basis_size][basis_size]) const {
+    const double* positions = cloud_.positions().data();
+    const double* sizes = cloud_.support_sizes().data();
+    const std::size_t un = nodes.size();
+    // A local, fully unrolled accumulator that nothing can alias stays in registers.
+    using Triangle = detail::LowerTriangle<basis_size>;
+    double acc[Triangle::size] = {};
     for (std::size_t k = 0; k < un; ++k) {
       const Index I = nodes[k];
+      Point dx;
+      for (int d = 0; d < dim; ++d) dx[d] = x[d] - positions[I * dim + d];
       double* wk = &ws.weights[k * weight_stride];
-      const double w = weight_at<Order>(x, I, wk);
+      const double w = Circular ? circular_weight<Order>(dx, sizes[I * dim], wk) : weight_at<Order>(x, I, wk);
       BasisVector& p = ws.p[k];
-      Basis::eval((Point(cloud_.position(I)) - x) * inv_s, p);
-      if (w == 0.0) continue;
-      for (int b = 0; b < basis_size; ++b) {
-        const double wp = w * p[b];
-        for (int a = b; a < basis_size; ++a) A(a, b) += wp * p[a];
+      Basis::eval(-dx * inv_s, p);
+      double wp[basis_size];
+      for (int b = 0; b < basis_size; ++b) wp[b] = w * p[b];
+      detail::unroll(std::make_integer_sequence<int, Triangle::size>{}, [&](auto t) {
+        constexpr int a = Triangle::entries.row[decltype(t)::value], b = Triangle::entries.col[decltype(t)::value];
+        acc[t] += wp[b] * p[a];
+      });
+    }
+    for (int t = 0; t < Triangle::size; ++t) A[Triangle::entries.row[t]][Triangle::entries.col[t]] = acc[t];
+  }
+
+  template <int Order, bool Circular>
+  void compute(const Point& x, const std::vector<Index>& nodes, double s, Shape& out, Workspace& ws) const {
+    const Index n = static_cast<Index>(nodes.size());
+    const auto un = static_cast<std::size_t>(n);
+    grow(ws.p, un);
+    grow(ws.weights, un * weight_stride);
+    grow(ws.dots, un * (1 + dim));
+    const double inv_s = 1.0 / s;
+
+    double A[basis_size][basis_size] = {};
+    accumulate_moments<Order, Circular>(x, nodes, inv_s, ws, A);
+    // Jacobi equilibration, then Cholesky of the unit-diagonal matrix S = D A D.
+    Factor F;
+    for (int a = 0; a < basis_size; ++a) {
+      if (!(A[a][a] > 0)) singular(x, n, 0.0);
+      F.D[a] = 1.0 / std::sqrt(A[a][a]);
+    }
+    double min_pivot = std::numeric_limits<double>::infinity(), max_pivot = 0;
+    for (int j = 0; j < basis_size; ++j) {
+      double pivot = A[j][j] * F.D[j] * F.D[j];
+      for (int k = 0; k < j; ++k) pivot -= F.L[j][k] * F.L[j][k];
+      if (!(pivot > 0)) singular(x, n, 0.0);
+      const double ljj = std::sqrt(pivot);
+      F.L[j][j] = ljj;
+      F.inv_diag[j] = 1.0 / ljj;
+      min_pivot = std::min(min_pivot, ljj);
+      max_pivot = std::max(max_pivot, ljj);
+      for (int i = j + 1; i < basis_size; ++i) {
+        double v = A[i][j] * F.D[i] * F.D[j];
+        for (int k = 0; k < j; ++k) v -= F.L[i][k] * F.L[j][k];
+        F.L[i][j] = v * F.inv_diag[j];
       }
     }
-    // Jacobi equilibration, then Cholesky of the unit-diagonal matrix.
-    BasisVector D;
-    for (int a = 0; a < basis_size; ++a) {
-      if (!(A(a, a) > 0)) singular(x, n, 0.0);
-      D[a] = 1.0 / std::sqrt(A(a, a));
-    }
-    Matrix S;
-    for (int b = 0; b < basis_size; ++b)
-      for (int a = b; a < basis_size; ++a) S(a, b) = S(b, a) = A(a, b) * D[a] * D[b];
-    Eigen::LLT<Matrix, Eigen::Lower> llt;
-    llt.compute(S);
-    const auto L = llt.matrixLLT().diagonal();
-    const double rcond = llt.info() == Eigen::Success ? std::pow(L.minCoeff() / L.maxCoeff(), 2) : 0.0;
+    // Squared ratio of the extreme pivots: an upper bound of the reciprocal condition number.
+    const double ratio = min_pivot / max_pivot;
+    const double rcond = ratio * ratio;
     if (!(rcond >= options_.min_rcond) || !(rcond > 0)) singular(x, n, rcond);
-    auto solve = [&](const BasisVector& rhs) -> BasisVector {
-      return D.cwiseProduct(llt.solve(D.cwiseProduct(rhs)));
-    };
 
     // gamma = A^{-1} p(x), where p(x) = p(0) = e_0 in local coordinates.
     BasisVector e0 = BasisVector::Zero();
     e0[0] = 1.0;
-    const BasisVector gamma = solve(e0);
+    const BasisVector gamma = F.solve(e0);
 
+    out.mutable_nodes().assign(nodes.begin(), nodes.end());
     out.resize(n, Order);
-    std::copy(nodes.begin(), nodes.end(), out.mutable_nodes().begin());
     out.set_rcond(rcond);
     double* phi = out.value_data();
 
-    BasisVector gamma_d[dim];
-    for (std::size_t k = 0; k < un; ++k) {
-      const double gp = ws.p[k].dot(gamma);
-      ws.dots[k * (1 + dim)] = gp;
-      phi[k] = ws.weights[k * weight_stride] * gp;
-    }
-    if (Order == 0) return;
-
-    // A gamma_,i = p_,i - A_,i gamma, with A_,i gamma = sum dw_I/dx_i (p_I . gamma) p_I.
+    // phi_I = w_I p_I . gamma; with it the right-hand sides of
+    // A gamma_,i = p_,i - A_,i gamma, where A_,i gamma = sum dw_I/dx_i (p_I . gamma) p_I.
     BasisVector rhs[dim];
     for (int i = 0; i < dim; ++i) {
       rhs[i].setZero();
@@ -352,51 +482,59 @@ private:
     }
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
-      const double gp = ws.dots[k * (1 + dim)];
-      for (int i = 0; i < dim; ++i) rhs[i].noalias() -= (wk[1 + i] * gp) * ws.p[k];
+      const BasisVector& p = ws.p[k];
+      const double gp = p.dot(gamma);
+      ws.dots[k * (1 + dim)] = gp;
+      phi[k] = wk[0] * gp;
+      if (Order >= 1)
+        for (int i = 0; i < dim; ++i) rhs[i].noalias() -= (wk[1 + i] * gp) * p;
     }
-    for (int i = 0; i < dim; ++i) gamma_d[i] = solve(rhs[i]);
+    if (Order == 0) return;
+
+    BasisVector gamma_d[dim];
+    for (int i = 0; i < dim; ++i) gamma_d[i] = F.solve(rhs[i]);
+    // Gradients; with them the right-hand sides of
+    // A gamma_,ij = p_,ij - A_,ij gamma - A_,i gamma_,j - A_,j gamma_,i.
+    BasisVector rhs2[hsize];
+    if (Order >= 2)
+      for (int i = 0; i < dim; ++i)
+        for (int j = i; j < dim; ++j) {
+          BasisVector& r = rhs2[hessian_index(dim, i, j)];
+          r.setZero();
+          const int q = Basis::quadratic_term(i, j);
+          if (q >= 0) r[q] = (i == j ? 2.0 : 1.0) * inv_s * inv_s;
+        }
     double* grad = out.gradient_data();
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
       double* dk = &ws.dots[k * (1 + dim)];
+      const BasisVector& p = ws.p[k];
       for (int i = 0; i < dim; ++i) {
-        dk[1 + i] = ws.p[k].dot(gamma_d[i]);
+        dk[1 + i] = p.dot(gamma_d[i]);
         grad[k * dim + i] = wk[1 + i] * dk[0] + wk[0] * dk[1 + i];
       }
+      if (Order >= 2)
+        for (int i = 0; i < dim; ++i)
+          for (int j = i; j < dim; ++j) {
+            const int h = hessian_index(dim, i, j);
+            const double c = wk[1 + dim + h] * dk[0] + wk[1 + i] * dk[1 + j] + wk[1 + j] * dk[1 + i];
+            rhs2[h].noalias() -= c * p;
+          }
     }
     if (Order == 1) return;
 
-    // A gamma_,ij = p_,ij - A_,ij gamma - A_,i gamma_,j - A_,j gamma_,i.
-    BasisVector rhs2[hsize];
-    for (int i = 0; i < dim; ++i)
-      for (int j = i; j < dim; ++j) {
-        BasisVector& r = rhs2[hessian_index(dim, i, j)];
-        r.setZero();
-        const int q = Basis::quadratic_term(i, j);
-        if (q >= 0) r[q] = (i == j ? 2.0 : 1.0) * inv_s * inv_s;
-      }
-    for (std::size_t k = 0; k < un; ++k) {
-      const double* wk = &ws.weights[k * weight_stride];
-      const double* dk = &ws.dots[k * (1 + dim)];
-      for (int i = 0; i < dim; ++i)
-        for (int j = i; j < dim; ++j) {
-          const int h = hessian_index(dim, i, j);
-          const double c = wk[1 + dim + h] * dk[0] + wk[1 + i] * dk[1 + j] + wk[1 + j] * dk[1 + i];
-          rhs2[h].noalias() -= c * ws.p[k];
-        }
-    }
     BasisVector gamma_dd[hsize];
-    for (int h = 0; h < hsize; ++h) gamma_dd[h] = solve(rhs2[h]);
+    for (int h = 0; h < hsize; ++h) gamma_dd[h] = F.solve(rhs2[h]);
     double* hess = out.hessian_data();
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
       const double* dk = &ws.dots[k * (1 + dim)];
+      const BasisVector& p = ws.p[k];
       for (int i = 0; i < dim; ++i)
         for (int j = i; j < dim; ++j) {
           const int h = hessian_index(dim, i, j);
           hess[k * hsize + h] = wk[1 + dim + h] * dk[0] + wk[1 + i] * dk[1 + j] + wk[1 + j] * dk[1 + i] +
-                                wk[0] * ws.p[k].dot(gamma_dd[h]);
+                                wk[0] * p.dot(gamma_dd[h]);
         }
     }
   }

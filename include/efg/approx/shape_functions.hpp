@@ -80,9 +80,11 @@ public:
   void resize(Index n, int order) {
     const auto m = static_cast<std::size_t>(n);
     nodes_.resize(m);
-    values_.resize(m);
-    gradients_.resize(order >= 1 ? m * Dim : 0);
-    hessians_.resize(order >= 2 ? m * hsize : 0);
+    // The value and derivative buffers only grow (size() is that of nodes_), so that a container
+    // reused across points neither shrinks nor zero-fills them each time.
+    grow(values_, m);
+    if (order >= 1) grow(gradients_, m * Dim);
+    if (order >= 2) grow(hessians_, m * hsize);
     order_ = order;
   }
   double* value_data() { return values_.data(); }
@@ -94,6 +96,10 @@ public:
   void set_rcond(double r) { rcond_ = r; }
 
 private:
+  static void grow(std::vector<double>& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  }
+
   std::vector<Index> nodes_;
   std::vector<double> values_, gradients_, hessians_;
   int order_ = 0;
