@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -196,7 +197,6 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
   for (Index g = 0; g < n_dofs; ++g)
     if (!fixed[g]) system.free_index[g] = n_free++;
   EFG_REQUIRE(n_free > 0, "fem assemble: every DOF is prescribed; expected at least one free DOF");
-  EFG_REQUIRE(n_free <= 2000000000 / 64, "fem assemble: ", n_free, " free DOFs exceed the 32-bit sparse index range");
   const auto& free_index = system.free_index;
 
   // Sparsity: column of free DOF (node i, component c) holds the free DOFs of i's neighbours.
@@ -217,6 +217,8 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
         }
       outer[++column] = static_cast<int>(inner.size());
     }
+  EFG_REQUIRE(inner.size() < static_cast<std::size_t>(std::numeric_limits<int>::max()), "fem assemble: ",
+              inner.size(), " stored entries exceed the 32-bit index range of SparseMatrix");
   K.resizeNonZeros(static_cast<Index>(inner.size()));
   std::copy(outer.begin(), outer.end(), K.outerIndexPtr());
   std::copy(inner.begin(), inner.end(), K.innerIndexPtr());
