@@ -162,6 +162,7 @@ TEST_F(Hdf5Test, ThreeDimensionalNodesWithRectangularSupportsAndNothingElse) {
 TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
   NodeData data = sample_data(37, 11);
   data.fields["a<b&c"] = random_matrix(1, 37, 7);  // a name that must be escaped in XML
+  data.fields["five"] = random_matrix(5, 37, 8);    // no XDMF shape of its own: Matrix
   efg::io::write_node_data(file("cloud.h5"), data);
   const std::string xml = slurp(file("cloud.xmf"));
   std::string why;
@@ -182,9 +183,12 @@ TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
   EXPECT_TRUE(has("Dimensions=\"37 2\" " + item + "/fields/displacement<"));
   EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/von_mises<"));
   EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/a&lt;b&amp;c<"));
+  EXPECT_TRUE(has("Dimensions=\"37 5\" " + item + "/fields/five<"));
   EXPECT_TRUE(has("Dimensions=\"11 2\" " + item + "/points<"));
   EXPECT_TRUE(has("Dimensions=\"11 3\" " + item + "/point_fields/stress<"));
-  EXPECT_TRUE(has("<Attribute Name=\"displacement\" AttributeType=\"Matrix\" Center=\"Node\">"));
+  EXPECT_TRUE(has("<Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"));
+  EXPECT_TRUE(has("<Attribute Name=\"stress\" AttributeType=\"Vector\" Center=\"Node\">"));
+  EXPECT_TRUE(has("<Attribute Name=\"five\" AttributeType=\"Matrix\" Center=\"Node\">"));
   EXPECT_TRUE(has("<Attribute Name=\"von_mises\" AttributeType=\"Scalar\" Center=\"Node\">"));
   EXPECT_TRUE(has("<Attribute Name=\"a&lt;b&amp;c\" AttributeType=\"Scalar\" Center=\"Node\">"));
   // Every dataset the XDMF names exists in the HDF5 file with the stated size.

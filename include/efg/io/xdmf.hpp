@@ -4,8 +4,9 @@
 // A PointGrid is an unconnected set of points (Polyvertex topology, one vertex per point) with
 // XY or XYZ geometry and attributes centred on the points. Every array lives in the HDF5 file
 // named in the XDMF file; references are relative ("file.h5:/dataset") so the two files move
-// together. Attributes with one component are Scalar, the others Matrix (n x c), which
-// ParaView reads as a c-component array whatever c is (2D displacements, Voigt stresses).
+// together. The attribute type follows the component count c as meshio writes it for ParaView:
+// 1 Scalar, 2 or 3 Vector (a 2D displacement; also a Voigt stress, read as 3 components),
+// 6 Tensor6, 9 Tensor, any other c Matrix (n x c).
 //
 // Part of the efg::hdf5 component, but free of HDF5 itself: it only writes text.
 
@@ -62,6 +63,17 @@ inline void write_data_item(std::ostream& out, const std::string& h5_name, const
       << xml_escape(a.dataset) << "</DataItem>\n";
 }
 
+inline const char* attribute_type(Index components) {
+  switch (components) {
+    case 1: return "Scalar";
+    case 2:
+    case 3: return "Vector";
+    case 6: return "Tensor6";
+    case 9: return "Tensor";
+    default: return "Matrix";
+  }
+}
+
 }  // namespace detail
 
 /// The XDMF document for `grids`, whose arrays are in the HDF5 file `h5_name` (a path relative
@@ -87,7 +99,7 @@ inline std::string xdmf_document(const std::string& h5_name, const std::vector<X
                   attribute.data.rows, " rows; expected ", n, " (one per point)");
       EFG_REQUIRE(attribute.data.columns >= 1, "xdmf: attribute '", attribute.name, "' has no components");
       out << "      <Attribute Name=\"" << detail::xml_escape(attribute.name) << "\" AttributeType=\""
-          << (attribute.data.columns == 1 ? "Scalar" : "Matrix") << "\" Center=\"Node\">\n";
+          << detail::attribute_type(attribute.data.columns) << "\" Center=\"Node\">\n";
       detail::write_data_item(out, h5_name, attribute.data, "        ");
       out << "      </Attribute>\n";
     }
