@@ -74,12 +74,13 @@ TEST(Cantilever, P1ConvergesAtRateOneInEnergyAndTwoInL2) {
 }
 
 TEST(Cantilever, Q4ConvergesAtRateOneInEnergyAndTwoInL2) {
+  // Measured (same ladder): energy 0.999, L2 1.997.
   check_rates<Q4>({4, 8, 16, 32}, 1.0, 1.85, 2.15);
 }
 
 TEST(Cantilever, P2ConvergesAtRateTwoInEnergyAndThreeInL2) {
   // Measured (ny = 2, 4, 8, 16; 8514 DOFs at the end): energy 1.98, L2 3.39 (pre-asymptotic,
-  // approaching 3 from above: 3.26 on the next level), so the L2 window is [2.8, 3.6].
+  // approaching 3 from above: 3.20 and 3.11 on the next two levels), so the L2 window is [2.8, 3.6].
   check_rates<P2>({2, 4, 8, 16}, 2.0, 2.8, 3.6);
 }
 
