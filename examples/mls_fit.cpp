@@ -4,12 +4,15 @@
 // Nodes: a jittered n x n grid in the unit square (fixed seed), supports by the seed's eq. 14.
 // Nodal values are samples of Franke's function f, and u^h(x) = sum_I phi_I(x) f(x_I) is
 // evaluated by batch at fixed random test points and compared with f. A linear basis converges
-// like h^2, a quadratic basis like h^3. Run without arguments for the default study; --csv
+// like h^2, a quadratic basis like h^3. Times: shape_s (batch shape functions, covering search
+// included) and total_s (cloud, supports, shape functions, u^h and errors) are wall-clock;
+// cpu_s is the processor time of total_s. Run without arguments for the default study; --csv
 // writes the table for bench/plot.py.
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -44,7 +47,7 @@ struct Settings {
 struct Row {
   std::string basis, weight;
   long nodes = 0;
-  double h = 0, max_err = 0, rms_err = 0, rate = 0, shape_s = 0, total_s = 0;
+  double h = 0, max_err = 0, rms_err = 0, rate = 0, shape_s = 0, total_s = 0, cpu_s = 0;
   bool has_rate = false;
 };
 
@@ -72,6 +75,7 @@ Row fit(int side, const Weight& weight, const std::string& weight_name, const ef
   using MLS = efg::MLSApproximant<Basis, Weight>;
   std::mt19937 rng(settings.seed + static_cast<std::uint32_t>(side));
   const auto t0 = Clock::now();
+  const std::clock_t cpu0 = std::clock();
   efg::SupportRule rule;
   // About 12 (linear) and 27 (quadratic) covering nodes, enough at the corners too.
   rule.dmax = Basis::order == 1 ? 1.83 : 2.09;
@@ -102,6 +106,8 @@ Row fit(int side, const Weight& weight, const std::string& weight_name, const ef
   row.rms_err = std::sqrt(sum_sq / static_cast<double>(table.point_count()));
   row.shape_s = shape_s;
   row.total_s = seconds_since(t0);
+  // Processor time of all threads: unlike wall time, not inflated when other jobs share the cores.
+  row.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return row;
 }
 
@@ -116,9 +122,10 @@ void study(const Weight& weight, const std::string& weight_name, const efg::Node
       row.rate = std::log(previous->rms_err / row.rms_err) / std::log(previous->h / row.h);
       row.has_rate = true;
     }
-    std::printf("%9ld  %-9s  %-8s  %10.3e  %10.3e  %5s  %9.4f  %9.4f\n", row.nodes, row.basis.c_str(),
+    std::printf("%9ld  %-9s  %-8s  %10.3e  %10.3e  %5s  %9.4f  %9.4f  %9.4f\n", row.nodes, row.basis.c_str(),
                 row.weight.c_str(), row.max_err, row.rms_err,
-                row.has_rate ? std::to_string(row.rate).substr(0, 4).c_str() : "-", row.shape_s, row.total_s);
+                row.has_rate ? std::to_string(row.rate).substr(0, 4).c_str() : "-", row.shape_s, row.total_s,
+                row.cpu_s);
     std::fflush(stdout);
     previous = &rows.back();
   }
@@ -166,8 +173,8 @@ int main(int argc, char** argv) {
 
     std::printf("MLS fit of Franke's function on [0,1]^2, %d test points, %d thread(s)\n", settings.test_points,
                 settings.threads);
-    std::printf("%9s  %-9s  %-8s  %10s  %10s  %5s  %9s  %9s\n", "nodes", "basis", "weight", "max_err", "rms_err",
-                "rate", "shape_s", "total_s");
+    std::printf("%9s  %-9s  %-8s  %10s  %10s  %5s  %9s  %9s  %9s\n", "nodes", "basis", "weight", "max_err",
+                "rms_err", "rate", "shape_s", "total_s", "cpu_s");
     std::vector<Row> rows;
     if (settings.weight == "cubic")
       run_weight(efg::CubicSpline{}, "cubic", test, settings, rows);
@@ -182,12 +189,12 @@ int main(int argc, char** argv) {
 
     if (!settings.csv.empty()) {
       std::ofstream csv(settings.csv);
-      csv << "basis,weight,nodes,h,max_err,rms_err,rate,shape_s,total_s,test_points,threads\n";
+      csv << "basis,weight,nodes,h,max_err,rms_err,rate,shape_s,total_s,cpu_s,test_points,threads\n";
       csv.precision(6);
       for (const Row& r : rows)
         csv << r.basis << ',' << r.weight << ',' << r.nodes << ',' << r.h << ',' << r.max_err << ',' << r.rms_err
             << ',' << (r.has_rate ? std::to_string(r.rate) : "") << ',' << r.shape_s << ',' << r.total_s << ','
-            << settings.test_points << ',' << settings.threads << '\n';
+            << r.cpu_s << ',' << settings.test_points << ',' << settings.threads << '\n';
       if (!csv) {
         std::cerr << "mls_fit: could not write " << settings.csv << '\n';
         return 1;
