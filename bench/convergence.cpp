@@ -560,7 +560,31 @@ int main(int argc, char** argv) {
   app.add_option("--max-run-seconds", s.max_run_seconds,
                  "end a configuration's ladder after a run slower than this (the next is ~2-3x slower)")
       ->check(CLI::PositiveNumber);
+  std::vector<std::string> configs;
+  app.add_option("--config", configs,
+                 "run only these EFG configurations instead of the standard set: "
+                 "basis:weight:dmax:gauss:cell_factor:ordering, e.g. linear:cubic:1.5:2:1:amd (repeatable)");
   CLI11_PARSE(app, argc, argv);
+  std::vector<EfgConfig> custom;
+  for (const std::string& text : configs) {
+    std::vector<std::string> f;
+    std::stringstream in(text);
+    for (std::string part; std::getline(in, part, ':');) f.push_back(part);
+    EFG_REQUIRE(f.size() == 6 && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
+                    (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
+                "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
+                "linear|quadratic, weight cubic|quartic, ordering library|amd|metis");
+    EfgConfig c;
+    c.basis_order = f[0] == "linear" ? 1 : 2;
+    c.quartic = f[1] == "quartic";
+    c.dmax = std::stod(f[2]);
+    c.gauss = std::stoi(f[3]);
+    c.cell_factor = std::stoi(f[4]);
+    c.ordering = f[5] == "amd" ? Ordering::amd : f[5] == "metis" ? Ordering::metis : Ordering::library;
+    EFG_REQUIRE(c.dmax >= 1 && c.gauss >= 1 && c.gauss <= 16 && c.cell_factor >= 1 && c.cell_factor <= 8,
+                "convergence: --config '", text, "': dmax >= 1, 1 <= gauss <= 16, 1 <= cell_factor <= 8 expected");
+    custom.push_back(c);
+  }
   s.levers = !no_levers && !s.quick;
   s.plot = !no_plot;
   if (s.quick && s.depth == 0) s.depth = 3;
@@ -573,6 +597,10 @@ int main(int argc, char** argv) {
 
   Bench bench(s);
   for (const std::string& problem : s.problems) {
+    if (!custom.empty()) {
+      for (const EfgConfig& c : custom) bench.efg(problem, c, s.max_dofs);
+      continue;
+    }
     bench.fem<efg::fem::P1>(problem);
     bench.fem<efg::fem::Q4>(problem);
     bench.fem<efg::fem::P2>(problem);

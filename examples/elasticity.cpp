@@ -52,6 +52,7 @@ struct Settings {
   double dmax = 2.0;
   double penalty = efg::default_penalty_factor;
   int gauss = 4;
+  int error_gauss = 8;   // Gauss points per cell and direction for the error norms
   int threads = 2;
   std::string out = "elasticity_out";
   int image_width = 960;
@@ -121,10 +122,11 @@ int run(const Settings& s) {
   const double t_solve = seconds_since(t2);
   const double t_total = seconds_since(t0);
 
-  // Errors with 5 x 5 Gauss points per cell (one more than the stiffness rule at least).
+  // Errors on the same cells with their own, finer rule: MLS shape functions are not
+  // polynomials, so a rule as coarse as the stiffness one misjudges the error itself.
   const auto t3 = Clock::now();
   efg::BackgroundCellOptions error_options = cell_options;
-  error_options.gauss_order = std::max(5, s.gauss + 1);
+  error_options.gauss_order = s.error_gauss;
   const efg::QuadraturePoints2D eq = efg::domain_quadrature(domain, nodes, error_options);
   const efg::ElasticField<MLS> field(mls, material, U);
   const efg::ErrorNorms e = efg::error_norms(
@@ -220,6 +222,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--gauss", s.gauss, "Gauss points per cell and direction")->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--error-gauss", s.error_gauss, "Gauss points per cell and direction for the error norms")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   app.add_option("--threads", s.threads, "threads for assembly and post-processing")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
