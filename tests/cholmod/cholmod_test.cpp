@@ -57,8 +57,20 @@ TEST(CholmodSolver, AgreesWithSimplicialLDLTOnEfgSystem) {
   const Eigen::VectorXd x1 = chol.solve(b), x2 = ldlt.solve(b);
   EXPECT_LT((x1 - x2).norm(), 1e-8 * x2.norm());
   EXPECT_LT((A * x1 - b).norm(), 1e-9 * b.norm());
-  // Both report the same weakest pivot ratio up to the different orderings' round-off.
   EXPECT_GT(chol.report().relative_pivot, 0.0);
+  // L holds at least the lower triangle of A.
+  EXPECT_GE(chol.factor_nonzeros(), 0.5 * (A.nonZeros() + A.rows()));
+  EXPECT_GT(chol.factor_flops(), chol.factor_nonzeros());
+  // Every ordering (scalar or 2x2-block graph) gives the same solution to round-off.
+  for (auto ordering : {efg::CholmodOrdering::automatic, efg::CholmodOrdering::amd, efg::CholmodOrdering::metis})
+    for (int block : {0, 1, 2}) {
+      efg::CholmodOptions o;
+      o.ordering = ordering;
+      o.block_size = block;
+      efg::CholmodSolver other(A, o);
+      ASSERT_EQ(other.info(), Eigen::Success) << other.report().message;
+      EXPECT_LT((other.solve(b) - x2).norm(), 1e-8 * x2.norm()) << static_cast<int>(ordering) << " " << block;
+    }
 }
 
 // New values on the same pattern reuse CHOLMOD's symbolic analysis.
@@ -107,6 +119,9 @@ TEST(CholmodSolver, BadInputNamed) {
   EXPECT_NE(error_of([&] { ok.solve(Eigen::VectorXd::Ones(6)); }).find("6 rows; expected 5"), std::string::npos);
   efg::SparseMatrix rect(2, 3);
   EXPECT_NE(error_of([&] { efg::CholmodSolver s(rect); }).find("2 x 3"), std::string::npos);
+  efg::CholmodOptions o;
+  o.block_size = -1;
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(o); }).find("block_size = -1"), std::string::npos);
 }
 
 }  // namespace

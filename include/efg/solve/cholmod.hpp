@@ -8,11 +8,14 @@
 // NumericalIssue and report() names the column when CHOLMOD stops at a non-positive pivot
 // (the matrix is not positive definite) or when a pivot L_kk^2 is below singular_tolerance
 // times its diagonal entry A_kk (singular to working precision). Misuse throws efg::Error.
-// Only the lower triangle of A is read. The dense kernels run in the BLAS CHOLMOD was built
+// Only the lower triangle of A is read. The ordering defaults to METIS nested dissection
+// (CholmodOptions::ordering): CHOLMOD's own default tries several orderings and, on a 200k-DOF
+// EFG matrix, spends longer in the analysis than in the factorisation. The dense kernels run in the BLAS CHOLMOD was built
 // with (OpenBLAS on Debian), whose thread count is set by that library's own means.
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Core>
@@ -24,6 +27,22 @@
 
 namespace efg {
 
+/// Fill-reducing ordering of CHOLMOD's symbolic analysis.
+enum class CholmodOrdering {
+  automatic,  ///< CHOLMOD's default: tries AMD and METIS (when built with it) and keeps the best; slowest analysis
+  amd,        ///< approximate minimum degree
+  metis,      ///< METIS nested dissection: least fill on 2D meshfree matrices, cheap analysis
+};
+
+struct CholmodOptions {
+  SPDSolverOptions pivots{};
+  CholmodOrdering ordering = CholmodOrdering::metis;
+  /// Order the graph of b x b blocks (nodes) instead of the scalar graph (DOFs), b^2 times
+  /// fewer edges for the same ordering quality on matrices with b unknowns per node. 0: b = 2
+  /// when every column pair (2j, 2j+1) has one pattern (EFG and FEM elasticity), else 1.
+  int block_size = 0;
+};
+
 namespace detail {
 
 // Gives access to CHOLMOD's factor (diagonal of L, permutation) for pivot reporting.
@@ -32,7 +51,81 @@ public:
   InspectableSupernodalLLT() {
     cholmod().print = 0;  // failures are reported through FactorReport, not printed by CHOLMOD
   }
+  void set_ordering(CholmodOrdering o) {
+    cholmod_common& c = cholmod();
+    if (o == CholmodOrdering::automatic) {
+      c.nmethods = 0;
+      return;
+    }
+    c.nmethods = 1;
+    c.method[0].ordering = o == CholmodOrdering::amd ? CHOLMOD_AMD : CHOLMOD_METIS;
+    c.postorder = 1;
+  }
   const cholmod_factor* factor() const { return m_cholmodFactor; }
+
+  /// Symbolic analysis with the fill-reducing ordering computed on the b x b block graph.
+  /// Returns false when CHOLMOD fails (out of memory).
+  bool analyze_blocked(const SparseMatrix& A, int block, CholmodOrdering ordering) {
+    cholmod_common& c = cholmod();
+    const Index n = A.rows(), m = n / block;
+    // Block graph: column J holds the distinct row blocks of column block * J (full pattern).
+    std::vector<int> p(static_cast<std::size_t>(m + 1), 0), rows;
+    rows.reserve(static_cast<std::size_t>(A.nonZeros() / (block * block) + m));
+    for (Index J = 0; J < m; ++J) {
+      int last = -1;
+      for (SparseMatrix::InnerIterator it(A, block * J); it; ++it) {
+        const int I = static_cast<int>(it.row() / block);
+        if (I != last) rows.push_back(I);
+        last = I;
+      }
+      p[static_cast<std::size_t>(J + 1)] = static_cast<int>(rows.size());
+    }
+    cholmod_sparse G{};
+    G.nrow = G.ncol = static_cast<std::size_t>(m);
+    G.nzmax = rows.size();
+    G.p = p.data();
+    G.i = rows.data();
+    G.stype = -1;  // symmetric, lower part read
+    G.itype = CHOLMOD_INT;
+    G.xtype = CHOLMOD_PATTERN;
+    G.dtype = CHOLMOD_DOUBLE;
+    G.sorted = 1;
+    G.packed = 1;
+    std::vector<int> node_perm(static_cast<std::size_t>(m)), perm(static_cast<std::size_t>(n));
+    const int ok = ordering == CholmodOrdering::amd ? cholmod_amd(&G, nullptr, 0, node_perm.data(), &c)
+                                                    : cholmod_metis(&G, nullptr, 0, 1, node_perm.data(), &c);
+    if (!ok) return false;
+    for (Index k = 0; k < m; ++k)
+      for (int b = 0; b < block; ++b) perm[static_cast<std::size_t>(block * k + b)] = block * node_perm[static_cast<std::size_t>(k)] + b;
+    if (m_cholmodFactor) {
+      cholmod_free_factor(&m_cholmodFactor, &c);
+      m_cholmodFactor = nullptr;
+    }
+    cholmod_sparse view = Eigen::viewAsCholmod(A.selfadjointView<Eigen::Lower>());
+    const int saved_nmethods = c.nmethods, saved_ordering = c.method[0].ordering;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_GIVEN;
+    m_cholmodFactor = cholmod_analyze_p(&view, perm.data(), nullptr, 0, &c);
+    c.nmethods = saved_nmethods;
+    c.method[0].ordering = saved_ordering;
+    this->m_isInitialized = true;
+    this->m_info = m_cholmodFactor ? Eigen::Success : Eigen::NumericalIssue;
+    m_analysisIsOk = m_cholmodFactor != nullptr;
+    m_factorizationIsOk = false;
+    return m_cholmodFactor != nullptr;
+  }
+
+  /// 2 when the columns come in pairs (2j, 2j+1) with one pattern, else 1.
+  static int detect_block_size(const SparseMatrix& A) {
+    if (A.rows() % 2 != 0) return 1;
+    for (Index j = 0; j + 1 < A.cols(); j += 2) {
+      SparseMatrix::InnerIterator a(A, j), b(A, j + 1);
+      for (; a && b; ++a, ++b)
+        if (a.row() != b.row()) return 1;
+      if (a || b) return 1;
+    }
+    return 2;
+  }
 
   /// Squared diagonal of L in elimination order (entries 0 .. n-1).
   Eigen::VectorXd pivots() const {
@@ -66,19 +159,32 @@ public:
 
 class CholmodSolver {
 public:
-  explicit CholmodSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
-  explicit CholmodSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
+  explicit CholmodSolver(CholmodOptions options = {}) : options_(options.pivots), cholmod_options_(options) {
     check_options();
-    compute(A);
+    EFG_REQUIRE(options.block_size >= 0 && options.block_size <= 16, "CholmodSolver: block_size = ", options.block_size,
+                ", expected 0 (automatic) .. 16");
+    llt_.set_ordering(options.ordering);
   }
+  explicit CholmodSolver(const SparseMatrix& A, CholmodOptions options = {}) : CholmodSolver(options) { compute(A); }
+  /// Pivot settings only (the interface shared with SparseSPDSolver).
+  explicit CholmodSolver(SPDSolverOptions pivots) : CholmodSolver(CholmodOptions{pivots}) {}
+  CholmodSolver(const SparseMatrix& A, SPDSolverOptions pivots) : CholmodSolver(CholmodOptions{pivots}) { compute(A); }
   CholmodSolver(const CholmodSolver&) = delete;
   CholmodSolver& operator=(const CholmodSolver&) = delete;
 
   CholmodSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "CholmodSolver::analyze");
-    llt_.analyzePattern(A);
-    EFG_REQUIRE(llt_.info() == Eigen::Success, "CholmodSolver::analyze: CHOLMOD's symbolic analysis failed (status ",
-                llt_.cholmod().status, ", e.g. out of memory)");
+    EFG_REQUIRE(A.isCompressed(), "CholmodSolver::analyze: the matrix is not compressed; call makeCompressed()");
+    int block = cholmod_options_.block_size;
+    if (block == 0) block = detail::InspectableSupernodalLLT::detect_block_size(A);
+    if (cholmod_options_.ordering != CholmodOrdering::automatic && block > 1 && A.rows() % block == 0) {
+      EFG_REQUIRE(llt_.analyze_blocked(A, block, cholmod_options_.ordering), "CholmodSolver::analyze: CHOLMOD's "
+                  "symbolic analysis failed (status ", llt_.cholmod().status, ", e.g. out of memory)");
+    } else {
+      llt_.analyzePattern(A);
+      EFG_REQUIRE(llt_.info() == Eigen::Success && llt_.factor() != nullptr, "CholmodSolver::analyze: CHOLMOD's "
+                  "symbolic analysis failed (status ", llt_.cholmod().status, ", e.g. out of memory)");
+    }
     pattern_ = detail::pattern_hash(A);
     rows_ = A.rows();
     analysed_ = true;
@@ -131,6 +237,10 @@ public:
   }
   const FactorReport& report() const { return report_; }
   Index rows() const { return rows_; }
+  /// Nonzeros of L and floating-point operations of one factorisation, as CHOLMOD's analysis
+  /// estimated them (0 before analyze()).
+  double factor_nonzeros() const { return analysed_ ? llt_.cholmod().lnz : 0.0; }
+  double factor_flops() const { return analysed_ ? llt_.cholmod().fl : 0.0; }
   int analyses() const { return analyses_; }
   int factorizations() const { return factorizations_; }
 
@@ -152,6 +262,7 @@ private:
   }
 
   SPDSolverOptions options_;
+  CholmodOptions cholmod_options_;
   mutable detail::InspectableSupernodalLLT llt_;
   std::uint64_t pattern_ = 0;
   Index rows_ = 0;
