@@ -170,6 +170,25 @@ TEST(EfgContour, ShiftedQuadratureEqualsDirectEvaluation) {
   }
 }
 
+// For equally spaced particles the matrices are assembled as circulants from one interval; a
+// constant profile forces the general Gauss-point assembly. Both must give the same K.
+TEST(EfgContour, CirculantAssemblyEqualsGeneralAssembly) {
+  const double L = 60;
+  const Index n = 23;
+  Eigen::VectorXd s(n);
+  for (Index i = 0; i < n; ++i) s[i] = L * static_cast<double>(i) / static_cast<double>(n);
+  const efg::apps::EfgContour<> contour(s, L, true, 2, efg::apps::EfgSnakeOptions{});
+  SnakeOptions plain;
+  plain.alpha = 0.7;
+  plain.beta = 0.3;
+  SnakeOptions profiled = plain;
+  profiled.alpha_profile = [](double) { return 1.0; };
+  profiled.beta_profile = [](double) { return 1.0; };
+  const Eigen::MatrixXd a = Eigen::MatrixXd(contour.stiffness(plain)), b = Eigen::MatrixXd(contour.stiffness(profiled));
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12 * a.cwiseAbs().maxCoeff());
+  EXPECT_LT((a - a.transpose()).cwiseAbs().maxCoeff(), 1e-12 * a.cwiseAbs().maxCoeff());
+}
+
 // A contour pushed outward from radius 15 to 45 triples in length: particles are added (the
 // seed's adaptivity) and the final spacing stays within the bounds; shrinking removes them.
 TEST(Snake, AddsAndRemovesParticles) {

@@ -6,8 +6,8 @@
 //   Weight  a weight of efg/approx/weight.hpp, e.g. CubicSpline (C^2: second derivatives exist)
 //
 // The periodic data are represented by their periodic extension: every particle s_I has ghost
-// copies at s_I - period and s_I + period in an ordinary NodeCloud<1>, so the exact MLS
-// derivatives of MLSApproximant apply unchanged. The shape function of particle I is the sum of
+// copies at s_I - period and s_I + period (those whose support reaches into [0, period)) in an
+// ordinary NodeCloud<1>, so the exact MLS derivatives of MLSApproximant apply unchanged. The shape function of particle I is the sum of
 // the shape functions of its copies (the only difference from a plain cloud when a support is
 // wider than half the period, and then still the periodic MLS of the extended data). Supports
 // must not exceed the period, so the two ghost copies are all a point can see.
@@ -127,7 +127,7 @@ public:
       : period_(period),
         params_(wrapped(params, period)),
         radii_(radii),
-        mls_(ghost_cloud(params_, period, radii), weight, options) {}
+        mls_(ghost_cloud(params_, period, radii, owner_), weight, options) {}
 
   /// Supports by eq. 14 in the periodic distance (rule.neighbours = 0 means the basis size).
   static PeriodicMLS with_support_rule(const Eigen::VectorXd& params, double period, SupportRule rule,
@@ -141,8 +141,10 @@ public:
   const Eigen::VectorXd& parameters() const { return params_; }
   double position(Index i) const { return params_[i]; }
   double support_radius(Index i) const { return radii_[i]; }
-  /// The underlying approximant over the particles and their ghost copies (copy c is particle c mod size()).
+  /// The underlying approximant over the particles and their ghost copies; node c of its cloud
+  /// is a copy of particle owner(c).
   const Approximant& extended() const { return mls_; }
+  Index owner(Index c) const { return owner_[static_cast<std::size_t>(c)]; }
 
   /// s - period * floor(s / period), in [0, period).
   double wrap(double s) const { return wrap_value(s, period_); }
@@ -154,11 +156,10 @@ public:
     Point x;
     x[0] = wrap(s);
     mls_.evaluate(x, order, ws.copies, ws.mls);
-    const Index n = size();
     const Index m = ws.copies.size();
     ws.permutation.resize(static_cast<std::size_t>(m));
     std::iota(ws.permutation.begin(), ws.permutation.end(), Index(0));
-    const auto particle = [&](Index k) { return ws.copies.node(k) % n; };
+    const auto particle = [&](Index k) { return owner_[static_cast<std::size_t>(ws.copies.node(k))]; };
     std::sort(ws.permutation.begin(), ws.permutation.end(),
               [&](Index a, Index b) { return particle(a) < particle(b); });
     // Merge the copies of one particle by summing their shape functions.
@@ -221,7 +222,8 @@ private:
     return out;
   }
 
-  static NodeCloud<1> ghost_cloud(const Eigen::VectorXd& params, double period, const Eigen::VectorXd& radii) {
+  static NodeCloud<1> ghost_cloud(const Eigen::VectorXd& params, double period, const Eigen::VectorXd& radii,
+                                  std::vector<Index>& owner) {
     const Index n = params.size();
     EFG_REQUIRE(n >= basis_size, "PeriodicMLS: ", n, " particle(s); the basis of ", basis_size,
                 " terms needs at least ", basis_size);
@@ -230,21 +232,28 @@ private:
     for (Index i = 0; i < n; ++i)
       EFG_REQUIRE(std::isfinite(radii[i]) && radii[i] > 0 && radii[i] <= period, "PeriodicMLS: particle ", i,
                   " has support radius ", radii[i], "; expected 0 < radius <= period = ", period);
-    Eigen::Matrix<double, 1, Eigen::Dynamic> positions(1, 3 * n);
-    Eigen::VectorXd sizes(3 * n);
-    for (Index copy = 0; copy < 3; ++copy)
-      for (Index i = 0; i < n; ++i) {
-        // Copies ordered (0, -period, +period) so that copy c is particle c mod n.
-        const double shift = copy == 0 ? 0.0 : (copy == 1 ? -period : period);
-        positions(0, copy * n + i) = params[i] + shift;
-        sizes[copy * n + i] = radii[i];
+    // Each particle, plus its copy at -period (+period) when its support reaches into [0, period)
+    // from there.
+    std::vector<double> positions, sizes;
+    owner.clear();
+    for (Index i = 0; i < n; ++i) {
+      for (double shift : {0.0, -period, period}) {
+        const double x = params[i] + shift;
+        if (shift != 0.0 && !(x + radii[i] > 0 && x - radii[i] < period)) continue;
+        positions.push_back(x);
+        sizes.push_back(radii[i]);
+        owner.push_back(i);
       }
-    return NodeCloud<1>(std::move(positions), sizes);
+    }
+    const Index m = static_cast<Index>(positions.size());
+    return NodeCloud<1>(Eigen::Map<const Eigen::Matrix<double, 1, Eigen::Dynamic>>(positions.data(), 1, m),
+                        Eigen::Map<const Eigen::VectorXd>(sizes.data(), m));
   }
 
   double period_;
   Eigen::VectorXd params_;
   Eigen::VectorXd radii_;
+  std::vector<Index> owner_;  // declared before mls_: filled while mls_ is built
   Approximant mls_;
 };
 

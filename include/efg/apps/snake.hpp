@@ -394,39 +394,25 @@ public:
   Sparse stiffness(const SnakeOptions& o) const {
     const bool bending = o.beta > 0;
     EFG_REQUIRE(!bending || quad_.order >= 2, "EfgContour::stiffness: beta > 0 needs the contour built with order 2");
-    std::vector<Eigen::Triplet<double>> t;
+    std::vector<double> a(static_cast<std::size_t>(quad_.size())), b;
     for (Index g = 0; g < quad_.size(); ++g) {
-      const double s = quad_.points[static_cast<std::size_t>(g)], w = quad_.weights[static_cast<std::size_t>(g)];
-      const double a = w * o.alpha * detail::profile_value(o.alpha_profile, s / length_, "alpha_profile");
-      const double b = bending ? w * o.beta * detail::profile_value(o.beta_profile, s / length_, "beta_profile") : 0;
-      const Index e0 = quad_.offsets[static_cast<std::size_t>(g)], e1 = quad_.offsets[static_cast<std::size_t>(g + 1)];
-      for (Index k = e0; k < e1; ++k)
-        for (Index l = e0; l < e1; ++l) {
-          double v = a * quad_.d1[static_cast<std::size_t>(k)] * quad_.d1[static_cast<std::size_t>(l)];
-          if (bending) v += b * quad_.d2[static_cast<std::size_t>(k)] * quad_.d2[static_cast<std::size_t>(l)];
-          t.emplace_back(quad_.nodes[static_cast<std::size_t>(k)], quad_.nodes[static_cast<std::size_t>(l)], v);
-        }
+      const auto k = static_cast<std::size_t>(g);
+      a[k] = quad_.weights[k] * o.alpha * detail::profile_value(o.alpha_profile, quad_.points[k] / length_, "alpha_profile");
     }
-    Sparse K(size(), size());
-    K.setFromTriplets(t.begin(), t.end());
+    Sparse K = gram(quad_.d1, a, !o.alpha_profile);
+    if (bending) {
+      b.resize(a.size());
+      for (Index g = 0; g < quad_.size(); ++g) {
+        const auto k = static_cast<std::size_t>(g);
+        b[k] = quad_.weights[k] * o.beta * detail::profile_value(o.beta_profile, quad_.points[k] / length_, "beta_profile");
+      }
+      K += gram(quad_.d2, b, !o.beta_profile);
+    }
     return K;
   }
 
   /// Consistent mass ∫ φ_I φ_J ds.
-  Sparse mass() const {
-    std::vector<Eigen::Triplet<double>> t;
-    for (Index g = 0; g < quad_.size(); ++g) {
-      const double w = quad_.weights[static_cast<std::size_t>(g)];
-      const Index e0 = quad_.offsets[static_cast<std::size_t>(g)], e1 = quad_.offsets[static_cast<std::size_t>(g + 1)];
-      for (Index k = e0; k < e1; ++k)
-        for (Index l = e0; l < e1; ++l)
-          t.emplace_back(quad_.nodes[static_cast<std::size_t>(k)], quad_.nodes[static_cast<std::size_t>(l)],
-                         w * quad_.values[static_cast<std::size_t>(k)] * quad_.values[static_cast<std::size_t>(l)]);
-    }
-    Sparse M(size(), size());
-    M.setFromTriplets(t.begin(), t.end());
-    return M;
-  }
+  Sparse mass() const { return gram(quad_.values, quad_.weights, true); }
 
   /// Lumped mass m_I = ∫ φ_I ds (the row sums of the consistent mass, since Σ φ_I = 1).
   Eigen::VectorXd lumped_mass() const {
@@ -501,7 +487,7 @@ public:
   Eigen::MatrixX2d fit(const Target& target) const {
     Eigen::MatrixX2d T(quad_.size(), 2);
     for (Index g = 0; g < quad_.size(); ++g) T.row(g) = target(quad_.points[static_cast<std::size_t>(g)]).transpose();
-    Eigen::SimplicialLDLT<Sparse> solver(mass());
+    Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(mass());
     EFG_REQUIRE(solver.info() == Eigen::Success, "EfgContour::fit: the mass matrix of ", size(),
                 " particles is singular; the particle supports are degenerate");
     Eigen::MatrixX2d U = solver.solve(load(T));
@@ -543,6 +529,42 @@ public:
   }
 
 private:
+  // Σ_g c_g f_k(s_g) f_l(s_g) for the entries k, l of each Gauss point. When the shape functions
+  // are translation invariant and c is the same on every interval (`uniform`), the matrix is
+  // circulant: its offsets J - I are summed from interval 0 alone.
+  Sparse gram(const std::vector<double>& f, const std::vector<double>& c, bool uniform) const {
+    const Index n = size();
+    std::vector<Eigen::Triplet<double>> t;
+    if (shifted_ && uniform) {
+      std::vector<double> offset(static_cast<std::size_t>(n), 0.0);
+      for (Index g = 0; g < options_.gauss_points; ++g) {
+        const Index e0 = quad_.offsets[static_cast<std::size_t>(g)], e1 = quad_.offsets[static_cast<std::size_t>(g + 1)];
+        for (Index k = e0; k < e1; ++k)
+          for (Index l = e0; l < e1; ++l) {
+            const Index d = ((quad_.nodes[static_cast<std::size_t>(l)] - quad_.nodes[static_cast<std::size_t>(k)]) % n + n) % n;
+            offset[static_cast<std::size_t>(d)] +=
+                c[static_cast<std::size_t>(g)] * f[static_cast<std::size_t>(k)] * f[static_cast<std::size_t>(l)];
+          }
+      }
+      for (Index d = 0; d < n; ++d) {
+        if (offset[static_cast<std::size_t>(d)] == 0.0) continue;
+        for (Index I = 0; I < n; ++I) t.emplace_back(I, (I + d) % n, offset[static_cast<std::size_t>(d)]);
+      }
+    } else {
+      for (Index g = 0; g < quad_.size(); ++g) {
+        const double cg = c[static_cast<std::size_t>(g)];
+        const Index e0 = quad_.offsets[static_cast<std::size_t>(g)], e1 = quad_.offsets[static_cast<std::size_t>(g + 1)];
+        for (Index k = e0; k < e1; ++k)
+          for (Index l = e0; l < e1; ++l)
+            t.emplace_back(quad_.nodes[static_cast<std::size_t>(k)], quad_.nodes[static_cast<std::size_t>(l)],
+                           cg * f[static_cast<std::size_t>(k)] * f[static_cast<std::size_t>(l)]);
+      }
+    }
+    Sparse A(n, n);
+    A.setFromTriplets(t.begin(), t.end());
+    return A;
+  }
+
   // Equally spaced particles of a closed contour with equal supports: the shape functions are
   // translation invariant, φ_I(s + h) = φ_{I-1}(s), so one interval's Gauss points give all.
   bool translation_invariant() const {
@@ -563,7 +585,8 @@ private:
     quad_.order = order;
     Shape sh;
     Workspace ws;
-    const bool shifted = translation_invariant();
+    shifted_ = translation_invariant();
+    const bool shifted = shifted_;
     const Index n = size();
     for (Index c = 0; c < cells(); ++c) {
       const double a = cell_start(c), b = cell_end(c), half = 0.5 * (b - a), mid = 0.5 * (a + b);
@@ -603,6 +626,7 @@ private:
   std::optional<PeriodicMLS<Basis, Weight>> periodic_;
   std::optional<MLSApproximant<Basis, Weight>> open_;
   Quadrature quad_;
+  bool shifted_ = false;  // translation-invariant shape functions (see build_quadrature)
 };
 
 namespace detail {
@@ -644,7 +668,9 @@ public:
   }
 
 private:
-  Eigen::SimplicialLDLT<Sparse> solver_;
+  // Banded (open) or banded plus a corner (closed): natural ordering has little fill and
+  // saves the AMD analysis on every rebuild.
+  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>> solver_;
   bool constrained_ = false;
   Eigen::Matrix<double, 2, Eigen::Dynamic> C_;
   Eigen::Matrix2d E_;
