@@ -1,0 +1,148 @@
+// Batch evaluation: evaluate_batch with 1 and 3 threads equals pointwise evaluate bit for bit
+// (same arithmetic per point, whichever thread runs it), the workspace overloads equal the
+// allocating ones, and an error inside a worker thread reaches the caller as efg::Error.
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "approx/clouds.hpp"
+#include "efg/efg.hpp"
+#include "support/fpe_guard.hpp"
+
+namespace {
+
+using efg::Index;
+using efg::SupportShape;
+using efg::test::CloudKind;
+
+template <class MLS>
+void expect_table_equals_pointwise(const MLS& mls, const typename MLS::Points& points, int order, int threads) {
+  constexpr int D = MLS::dim;
+  const auto table = mls.evaluate_batch(points, order, threads);
+  ASSERT_EQ(table.point_count(), points.cols());
+  EXPECT_EQ(table.order, order);
+  ASSERT_EQ(static_cast<Index>(table.rconds.size()), points.cols());
+  EXPECT_EQ(table.offsets.front(), 0);
+  Index entries = 0;
+  for (Index p = 0; p < points.cols(); ++p) {
+    const auto s = mls.evaluate(points.col(p), order);
+    ASSERT_EQ(table.end(p) - table.begin(p), s.size()) << "point " << p;
+    EXPECT_EQ(table.rconds[static_cast<std::size_t>(p)], s.rcond());
+    for (Index k = 0; k < s.size(); ++k) {
+      const Index e = table.begin(p) + k;
+      EXPECT_EQ(table.node(e), s.node(k));
+      EXPECT_EQ(table.value(e), s.value(k)) << "point " << p << ", entry " << k;
+      for (int i = 0; i < D && order >= 1; ++i) {
+        EXPECT_EQ(table.gradient(e, i), s.gradient(k, i));
+        for (int j = 0; j < D && order >= 2; ++j) EXPECT_EQ(table.hessian(e, i, j), s.hessian(k, i, j));
+      }
+    }
+    entries += s.size();
+  }
+  EXPECT_EQ(table.entry_count(), entries);
+  EXPECT_EQ(static_cast<Index>(table.values.size()), entries);
+  EXPECT_EQ(static_cast<Index>(table.gradients.size()), order >= 1 ? entries * D : 0);
+  EXPECT_EQ(static_cast<Index>(table.hessians.size()), order >= 2 ? entries * efg::hessian_size<D> : 0);
+}
+
+TEST(Batch, OneAndThreeThreadsEqualPointwiseEvaluation2D) {
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::graded, 12, 800, 6, 2.0, SupportShape::circular);
+  const efg::MLSApproximant<efg::QuadraticBasis<2>, efg::CubicSpline> mls(cloud);
+  const auto points = efg::test::random_points<2>(101, 0.02, 0.98, 801);  // not a multiple of 3
+  for (int order : {0, 1, 2})
+    for (int threads : {1, 3}) {
+      SCOPED_TRACE("order " + std::to_string(order) + ", threads " + std::to_string(threads));
+      expect_table_equals_pointwise(mls, points, order, threads);
+    }
+}
+
+TEST(Batch, RectangularSupports3DAndMoreThreadsThanPoints) {
+  const auto cloud = efg::test::make_cloud<3>(CloudKind::jittered, 5, 810, 4, 2.0, SupportShape::rectangular);
+  const efg::MLSApproximant<efg::LinearBasis<3>, efg::QuarticSpline> mls(cloud);
+  expect_table_equals_pointwise(mls, efg::test::random_points<3>(20, 0.05, 0.95, 811), 2, 3);
+  expect_table_equals_pointwise(mls, efg::test::random_points<3>(2, 0.05, 0.95, 812), 1, 3);
+  // No points: an empty table.
+  const auto empty = mls.evaluate_batch(efg::test::Points<3>(3, 0), 1, 3);
+  EXPECT_EQ(empty.point_count(), 0);
+  EXPECT_EQ(empty.entry_count(), 0);
+}
+
+TEST(Batch, WorkspaceOverloadsEqualAllocatingOnes) {
+  // One workspace and result reused across points of very different neighbourhood sizes (a
+  // graded cloud): stale buffer contents must never leak into a later point.
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::graded, 12, 820, 3, 3.0, SupportShape::circular);
+  using MLS = efg::MLSApproximant<efg::LinearBasis<2>, efg::TruncatedGaussian>;
+  const MLS mls(cloud);
+  MLS::Workspace ws;
+  efg::ShapeFunctions<2> out;
+  const auto points = efg::test::random_points<2>(60, 0.02, 0.98, 821);
+  for (Index p = 0; p < points.cols(); ++p) {
+    const int order = static_cast<int>(p % 3);
+    mls.evaluate(points.col(p), order, out, ws);
+    const auto fresh = mls.evaluate(points.col(p), order);
+    ASSERT_EQ(out.nodes(), fresh.nodes());
+    EXPECT_EQ(out.order(), order);
+    EXPECT_EQ(out.values(), fresh.values());
+    if (order >= 1) {
+      EXPECT_EQ(out.gradients(), fresh.gradients());
+    }
+    if (order >= 2) {
+      EXPECT_EQ(out.hessians(), fresh.hessians());
+    }
+    // evaluate_nodes with the covering list, and with extra non-covering nodes (documented to
+    // contribute zero), gives the same shape functions on the covering nodes.
+    efg::ShapeFunctions<2> listed;
+    mls.evaluate_nodes(points.col(p), fresh.nodes(), order, listed, ws);
+    EXPECT_EQ(listed.values(), fresh.values());
+  }
+}
+
+TEST(Batch, ExtraNonCoveringNodesContributeZero) {
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, 8, 830, 3, 2.0, SupportShape::circular);
+  using MLS = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
+  const MLS mls(cloud);
+  const Eigen::Vector2d x(0.4, 0.6);
+  const auto covering = mls.evaluate(x, 2);
+  std::vector<Index> all(static_cast<std::size_t>(cloud.size()));
+  for (Index i = 0; i < cloud.size(); ++i) all[static_cast<std::size_t>(i)] = i;
+  MLS::Workspace ws;
+  efg::ShapeFunctions<2> everything;
+  mls.evaluate_nodes(x, all, 2, everything, ws);
+  ASSERT_EQ(everything.size(), cloud.size());
+  // Zero weight outside the support: exactly zero values and derivatives there; the covering
+  // nodes agree to round-off (the moment matrix sums the same nonzero terms).
+  Index k = 0;
+  for (Index i = 0; i < cloud.size(); ++i) {
+    if (k < covering.size() && covering.node(k) == i) {
+      EXPECT_NEAR(everything.value(i), covering.value(k), 1e-15);
+      EXPECT_NEAR(everything.gradient(i, 0), covering.gradient(k, 0), 1e-13);
+      EXPECT_NEAR(everything.hessian(i, 0, 1), covering.hessian(k, 0, 1), 1e-11);
+      ++k;
+    } else {
+      EXPECT_EQ(everything.value(i), 0.0) << "node " << i;
+      EXPECT_EQ(everything.gradient(i, 1), 0.0) << "node " << i;
+      EXPECT_EQ(everything.hessian(i, 1, 1), 0.0) << "node " << i;
+    }
+  }
+  EXPECT_EQ(k, covering.size());
+}
+
+TEST(Batch, ErrorInAWorkerThreadReachesTheCaller) {
+  efg::test::FpeTrapsOff guard;  // one case feeds NaN
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::regular, 8, 0, 3, 2.0, SupportShape::circular);
+  const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
+  for (Index bad : {Index(0), Index(15), Index(29)}) {  // first, middle and last of the 3 blocks
+    efg::test::Points<2> points = efg::test::random_points<2>(30, 0.1, 0.9, 840);
+    points.col(bad) << 10.0, 10.0;  // covered by no node
+    for (int threads : {1, 3}) {
+      SCOPED_TRACE("bad point " + std::to_string(bad) + ", threads " + std::to_string(threads));
+      EFG_EXPECT_ERROR(mls.evaluate_batch(points, 1, threads), "(10, 10)", "covered by 0 node");
+    }
+    points.col(bad) << std::numeric_limits<double>::quiet_NaN(), 0.5;
+    EFG_EXPECT_ERROR(mls.evaluate_batch(points, 0, 3), "not finite");
+  }
+}
+
+}  // namespace
