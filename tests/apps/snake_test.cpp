@@ -464,6 +464,10 @@ TEST(Snake, RejectsBadInput) {
               HasSubstr("expected finite values"));
   EXPECT_THAT(error_of([&] { efg::apps::fd_snake(circle, nan_force, kDomain, SnakeOptions{}); }),
               HasSubstr("expected finite values"));
+  // A vector field whose components differ in size.
+  const vision::VectorField mismatched{Eigen::ArrayXXd::Zero(3, 3), Eigen::ArrayXXd::Zero(2, 3)};
+  EXPECT_THAT(error_of([&] { efg::apps::FieldForce f(mismatched); }),
+              HasSubstr("expected two non-empty arrays of the same size"));
   // An image domain too small to hold a contour.
   EXPECT_THAT(error_of([&] { efg::apps::efg_snake(circle, force, efg::apps::ImageDomain{1, 128}, SnakeOptions{}); }),
               HasSubstr("expected at least 2 x 2 pixels"));

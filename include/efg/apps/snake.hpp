@@ -59,7 +59,6 @@
 #include "efg/approx/basis.hpp"
 #include "efg/approx/mls.hpp"
 #include "efg/approx/periodic.hpp"
-#include "efg/approx/support.hpp"
 #include "efg/approx/weight.hpp"
 #include "efg/error.hpp"
 #include "efg/vision/gvf.hpp"
@@ -95,8 +94,10 @@ struct SnakeOptions {
   std::function<double(double)> alpha_profile, beta_profile;
   ContourEnds ends = ContourEnds::closed;
   double spacing = 3.0;      ///< target particle spacing, px of arc length
-  double min_spacing = 1.5;  ///< particles closer than this are removed ...
-  double max_spacing = 6.0;  ///< ... and added where further apart (max_spacing >= 2 min_spacing)
+  /// When the arc length between two neighbouring particles falls below min_spacing or exceeds
+  /// max_spacing (>= 2 min_spacing), the contour is re-distributed with particles `spacing` apart.
+  double min_spacing = 1.5;
+  double max_spacing = 6.0;
   bool adaptive = true;      ///< add/remove particles during evolution
   Index initial_particles = 0;  ///< 0: from spacing and the initial contour's length
   int max_iterations = 2000;
@@ -105,7 +106,7 @@ struct SnakeOptions {
 
 /// Discretisation of the EFG snake.
 struct EfgSnakeOptions {
-  double dmax = 1.5;       ///< support scaling of eq. 14
+  double dmax = 1.5;       ///< support scaling (> 1) of eq. 14
   /// Supports reach the per_side-th neighbour on either side (curve_support_radii, a variant of
   /// eq. 14 robust to the uneven spacing that adaptivity makes); 0 means ceil((m + 1) / 2) for
   /// a basis of m terms.
@@ -131,7 +132,7 @@ struct SnakeResult {
   int iterations = 0;
   bool converged = false;
   SnakeStop stop = SnakeStop::max_iterations;
-  double movement = 0;          ///< largest point displacement in the last step, px
+  double movement = 0;          ///< largest displacement normal to the contour in the last step, px
   int adaptations = 0;          ///< how often particles were added/removed
   double time_s = 0;            ///< wall time of the run (setup included)
 };
