@@ -413,6 +413,40 @@ Row run_fem(const std::string& problem, int k, Ordering ordering) {
 
 // ---- driver ---------------------------------------------------------------------------------
 
+/// basis:weight:dmax:gauss:cell_factor:ordering, e.g. "linear:cubic:1.5:2:1:amd".
+EfgConfig parse_config(const std::string& text) {
+  std::vector<std::string> f;
+  std::stringstream in(text);
+  for (std::string part; std::getline(in, part, ':');) f.push_back(part);
+  EFG_REQUIRE(f.size() == 6 && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
+                  (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
+              "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
+              "linear|quadratic, weight cubic|quartic, ordering library|amd|metis");
+  EfgConfig c;
+  c.basis_order = f[0] == "linear" ? 1 : 2;
+  c.quartic = f[1] == "quartic";
+  c.dmax = std::stod(f[2]);
+  c.gauss = std::stoi(f[3]);
+  c.cell_factor = std::stoi(f[4]);
+  c.ordering = f[5] == "amd" ? Ordering::amd : f[5] == "metis" ? Ordering::metis : Ordering::library;
+  EFG_REQUIRE(c.dmax >= 1 && c.gauss >= 1 && c.gauss <= 16 && c.cell_factor >= 1 && c.cell_factor <= 8,
+              "convergence: --config '", text, "': dmax >= 1, 1 <= gauss <= 16, 1 <= cell_factor <= 8 expected");
+  return c;
+}
+
+// The lever study on the cantilever: what changes EFG's cost at equal error.
+//   quadrature   n_Q = 2, 3, 5 (linear), 3, 5, 6, 8 (quadratic) instead of 4; cells of 2 spacings
+//   solver       one fixed ordering (AMD) instead of CHOLMOD's default AMD-then-METIS trial
+//   combined     the cheapest settings found: linear, small support, 2 x 2 Gauss, AMD; quadratic
+//                with the quadrature it needs (6 x 6) and AMD
+const char* const lever_configs[] = {
+    "linear:cubic:2:2:1:library",    "linear:cubic:2:3:1:library",    "linear:cubic:2:5:1:library",
+    "quadratic:cubic:2:3:1:library", "quadratic:cubic:2:5:1:library", "quadratic:cubic:2:6:1:library",
+    "quadratic:cubic:2:8:1:library", "linear:cubic:2:4:2:library",    "quadratic:cubic:2:4:2:library",
+    "linear:cubic:2:4:1:amd",        "quadratic:cubic:2:4:1:amd",     "linear:cubic:1.5:2:1:amd",
+    "linear:cubic:2:2:1:amd",        "quadratic:cubic:2:6:1:amd",     "quadratic:cubic:1.5:6:1:amd",
+};
+
 struct Settings {
   bool quick = false;
   int depth = 0;  // ladder points per configuration; 0: all up to max_dofs
@@ -422,6 +456,7 @@ struct Settings {
   std::vector<std::string> only;  // run only configurations whose label contains every one of these
   int first_k = 0;                // skip ladder points below this refinement parameter
   double max_run_seconds = 25;    // stop a ladder after a run that took longer than this
+  int repeat = 1;                 // runs per ladder point; the fastest is kept
   bool levers = true;
   bool plot = true;
   std::string csv = std::string(EFG_BENCH_RESULTS_DIR) + "/convergence.csv";
@@ -452,18 +487,34 @@ public:
       if (done >= depth || dofs_of(k) > max_dofs) break;
       if (k < s_.first_k) continue;
       ++done;
-      double t_total = 0;
-      if (!isolated([&] { return run(k); }, what + " k = " + std::to_string(k), t_total)) {
+      // Best of `repeat` runs (each in its own process): the shared cores stretch single runs.
+      std::string best;
+      double best_total = std::numeric_limits<double>::infinity();
+      for (int r = 0; r < s_.repeat; ++r) {
+        std::string message;
+        double t_total = 0;
+        if (!isolated([&] { return run(k); }, what + " k = " + std::to_string(k), message, t_total)) continue;
+        if (t_total < best_total) {
+          best_total = t_total;
+          best = message;
+        }
+      }
+      if (best.empty()) {
         ++failures_;
         continue;
       }
-      if (t_total > s_.max_run_seconds) break;
+      const std::size_t first = best.find('\n'), second = best.find('\n', first + 1);
+      out_ << best.substr(0, first + 1);
+      out_.flush();
+      detail_ << best.substr(first + 1, second - first);
+      detail_.flush();
+      if (best_total > s_.max_run_seconds) break;
     }
   }
 
   // Runs `run` in a child process, which prints its line and sends back its CSV line and total
   // time through a pipe; false (after printing why) if the run threw or the child died.
-  bool isolated(const std::function<Row()>& run, const std::string& what, double& t_total) {
+  bool isolated(const std::function<Row()>& run, const std::string& what, std::string& message, double& t_total) {
     std::fflush(stdout);
     int fd[2];
     EFG_REQUIRE(pipe(fd) == 0, "convergence: pipe() failed");
@@ -497,7 +548,7 @@ public:
       _exit(code);
     }
     close(fd[1]);
-    std::string message;
+    message.clear();
     char buf[4096];
     ssize_t r;
     while ((r = read(fd[0], buf, sizeof buf)) > 0) message.append(buf, static_cast<std::size_t>(r));
@@ -508,11 +559,7 @@ public:
       if (!WIFEXITED(status)) std::printf("%s: the run died (signal %d)\n", what.c_str(), WTERMSIG(status));
       return false;
     }
-    const std::size_t first = message.find('\n'), second = message.find('\n', first + 1);
-    out_ << message.substr(0, first + 1);
-    out_.flush();
-    detail_ << message.substr(first + 1, second - first);
-    detail_.flush();
+    const std::size_t second = message.find('\n', message.find('\n') + 1);
     t_total = std::strtod(message.c_str() + second + 1, nullptr);
     return true;
   }
@@ -541,7 +588,7 @@ private:
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
   Settings s;
   CLI::App app{"EFG and FEM error against run time (Timoshenko cantilever, Kirsch plate with a hole)"};
   app.add_flag("--quick", s.quick, "smoke run: the three coarsest ladder points, no lever study");
@@ -560,31 +607,15 @@ int main(int argc, char** argv) {
   app.add_option("--max-run-seconds", s.max_run_seconds,
                  "end a configuration's ladder after a run slower than this (the next is ~2-3x slower)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--repeat", s.repeat, "runs per ladder point, the fastest kept (the cores are shared)")
+      ->check(CLI::Range(1, 20));
   std::vector<std::string> configs;
   app.add_option("--config", configs,
                  "run only these EFG configurations instead of the standard set: "
                  "basis:weight:dmax:gauss:cell_factor:ordering, e.g. linear:cubic:1.5:2:1:amd (repeatable)");
   CLI11_PARSE(app, argc, argv);
   std::vector<EfgConfig> custom;
-  for (const std::string& text : configs) {
-    std::vector<std::string> f;
-    std::stringstream in(text);
-    for (std::string part; std::getline(in, part, ':');) f.push_back(part);
-    EFG_REQUIRE(f.size() == 6 && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
-                    (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
-                "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
-                "linear|quadratic, weight cubic|quartic, ordering library|amd|metis");
-    EfgConfig c;
-    c.basis_order = f[0] == "linear" ? 1 : 2;
-    c.quartic = f[1] == "quartic";
-    c.dmax = std::stod(f[2]);
-    c.gauss = std::stoi(f[3]);
-    c.cell_factor = std::stoi(f[4]);
-    c.ordering = f[5] == "amd" ? Ordering::amd : f[5] == "metis" ? Ordering::metis : Ordering::library;
-    EFG_REQUIRE(c.dmax >= 1 && c.gauss >= 1 && c.gauss <= 16 && c.cell_factor >= 1 && c.cell_factor <= 8,
-                "convergence: --config '", text, "': dmax >= 1, 1 <= gauss <= 16, 1 <= cell_factor <= 8 expected");
-    custom.push_back(c);
-  }
+  for (const std::string& text : configs) custom.push_back(parse_config(text));
   s.levers = !no_levers && !s.quick;
   s.plot = !no_plot;
   if (s.quick && s.depth == 0) s.depth = 3;
@@ -613,29 +644,8 @@ int main(int argc, char** argv) {
           c.dmax = dmax;
           bench.efg(problem, c, s.max_dofs);
         }
-    if (s.levers && problem == "cantilever") {
-      // Levers on the cost of EFG at equal error: quadrature points per cell and cell size.
-      for (int order : {1, 2})
-        for (int gauss : {2, 3, 5}) {
-          EfgConfig c;
-          c.basis_order = order;
-          c.gauss = gauss;
-          bench.efg(problem, c, s.max_dofs);
-        }
-      for (int order : {1, 2}) {
-        EfgConfig c;
-        c.basis_order = order;
-        c.cell_factor = 2;
-        bench.efg(problem, c, s.max_dofs);
-      }
-      // Solver lever: one fixed ordering (AMD) instead of CHOLMOD's default AMD-then-METIS trial.
-      for (int order : {1, 2}) {
-        EfgConfig c;
-        c.basis_order = order;
-        c.ordering = Ordering::amd;
-        bench.efg(problem, c, s.max_dofs);
-      }
-    }
+    if (s.levers && problem == "cantilever")
+      for (const char* text : lever_configs) bench.efg(problem, parse_config(text), s.max_dofs);
   }
 
   if (s.plot) {
@@ -649,4 +659,13 @@ int main(int argc, char** argv) {
   std::printf("load average at the end: %s\n", load_average().c_str());
   if (bench.failures() > 0) std::printf("%d run(s) failed\n", bench.failures());
   return bench.failures() > 0 ? 1 : 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "convergence: %s\n", e.what());
+    return 1;
+  }
 }
