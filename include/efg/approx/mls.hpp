@@ -371,11 +371,12 @@ private:
     if (v.size() < size) v.resize(size);
   }
 
-  // Cholesky factor of the equilibrated moment matrix, fixed size, fully unrolled by the
-  // compiler (Eigen's LLT runs generic blocked loops, slow at this size).
+  // Root-free Cholesky (L D L^T) factor of the equilibrated moment matrix, fixed size and fully
+  // unrolled by the compiler (Eigen's LLT runs generic blocked loops, slow at this size). Without
+  // square roots, the chain of dependent operations per column is one division.
   struct Factor {
-    double L[basis_size][basis_size];  // lower triangle
-    double inv_diag[basis_size];
+    double L[basis_size][basis_size];  // strictly lower triangle of the unit lower factor
+    double inv_pivot[basis_size];      // 1 / pivot; pivot_j = (Cholesky diagonal)_j^2
     BasisVector D;                     // equilibration: S = D A D has a unit diagonal
 
     // A^{-1} rhs = D S^{-1} D rhs.
@@ -384,13 +385,13 @@ private:
       for (int i = 0; i < basis_size; ++i) {
         double v = D[i] * rhs[i];
         for (int k = 0; k < i; ++k) v -= L[i][k] * z[k];
-        z[i] = v * inv_diag[i];
+        z[i] = v;
       }
       BasisVector u;
       for (int i = basis_size - 1; i >= 0; --i) {
-        double v = z[i];
+        double v = z[i] * inv_pivot[i];
         for (int k = i + 1; k < basis_size; ++k) v -= L[k][i] * u[k];
-        u[i] = v * inv_diag[i];
+        u[i] = v;
       }
       return D.cwiseProduct(u);
     }
@@ -443,24 +444,24 @@ private:
       F.D[a] = 1.0 / std::sqrt(A[a][a]);
     }
     double min_pivot = std::numeric_limits<double>::infinity(), max_pivot = 0;
+    double scaled[basis_size][basis_size];  // row j: L_jk * pivot_k, k < j
     for (int j = 0; j < basis_size; ++j) {
       double pivot = A[j][j] * F.D[j] * F.D[j];
-      for (int k = 0; k < j; ++k) pivot -= F.L[j][k] * F.L[j][k];
+      for (int k = 0; k < j; ++k) pivot -= F.L[j][k] * scaled[j][k];
       if (!(pivot > 0)) singular(x, n, 0.0);
-      const double ljj = std::sqrt(pivot);
-      F.L[j][j] = ljj;
-      F.inv_diag[j] = 1.0 / ljj;
-      min_pivot = std::min(min_pivot, ljj);
-      max_pivot = std::max(max_pivot, ljj);
+      F.inv_pivot[j] = 1.0 / pivot;
+      min_pivot = std::min(min_pivot, pivot);
+      max_pivot = std::max(max_pivot, pivot);
       for (int i = j + 1; i < basis_size; ++i) {
         double v = A[i][j] * F.D[i] * F.D[j];
-        for (int k = 0; k < j; ++k) v -= F.L[i][k] * F.L[j][k];
-        F.L[i][j] = v * F.inv_diag[j];
+        for (int k = 0; k < j; ++k) v -= F.L[i][k] * scaled[j][k];
+        scaled[i][j] = v;
+        F.L[i][j] = v * F.inv_pivot[j];
       }
     }
-    // Squared ratio of the extreme pivots: an upper bound of the reciprocal condition number.
-    const double ratio = min_pivot / max_pivot;
-    const double rcond = ratio * ratio;
+    // Ratio of the extreme pivots, i.e. the squared ratio of the extreme Cholesky diagonal
+    // entries: an upper bound of the reciprocal condition number.
+    const double rcond = min_pivot / max_pivot;
     if (!(rcond >= options_.min_rcond) || !(rcond > 0)) singular(x, n, rcond);
 
     // gamma = A^{-1} p(x), where p(x) = p(0) = e_0 in local coordinates.
