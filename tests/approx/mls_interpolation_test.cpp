@@ -31,9 +31,14 @@ template <class Weight>
 double weight_of(const efg::NodeCloud<2>& cloud, const Weight& w, Index J, const Eigen::Vector2d& x) {
   const Eigen::Vector2d dx = Eigen::Vector2d(cloud.position(J)) - x;
   if (cloud.shape() == SupportShape::circular) return w(dx.norm() / cloud.support_radius(J)).w;
-  double product = 1;
-  for (int d = 0; d < 2; ++d) product *= w(std::abs(dx[d]) / cloud.support_sizes()(d, J)).w;
-  return product;
+  // Rectangular: the regular part per axis times one singular factor of t = sum_d r_d^2.
+  double product = 1, t = 0;
+  for (int d = 0; d < 2; ++d) {
+    const double r = std::abs(dx[d]) / cloud.support_sizes()(d, J);
+    product *= w.regular_part(r).w;
+    t += r * r;
+  }
+  return product * w.singular_factor(t).w;
 }
 
 struct NodalErrors {
@@ -121,9 +126,8 @@ TEST(InterpolatingMLS, KroneckerDeltaAtNodes) {
   }
 }
 
-// Largest condition estimate 1 / rcond() of the moment matrix over random interior points.
-// (rcond() rather than moment_condition(): the latter's JacobiSVD trips GCC 12's
-// -Wmaybe-uninitialized at -O3 in this translation unit, reported to the lead.)
+// Largest 1-norm condition number 1 / rcond() of the equilibrated moment matrix over random
+// interior points.
 template <class Basis>
 double worst_condition(CloudKind kind, SupportShape shape, std::uint64_t seed, std::string& failure) {
   const auto cloud = efg::test::make_cloud<2>(kind, 9, seed, Basis::size, 2.5, shape);

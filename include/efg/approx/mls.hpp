@@ -12,8 +12,8 @@
 // support radius among the covering nodes, so |y| <= 1 whatever the node spacing or coordinate
 // magnitude; the moment matrix is then Jacobi-equilibrated before its Cholesky factorisation.
 // A point covered by fewer nodes than the basis has terms, or by a degenerate set of nodes
-// (estimated reciprocal condition number below MLSOptions::min_rcond), raises efg::Error that
-// names the point, the node count and the estimate: never a silent NaN.
+// (reciprocal condition number of the equilibrated matrix below MLSOptions::min_rcond), raises
+// efg::Error that names the point, the node count and the condition: never a silent NaN.
 //
 // Cost: only the requested derivative order is computed. evaluate() with a caller-owned
 // MLSWorkspace and ShapeFunctions does not allocate once the buffers are warm; the approximant
@@ -30,7 +30,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 
 #include "efg/approx/basis.hpp"
 #include "efg/approx/node_cloud.hpp"
@@ -72,6 +72,11 @@ struct is_basis : std::false_type {};
 template <class T>
 struct is_basis<T, std::void_t<decltype(T::dim), decltype(T::size), decltype(T::order),
                                decltype(T::linear_term(0)), decltype(T::quadratic_term(0, 0))>> : std::true_type {};
+template <class T, class = void>
+struct has_singular_factor : std::false_type {};
+template <class T>
+struct has_singular_factor<T, std::void_t<decltype(std::declval<const T&>().singular_factor(0.0)),
+                                          decltype(std::declval<const T&>().regular_part(0.0))>> : std::true_type {};
 template <class T, class = void>
 struct is_weight : std::false_type {};
 template <class T>
@@ -228,8 +233,8 @@ public:
     return table;
   }
 
-  /// 2-norm condition number of the (equilibrated) moment matrix at x, by SVD. For diagnostics:
-  /// evaluate() uses a cheaper estimate.
+  /// 2-norm condition number of the (equilibrated) moment matrix at x, from its eigenvalues.
+  /// For diagnostics: evaluate() reports the 1-norm value as ShapeFunctions::rcond().
   double moment_condition(const Point& x) const {
     Workspace ws;
     check_point(x);
@@ -243,9 +248,9 @@ public:
     }
     const BasisVector d = A.diagonal().cwiseMax(std::numeric_limits<double>::min()).cwiseSqrt().cwiseInverse();
     const Matrix scaled = d.asDiagonal() * A * d.asDiagonal();
-    Eigen::JacobiSVD<Matrix> svd(scaled);
-    const auto& sv = svd.singularValues();
-    return sv[basis_size - 1] > 0 ? sv[0] / sv[basis_size - 1] : std::numeric_limits<double>::infinity();
+    const Eigen::SelfAdjointEigenSolver<Matrix> eigen(scaled, Eigen::EigenvaluesOnly);
+    const auto& ev = eigen.eigenvalues();  // ascending
+    return ev[0] > 0 ? ev[basis_size - 1] / ev[0] : std::numeric_limits<double>::infinity();
   }
 
 private:
@@ -267,6 +272,15 @@ private:
     double s = 0;
     for (Index I : nodes) s = std::max(s, cloud_.support_radius(I));
     return s;
+  }
+
+  // The per-axis factor of a rectangular support: the weight itself, or its regular part for a
+  // weight with a separate singular factor (SingularWeight).
+  WeightDerivatives rectangular_factor(double r) const {
+    if constexpr (detail::has_singular_factor<Weight>::value)
+      return weight_.regular_part(r);
+    else
+      return weight_(r);
   }
 
   // w_I(x) and its x-derivatives up to Order, written to out[0 .. weight_stride) (if non-null).
@@ -296,11 +310,12 @@ private:
         }
       }
     } else {
+      // Product of per-axis factors q(r_k), r_k = |x_k - x_Ik| / h_k (see rectangular_factor).
       WeightDerivatives W[dim];
       double sign[dim];
       for (int k = 0; k < dim; ++k) {
         const double dxk = x[k] - xi[k];
-        W[k] = weight_(std::abs(dxk) / h[k]);
+        W[k] = rectangular_factor(std::abs(dxk) / h[k]);
         sign[k] = (dxk < 0 ? -1.0 : 1.0) / h[k];
       }
       double w = 1;
@@ -321,6 +336,31 @@ private:
                 if (k != i && k != j) v *= W[k].w;
               o[1 + dim + hessian_index(dim, i, j)] = v;
             }
+        }
+      }
+      if constexpr (detail::has_singular_factor<Weight>::value) {
+        // w = Q(x) g(t), t = sum_k (dx_k / h_k)^2: product rule with dt/dx_i = 2 dx_i / h_i^2.
+        if (o[0] == 0.0) return 0.0;
+        double t = 0, dt[dim];
+        for (int k = 0; k < dim; ++k) {
+          const double dxk = x[k] - xi[k];
+          t += dxk * dxk / (h[k] * h[k]);
+          dt[k] = 2.0 * dxk / (h[k] * h[k]);
+        }
+        const WeightDerivatives G = weight_.singular_factor(t);
+        double Q[weight_stride];
+        std::copy(o, o + weight_stride, Q);
+        o[0] = Q[0] * G.w;
+        if (Order >= 1) {
+          for (int i = 0; i < dim; ++i) o[1 + i] = Q[1 + i] * G.w + Q[0] * G.dw * dt[i];
+          if (Order >= 2) {
+            for (int i = 0; i < dim; ++i)
+              for (int j = i; j < dim; ++j) {
+                const int hij = 1 + dim + hessian_index(dim, i, j);
+                const double g_ij = G.d2w * dt[i] * dt[j] + (i == j ? G.dw * 2.0 / (h[i] * h[i]) : 0.0);
+                o[hij] = Q[hij] * G.w + Q[1 + i] * G.dw * dt[j] + Q[1 + j] * G.dw * dt[i] + Q[0] * g_ij;
+              }
+          }
         }
       }
     }
@@ -380,10 +420,13 @@ private:
     BasisVector D;                     // equilibration: S = D A D has a unit diagonal
 
     // A^{-1} rhs = D S^{-1} D rhs.
-    BasisVector solve(const BasisVector& rhs) const {
+    BasisVector solve(const BasisVector& rhs) const { return D.cwiseProduct(solve_equilibrated(D.cwiseProduct(rhs))); }
+
+    // S^{-1} rhs.
+    BasisVector solve_equilibrated(const BasisVector& rhs) const {
       double z[basis_size];
       for (int i = 0; i < basis_size; ++i) {
-        double v = D[i] * rhs[i];
+        double v = rhs[i];
         for (int k = 0; k < i; ++k) v -= L[i][k] * z[k];
         z[i] = v;
       }
@@ -393,7 +436,7 @@ private:
         for (int k = i + 1; k < basis_size; ++k) v -= L[k][i] * u[k];
         u[i] = v;
       }
-      return D.cwiseProduct(u);
+      return u;
     }
   };
 
@@ -459,10 +502,24 @@ private:
         F.L[i][j] = v * F.inv_pivot[j];
       }
     }
-    // Ratio of the extreme pivots, i.e. the squared ratio of the extreme Cholesky diagonal
-    // entries: an upper bound of the reciprocal condition number.
-    const double rcond = min_pivot / max_pivot;
-    if (!(rcond >= options_.min_rcond) || !(rcond > 0)) singular(x, n, rcond);
+    // The ratio of the extreme pivots bounds the reciprocal condition number from above, so a
+    // small ratio rejects at once; otherwise the exact 1-norm value 1 / (|S|_1 |S^{-1}|_1) is
+    // computed from S^{-1} (basis_size solves, cheap next to the per-node work), because the
+    // pivot ratio can overestimate it by orders of magnitude.
+    const double pivot_ratio = min_pivot / max_pivot;
+    if (!(pivot_ratio >= options_.min_rcond) || !(pivot_ratio > 0)) singular(x, n, pivot_ratio);
+    double norm_s = 0, norm_inv = 0;
+    for (int j = 0; j < basis_size; ++j) {
+      double column = 0;
+      for (int i = 0; i < basis_size; ++i)
+        column += std::abs((i >= j ? A[i][j] : A[j][i]) * F.D[i] * F.D[j]);
+      norm_s = std::max(norm_s, column);
+      BasisVector e = BasisVector::Zero();
+      e[j] = 1.0;
+      norm_inv = std::max(norm_inv, F.solve_equilibrated(e).cwiseAbs().sum());
+    }
+    const double rcond = 1.0 / (norm_s * norm_inv);
+    if (!(rcond >= options_.min_rcond)) singular(x, n, rcond);
 
     // gamma = A^{-1} p(x), where p(x) = p(0) = e_0 in local coordinates.
     BasisVector e0 = BasisVector::Zero();
@@ -542,7 +599,7 @@ private:
 
   [[noreturn]] void singular(const Point& x, Index n, double rcond) const {
     detail::throw_error("MLSApproximant: the moment matrix at point ", format(x), " is singular or nearly so (",
-                        n, " covering nodes, reciprocal condition estimate ", rcond, ", expected >= ",
+                        n, " covering nodes, reciprocal condition number ", rcond, ", expected >= ",
                         options_.min_rcond, "); the nodes around it are too few or degenerate (e.g. collinear)");
   }
 

@@ -38,8 +38,8 @@ public:
   Index size() const { return static_cast<Index>(nodes_.size()); }
   /// Highest derivative order held (0: values, 1: + gradients, 2: + Hessians).
   int order() const { return order_; }
-  /// Cheap estimate of the reciprocal condition number of the equilibrated moment matrix
-  /// (squared ratio of the extreme Cholesky pivots; an upper bound of the true value).
+  /// Reciprocal 1-norm condition number 1 / (|S|_1 |S^{-1}|_1) of the equilibrated moment
+  /// matrix S at the point (exact, not an estimate).
   double rcond() const { return rcond_; }
 
   const std::vector<Index>& nodes() const { return nodes_; }

@@ -83,12 +83,24 @@ public:
   WeightDerivatives operator()(double r) const {
     if (r >= 1.0) return {};
     const WeightDerivatives q = QuarticSpline{}(r);
-    const double t = 1.0 / (r * r + eps_);
+    const WeightDerivatives g = singular_factor(r * r);
+    // d/dr g(r^2) = 2 r g'(t), d2/dr2 g(r^2) = 2 g'(t) + 4 r^2 g''(t)
+    const double dg = 2.0 * r * g.dw;
+    const double d2g = 2.0 * g.dw + 4.0 * r * r * g.d2w;
+    return {q.w * g.w, q.dw * g.w + q.w * dg, q.d2w * g.w + 2.0 * q.dw * dg + q.w * d2g};
+  }
+
+  // Rectangular (tensor-product) supports use the two factors separately: the quartic spline
+  // per axis times ONE singular factor of t = sum_k r_k^2, so that the weight is singular at the
+  // node only and not along every axis through it (a product of per-axis singular weights would
+  // make neighbours weigh eps^4 / (r_x r_y)^4 and the moment matrix needlessly ill-conditioned).
+  WeightDerivatives regular_part(double r) const { return QuarticSpline{}(r); }
+  /// g(t) = (eps / (t + eps))^2 and its first two derivatives with respect to t = r^2.
+  WeightDerivatives singular_factor(double t) const {
+    const double inv = 1.0 / (t + eps_);
     const double e2 = eps_ * eps_;
-    const double g = e2 * t * t;
-    const double dg = -4.0 * e2 * r * t * t * t;
-    const double d2g = e2 * t * t * t * (-4.0 + 24.0 * r * r * t);
-    return {q.w * g, q.dw * g + q.w * dg, q.d2w * g + 2.0 * q.dw * dg + q.w * d2g};
+    const double g = e2 * inv * inv;
+    return {g, -2.0 * g * inv, 6.0 * g * inv * inv};
   }
 
 private:
