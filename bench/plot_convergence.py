@@ -11,7 +11,7 @@ shows the lever study (EFG variants such as EFG-g6 = 6 x 6 Gauss, EFG-c2 = cells
 spacings, EFG-amd = AMD ordering only) against the same EFG baselines and P2. The summary printed to stdout (also
 written beside the PNG as convergence_summary.md) gives, per configuration, the measured rates
 (slope of log error over log h for 2k to 40k DOFs), the time to reach relative energy errors
-1e-3 and 1e-4 (interpolated linearly in log-log between the two ladder points that bracket the
+1e-2, 1e-3 and 1e-4 (interpolated linearly in log-log between the two ladder points that bracket the
 target; '-' when the ladder never reaches it), and each method's time over P2's at equal error,
 in wall time (t_total_s) and in CPU time (cpu_s of the side file <csv>_detail.csv, when present:
 on shared cores it is the steadier measure of the work).
@@ -30,7 +30,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-TARGETS = (1e-3, 1e-4)
+TARGETS = (1e-2, 1e-3, 1e-4)
 
 
 def load(paths):
@@ -38,8 +38,13 @@ def load(paths):
     for path in paths:
         load_one(path, runs)
     for problem in runs.values():
-        for rows in problem.values():
-            rows.sort(key=lambda x: x["dofs"])
+        for label, rows in problem.items():
+            # The same point measured in several files (a later --repeat run): keep the fastest.
+            best = {}
+            for r in rows:
+                if r["dofs"] not in best or r["t_total_s"] < best[r["dofs"]]["t_total_s"]:
+                    best[r["dofs"]] = r
+            problem[label] = sorted(best.values(), key=lambda x: x["dofs"])
     return runs
 
 
