@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include <efg/efg.hpp>
+#include <efg/elasticity.hpp>  // every Eigen-only header, instantiated in two units
 
 double sum_of_shape_functions_other(const Eigen::Vector2d& x);
 

@@ -1,5 +1,6 @@
 // Second translation unit: includes the same headers and instantiates the same templates.
 #include <efg/efg.hpp>
+#include <efg/elasticity.hpp>  // every Eigen-only header, instantiated in two units
 
 double sum_of_shape_functions_other(const Eigen::Vector2d& x) {
   Eigen::Matrix2Xd nodes(2, 16);
