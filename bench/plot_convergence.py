@@ -9,7 +9,7 @@ The PNG has one row per problem: relative energy error against total time (left)
 DOFs (middle), log-log, one line per method configuration of the standard set; the right panel
 shows the lever study (EFG variants such as EFG-g6 = 6 x 6 Gauss, EFG-c2 = cells of two
 spacings, EFG-amd = AMD ordering only) against the same EFG baselines and P2. The summary printed to stdout (also
-written beside the PNG as convergence_summary.md) gives, per configuration, the measured rates
+written beside the PNG as <png name>_summary.md) gives, per configuration, the measured rates
 (slope of log error over log h for 2k to 40k DOFs), the time to reach relative energy errors
 1e-2, 1e-3 and 1e-4 (interpolated linearly in log-log between the two ladder points that bracket the
 target; '-' when the ladder never reaches it), and each method's time over P2's at equal error,
@@ -175,7 +175,9 @@ def plot(runs, png):
 
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    csvs = [a for a in sys.argv[1:] if not a.endswith(".png")] or [os.path.join(here, "results", "convergence.csv")]
+    # Side files (<name>_detail.csv) are read with their main CSV, not as runs of their own.
+    csvs = [a for a in sys.argv[1:] if not a.endswith(".png") and not a.endswith("_detail.csv")]
+    csvs = csvs or [os.path.join(here, "results", "convergence.csv")]
     pngs = [a for a in sys.argv[1:] if a.endswith(".png")]
     png = pngs[0] if pngs else os.path.splitext(csvs[0])[0] + ".png"
     runs = load(csvs)
@@ -183,7 +185,7 @@ def main():
         sys.exit("plot_convergence: no rows in %s" % ", ".join(csvs))
     plot(runs, png)
     text = summary(runs)
-    with open(os.path.join(os.path.dirname(png) or ".", "convergence_summary.md"), "w") as f:
+    with open(os.path.splitext(png)[0] + "_summary.md", "w") as f:
         f.write(text + "\n")
     print(text)
     print("plot_convergence: wrote %s" % png)
