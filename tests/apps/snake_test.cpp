@@ -12,6 +12,7 @@
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/metrics.hpp"
 #include "efg/vision/phantoms.hpp"
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
@@ -400,15 +401,7 @@ TEST(Snake, ZeroDecibelImageCompletes) {
   }
 }
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using efg::test::error_of;
 
 // Bad input: each case a clear efg::Error naming the value and what was expected.
 TEST(Snake, RejectsBadInput) {

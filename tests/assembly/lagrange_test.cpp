@@ -7,21 +7,14 @@
 #include <gtest/gtest.h>
 
 #include "assembly/efg_problems.hpp"
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
 
 using Linear = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using efg::test::error_of;
 
 // The cantilever with the exact displacements imposed at the nodes of x = 0 by multipliers:
 // collocation enforces u^h = u at those points exactly (no penalty over-constraint, no penalty

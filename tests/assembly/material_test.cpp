@@ -6,19 +6,12 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using efg::test::error_of;
 
 // Closed-form entries of D (exact up to round-off of a few operations).
 TEST(Material, PlaneStressMatrix) {

@@ -6,19 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using efg::test::error_of;
 
 // 1D Laplacian with Dirichlet ends (SPD), scaled by `scale`, plus `shift` on the diagonal.
 efg::SparseMatrix laplacian(int n, double scale = 1.0, double shift = 0.0) {
