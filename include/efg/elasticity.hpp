@@ -19,4 +19,6 @@
 #include "efg/assembly/sparsity.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
+#include "efg/solve/general.hpp"
 #include "efg/solve/linear.hpp"
+#include "efg/solve/near_symmetric.hpp"

@@ -1,0 +1,140 @@
+#pragma once
+// NearSymmetricSolver<SPDSolver>: solves A x = b for a matrix that is symmetric positive
+// definite up to a small non-symmetric part, such as the Petrov-Galerkin stiffness of
+// variationally consistent integration (ElasticityAssembler::use_consistent_integration, whose
+// test-function corrections are of the size of the quadrature error).
+//
+// The symmetric part M = (A + A^T) / 2 is factored by SPDSolver (SparseSPDSolver, or
+// CholmodSolver from the efg::cholmod component) and preconditions BiCGSTAB on A. With
+// A = M + S and S skew, the preconditioned operator is I + M^-1 S, whose eigenvalues are
+// 1 + i mu with mu real: when S is small the iteration converges in a few steps, each one costing
+// two triangular solves and two products with A, so the whole solve costs about one Cholesky
+// factorisation (a sparse LU of the same matrix costs several times more: see
+// docs/convergence.md). A general matrix far from symmetric is SparseLUSolver's job
+// (efg/solve/general.hpp).
+//
+// Failure is reported, not hidden: a symmetric part that is not positive definite is in info()
+// and report() (from SPDSolver); an iteration that does not reach `tolerance` within
+// `max_iterations` throws efg::Error from solve(), naming the residual reached.
+//
+// SPDSolver requirements: analyze(A), factorize(A), compute(A), info(), report(), solve(b), as
+// SparseSPDSolver has them.
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCore>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/solve/linear.hpp"
+
+namespace efg {
+
+struct NearSymmetricOptions {
+  double tolerance = 1e-12;  ///< relative residual |b - A x| / |b| to reach
+  int max_iterations = 100;  ///< BiCGSTAB iterations before giving up
+};
+
+template <class SPDSolver = SparseSPDSolver>
+class NearSymmetricSolver {
+public:
+  explicit NearSymmetricSolver(NearSymmetricOptions options = {}) : options_(options) { check_options(); }
+  explicit NearSymmetricSolver(const SparseMatrix& A, NearSymmetricOptions options = {}) : options_(options) {
+    check_options();
+    compute(A);
+  }
+  // The iteration refers to the stored matrix: not copyable.
+  NearSymmetricSolver(const NearSymmetricSolver&) = delete;
+  NearSymmetricSolver& operator=(const NearSymmetricSolver&) = delete;
+
+  /// Factors the symmetric part of A (re-analysing only for a new pattern) and keeps A.
+  NearSymmetricSolver& compute(const SparseMatrix& A) {
+    detail::check_square(A, "NearSymmetricSolver::compute");
+    detail::check_finite(A, "NearSymmetricSolver::compute");
+    A_ = A;
+    A_.makeCompressed();
+    const SparseMatrix At = A_.transpose();
+    SparseMatrix M = 0.5 * (A_ + At);
+    M.makeCompressed();
+    const double a = A_.norm();
+    skew_ = a > 0 ? (A_ - At).norm() / (2 * a) : 0;
+    bicg_.preconditioner().spd.compute(M);
+    if (bicg_.preconditioner().spd.info() == Eigen::Success) bicg_.compute(A_);
+    factorized_ = bicg_.preconditioner().spd.info() == Eigen::Success;
+    return *this;
+  }
+
+  /// Success when the symmetric part is positive definite.
+  Eigen::ComputationInfo info() const { return bicg_.preconditioner().spd.info(); }
+  /// The symmetric part's factorisation report.
+  const FactorReport& report() const { return bicg_.preconditioner().spd.report(); }
+  const SPDSolver& symmetric_part_solver() const { return bicg_.preconditioner().spd; }
+  /// |A - A^T|_F / (2 |A|_F): how far A is from symmetric.
+  double skewness() const { return skew_; }
+  /// Iterations and relative residual of the last solve.
+  int iterations() const { return iterations_; }
+  double residual() const { return residual_; }
+
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) {
+    EFG_REQUIRE(factorized_, "NearSymmetricSolver::solve: no successful factorisation of the symmetric part (",
+                report().status == FactorStatus::none ? std::string("none was computed") : report().message, ")");
+    EFG_REQUIRE(b.size() == A_.rows(), "NearSymmetricSolver::solve: right-hand side has ", b.size(),
+                " rows; expected ", A_.rows());
+    EFG_REQUIRE(b.allFinite(), "NearSymmetricSolver::solve: the right-hand side has non-finite entries");
+    const double bn = b.norm();
+    if (bn == 0) {
+      iterations_ = 0;
+      residual_ = 0;
+      return Eigen::VectorXd::Zero(b.size());
+    }
+    // Start from the symmetric part's solution: already within |M^-1 S| of the answer.
+    const Eigen::VectorXd x0 = bicg_.preconditioner().solve(b);
+    residual_ = (b - A_ * x0).norm() / bn;
+    iterations_ = 0;
+    if (residual_ <= options_.tolerance) return x0;
+    Eigen::VectorXd x = bicg_.solveWithGuess(b, x0);
+    iterations_ = static_cast<int>(bicg_.iterations());
+    residual_ = x.allFinite() ? (b - A_ * x).norm() / bn : std::numeric_limits<double>::infinity();
+    EFG_REQUIRE(residual_ <= 10 * options_.tolerance, "NearSymmetricSolver::solve: BiCGSTAB reached a relative "
+                "residual of ", residual_, " after ", iterations_, " iteration(s), expected <= ", options_.tolerance,
+                " (skewness ", skew_, "; a matrix this far from symmetric needs SparseLUSolver)");
+    return x;
+  }
+
+private:
+  // Eigen preconditioner interface around SPDSolver; the factorisation is done by compute() above.
+  struct SymmetricPartPreconditioner {
+    SPDSolver spd;
+    template <class Mat>
+    SymmetricPartPreconditioner& analyzePattern(const Mat&) { return *this; }
+    template <class Mat>
+    SymmetricPartPreconditioner& factorize(const Mat&) { return *this; }
+    template <class Mat>
+    SymmetricPartPreconditioner& compute(const Mat&) { return *this; }
+    template <class Rhs>
+    Eigen::VectorXd solve(const Rhs& b) const { return spd.solve(Eigen::VectorXd(b)); }
+    Eigen::ComputationInfo info() const { return spd.info(); }
+  };
+
+  void check_options() {
+    EFG_REQUIRE(options_.tolerance > 0 && options_.tolerance < 1, "NearSymmetricSolver: tolerance = ",
+                options_.tolerance, ", expected 0 < tolerance < 1");
+    EFG_REQUIRE(options_.max_iterations >= 1, "NearSymmetricSolver: max_iterations = ", options_.max_iterations,
+                ", expected >= 1");
+    bicg_.setTolerance(options_.tolerance);
+    bicg_.setMaxIterations(options_.max_iterations);
+  }
+
+  NearSymmetricOptions options_;
+  SparseMatrix A_;
+  Eigen::BiCGSTAB<SparseMatrix, SymmetricPartPreconditioner> bicg_;
+  double skew_ = 0, residual_ = 0;
+  int iterations_ = 0;
+  bool factorized_ = false;
+};
+
+}  // namespace efg

@@ -1,0 +1,169 @@
+// SparseLUSolver (general square matrices) and NearSymmetricSolver (SPD up to a small skew part):
+// accuracy, analysis reuse, failure reporting and bad input.
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "efg/solve/general.hpp"
+#include "efg/solve/near_symmetric.hpp"
+#include "support/error_of.hpp"
+#include "support/fpe_guard.hpp"
+
+namespace {
+
+using efg::SparseMatrix;
+using efg::test::error_of;
+
+// 2D five-point Laplacian on an n x n grid (SPD) plus `skew` times a random skew-symmetric
+// matrix on the same pattern, plus `drift` times a one-sided (upwind) term: non-symmetric.
+SparseMatrix grid_matrix(int n, double skew, double drift = 0, unsigned seed = 3) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Triplet<double>> t;
+  auto id = [n](int i, int j) { return i + n * j; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = id(i, j);
+      t.emplace_back(a, a, 4.0 + drift);
+      const int nb[2][2] = {{i + 1, j}, {i, j + 1}};
+      for (const auto& q : nb) {
+        if (q[0] >= n || q[1] >= n) continue;
+        const int b = id(q[0], q[1]);
+        const double s = skew * u(rng);
+        t.emplace_back(a, b, -1.0 + s);
+        t.emplace_back(b, a, -1.0 - s - drift);
+      }
+    }
+  SparseMatrix A(n * n, n * n);
+  A.setFromTriplets(t.begin(), t.end());
+  return A;
+}
+
+// A non-symmetric, well-conditioned system is solved to round-off; the report names the
+// weakest pivot.
+TEST(SparseLUSolver, SolvesNonSymmetricSystem) {
+  const SparseMatrix A = grid_matrix(12, 0.5, 1.5);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(A.rows(), -1, 3);
+  efg::SparseLUSolver lu(A);
+  ASSERT_EQ(lu.info(), Eigen::Success) << lu.report().message;
+  EXPECT_LT((lu.solve(A * x) - x).norm(), 1e-12 * x.norm());
+  EXPECT_GT(lu.report().relative_pivot, 1e-3);
+  EXPECT_GE(lu.report().column, 0);
+}
+
+// New values on the same pattern reuse the analysis; a new pattern is analysed again.
+TEST(SparseLUSolver, ReusesAnalysis) {
+  efg::SparseLUSolver lu;
+  lu.compute(grid_matrix(8, 0.2));
+  lu.compute(grid_matrix(8, 0.7, 0.3));
+  EXPECT_EQ(lu.analyses(), 1);
+  EXPECT_EQ(lu.factorizations(), 2);
+  lu.compute(grid_matrix(9, 0.2));
+  EXPECT_EQ(lu.analyses(), 2);
+}
+
+// An exactly singular matrix (a zero column) and one singular to working precision (two rows
+// equal up to 1e-17 of their size) are reported, and solve() refuses.
+TEST(SparseLUSolver, ReportsSingularMatrices) {
+  SparseMatrix Z = grid_matrix(4, 0.3);
+  for (SparseMatrix::InnerIterator it(Z, 5); it; ++it) it.valueRef() = 0;
+  efg::SparseLUSolver lu(Z);
+  EXPECT_EQ(lu.info(), Eigen::NumericalIssue);
+  EXPECT_NE(lu.report().message.find("singular"), std::string::npos) << lu.report().message;
+  EXPECT_NE(error_of([&] { lu.solve(Eigen::VectorXd::Ones(16)); }).find("no successful factorisation"), std::string::npos);
+
+  std::vector<Eigen::Triplet<double>> t{{0, 0, 1.0}, {0, 1, 2.0}, {1, 0, 1.0}, {1, 1, 2.0 + 1e-17}, {2, 2, 3.0}};
+  SparseMatrix N(3, 3);
+  N.setFromTriplets(t.begin(), t.end());
+  efg::SparseLUSolver near(N);
+  EXPECT_EQ(near.info(), Eigen::NumericalIssue);
+  EXPECT_NE(near.report().message.find("singular"), std::string::npos) << near.report().message;
+}
+
+TEST(SparseLUSolver, RejectsBadInput) {
+  efg::test::FpeTrapsOff guard;
+  EXPECT_NE(error_of([] { efg::SparseLUSolver(SparseMatrix(3, 4)); }).find("3 x 4"), std::string::npos);
+  EXPECT_NE(error_of([] { efg::SparseLUSolver(SparseMatrix(0, 0)); }).find("empty"), std::string::npos);
+  SparseMatrix A = grid_matrix(4, 0.2);
+  A.coeffRef(2, 2) = std::nan("");
+  EXPECT_NE(error_of([&] { efg::SparseLUSolver{A}; }).find("nan"), std::string::npos);
+  efg::SparseLUSolver lu(grid_matrix(4, 0.2));
+  EXPECT_NE(error_of([&] { lu.solve(Eigen::VectorXd::Ones(5)); }).find("5 rows; expected 16"), std::string::npos);
+  EXPECT_NE(error_of([&] { lu.solve(Eigen::VectorXd::Constant(16, std::nan(""))); }).find("non-finite"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { lu.factorize(grid_matrix(5, 0.2)); }).find("analysed sparsity pattern"), std::string::npos);
+  EXPECT_NE(error_of([] { efg::SparseLUSolver().factorize(grid_matrix(3, 0)); }).find("no pattern analysed"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { efg::SparseLUSolver(efg::LUSolverOptions{1.5}); }).find("singular_tolerance = 1.5"),
+            std::string::npos);
+}
+
+// SPD plus a skew part of 1 % (the size of consistent-integration corrections): BiCGSTAB on the
+// Cholesky factor of the symmetric part converges to 1e-12 in a few iterations and agrees with
+// the LU solution.
+TEST(NearSymmetricSolver, ConvergesForSmallSkewParts) {
+  const SparseMatrix A = grid_matrix(20, 0.01);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(A.rows(), 2, -1);
+  const Eigen::VectorXd b = A * x;
+  efg::NearSymmetricSolver<> solver(A);
+  ASSERT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+  const Eigen::VectorXd y = solver.solve(b);
+  EXPECT_LE(solver.residual(), 1e-11);
+  EXPECT_LE(solver.iterations(), 6);
+  EXPECT_GT(solver.skewness(), 1e-3);
+  EXPECT_LT(solver.skewness(), 1e-2);
+  EXPECT_LT((y - efg::SparseLUSolver(A).solve(b)).norm(), 1e-10 * x.norm());
+  EXPECT_TRUE(solver.solve(Eigen::VectorXd::Zero(A.rows())).isZero(0.0));
+}
+
+// A symmetric matrix needs no iteration at all.
+TEST(NearSymmetricSolver, SymmetricMatrixIsOneSolve) {
+  const SparseMatrix A = grid_matrix(10, 0.0);
+  const Eigen::VectorXd x = Eigen::VectorXd::Ones(A.rows());
+  efg::NearSymmetricSolver<> solver(A);
+  EXPECT_LT((solver.solve(A * x) - x).norm(), 1e-12 * x.norm());
+  EXPECT_EQ(solver.iterations(), 0);
+  EXPECT_EQ(solver.skewness(), 0.0);
+}
+
+// Failure is reported: an indefinite symmetric part in info()/report() (and solve refuses); a
+// matrix far from symmetric with too few iterations allowed throws from solve(), naming the
+// residual it reached.
+TEST(NearSymmetricSolver, ReportsFailure) {
+  efg::test::FpeTrapsOff guard;
+  SparseMatrix I(4, 4);
+  I.setIdentity();
+  I.coeffRef(2, 2) = -1;
+  efg::NearSymmetricSolver<> indefinite(I);
+  EXPECT_EQ(indefinite.info(), Eigen::NumericalIssue);
+  EXPECT_NE(indefinite.report().message.find("not positive definite"), std::string::npos) << indefinite.report().message;
+  EXPECT_NE(error_of([&] { indefinite.solve(Eigen::VectorXd::Ones(4)); }).find("symmetric part"), std::string::npos);
+
+  const SparseMatrix far = grid_matrix(20, 3.0);
+  efg::NearSymmetricOptions few;
+  few.max_iterations = 2;
+  efg::NearSymmetricSolver<> solver(far, few);
+  ASSERT_EQ(solver.info(), Eigen::Success);
+  const std::string m = error_of([&] { solver.solve(Eigen::VectorXd::Ones(far.rows())); });
+  EXPECT_NE(m.find("relative residual of"), std::string::npos) << m;
+  EXPECT_NE(m.find("SparseLUSolver"), std::string::npos) << m;
+}
+
+TEST(NearSymmetricSolver, RejectsBadInput) {
+  efg::test::FpeTrapsOff guard;
+  EXPECT_NE(error_of([] { efg::NearSymmetricSolver<>(efg::NearSymmetricOptions{0.0, 10}); }).find("tolerance = 0"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { efg::NearSymmetricSolver<>(efg::NearSymmetricOptions{1e-10, 0}); }).find("max_iterations = 0"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { efg::NearSymmetricSolver<>(SparseMatrix(2, 3)); }).find("2 x 3"), std::string::npos);
+  efg::NearSymmetricSolver<> none;
+  EXPECT_NE(error_of([&] { none.solve(Eigen::VectorXd::Ones(2)); }).find("none was computed"), std::string::npos);
+  efg::NearSymmetricSolver<> s(grid_matrix(3, 0.01));
+  EXPECT_NE(error_of([&] { s.solve(Eigen::VectorXd::Ones(4)); }).find("4 rows; expected 9"), std::string::npos);
+}
+
+}  // namespace
