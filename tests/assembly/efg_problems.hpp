@@ -14,6 +14,7 @@
 #include "efg/efg.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
+#include "efg/solve/general.hpp"
 #include "efg/solve/linear.hpp"
 
 namespace efg::test {
@@ -67,6 +68,27 @@ inline WeightedPoints2D segment_rule(const Eigen::Vector2d& a, const Eigen::Vect
   return q;
 }
 
+/// The whole boundary of a rectangle, counter-clockwise, cx (cy) pieces along x (y) with n
+/// Gauss points each and outward normals; the same points as segment_rule on each edge.
+inline WeightedPoints2D rectangle_boundary(double x0, double x1, double y0, double y1, int cx, int cy, int n) {
+  const WeightedPoints2D edges[4] = {segment_rule({x0, y0}, {x1, y0}, cx, n, {0, -1}), segment_rule({x1, y0}, {x1, y1}, cy, n, {1, 0}),
+                                     segment_rule({x0, y1}, {x1, y1}, cx, n, {0, 1}), segment_rule({x0, y0}, {x0, y1}, cy, n, {-1, 0})};
+  WeightedPoints2D all;
+  Index total = 0;
+  for (const auto& e : edges) total += e.size();
+  all.points.resize(2, total);
+  all.weights.resize(total);
+  all.normals.resize(2, total);
+  Index k = 0;
+  for (const auto& e : edges) {
+    all.points.middleCols(k, e.size()) = e.points;
+    all.weights.segment(k, e.size()) = e.weights;
+    all.normals.middleCols(k, e.size()) = e.normals;
+    k += e.size();
+  }
+  return all;
+}
+
 /// nx x ny grid on the rectangle; interior nodes moved by up to `jitter` spacings (seeded).
 inline Eigen::Matrix2Xd grid_cloud(double x0, double x1, double y0, double y1, int nx, int ny, double jitter = 0,
                                    unsigned seed = 7) {
@@ -109,6 +131,7 @@ struct CantileverSettings {
   double L = 48, D = 12, nu = 0.3;
   bool plane_strain = false;
   SupportShape shape = SupportShape::circular;
+  int consistency = 0;       ///< 0: plain Gauss; 1, 2: variationally consistent integration (solved by LU)
 };
 
 struct CantileverResult {
@@ -142,8 +165,9 @@ CantileverResult solve_cantilever(const CantileverSettings& s) {
   options.threads = s.threads;
   ElasticityAssembler<MLSApproximant<Basis, Weight>> assembler(mls, material, rectangle_rule(0, L, -D / 2, D / 2, cx, cy, s.gauss),
                                                       options);
-  const SparseMatrix K = assembler.stiffness();
   const auto end = segment_rule({L, -D / 2}, {L, D / 2}, cy, s.gauss, {1, 0});
+  if (s.consistency > 0) assembler.use_consistent_integration(rectangle_boundary(0, L, -D / 2, D / 2, cx, cy, s.gauss), s.consistency);
+  const SparseMatrix K = assembler.stiffness();
   const Eigen::VectorXd R = assembler.traction(end, [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
     return beam.traction(x / c, n);
   });
@@ -156,10 +180,18 @@ CantileverResult solve_cantilever(const CantileverSettings& s) {
   Eigen::VectorXd U;
   if (!s.lagrange) {
     const PenaltyTerms pen = assembler.penalty({DisplacementCondition{fixed.points, fixed.weights, exact_u}}, {}, s.penalty, K);
-    SparseSPDSolver solver(SparseMatrix(K + pen.K));
-    r.factor = solver.report();
-    if (solver.info() != Eigen::Success) return r;
-    U = solver.solve(R + pen.R);
+    const SparseMatrix A = K + pen.K;
+    if (s.consistency > 0) {  // Petrov-Galerkin: not symmetric
+      SparseLUSolver lu(A);
+      r.factor = lu.report();
+      if (lu.info() != Eigen::Success) return r;
+      U = lu.solve(R + pen.R);
+    } else {
+      SparseSPDSolver solver(A);
+      r.factor = solver.report();
+      if (solver.info() != Eigen::Success) return r;
+      U = solver.solve(R + pen.R);
+    }
   } else {
     std::vector<PointDisplacement> at;
     for (Index I = 0; I < nodes.cols(); ++I)

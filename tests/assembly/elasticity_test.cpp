@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "assembly/efg_problems.hpp"
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
@@ -14,15 +15,7 @@ namespace {
 using efg::Index;
 using Linear = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using efg::test::error_of;
 
 struct UnitSquare {
   Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 9, 9, 0.3);
@@ -163,8 +156,8 @@ TEST(ElasticityAssembler, LoadResultants) {
 // not polynomials and their gradients have kinks where supports end. Measured (relative energy
 // error): cells of one node spacing, 4x4 Gauss 1.1e-3, 8x8 9.3e-5; cells of a third of the
 // spacing, 4x4 2.3e-5, 8x8 2.0e-6. Asserted with a factor 2 margin, and that the error falls
-// with the Gauss order. (The 1e-5 at 4x4 is not reached on this irregular cloud; see
-// the report.)
+// with the Gauss order. Plain Gauss cannot reach 1e-5 at 4x4 with cells of one spacing on an
+// irregular cloud; variationally consistent integration does (consistent_integration_test.cpp).
 double patch_error(int gauss, double jitter, double dmax, double f, int cells) {
   const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 11, 11, jitter, 3);
   const Linear mls = efg::test::make_mls<efg::LinearBasis<2>>(nodes, dmax);

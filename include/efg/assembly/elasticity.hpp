@@ -19,6 +19,18 @@
 // thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
 // ranges balanced by work). Every entry is thus summed by one thread in point order: results
 // are bitwise identical for any thread count.
+//
+// Variationally consistent integration (optional; Chen, Hillman & Rueter, IJNME 2013). Gauss
+// points on background cells do not integrate MLS gradients exactly (the shape functions are
+// rational and their supports end inside cells), so the discrete divergence identity
+//   sum_q w_q grad phi_I(x_q) = sum_b w_b phi_I(x_b) n_b      (b: boundary points)
+// fails and the patch test is missed by the quadrature error. use_consistent_integration()
+// corrects the TEST-function gradients, grad~ phi_I = grad phi_I + sum_p xi_Ip p(x), with one
+// small system per node chosen so that the identity (order 1) or its first-moment version
+// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
+// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
+// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
+// SparseLUSolver, efg/solve/general.hpp) and the domain gradients are evaluated twice.
 
 #include <algorithm>
 #include <chrono>
@@ -30,6 +42,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
@@ -88,7 +101,8 @@ struct AssemblyReport {
   Index value_evaluations = 0;     ///< points whose shape functions were evaluated (any order)
   Index gradient_evaluations = 0;  ///< of those, with first derivatives
   Index node_pairs = 0;            ///< node pairs of the domain pattern (both orders)
-  double covering_seconds = 0, pattern_seconds = 0, shape_seconds = 0, accumulate_seconds = 0;
+  int consistency_corrections = 0;  ///< times the consistent-integration corrections were computed
+  double covering_seconds = 0, pattern_seconds = 0, shape_seconds = 0, accumulate_seconds = 0, correction_seconds = 0;
 };
 
 /// The penalty terms of eqs. 21-22 on their own pattern; add them to K and R.
@@ -134,7 +148,8 @@ public:
   const NodePairPattern& pattern() const { return pattern_; }
   const AssemblyReport& report() const { return report_; }
 
-  /// Stiffness K (eq. 19). Full symmetric storage.
+  /// Stiffness K (eq. 19), full storage: symmetric, or the Petrov-Galerkin matrix (rows: the
+  /// corrected test functions) after use_consistent_integration().
   SparseMatrix stiffness() {
     SparseMatrix K = pattern_.block_matrix(2);
     assemble_domain(&K, nullptr);
@@ -304,6 +319,36 @@ public:
     return terms;
   }
 
+  /// Switches stiffness() to variationally consistent integration (see the file comment).
+  /// `boundary`: Gauss points on the WHOLE boundary of the domain the cells integrate (outer
+  /// loop and holes), with outward unit normals; use the rule of the traction and Nitsche terms
+  /// so that the identity holds with the same points. `order`: 1 makes linear fields exact,
+  /// 2 quadratic ones (needs a basis of order >= 2).
+  void use_consistent_integration(const WeightedPoints2D& boundary, int order = 1) {
+    EFG_REQUIRE(order == 1 || order == 2, "ElasticityAssembler::use_consistent_integration: order = ", order,
+                ", expected 1 (linear fields) or 2 (quadratic fields)");
+    EFG_REQUIRE(order <= MLS::BasisType::order, "ElasticityAssembler::use_consistent_integration: order = ", order,
+                " needs a basis of order >= ", order, "; this basis has order ", MLS::BasisType::order);
+    check_points(boundary, "consistent-integration boundary", true);
+    EFG_REQUIRE(boundary.size() > 0, "ElasticityAssembler::use_consistent_integration: the boundary rule is empty");
+    consistency_order_ = order;
+    correction_boundary_ = boundary;
+    correction_.clear();
+  }
+
+  /// 0: plain Gauss quadrature (symmetric K); 1 or 2: the consistent-integration order.
+  int consistency_order() const { return consistency_order_; }
+  bool symmetric_stiffness() const { return consistency_order_ == 0; }
+
+  /// The correction coefficients xi (computed on first use): node I, component k (0: x, 1: y),
+  /// term p (1, then (x - x_I)/s_I, (y - y_I)/s_I for order 2) at index (I * 2 + k) * terms + p.
+  const std::vector<double>& consistency_corrections() {
+    EFG_REQUIRE(consistency_order_ > 0, "ElasticityAssembler::consistency_corrections: consistent integration is "
+                "off; call use_consistent_integration() first");
+    if (correction_.empty()) compute_corrections();
+    return correction_;
+  }
+
 private:
   using clock = std::chrono::steady_clock;
   using Shape = typename MLS::Shape;
@@ -398,17 +443,132 @@ private:
     if (column_bounds_.back() != n) column_bounds_.push_back(n);
   }
 
+  int correction_terms() const { return consistency_order_ == 2 ? 3 : 1; }
+
+  // Terms p(x) of the correction of node I: 1, then local coordinates (order 2).
+  void correction_basis(Index I, const double* x, double* p) const {
+    p[0] = 1;
+    if (consistency_order_ == 2) {
+      const double s = mls_.cloud().support_radius(I);
+      const auto xI = mls_.cloud().position(I);
+      p[1] = (x[0] - xI[0]) / s;
+      p[2] = (x[1] - xI[1]) / s;
+    }
+  }
+
+  // Per node I and component k, solve  G_I xi_Ik = r_Ik - a_Ik  with
+  //   G_I  = sum_q w_q p p^T                              (q in the support of I)
+  //   a_Ik = sum_q w_q d_k phi_I p
+  //   r_Ik = sum_b w_b phi_I p n_k - sum_q w_q phi_I d_k p
+  // (discrete integration by parts against each term p). Accumulated in point order: deterministic.
+  void compute_corrections() {
+    auto t0 = clock::now();
+    const Index N = node_count();
+    const int P = correction_terms();
+    std::vector<double> G(static_cast<std::size_t>(N * P * P), 0.0), rhs(static_cast<std::size_t>(N * 2 * P), 0.0);
+    std::vector<double> values, gradients;
+    double p[3];
+    for (Index first = 0; first < domain_.size(); first += options_.chunk) {
+      const Index last = std::min(domain_.size(), first + options_.chunk);
+      evaluate_chunk(domain_, lists_, first, last, 1, values, gradients);
+      const Index base = lists_.begin(first);
+      for (Index q = first; q < last; ++q) {
+        const double w = domain_.weights[q];
+        const std::int32_t* nodes = lists_.data(q);
+        const Index e0 = lists_.begin(q) - base;
+        for (Index j = 0; j < lists_.size(q); ++j) {
+          const Index I = nodes[j];
+          correction_basis(I, domain_.points.col(q).data(), p);
+          double* g = G.data() + I * P * P;
+          double* r = rhs.data() + I * 2 * P;
+          const double phi = values[static_cast<std::size_t>(e0 + j)];
+          for (int a = 0; a < P; ++a) {
+            for (int b = 0; b < P; ++b) g[a * P + b] += w * p[a] * p[b];
+            for (int k = 0; k < 2; ++k) r[k * P + a] -= w * gradients[static_cast<std::size_t>(2 * (e0 + j) + k)] * p[a];
+          }
+          if (P == 3) {  // - w phi d_k p: d_x of (x - x_I)/s is 1/s on term 1, d_y on term 2
+            const double s = mls_.cloud().support_radius(I);
+            r[0 * P + 1] -= w * phi / s;
+            r[1 * P + 2] -= w * phi / s;
+          }
+        }
+      }
+    }
+    const CoveringLists blists = covering_lists(mls_.cloud(), correction_boundary_.points, options_.threads);
+    for_each_point_values(correction_boundary_, blists, [&](Index b, const std::int32_t* nodes, Index n, const double* phi) {
+      const double w = correction_boundary_.weights[b];
+      const double nx = correction_boundary_.normals(0, b), ny = correction_boundary_.normals(1, b);
+      for (Index j = 0; j < n; ++j) {
+        const Index I = nodes[j];
+        correction_basis(I, correction_boundary_.points.col(b).data(), p);
+        double* r = rhs.data() + I * 2 * P;
+        for (int a = 0; a < P; ++a) {
+          r[a] += w * phi[j] * p[a] * nx;
+          r[P + a] += w * phi[j] * p[a] * ny;
+        }
+      }
+    });
+    correction_.assign(static_cast<std::size_t>(N * 2 * P), 0.0);
+    for (Index I = 0; I < N; ++I) {
+      Eigen::Map<const Eigen::MatrixXd> g(G.data() + I * P * P, P, P);
+      Eigen::Map<const Eigen::MatrixXd> r(rhs.data() + I * 2 * P, P, 2);
+      Eigen::Map<Eigen::MatrixXd> xi(correction_.data() + I * 2 * P, P, 2);
+      if (g(0, 0) == 0) {
+        // No domain point in the support: the node has no stiffness rows to correct.
+        continue;
+      }
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(g);
+      const double rc = ldlt.rcond();
+      EFG_REQUIRE(ldlt.info() == Eigen::Success && ldlt.isPositive() && rc > 1e-12,
+                  "ElasticityAssembler: consistent integration of order ", consistency_order_, ": the domain points in "
+                  "the support of node ", I, " (", mls_.cloud().position(I)[0], ", ", mls_.cloud().position(I)[1],
+                  ") do not determine its correction (moment matrix rcond ", rc, "; expected > 1e-12): too few "
+                  "integration points in the support");
+      xi = ldlt.solve(r);
+    }
+    ++report_.consistency_corrections;
+    report_.correction_seconds += seconds(t0, clock::now());
+  }
+
+  // Test-function gradients of a chunk: the trial gradients plus the correction.
+  void corrected_gradients(Index first, Index last, const std::vector<double>& gradients, std::vector<double>& out) {
+    out.resize(gradients.size());
+    const Index base = lists_.begin(first);
+    const int P = correction_terms();
+    detail::parallel_blocks(last - first, options_.threads, [&](Index a, Index b, Index) {
+      double p[3];
+      for (Index q = first + a; q < first + b; ++q) {
+        const std::int32_t* nodes = lists_.data(q);
+        const Index e0 = lists_.begin(q) - base;
+        for (Index j = 0; j < lists_.size(q); ++j) {
+          const Index I = nodes[j];
+          correction_basis(I, domain_.points.col(q).data(), p);
+          const double* xi = correction_.data() + I * 2 * P;
+          for (int k = 0; k < 2; ++k) {
+            double c = 0;
+            for (int t = 0; t < P; ++t) c += xi[k * P + t] * p[t];
+            const std::size_t e = static_cast<std::size_t>(2 * (e0 + j) + k);
+            out[e] = gradients[e] + c;
+          }
+        }
+      }
+    });
+  }
+
   void assemble_domain(SparseMatrix* K, SparseMatrix* M) {
     const int order = K ? 1 : 0;
     const Eigen::Matrix3d D = material_.D();
     const double rho = material_.density();
     double* kv = K ? K->valuePtr() : nullptr;
     double* mv = M ? M->valuePtr() : nullptr;
-    std::vector<double> values, gradients;
+    const bool corrected = kv && consistency_order_ > 0;
+    if (corrected && correction_.empty()) compute_corrections();
+    std::vector<double> values, gradients, test_gradients;
     for (Index first = 0; first < domain_.size(); first += options_.chunk) {
       const Index last = std::min(domain_.size(), first + options_.chunk);
       auto t0 = clock::now();
       evaluate_chunk(domain_, lists_, first, last, order, values, gradients);
+      if (corrected) corrected_gradients(first, last, gradients, test_gradients);
       auto t1 = clock::now();
       const Index base = lists_.begin(first);
       detail::parallel_ranges(column_bounds_, [&](Index lo, Index hi, Index) {
@@ -422,6 +582,7 @@ private:
           const Index e0 = lists_.begin(p) - base;
           const double* phi = values.data() + e0;
           const double* grad = gradients.data() + 2 * e0;
+          const double* test_grad = (corrected ? test_gradients.data() : gradients.data()) + 2 * e0;
           for (const std::int32_t* jb = j0; jb != j1; ++jb) {
             const Index j = jb - nodes, b = *jb;
             const std::int32_t* adj = pattern_.neighbours(b);
@@ -440,8 +601,8 @@ private:
             for (Index i = 0; i < n; ++i) {
               while (adj[pos] != nodes[i]) ++pos;
               if (kv) {
-                // S_a^T (D S_b): rows u_ax = (ax, 0, ay) and u_ay = (0, ay, ax).
-                const double ax = grad[2 * i], ay = grad[2 * i + 1];
+                // S_a^T (D S_b): rows u_ax = (ax, 0, ay) and u_ay = (0, ay, ax); a tests, b trials.
+                const double ax = test_grad[2 * i], ay = test_grad[2 * i + 1];
                 kv[s0 + 2 * pos] += ax * db[0][0] + ay * db[2][0];
                 kv[s0 + 2 * pos + 1] += ay * db[1][0] + ax * db[2][0];
                 kv[s1 + 2 * pos] += ax * db[0][1] + ay * db[2][1];
@@ -469,6 +630,9 @@ private:
   CoveringLists lists_;
   NodePairPattern pattern_;
   std::vector<Index> column_bounds_;
+  int consistency_order_ = 0;
+  WeightedPoints2D correction_boundary_;
+  std::vector<double> correction_;  // xi, see consistency_corrections()
   AssemblyReport report_;
 };
 
