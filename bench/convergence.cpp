@@ -55,6 +55,8 @@
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
 #include "efg/solve/cholmod.hpp"
+#include "efg/solve/general.hpp"
+#include "efg/solve/near_symmetric.hpp"
 
 namespace {
 
@@ -177,6 +179,39 @@ struct FactorSize {
 };
 
 // CHOLMOD analysis, factorisation and solve, timed apart; a failed factorisation throws.
+// Petrov-Galerkin systems (consistent integration) are symmetric up to the size of the
+// quadrature error: CHOLMOD on the symmetric part preconditions BiCGSTAB (NearSymmetricSolver);
+// --lu takes Eigen's SparseLU instead, for comparison.
+bool use_sparse_lu = false;
+
+Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row) {
+  Eigen::VectorXd x;
+  if (use_sparse_lu) {
+    efg::SparseLUSolver solver;
+    auto t0 = Clock::now();
+    solver.analyze(A);
+    row.t_analyse = seconds_since(t0);
+    auto t1 = Clock::now();
+    solver.factorize(A);
+    row.t_factor = seconds_since(t1);
+    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
+    auto t2 = Clock::now();
+    x = solver.solve(b);
+    row.t_backsolve = seconds_since(t2);
+  } else {
+    auto t0 = Clock::now();
+    efg::NearSymmetricSolver<efg::CholmodSolver> solver(A);
+    row.t_factor = seconds_since(t0);  // symmetric part: analysis and factorisation
+    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
+    auto t2 = Clock::now();
+    x = solver.solve(b);
+    row.t_backsolve = seconds_since(t2);  // BiCGSTAB iterations
+  }
+  row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
+  row.nonzeros = A.nonZeros();
+  return x;
+}
+
 Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row, Ordering ordering) {
   Eigen::VectorXd x;
   if (ordering == Ordering::library) {
@@ -230,8 +265,10 @@ struct EfgConfig {
   int gauss = 4;        // n_Q x n_Q per background cell
   int cell_factor = 1;  // background cell = cell_factor node spacings
   Ordering ordering = Ordering::library;
+  int consistency = 0;  // 0 plain Gauss; 1, 2 variationally consistent integration (LU solve)
   std::string method() const {
     std::string m = "EFG";
+    if (consistency > 0) m += "-vci" + std::to_string(consistency);
     if (ordering == Ordering::amd) m += "-amd";
     if (ordering == Ordering::metis) m += "-metis";
     if (gauss != 4) m += "-g" + std::to_string(gauss);
@@ -290,8 +327,11 @@ Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) 
   efg::ElasticityAssembler<MLS> assembler(mls, material, efg::WeightedPoints2D{quadrature.points, quadrature.weights, {}},
                                           options);
   const auto t_assembly = Clock::now();
-  const efg::SparseMatrix K = assembler.stiffness();
   const int boundary_gauss = std::max(4, c.gauss);
+  if (c.consistency > 0)
+    assembler.use_consistent_integration(
+        efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {}, boundary_gauss, spacing)), c.consistency);
+  const efg::SparseMatrix K = assembler.stiffness();
   auto boundary = [&](int tag) {
     return efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {tag}, boundary_gauss, spacing));
   };
@@ -316,9 +356,10 @@ Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) 
   const Eigen::VectorXd b = R + penalty.R;
   const double assembly_seconds = seconds_since(t_assembly);
   const efg::AssemblyReport& report = assembler.report();
-  row.t_shape = report.covering_seconds + report.shape_seconds;
-  row.t_assemble = report.pattern_seconds + (assembly_seconds - report.shape_seconds);
-  Eigen::VectorXd U = cholmod_solve(A, b, row, c.ordering);
+  // The consistency correction's own gradient pass counts as shape-function time.
+  row.t_shape = report.covering_seconds + report.shape_seconds + report.correction_seconds;
+  row.t_assemble = report.pattern_seconds + (assembly_seconds - report.shape_seconds - report.correction_seconds);
+  Eigen::VectorXd U = c.consistency > 0 ? petrov_galerkin_solve(A, b, row) : cholmod_solve(A, b, row, c.ordering);
   row.t_total = seconds_since(t0);
   row.cpu = cpu_seconds() - cpu0;
   row.peak_rss_mb = peak_rss_mb();
@@ -413,15 +454,16 @@ Row run_fem(const std::string& problem, int k, Ordering ordering) {
 
 // ---- driver ---------------------------------------------------------------------------------
 
-/// basis:weight:dmax:gauss:cell_factor:ordering, e.g. "linear:cubic:1.5:2:1:amd".
+/// basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. "linear:cubic:1.5:2:1:amd".
 EfgConfig parse_config(const std::string& text) {
   std::vector<std::string> f;
   std::stringstream in(text);
   for (std::string part; std::getline(in, part, ':');) f.push_back(part);
-  EFG_REQUIRE(f.size() == 6 && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
+  EFG_REQUIRE((f.size() == 6 || (f.size() == 7 && (f[6] == "vci1" || f[6] == "vci2"))) && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
                   (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
               "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
-              "linear|quadratic, weight cubic|quartic, ordering library|amd|metis");
+              "linear|quadratic, weight cubic|quartic, ordering library|amd|metis, optionally :vci1 or :vci2 "
+              "(variationally consistent integration of order 1 or 2)");
   EfgConfig c;
   c.basis_order = f[0] == "linear" ? 1 : 2;
   c.quartic = f[1] == "quartic";
@@ -429,6 +471,9 @@ EfgConfig parse_config(const std::string& text) {
   c.gauss = std::stoi(f[3]);
   c.cell_factor = std::stoi(f[4]);
   c.ordering = f[5] == "amd" ? Ordering::amd : f[5] == "metis" ? Ordering::metis : Ordering::library;
+  c.consistency = f.size() == 7 ? f[6][3] - '0' : 0;
+  EFG_REQUIRE(c.consistency <= c.basis_order, "convergence: --config '", text, "': vci", c.consistency,
+              " needs a basis of order >= ", c.consistency);
   EFG_REQUIRE(c.dmax >= 1 && c.gauss >= 1 && c.gauss <= 16 && c.cell_factor >= 1 && c.cell_factor <= 8,
               "convergence: --config '", text, "': dmax >= 1, 1 <= gauss <= 16, 1 <= cell_factor <= 8 expected");
   return c;
@@ -600,6 +645,7 @@ int run_main(int argc, char** argv) {
   app.add_flag("--no-levers", no_levers, "skip the lever study (quadrature order, cell size) on the cantilever");
   app.add_flag("--no-plot", no_plot, "do not run bench/plot_convergence.py at the end");
   app.add_option("--csv", s.csv, "output CSV file");
+  app.add_flag("--lu", use_sparse_lu, "solve consistent-integration (vci) systems by SparseLU instead of CHOLMOD-preconditioned BiCGSTAB");
   app.add_option("--only", s.only,
                  "run only configurations whose label ('problem method basis weight dmax', e.g. 'cantilever EFG "
                  "linear cubic 2') contains every given word")->delimiter(',');
@@ -612,7 +658,7 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> configs;
   app.add_option("--config", configs,
                  "run only these EFG configurations instead of the standard set: "
-                 "basis:weight:dmax:gauss:cell_factor:ordering, e.g. linear:cubic:1.5:2:1:amd (repeatable)");
+                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:amd:vci2 (repeatable)");
   CLI11_PARSE(app, argc, argv);
   std::vector<EfgConfig> custom;
   for (const std::string& text : configs) custom.push_back(parse_config(text));
