@@ -256,6 +256,47 @@ TEST(Nitsche, PatchTestAtDefaultBeta) {
   }
 }
 
+// One-component conditions in a solve: uniaxial tension s of the jittered unit square held by
+// symmetry conditions u_x = 0 on x = 0 and u_y = 0 on y = 0 (no other support; they remove all
+// rigid modes), traction (s, 0) on x = 1. The exact field is linear, u = (eps_xx x, eps_yy y);
+// only the masked components of traction and displacement enter the Nitsche terms, the free
+// tangential ones keep their natural (zero-traction) condition. Expected: the quadrature level
+// of the patch test, as reached by the penalty at f = 1e8 (measured: Nitsche 1.88e-5, penalty
+// 1.78e-5 on 30 x 30 cells, 4x4 Gauss); asserted within 1.5x of the penalty and below 1e-4.
+TEST(Nitsche, SymmetryConditionsInTension) {
+  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 11, 11, 0.35, 3);
+  const Linear mls = efg::test::make_mls<efg::LinearBasis<2>>(nodes, 2.0);
+  const efg::Elasticity2D material{efg::PlaneStrain{1000.0, 0.3}};
+  const double s = 2.0;
+  const Eigen::Vector3d stress(s, 0, 0), strain = material.D().inverse() * stress;
+  auto exact_u = [&](const Vec2& x) -> Vec2 { return {strain[0] * x.x(), strain[1] * x.y()}; };
+  const int cells = 30, gauss = 4;
+  efg::ElasticityAssembler<Linear> a(mls, material, efg::test::rectangle_rule(0, 1, 0, 1, cells, cells, gauss));
+  const efg::SparseMatrix K = a.stiffness();
+  const Eigen::VectorXd R = a.traction(efg::test::segment_rule({1, 0}, {1, 1}, cells, gauss, {1, 0}),
+                                       [&](const Vec2&, const Vec2&) { return Vec2(s, 0); });
+  const auto left = efg::test::segment_rule({0, 0}, {0, 1}, cells, gauss, {-1, 0});
+  const auto bottom = efg::test::segment_rule({0, 0}, {1, 0}, cells, gauss, {0, -1});
+  auto energy_error = [&](const efg::PenaltyTerms& T) {
+    efg::SparseSPDSolver solver(efg::SparseMatrix(K + T.K));
+    EXPECT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+    if (solver.info() != Eigen::Success) return 1.0;
+    const efg::ElasticField<Linear> u(mls, material, solver.solve(R + T.R));
+    const auto q = efg::test::rectangle_rule(0, 1, 0, 1, 30, 30, 6);
+    return efg::error_norms(u, q.points, q.weights, exact_u, [&](const Vec2&) { return stress; }).relative_energy();
+  };
+  const double nitsche = energy_error(efg::nitsche_terms(
+      a, {{left, efg::zero_displacement(), efg::ComponentMask::only_x()}, {bottom, efg::zero_displacement(), efg::ComponentMask::only_y()}},
+      efg::NitscheParameter{}, K));
+  const double penalty = energy_error(a.penalty(
+      {efg::DisplacementCondition{left.points, left.weights, efg::zero_displacement(), efg::ComponentMask::only_x()},
+       efg::DisplacementCondition{bottom.points, bottom.weights, efg::zero_displacement(), efg::ComponentMask::only_y()}},
+      {}, efg::Penalty::relative(1e8), K));
+  std::printf("  symmetry conditions, uniaxial tension: energy error Nitsche %.3e, penalty f=1e8 %.3e\n", nitsche, penalty);
+  EXPECT_LE(nitsche, 1.5 * penalty);
+  EXPECT_LT(nitsche, 1e-4);
+}
+
 // 4. Timoshenko cantilever, 33 x 9, 65 x 17, 129 x 33 nodes (regular, and jittered by 0.3
 // spacings), Nitsche at the default f against the penalty at its default f = 1e5; on the
 // regular clouds also against Lagrange multipliers (efg::test::solve_cantilever, collocated at
