@@ -157,8 +157,10 @@ public:
 
 }  // namespace detail
 
-class CholmodSolver {
+class CholmodSolver : public detail::DirectSolverBase<CholmodSolver> {
 public:
+  static constexpr const char* name = "CholmodSolver";
+
   explicit CholmodSolver(CholmodOptions options = {}) : options_(options.pivots), cholmod_options_(options) {
     check_options();
     EFG_REQUIRE(options.block_size >= 0 && options.block_size <= 16, "CholmodSolver: block_size = ", options.block_size,
@@ -185,71 +187,44 @@ public:
       EFG_REQUIRE(llt_.info() == Eigen::Success && llt_.factor() != nullptr, "CholmodSolver::analyze: CHOLMOD's "
                   "symbolic analysis failed (status ", llt_.cholmod().status, ", e.g. out of memory)");
     }
-    pattern_ = detail::pattern_hash(A);
-    rows_ = A.rows();
-    analysed_ = true;
-    factorized_ = false;
-    report_ = FactorReport{};
-    ++analyses_;
+    record_analysis(A);
     return *this;
   }
 
   CholmodSolver& factorize(const SparseMatrix& A) {
-    detail::check_square(A, "CholmodSolver::factorize");
-    EFG_REQUIRE(analysed_, "CholmodSolver::factorize: no pattern analysed; call analyze() or compute() first");
-    EFG_REQUIRE(A.rows() == rows_ && detail::pattern_hash(A) == pattern_, "CholmodSolver::factorize: the matrix (",
-                A.rows(), " x ", A.cols(), ", ", A.nonZeros(),
-                " stored entries) does not have the analysed sparsity pattern; call analyze() or compute()");
-    detail::check_finite(A, "CholmodSolver::factorize");
+    check_factorizable(A);
     llt_.factorize(A);
-    ++factorizations_;
     const Eigen::VectorXd diag = A.diagonal();
     const cholmod_factor* L = llt_.factor();
     const Index minor = static_cast<Index>(L->minor);
-    if (minor < rows_) {
+    if (minor < rows()) {
       report_ = FactorReport{};
       report_.status = FactorStatus::not_positive_definite;
       report_.column = llt_.original_column(minor);
       report_.message = detail::concat("CholmodSolver: the matrix is not positive definite: CHOLMOD met a "
                                        "non-positive pivot at column ", report_.column, " (diagonal entry ",
                                        diag[report_.column], "); expected a symmetric positive definite matrix "
-                                       "(check the essential boundary conditions and the penalty factor)");
+                                       "(check the essential boundary conditions, the penalty factor or the Nitsche parameter)");
     } else {
       const Eigen::VectorXd d = llt_.pivots();
-      Eigen::VectorXd permuted(rows_);
-      for (Index k = 0; k < rows_; ++k) permuted[k] = diag[llt_.original_column(k)];
+      Eigen::VectorXd permuted(rows());
+      for (Index k = 0; k < rows(); ++k) permuted[k] = diag[llt_.original_column(k)];
       detail::classify_pivots(
           d, permuted, [&](Index k) { return llt_.original_column(k); }, options_.singular_tolerance, "CholmodSolver",
           report_);
     }
-    factorized_ = report_.status == FactorStatus::success;
+    finish_factorization();
     return *this;
   }
 
-  CholmodSolver& compute(const SparseMatrix& A) {
-    detail::check_square(A, "CholmodSolver::compute");
-    if (!analysed_ || A.rows() != rows_ || detail::pattern_hash(A) != pattern_) analyze(A);
-    return factorize(A);
-  }
-
-  Eigen::ComputationInfo info() const {
-    return report_.status == FactorStatus::success ? Eigen::Success : Eigen::NumericalIssue;
-  }
-  const FactorReport& report() const { return report_; }
-  Index rows() const { return rows_; }
   /// Nonzeros of L and floating-point operations of one factorisation, as CHOLMOD's analysis
   /// estimated them (0 before analyze()).
-  double factor_nonzeros() const { return analysed_ ? llt_.cholmod().lnz : 0.0; }
-  double factor_flops() const { return analysed_ ? llt_.cholmod().fl : 0.0; }
-  int analyses() const { return analyses_; }
-  int factorizations() const { return factorizations_; }
+  double factor_nonzeros() const { return analysed() ? llt_.cholmod().lnz : 0.0; }
+  double factor_flops() const { return analysed() ? llt_.cholmod().fl : 0.0; }
 
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
-    EFG_REQUIRE(factorized_, "CholmodSolver::solve: no successful factorisation (",
-                report_.status == FactorStatus::none ? std::string("none was computed") : report_.message, ")");
-    EFG_REQUIRE(b.rows() == rows_, "CholmodSolver::solve: right-hand side has ", b.rows(), " rows; expected ", rows_);
-    EFG_REQUIRE(b.allFinite(), "CholmodSolver::solve: the right-hand side has non-finite entries");
+    check_solvable(b);
     Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> x = llt_.solve(b.derived());
     EFG_REQUIRE(llt_.info() == Eigen::Success, "CholmodSolver::solve: CHOLMOD's triangular solve failed");
     return x;
@@ -264,11 +239,6 @@ private:
   SPDSolverOptions options_;
   CholmodOptions cholmod_options_;
   mutable detail::InspectableSupernodalLLT llt_;
-  std::uint64_t pattern_ = 0;
-  Index rows_ = 0;
-  bool analysed_ = false, factorized_ = false;
-  FactorReport report_;
-  int analyses_ = 0, factorizations_ = 0;
 };
 
 }  // namespace efg

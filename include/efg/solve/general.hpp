@@ -32,8 +32,10 @@ struct LUSolverOptions {
   double singular_tolerance = 1e-14;
 };
 
-class SparseLUSolver {
+class SparseLUSolver : public detail::DirectSolverBase<SparseLUSolver> {
 public:
+  static constexpr const char* name = "SparseLUSolver";
+
   explicit SparseLUSolver(LUSolverOptions options = {}) : options_(options) { check_options(); }
   explicit SparseLUSolver(const SparseMatrix& A, LUSolverOptions options = {}) : options_(options) {
     check_options();
@@ -45,26 +47,15 @@ public:
     compressed_ = A;
     compressed_.makeCompressed();
     lu_.analyzePattern(compressed_);
-    pattern_ = detail::pattern_hash(compressed_);
-    rows_ = A.rows();
-    analysed_ = true;
-    factorized_ = false;
-    report_ = FactorReport{};
-    ++analyses_;
+    record_analysis(compressed_);
     return *this;
   }
 
   SparseLUSolver& factorize(const SparseMatrix& A) {
-    detail::check_square(A, "SparseLUSolver::factorize");
-    EFG_REQUIRE(analysed_, "SparseLUSolver::factorize: no pattern analysed; call analyze() or compute() first");
-    EFG_REQUIRE(A.rows() == rows_ && detail::pattern_hash(A) == pattern_, "SparseLUSolver::factorize: the matrix (",
-                A.rows(), " x ", A.cols(), ", ", A.nonZeros(),
-                " stored entries) does not have the analysed sparsity pattern; call analyze() or compute()");
-    detail::check_finite(A, "SparseLUSolver::factorize");
+    check_factorizable(A);
     compressed_ = A;
     compressed_.makeCompressed();
     lu_.factorize(compressed_);
-    ++factorizations_;
     report_ = FactorReport{};
     if (lu_.info() != Eigen::Success) {
       report_.status = FactorStatus::singular;
@@ -73,31 +64,14 @@ public:
     } else {
       classify_u_diagonal();
     }
-    factorized_ = report_.status == FactorStatus::success;
+    finish_factorization();
     return *this;
   }
 
-  SparseLUSolver& compute(const SparseMatrix& A) {
-    detail::check_square(A, "SparseLUSolver::compute");
-    if (!analysed_ || A.rows() != rows_ || detail::pattern_hash(A) != pattern_) analyze(A);
-    return factorize(A);
-  }
-
-  Eigen::ComputationInfo info() const {
-    return report_.status == FactorStatus::success ? Eigen::Success : Eigen::NumericalIssue;
-  }
-  /// On success, `relative_pivot` is the smallest |u_kk| / max |u_jj| and `column` its column.
-  const FactorReport& report() const { return report_; }
-  Index rows() const { return rows_; }
-  int analyses() const { return analyses_; }
-  int factorizations() const { return factorizations_; }
-
+  /// On success, report().relative_pivot is the smallest |u_kk| / max |u_jj| and column its column.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
-    EFG_REQUIRE(factorized_, "SparseLUSolver::solve: no successful factorisation (",
-                report_.status == FactorStatus::none ? std::string("none was computed") : report_.message, ")");
-    EFG_REQUIRE(b.rows() == rows_, "SparseLUSolver::solve: right-hand side has ", b.rows(), " rows; expected ", rows_);
-    EFG_REQUIRE(b.allFinite(), "SparseLUSolver::solve: the right-hand side has non-finite entries");
+    check_solvable(b);
     return lu_.solve(b);
   }
 
@@ -109,10 +83,11 @@ private:
 
   // The diagonal of U, stored in the supernodes of L (as SparseLU::absDeterminant reads it).
   void classify_u_diagonal() {
-    Eigen::VectorXd u = Eigen::VectorXd::Zero(rows_);
+    const Index n = rows();
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
     const auto& supernodal = lu_.matrixL().m_mapL;
     using Supernodal = std::decay_t<decltype(supernodal)>;
-    for (Index col = 0; col < rows_; ++col)
+    for (Index col = 0; col < n; ++col)
       for (typename Supernodal::InnerIterator it(supernodal, col); it; ++it)
         if (it.index() == col) {
           u[col] = std::abs(it.value());
@@ -120,7 +95,7 @@ private:
         }
     const double top = u.maxCoeff();
     Index worst = 0;
-    for (Index k = 1; k < rows_; ++k)
+    for (Index k = 1; k < n; ++k)
       if (u[k] < u[worst]) worst = k;
     report_.status = FactorStatus::success;
     // Column k of the factored matrix is input column p^-1(k) (SparseLU factors A P_c^-1).
@@ -139,11 +114,6 @@ private:
   LUSolverOptions options_;
   Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>> lu_;
   SparseMatrix compressed_;
-  std::uint64_t pattern_ = 0;
-  Index rows_ = 0;
-  bool analysed_ = false, factorized_ = false;
-  FactorReport report_;
-  int analyses_ = 0, factorizations_ = 0;
 };
 
 }  // namespace efg

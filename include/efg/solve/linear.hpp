@@ -62,12 +62,14 @@ struct SPDSolverOptions {
 
 namespace detail {
 
-inline void check_square(const SparseMatrix& A, const char* who) {
+template <class Who>
+void check_square(const SparseMatrix& A, const Who& who) {
   EFG_REQUIRE(A.rows() == A.cols(), who, ": the matrix is ", A.rows(), " x ", A.cols(), "; expected a square matrix");
   EFG_REQUIRE(A.rows() > 0, who, ": the matrix is empty; expected at least one row");
 }
 
-inline void check_finite(const SparseMatrix& A, const char* who) {
+template <class Who>
+void check_finite(const SparseMatrix& A, const Who& who) {
   for (Index k = 0; k < A.outerSize(); ++k)
     for (SparseMatrix::InnerIterator it(A, k); it; ++it)
       EFG_REQUIRE(std::isfinite(it.value()), who, ": matrix entry (", it.row(), ", ", it.col(), ") = ", it.value(),
@@ -114,7 +116,7 @@ void classify_pivots(const Pivots& d, const Diagonal& diag, const ToInput& to_in
       report.message = detail::concat(who, ": the matrix is ", to_string(report.status), ": pivot ", d[k],
                                       " at column ", report.column, " (diagonal entry ", a,
                                       "); expected a symmetric positive definite matrix (check the essential "
-                                      "boundary conditions and the penalty factor)");
+                                      "boundary conditions, the penalty factor or the Nitsche parameter)");
       return;
     }
     if (r < report.relative_pivot) {
@@ -132,61 +134,19 @@ void classify_pivots(const Pivots& d, const Diagonal& diag, const ToInput& to_in
   }
 }
 
-}  // namespace detail
-
-class SparseSPDSolver {
+/// What every direct solver here shares: the analysed pattern (so compute() re-analyses only
+/// when it changes), the last factorisation's report, the checks of analyze / factorize /
+/// solve, and the counters tests use to see analysis reuse. Derived provides
+/// `static constexpr const char* name`, analyze(A) and factorize(A), which call
+/// record_analysis(A), check_factorizable(A) and finish_factorization().
+template <class Derived>
+class DirectSolverBase {
 public:
-  explicit SparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
-  explicit SparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
-    check_options();
-    compute(A);
-  }
-
-  /// Symbolic analysis of A's pattern (values ignored).
-  SparseSPDSolver& analyze(const SparseMatrix& A) {
-    detail::check_square(A, "SparseSPDSolver::analyze");
-    ldlt_.analyzePattern(A);
-    pattern_ = detail::pattern_hash(A);
-    rows_ = A.rows();
-    analysed_ = true;
-    factorized_ = false;
-    report_ = FactorReport{};
-    ++analyses_;
-    return *this;
-  }
-
-  /// Numeric factorisation of A, which must have the analysed pattern.
-  SparseSPDSolver& factorize(const SparseMatrix& A) {
-    detail::check_square(A, "SparseSPDSolver::factorize");
-    EFG_REQUIRE(analysed_, "SparseSPDSolver::factorize: no pattern analysed; call analyze() or compute() first");
-    EFG_REQUIRE(A.rows() == rows_ && detail::pattern_hash(A) == pattern_,
-                "SparseSPDSolver::factorize: the matrix (", A.rows(), " x ", A.cols(), ", ", A.nonZeros(),
-                " stored entries) does not have the analysed sparsity pattern; call analyze() or compute()");
-    detail::check_finite(A, "SparseSPDSolver::factorize");
-    ldlt_.factorize(A);
-    ++factorizations_;
-    const Eigen::VectorXd diag = A.diagonal();
-    const auto& pinv = ldlt_.permutationPinv();
-    // Row k of P A P^T is row pinv(k) of A.
-    Eigen::VectorXd permuted_diag(rows_);
-    for (Index k = 0; k < rows_; ++k) permuted_diag[k] = diag[pinv.indices()[k]];
-    const Eigen::VectorXd d = ldlt_.vectorD();
-    detail::classify_pivots(
-        d, permuted_diag, [&](Index k) { return static_cast<Index>(pinv.indices()[k]); }, options_.singular_tolerance,
-        "SparseSPDSolver", report_);
-    if (ldlt_.info() != Eigen::Success && report_.status == FactorStatus::success) {
-      report_.status = FactorStatus::singular;
-      report_.message = "SparseSPDSolver: SimplicialLDLT met a zero pivot; the matrix is singular";
-    }
-    factorized_ = report_.status == FactorStatus::success;
-    return *this;
-  }
-
   /// analyze() when the pattern is new, then factorize().
-  SparseSPDSolver& compute(const SparseMatrix& A) {
-    detail::check_square(A, "SparseSPDSolver::compute");
-    if (!analysed_ || A.rows() != rows_ || detail::pattern_hash(A) != pattern_) analyze(A);
-    return factorize(A);
+  Derived& compute(const SparseMatrix& A) {
+    check_square(A, concat(Derived::name, "::compute"));
+    if (!analysed_ || A.rows() != rows_ || pattern_hash(A) != pattern_) self().analyze(A);
+    return self().factorize(A);
   }
 
   Eigen::ComputationInfo info() const {
@@ -198,13 +158,95 @@ public:
   int analyses() const { return analyses_; }
   int factorizations() const { return factorizations_; }
 
+protected:
+  void record_analysis(const SparseMatrix& A) {
+    pattern_ = pattern_hash(A);
+    rows_ = A.rows();
+    analysed_ = true;
+    factorized_ = false;
+    report_ = FactorReport{};
+    ++analyses_;
+  }
+
+  void check_factorizable(const SparseMatrix& A) const {
+    check_square(A, concat(Derived::name, "::factorize"));
+    EFG_REQUIRE(analysed_, Derived::name, "::factorize: no pattern analysed; call analyze() or compute() first");
+    EFG_REQUIRE(A.rows() == rows_ && pattern_hash(A) == pattern_, Derived::name, "::factorize: the matrix (", A.rows(),
+                " x ", A.cols(), ", ", A.nonZeros(),
+                " stored entries) does not have the analysed sparsity pattern; call analyze() or compute()");
+    check_finite(A, concat(Derived::name, "::factorize"));
+  }
+
+  /// After report_ is filled by the derived factorize().
+  void finish_factorization() {
+    ++factorizations_;
+    factorized_ = report_.status == FactorStatus::success;
+  }
+
+  template <class Rhs>
+  void check_solvable(const Eigen::MatrixBase<Rhs>& b) const {
+    EFG_REQUIRE(factorized_, Derived::name, "::solve: no successful factorisation (",
+                report_.status == FactorStatus::none ? std::string("none was computed") : report_.message, ")");
+    EFG_REQUIRE(b.rows() == rows_, Derived::name, "::solve: right-hand side has ", b.rows(), " rows; expected ", rows_);
+    EFG_REQUIRE(b.allFinite(), Derived::name, "::solve: the right-hand side has non-finite entries");
+  }
+
+  bool analysed() const { return analysed_; }
+  FactorReport report_;
+
+private:
+  Derived& self() { return static_cast<Derived&>(*this); }
+
+  std::uint64_t pattern_ = 0;
+  Index rows_ = 0;
+  bool analysed_ = false, factorized_ = false;
+  int analyses_ = 0, factorizations_ = 0;
+};
+
+}  // namespace detail
+
+class SparseSPDSolver : public detail::DirectSolverBase<SparseSPDSolver> {
+public:
+  static constexpr const char* name = "SparseSPDSolver";
+
+  explicit SparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
+  explicit SparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
+    check_options();
+    compute(A);
+  }
+
+  /// Symbolic analysis of A's pattern (values ignored).
+  SparseSPDSolver& analyze(const SparseMatrix& A) {
+    detail::check_square(A, "SparseSPDSolver::analyze");
+    ldlt_.analyzePattern(A);
+    record_analysis(A);
+    return *this;
+  }
+
+  /// Numeric factorisation of A, which must have the analysed pattern.
+  SparseSPDSolver& factorize(const SparseMatrix& A) {
+    check_factorizable(A);
+    ldlt_.factorize(A);
+    const Eigen::VectorXd diag = A.diagonal();
+    const auto& pinv = ldlt_.permutationPinv();
+    // Row k of P A P^T is row pinv(k) of A.
+    Eigen::VectorXd permuted_diag(rows());
+    for (Index k = 0; k < rows(); ++k) permuted_diag[k] = diag[pinv.indices()[k]];
+    const Eigen::VectorXd d = ldlt_.vectorD();
+    detail::classify_pivots(
+        d, permuted_diag, [&](Index k) { return static_cast<Index>(pinv.indices()[k]); }, options_.singular_tolerance,
+        "SparseSPDSolver", report_);
+    if (ldlt_.info() != Eigen::Success && report_.status == FactorStatus::success) {
+      report_.status = FactorStatus::singular;
+      report_.message = "SparseSPDSolver: SimplicialLDLT met a zero pivot; the matrix is singular";
+    }
+    finish_factorization();
+    return *this;
+  }
+
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
-    EFG_REQUIRE(factorized_, "SparseSPDSolver::solve: no successful factorisation (",
-                report_.status == FactorStatus::none ? std::string("none was computed") : report_.message, ")");
-    EFG_REQUIRE(b.rows() == rows_, "SparseSPDSolver::solve: right-hand side has ", b.rows(), " rows; expected ",
-                rows_);
-    EFG_REQUIRE(b.allFinite(), "SparseSPDSolver::solve: the right-hand side has non-finite entries");
+    check_solvable(b);
     return ldlt_.solve(b);
   }
 
@@ -216,11 +258,6 @@ private:
 
   SPDSolverOptions options_;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
-  std::uint64_t pattern_ = 0;
-  Index rows_ = 0;
-  bool analysed_ = false, factorized_ = false;
-  FactorReport report_;
-  int analyses_ = 0, factorizations_ = 0;
 };
 
 }  // namespace efg
