@@ -1,7 +1,8 @@
 #pragma once
-// Umbrella for EFG 2D linear elasticity with Eigen's own sparse solver: geometry, background
-// cells and boundary quadrature, weak-form assembly with penalty or multiplier conditions, the
-// SimplicialLDLT solver wrapper and post-processing. Eigen (+ nanoflann) only.
+// Umbrella for EFG 2D linear elasticity with Eigen's own sparse solvers: geometry, background
+// cells and boundary quadrature, weak-form assembly (plain or variationally consistent
+// integration) with penalty, multiplier or Nitsche conditions, the SimplicialLDLT, SparseLU
+// and near-symmetric solver wrappers, and post-processing. Eigen (+ nanoflann) only.
 // CHOLMOD: efg/solve/cholmod.hpp (component efg::cholmod); FEM reference: efg/fem/*.hpp.
 
 #include "efg/efg.hpp"
@@ -15,6 +16,7 @@
 #include "efg/assembly/elasticity.hpp"
 #include "efg/assembly/lagrange.hpp"
 #include "efg/assembly/material.hpp"
+#include "efg/assembly/nitsche.hpp"
 #include "efg/assembly/penalty.hpp"
 #include "efg/assembly/sparsity.hpp"
 #include "efg/post/exact_solutions.hpp"

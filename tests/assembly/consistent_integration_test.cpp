@@ -10,7 +10,9 @@
 #include <gtest/gtest.h>
 
 #include "assembly/efg_problems.hpp"
+#include "efg/assembly/nitsche.hpp"
 #include "efg/solve/general.hpp"
+#include "efg/solve/near_symmetric.hpp"
 #include "support/error_of.hpp"
 
 namespace {
@@ -65,6 +67,7 @@ struct PatchSetting {
   int degree = 1;
   double jitter = 0.35;
   double penalty = 1e8;
+  bool nitsche = false;  ///< Nitsche's method (default beta) instead of the penalty
 };
 
 template <class MLS, class Basis>
@@ -103,18 +106,33 @@ double patch_error(const PatchSetting& p) {
   if (quad) R += a.body_force([&](const Eigen::Vector2d&) { return body; });
   const auto left = efg::test::segment_rule({0, 0}, {0, 1}, c, g, {-1, 0});
   const auto bottom = efg::test::segment_rule({0, 0}, {1, 0}, c, g, {0, -1});
-  const auto pen = a.penalty({efg::DisplacementCondition{left.points, left.weights, exact_u},
-                              efg::DisplacementCondition{bottom.points, bottom.weights, exact_u}},
-                             {}, efg::Penalty::relative(p.penalty), K);
-  Eigen::VectorXd U;
-  if (p.consistency > 0) {
-    efg::SparseLUSolver lu(efg::SparseMatrix(K + pen.K));
-    EXPECT_EQ(lu.info(), Eigen::Success) << lu.report().message;
-    U = lu.solve(R + pen.R);
+  efg::PenaltyTerms bc;
+  if (p.nitsche) {
+    std::vector<efg::NitscheCondition> conditions(2);
+    conditions[0].boundary = left;
+    conditions[1].boundary = bottom;
+    conditions[0].value = conditions[1].value = exact_u;
+    bc = efg::nitsche_terms(a, conditions, efg::NitscheParameter{}, K);
   } else {
-    efg::SparseSPDSolver solver(efg::SparseMatrix(K + pen.K));
+    std::vector<efg::DisplacementCondition> conditions(2);
+    conditions[0] = {left.points, left.weights, exact_u};
+    conditions[1] = {bottom.points, bottom.weights, exact_u};
+    bc = a.penalty(conditions, {}, efg::Penalty::relative(p.penalty), K);
+  }
+  const efg::SparseMatrix A = K + bc.K;
+  Eigen::VectorXd U;
+  if (p.consistency > 0 && p.nitsche) {  // symmetric but for the correction: the near-symmetric solver
+    efg::NearSymmetricSolver<> solver(A);
     EXPECT_EQ(solver.info(), Eigen::Success) << solver.report().message;
-    U = solver.solve(R + pen.R);
+    U = solver.solve(R + bc.R);
+  } else if (p.consistency > 0) {
+    efg::SparseLUSolver lu(A);
+    EXPECT_EQ(lu.info(), Eigen::Success) << lu.report().message;
+    U = lu.solve(R + bc.R);
+  } else {
+    efg::SparseSPDSolver solver(A);
+    EXPECT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+    U = solver.solve(R + bc.R);
   }
   const efg::ElasticField<MLS> field(mls, material, U);
   const auto q = efg::test::rectangle_rule(0, 1, 0, 1, 30, 30, 6);
@@ -147,6 +165,21 @@ TEST(ConsistentIntegration, PatchTestResidualIsThePenalty) {
   const double e6 = patch_error<Linear, efg::LinearBasis<2>>(soft), e8 = patch_error<Linear, efg::LinearBasis<2>>(stiff);
   std::printf("  linear patch, 4x4, consistent: f = 1e6 %.2e, f = 1e8 %.2e\n", e6, e8);
   EXPECT_GT(e6, 5 * e8);
+}
+
+// Both halves consistent: Nitsche's method (default beta) supplies the reactions exactly and the
+// corrected quadrature the divergence identity, so the linear patch test is passed to round-off
+// at any Gauss order (measured 1.3e-12 at 2x2, 4.0e-10 at 4x4: round-off of the solve), where
+// Nitsche alone keeps the quadrature error (1.4e-3 at 4x4) and the penalty its O(1/f).
+TEST(ConsistentIntegration, WithNitschePatchTestIsRoundOff) {
+  for (int g : {2, 4}) {
+    PatchSetting both{g, 10, 1, 1}, alone{g, 10, 0, 1};
+    both.nitsche = alone.nitsche = true;
+    const double e = patch_error<Linear, efg::LinearBasis<2>>(both), n = patch_error<Linear, efg::LinearBasis<2>>(alone);
+    std::printf("  linear patch, %dx%d Gauss, Nitsche: %.2e consistent, %.2e plain\n", g, g, e, n);
+    EXPECT_LE(e, 1e-9) << g << "x" << g;
+    EXPECT_GT(n, 1e-4) << g << "x" << g;
+  }
 }
 
 // A quadratic field with the quadratic basis (body force -div sigma, exact tractions): order 2

@@ -13,6 +13,7 @@
 
 #include "assembly/efg_problems.hpp"
 #include "efg/assembly/nitsche.hpp"
+#include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
@@ -21,15 +22,7 @@ using efg::Index;
 using Linear = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
 using Vec2 = Eigen::Vector2d;
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const efg::Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using efg::test::error_of;
 
 double max_abs(const efg::SparseMatrix& A) {
   return Eigen::Map<const Eigen::VectorXd>(A.valuePtr(), A.nonZeros()).cwiseAbs().maxCoeff();
