@@ -492,6 +492,14 @@ const char* const lever_configs[] = {
     "linear:cubic:2:2:1:amd",        "quadratic:cubic:2:6:1:amd",     "quadratic:cubic:1.5:6:1:amd",
 };
 
+// Variationally consistent integration, on both problems: the quadratic basis with 3 x 3 Gauss
+// (order-2 corrections restore the rate 6 x 6 plain Gauss needs) and the linear one with 2 x 2.
+const char* const consistent_configs[] = {
+    "quadratic:cubic:2:3:1:amd:vci2",
+    "quadratic:cubic:1.7:3:1:amd:vci2",
+    "linear:cubic:2:2:1:amd:vci1",
+};
+
 struct Settings {
   bool quick = false;
   int depth = 0;  // ladder points per configuration; 0: all up to max_dofs
@@ -690,6 +698,7 @@ int run_main(int argc, char** argv) {
           c.dmax = dmax;
           bench.efg(problem, c, s.max_dofs);
         }
+    for (const char* text : consistent_configs) bench.efg(problem, parse_config(text), s.max_dofs);
     if (s.levers && problem == "cantilever")
       for (const char* text : lever_configs) bench.efg(problem, parse_config(text), s.max_dofs);
   }
