@@ -68,21 +68,25 @@ struct PatchSetting {
   double jitter = 0.35;
   double penalty = 1e8;
   bool nitsche = false;  ///< Nitsche's method (default beta) instead of the penalty
+  double scale = 1;      ///< every length multiplied by this (u scaled alike: strains unchanged)
 };
 
 template <class MLS, class Basis>
 double patch_error(const PatchSetting& p) {
-  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 11, 11, p.jitter, 3);
+  const double L = p.scale;
+  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, L, 0, L, 11, 11, p.jitter, 3);
   const MLS mls = efg::test::make_mls<Basis>(nodes, Basis::order == 1 ? 2.0 : 2.6);
   const efg::Elasticity2D material{efg::PlaneStrain{1000.0, 0.3}};
   const double e = 1e-3;
   const bool quad = p.degree == 2;
-  auto exact_u = [&](const Eigen::Vector2d& x) -> Eigen::Vector2d {
+  auto exact_u = [&](const Eigen::Vector2d& y) -> Eigen::Vector2d {
+    const Eigen::Vector2d x = y / L;
     Eigen::Vector2d u(e * (1 + 2 * x.x() - 3 * x.y()), e * (-2 + 0.5 * x.x() + 4 * x.y()));
     if (quad) u += e * Eigen::Vector2d(x.x() * x.x() - 2 * x.x() * x.y(), 0.5 * x.y() * x.y() + x.x() * x.y());
-    return u;
+    return L * u;
   };
-  auto strain = [&](const Eigen::Vector2d& x) -> Eigen::Vector3d {
+  auto strain = [&](const Eigen::Vector2d& y) -> Eigen::Vector3d {
+    const Eigen::Vector2d x = y / L;
     Eigen::Vector3d s(2 * e, 4 * e, (-3 + 0.5) * e);
     if (quad) s += e * Eigen::Vector3d(2 * x.x() - 2 * x.y(), x.y() + x.x(), -2 * x.x() + x.y());
     return s;
@@ -92,20 +96,20 @@ double patch_error(const PatchSetting& p) {
   const Eigen::Matrix3d D = material.D();
   const Eigen::Vector3d dsdx = quad ? Eigen::Vector3d(D * Eigen::Vector3d(2, 1, -2) * e) : Eigen::Vector3d::Zero();
   const Eigen::Vector3d dsdy = quad ? Eigen::Vector3d(D * Eigen::Vector3d(-2, 1, 1) * e) : Eigen::Vector3d::Zero();
-  const Eigen::Vector2d body(-(dsdx[0] + dsdy[2]), -(dsdx[2] + dsdy[1]));
+  const Eigen::Vector2d body = Eigen::Vector2d(-(dsdx[0] + dsdy[2]), -(dsdx[2] + dsdy[1])) / L;
   auto traction = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) -> Eigen::Vector2d {
     const Eigen::Vector3d s = exact_s(x);
     return {s[0] * n.x() + s[2] * n.y(), s[2] * n.x() + s[1] * n.y()};
   };
   const int c = p.cells, g = p.gauss;
-  efg::ElasticityAssembler<MLS> a(mls, material, efg::test::rectangle_rule(0, 1, 0, 1, c, c, g));
-  if (p.consistency > 0) a.use_consistent_integration(efg::test::rectangle_boundary(0, 1, 0, 1, c, c, g), p.consistency);
+  efg::ElasticityAssembler<MLS> a(mls, material, efg::test::rectangle_rule(0, L, 0, L, c, c, g));
+  if (p.consistency > 0) a.use_consistent_integration(efg::test::rectangle_boundary(0, L, 0, L, c, c, g), p.consistency);
   const efg::SparseMatrix K = a.stiffness();
-  Eigen::VectorXd R = a.traction(efg::test::segment_rule({1, 0}, {1, 1}, c, g, {1, 0}), traction) +
-                      a.traction(efg::test::segment_rule({0, 1}, {1, 1}, c, g, {0, 1}), traction);
+  Eigen::VectorXd R = a.traction(efg::test::segment_rule({L, 0}, {L, L}, c, g, {1, 0}), traction) +
+                      a.traction(efg::test::segment_rule({0, L}, {L, L}, c, g, {0, 1}), traction);
   if (quad) R += a.body_force([&](const Eigen::Vector2d&) { return body; });
-  const auto left = efg::test::segment_rule({0, 0}, {0, 1}, c, g, {-1, 0});
-  const auto bottom = efg::test::segment_rule({0, 0}, {1, 0}, c, g, {0, -1});
+  const auto left = efg::test::segment_rule({0, 0}, {0, L}, c, g, {-1, 0});
+  const auto bottom = efg::test::segment_rule({0, 0}, {L, 0}, c, g, {0, -1});
   efg::PenaltyTerms bc;
   if (p.nitsche) {
     std::vector<efg::NitscheCondition> conditions(2);
@@ -135,7 +139,7 @@ double patch_error(const PatchSetting& p) {
     U = solver.solve(R + bc.R);
   }
   const efg::ElasticField<MLS> field(mls, material, U);
-  const auto q = efg::test::rectangle_rule(0, 1, 0, 1, 30, 30, 6);
+  const auto q = efg::test::rectangle_rule(0, L, 0, L, 30, 30, 6);
   return efg::error_norms(field, q.points, q.weights, exact_u, exact_s).relative_energy();
 }
 
@@ -179,6 +183,23 @@ TEST(ConsistentIntegration, WithNitschePatchTestIsRoundOff) {
     std::printf("  linear patch, %dx%d Gauss, Nitsche: %.2e consistent, %.2e plain\n", g, g, e, n);
     EXPECT_LE(e, 1e-9) << g << "x" << g;
     EXPECT_GT(n, 1e-4) << g << "x" << g;
+  }
+}
+
+// Extreme coordinates: every length scaled by 1e-6 and 1e6 (offsets kept at 0, the local
+// coordinates of the correction are (x - x_I) / s_I): the corrections are scale-free, so the
+// patch test errors match the unit-square ones to a few per cent (quadratic, order 2, 3x3: the
+// measured 1.2e-6 at scale 1).
+TEST(ConsistentIntegration, ScaleInvariantAtExtremeCoordinates) {
+  PatchSetting base{3, 10, 2, 2};
+  const double reference = patch_error<Quadratic, efg::QuadraticBasis<2>>(base);
+  for (double scale : {1e-6, 1e6}) {
+    PatchSetting scaled = base;
+    scaled.scale = scale;
+    const double e = patch_error<Quadratic, efg::QuadraticBasis<2>>(scaled);
+    std::printf("  quadratic patch, 3x3, order 2, lengths x %.0e: %.3e (unit square %.3e)\n", scale, e, reference);
+    EXPECT_LE(e, 1e-5);
+    EXPECT_NEAR(e, reference, 0.1 * reference);
   }
 }
 

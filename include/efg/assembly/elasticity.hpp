@@ -30,7 +30,9 @@
 // (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
 // holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
 // the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
-// SparseLUSolver, efg/solve/general.hpp) and the domain gradients are evaluated twice.
+// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
+// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
+// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
 
 #include <algorithm>
 #include <chrono>
