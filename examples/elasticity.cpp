@@ -4,6 +4,10 @@
 //   grid nodes -> MLS supports (eq. 14) -> background cells (4 x 4 Gauss) -> K, end traction,
 //   penalty on x = 0 (the exact displacements) -> CHOLMOD -> errors, HDF5 + XDMF, sigma_xx PNG.
 //
+// --essential nitsche imposes x = 0 by Nitsche's method instead; --integration consistent
+// corrects the quadrature (variationally consistent, order = basis order) and solves the
+// resulting near-symmetric system by BiCGSTAB on CHOLMOD's factor of its symmetric part.
+//
 // It prints the relative L2 and energy-norm errors against the exact solution, the tip
 // deflection against the exact -8.900e-3, and where the time went. Files written to --out:
 //   cantilever.h5 / cantilever.xmf   nodes, support radii, nodal parameters, displacement and
@@ -26,6 +30,7 @@
 #include <CLI/CLI.hpp>
 
 #include "efg/assembly/elasticity.hpp"
+#include "efg/assembly/nitsche.hpp"
 #include "efg/efg.hpp"
 #include "efg/geometry/domain.hpp"
 #include "efg/geometry/node_generators.hpp"
@@ -35,6 +40,7 @@
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
 #include "efg/solve/cholmod.hpp"
+#include "efg/solve/near_symmetric.hpp"
 #include "efg/vision/image.hpp"
 
 namespace {
@@ -51,6 +57,9 @@ struct Settings {
   std::string weight = "cubic";
   double dmax = 2.0;
   double penalty = efg::default_penalty_factor;
+  std::string essential = "penalty";   // or nitsche
+  double nitsche = efg::default_nitsche_factor;
+  std::string integration = "plain";   // or consistent
   int gauss = 4;
   int error_gauss = 8;   // Gauss points per cell and direction for the error norms
   int threads = 2;
@@ -101,24 +110,44 @@ int run(const Settings& s) {
   efg::AssemblyOptions options;
   options.threads = s.threads;
   efg::ElasticityAssembler<MLS> assembler(mls, material, {quadrature.points, quadrature.weights, {}}, options);
+  const int boundary_gauss = std::max(4, s.gauss);
+  if (s.integration == "consistent")
+    assembler.use_consistent_integration(
+        efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {}, boundary_gauss, spacing)), Basis::order);
   const efg::SparseMatrix K = assembler.stiffness();
-  const auto end = efg::boundary_quadrature(domain, {efg::boundary_tag::right}, std::max(4, s.gauss), spacing);
+  const auto end = efg::boundary_quadrature(domain, {efg::boundary_tag::right}, boundary_gauss, spacing);
   const Eigen::VectorXd R = assembler.traction(
       efg::WeightedPoints2D::from(end), [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return beam.traction(x, n); });
-  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, std::max(4, s.gauss), spacing);
-  const efg::PenaltyTerms penalty = assembler.penalty(
-      {efg::DisplacementCondition{fixed.points, fixed.weights, [&](const Eigen::Vector2d& x) { return beam.displacement(x); }}},
-      {}, efg::Penalty::relative(s.penalty), K);
-  const efg::SparseMatrix A = K + penalty.K;
+  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, boundary_gauss, spacing);
+  auto exact = [&](const Eigen::Vector2d& x) { return beam.displacement(x); };
+  efg::PenaltyTerms conditions;
+  if (s.essential == "nitsche") {
+    conditions = efg::nitsche_terms(assembler, {efg::NitscheCondition{efg::WeightedPoints2D::from(fixed), exact}},
+                                    efg::NitscheParameter::relative(s.nitsche), K, s.threads);
+  } else {
+    conditions = assembler.penalty({efg::DisplacementCondition{fixed.points, fixed.weights, exact}}, {},
+                                   efg::Penalty::relative(s.penalty), K);
+  }
+  const efg::SparseMatrix A = K + conditions.K;
   const double t_assembly = seconds_since(t1);
 
   const auto t2 = Clock::now();
-  efg::CholmodSolver solver(A);
-  if (solver.info() != Eigen::Success) {
-    std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
-    return 1;
+  Eigen::VectorXd U;
+  if (assembler.symmetric_stiffness()) {
+    efg::CholmodSolver solver(A);
+    if (solver.info() != Eigen::Success) {
+      std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
+      return 1;
+    }
+    U = solver.solve(R + conditions.R);
+  } else {
+    efg::NearSymmetricSolver<efg::CholmodSolver> solver(A);
+    if (solver.info() != Eigen::Success) {
+      std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
+      return 1;
+    }
+    U = solver.solve(R + conditions.R);
   }
-  Eigen::VectorXd U = solver.solve(R + penalty.R);
   const double t_solve = seconds_since(t2);
   const double t_total = seconds_since(t0);
 
@@ -136,10 +165,13 @@ int run(const Settings& s) {
   const double t_errors = seconds_since(t3);
 
   const efg::AssemblyReport& report = assembler.report();
+  char essential[64];
+  std::snprintf(essential, sizeof essential, "%s factor %g", s.essential == "nitsche" ? "Nitsche" : "penalty",
+                s.essential == "nitsche" ? s.nitsche : s.penalty);
   std::printf("EFG cantilever: %s basis, %s weight, dmax %g, %td nodes (%d x %d cells, spacing %.4g), %td DOFs, "
-              "%td Gauss points (%d x %d per cell), penalty factor %g, %d thread(s)\n",
+              "%td Gauss points (%d x %d per cell, %s integration), %s, %d thread(s)\n",
               s.basis.c_str(), s.weight.c_str(), s.dmax, nodes.cols(), cells_x, cells_y, spacing, assembler.dof_count(),
-              quadrature.size(), s.gauss, s.gauss, s.penalty, s.threads);
+              quadrature.size(), s.gauss, s.gauss, s.integration.c_str(), essential, s.threads);
   std::printf("  relative L2 error     %.3e\n", e.relative_l2());
   std::printf("  relative energy error %.3e\n", e.relative_energy());
   std::printf("  tip deflection        %.5e (exact %.5e, relative error %.2e)\n", tip, beam.tip_deflection(),
@@ -220,6 +252,16 @@ int main(int argc, char** argv) {
   app.add_option("--dmax", s.dmax, "support scale d_max of eq. 14")->check(CLI::Range(1.0, 10.0))->capture_default_str();
   app.add_option("--penalty", s.penalty, "relative penalty factor f (alpha = f max diag(K) / h)")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--essential", s.essential, "how x = 0 is imposed")
+      ->check(CLI::IsMember({"penalty", "nitsche"}))
+      ->capture_default_str();
+  app.add_option("--nitsche", s.nitsche, "relative Nitsche factor f (beta = f max diag(K) / h)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--integration", s.integration,
+                 "plain Gauss, or variationally consistent (patch tests exact; near-symmetric solve)")
+      ->check(CLI::IsMember({"plain", "consistent"}))
       ->capture_default_str();
   app.add_option("--gauss", s.gauss, "Gauss points per cell and direction")->check(CLI::Range(1, 16))->capture_default_str();
   app.add_option("--error-gauss", s.error_gauss, "Gauss points per cell and direction for the error norms")
