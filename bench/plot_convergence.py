@@ -6,7 +6,8 @@ usage: /usr/bin/python3 bench/plot_convergence.py [CSV ...] [PNG]
   (rows of several CSVs, e.g. a later --config run, are merged)
 
 The PNG has one row per problem: relative energy error against total time (left) and against
-DOFs (middle), log-log, one line per method configuration of the standard set; the right panel
+DOFs (middle), log-log, one line per method configuration of the standard set (including the
+variationally consistent EFG-vci* configurations, drawn dash-dotted); the right panel
 shows the lever study (EFG variants such as EFG-g6 = 6 x 6 Gauss, EFG-c2 = cells of two
 spacings, EFG-amd = AMD ordering only) against the same EFG baselines and P2. The summary printed to stdout (also
 written beside the PNG as <png name>_summary.md) gives, per configuration, the measured rates
@@ -141,12 +142,15 @@ def style(label):
         return dict(color={"P1": "tab:gray", "Q4": "tab:brown", "P2": "black"}.get(label, "k"), lw=2.5, ls="-",
                     marker="s", ms=4)
     quad = " quad " in label
+    if label.startswith("EFG-vci"):
+        return dict(lw=1.8, ls="-.", marker="D" if quad else "v", ms=4)
     variant = label.split(" ")[0] != "EFG"
     return dict(lw=1.2, ls=":" if variant else ("--" if quad else "-"), marker="^" if quad else "o", ms=3)
 
 
 def is_lever(label):
-    return label.startswith("EFG-")
+    """Variants of the lever study; the consistent-integration runs belong to the standard set."""
+    return label.startswith("EFG-") and not label.startswith("EFG-vci")
 
 
 def plot(runs, png):
