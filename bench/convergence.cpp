@@ -159,32 +159,22 @@ void print_row(const Row& r) {
 
 enum class Ordering { library, amd, metis };
 
-// Gap in efg::CholmodSolver: it keeps CHOLMOD's settings private, so the fill-reducing ordering
-// (cholmod_common::method) cannot be chosen and the factor's size (lnz, flops) cannot be read.
-// CHOLMOD's default tries AMD and then, when the fill is large (as for EFG's wide stencils),
-// METIS as well, and keeps the better one: both orderings are paid for in every analysis. This
-// local solver fixes one ordering, for the ordering lever (method EFG-amd).
-class OrderedCholmod : public Eigen::CholmodSupernodalLLT<efg::SparseMatrix, Eigen::Lower> {
-public:
-  explicit OrderedCholmod(Ordering ordering) {
-    cholmod().print = 0;
-    cholmod().nmethods = 1;
-    cholmod().method[0].ordering = ordering == Ordering::metis ? CHOLMOD_METIS : CHOLMOD_AMD;
-    cholmod().postorder = 1;
-  }
-};
+// "library" is efg::CholmodSolver's default ordering (METIS on the node graph); amd / metis
+// choose one through CholmodOptions (the ordering lever, methods EFG-amd / EFG-metis).
+efg::CholmodOptions cholmod_options(Ordering ordering) {
+  efg::CholmodOptions options;
+  if (ordering == Ordering::amd) options.ordering = efg::CholmodOrdering::amd;
+  if (ordering == Ordering::metis) options.ordering = efg::CholmodOrdering::metis;
+  return options;
+}
 
-struct FactorSize {
-  double lnz = 0, flops = 0;
-};
-
-// CHOLMOD analysis, factorisation and solve, timed apart; a failed factorisation throws.
 // Petrov-Galerkin systems (consistent integration) are symmetric up to the size of the
 // quadrature error: CHOLMOD on the symmetric part preconditions BiCGSTAB (NearSymmetricSolver);
 // --lu takes Eigen's SparseLU instead, for comparison.
 bool use_sparse_lu = false;
 
-Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row) {
+Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row,
+                                      Ordering ordering) {
   Eigen::VectorXd x;
   if (use_sparse_lu) {
     efg::SparseLUSolver solver;
@@ -200,7 +190,8 @@ Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::V
     row.t_backsolve = seconds_since(t2);
   } else {
     auto t0 = Clock::now();
-    efg::NearSymmetricSolver<efg::CholmodSolver> solver(A);
+    efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, cholmod_options(ordering));
+    solver.compute(A);
     row.t_factor = seconds_since(t0);  // symmetric part: analysis and factorisation
     EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
     auto t2 = Clock::now();
@@ -212,35 +203,21 @@ Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::V
   return x;
 }
 
+// CHOLMOD analysis, factorisation and solve, timed apart; a failed factorisation throws.
 Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row, Ordering ordering) {
-  Eigen::VectorXd x;
-  if (ordering == Ordering::library) {
-    efg::CholmodSolver solver;
-    auto t0 = Clock::now();
-    solver.analyze(A);
-    row.t_analyse = seconds_since(t0);
-    auto t1 = Clock::now();
-    solver.factorize(A);
-    row.t_factor = seconds_since(t1);
-    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
-    auto t2 = Clock::now();
-    x = solver.solve(b);
-    row.t_backsolve = seconds_since(t2);
-  } else {
-    OrderedCholmod solver(ordering);
-    auto t0 = Clock::now();
-    solver.analyzePattern(A);
-    row.t_analyse = seconds_since(t0);
-    auto t1 = Clock::now();
-    solver.factorize(A);
-    row.t_factor = seconds_since(t1);
-    EFG_REQUIRE(solver.info() == Eigen::Success, "CHOLMOD (fixed ordering): the factorisation failed");
-    row.lnz = solver.cholmod().lnz;
-    row.flops = solver.cholmod().fl;
-    auto t2 = Clock::now();
-    x = solver.solve(b);
-    row.t_backsolve = seconds_since(t2);
-  }
+  efg::CholmodSolver solver(cholmod_options(ordering));
+  auto t0 = Clock::now();
+  solver.analyze(A);
+  row.t_analyse = seconds_since(t0);
+  auto t1 = Clock::now();
+  solver.factorize(A);
+  row.t_factor = seconds_since(t1);
+  EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
+  row.lnz = solver.factor_nonzeros();
+  row.flops = solver.factor_flops();
+  auto t2 = Clock::now();
+  Eigen::VectorXd x = solver.solve(b);
+  row.t_backsolve = seconds_since(t2);
   row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
   row.nonzeros = A.nonZeros();
   return x;
@@ -359,7 +336,7 @@ Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) 
   // The consistency correction's own gradient pass counts as shape-function time.
   row.t_shape = report.covering_seconds + report.shape_seconds + report.correction_seconds;
   row.t_assemble = report.pattern_seconds + (assembly_seconds - report.shape_seconds - report.correction_seconds);
-  Eigen::VectorXd U = c.consistency > 0 ? petrov_galerkin_solve(A, b, row) : cholmod_solve(A, b, row, c.ordering);
+  Eigen::VectorXd U = c.consistency > 0 ? petrov_galerkin_solve(A, b, row, c.ordering) : cholmod_solve(A, b, row, c.ordering);
   row.t_total = seconds_since(t0);
   row.cpu = cpu_seconds() - cpu0;
   row.peak_rss_mb = peak_rss_mb();
@@ -495,9 +472,9 @@ const char* const lever_configs[] = {
 // Variationally consistent integration, on both problems: the quadratic basis with 3 x 3 Gauss
 // (order-2 corrections restore the rate 6 x 6 plain Gauss needs) and the linear one with 2 x 2.
 const char* const consistent_configs[] = {
-    "quadratic:cubic:2:3:1:amd:vci2",
-    "quadratic:cubic:1.7:3:1:amd:vci2",
-    "linear:cubic:2:2:1:amd:vci1",
+    "quadratic:cubic:2:3:1:library:vci2",
+    "quadratic:cubic:1.7:3:1:library:vci2",
+    "linear:cubic:2:2:1:library:vci1",
 };
 
 struct Settings {
@@ -666,7 +643,7 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> configs;
   app.add_option("--config", configs,
                  "run only these EFG configurations instead of the standard set: "
-                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:amd:vci2 (repeatable)");
+                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:library:vci2 (repeatable)");
   CLI11_PARSE(app, argc, argv);
   std::vector<EfgConfig> custom;
   for (const std::string& text : configs) custom.push_back(parse_config(text));

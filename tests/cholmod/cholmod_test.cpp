@@ -1,5 +1,6 @@
 #include "efg/solve/cholmod.hpp"
 
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -7,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "assembly/efg_problems.hpp"
+#include "efg/solve/general.hpp"
+#include "efg/solve/near_symmetric.hpp"
 #include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
 
@@ -64,6 +67,39 @@ TEST(CholmodSolver, AgreesWithSimplicialLDLTOnEfgSystem) {
       ASSERT_EQ(other.info(), Eigen::Success) << other.report().message;
       EXPECT_LT((other.solve(b) - x2).norm(), 1e-8 * x2.norm()) << static_cast<int>(ordering) << " " << block;
     }
+}
+
+// The Petrov-Galerkin stiffness of consistent integration (jittered cantilever, quadratic basis,
+// 3x3 Gauss, order 2) through NearSymmetricSolver on CHOLMOD (AMD and METIS): the same solution
+// as Eigen's SparseLU to 1e-9, the residual below 1e-11, in a handful of BiCGSTAB iterations
+// (the skew part is ~1e-3 of the matrix).
+TEST(CholmodSolver, PreconditionsThePetrovGalerkinSystem) {
+  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 48, -6, 6, 33, 9, 0.3);
+  const auto mls = efg::test::make_mls<efg::QuadraticBasis<2>>(nodes, 2.6);
+  const efg::Elasticity2D material{efg::PlaneStress{3e7, 0.3}};
+  efg::ElasticityAssembler<std::decay_t<decltype(mls)>> assembler(
+      mls, material, efg::test::rectangle_rule(0, 48, -6, 6, 32, 8, 3));
+  assembler.use_consistent_integration(efg::test::rectangle_boundary(0, 48, -6, 6, 32, 8, 3), 2);
+  const efg::SparseMatrix K = assembler.stiffness();
+  const auto fixed = efg::test::segment_rule({0, -6}, {0, 6}, 8, 3, {-1, 0});
+  const auto pen = assembler.penalty({efg::DisplacementCondition{fixed.points, fixed.weights, efg::zero_displacement()}},
+                                     {}, efg::Penalty{}, K);
+  const efg::SparseMatrix A = K + pen.K;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1, 1) * 1e3;
+  const Eigen::VectorXd reference = efg::SparseLUSolver(A).solve(b);
+  for (auto ordering : {efg::CholmodOrdering::amd, efg::CholmodOrdering::metis}) {
+    efg::CholmodOptions o;
+    o.ordering = ordering;
+    efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, o);
+    solver.compute(A);
+    ASSERT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+    const Eigen::VectorXd x = solver.solve(b);
+    std::printf("  Petrov-Galerkin solve: skewness %.2e, %d iterations, residual %.1e\n", solver.skewness(),
+                solver.iterations(), solver.residual());
+    EXPECT_LE(solver.residual(), 1e-11);
+    EXPECT_LE(solver.iterations(), 20);
+    EXPECT_LT((x - reference).norm(), 1e-9 * reference.norm());
+  }
 }
 
 // New values on the same pattern reuse CHOLMOD's symbolic analysis.

@@ -153,6 +153,21 @@ TEST(NearSymmetricSolver, ReportsFailure) {
   EXPECT_NE(m.find("SparseLUSolver"), std::string::npos) << m;
 }
 
+// Arguments after the options construct the symmetric-part solver: a singular tolerance of 0.75
+// makes this matrix (relative pivots down to 0.61) "singular", which proves the options reached it.
+TEST(NearSymmetricSolver, ForwardsSolverOptions) {
+  const SparseMatrix A = grid_matrix(6, 0.01);
+  efg::SPDSolverOptions strict;
+  strict.singular_tolerance = 0.75;
+  efg::NearSymmetricSolver<> solver(efg::NearSymmetricOptions{}, strict);
+  solver.compute(A);
+  EXPECT_EQ(solver.info(), Eigen::NumericalIssue);
+  EXPECT_NE(solver.report().message.find("tolerance 0.75"), std::string::npos) << solver.report().message;
+  efg::NearSymmetricSolver<> plain(efg::NearSymmetricOptions{}, efg::SPDSolverOptions{});
+  plain.compute(A);
+  EXPECT_EQ(plain.info(), Eigen::Success);
+}
+
 TEST(NearSymmetricSolver, RejectsBadInput) {
   efg::test::FpeTrapsOff guard;
   EXPECT_NE(error_of([] { efg::NearSymmetricSolver<>(efg::NearSymmetricOptions{0.0, 10}); }).find("tolerance = 0"),

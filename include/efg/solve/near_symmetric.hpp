@@ -22,7 +22,9 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
 
 #include <Eigen/Core>
 #include <Eigen/IterativeLinearSolvers>
@@ -42,10 +44,16 @@ struct NearSymmetricOptions {
 template <class SPDSolver = SparseSPDSolver>
 class NearSymmetricSolver {
 public:
-  explicit NearSymmetricSolver(NearSymmetricOptions options = {}) : options_(options) { check_options(); }
-  explicit NearSymmetricSolver(const SparseMatrix& A, NearSymmetricOptions options = {}) : options_(options) {
-    check_options();
+  explicit NearSymmetricSolver(NearSymmetricOptions options = {}) : NearSymmetricSolver(options, spd_tag{}) {}
+  explicit NearSymmetricSolver(const SparseMatrix& A, NearSymmetricOptions options = {})
+      : NearSymmetricSolver(options, spd_tag{}) {
     compute(A);
+  }
+  /// `spd_args` construct the SPDSolver (e.g. CholmodOptions with an ordering).
+  template <class First, class... Rest>
+  NearSymmetricSolver(NearSymmetricOptions options, First&& first, Rest&&... rest) : options_(options) {
+    check_options();
+    bicg_.preconditioner().spd = std::make_unique<SPDSolver>(std::forward<First>(first), std::forward<Rest>(rest)...);
   }
   // The iteration refers to the stored matrix: not copyable.
   NearSymmetricSolver(const NearSymmetricSolver&) = delete;
@@ -62,17 +70,17 @@ public:
     M.makeCompressed();
     const double a = A_.norm();
     skew_ = a > 0 ? (A_ - At).norm() / (2 * a) : 0;
-    bicg_.preconditioner().spd.compute(M);
-    if (bicg_.preconditioner().spd.info() == Eigen::Success) bicg_.compute(A_);
-    factorized_ = bicg_.preconditioner().spd.info() == Eigen::Success;
+    bicg_.preconditioner().spd->compute(M);
+    if (bicg_.preconditioner().spd->info() == Eigen::Success) bicg_.compute(A_);
+    factorized_ = bicg_.preconditioner().spd->info() == Eigen::Success;
     return *this;
   }
 
   /// Success when the symmetric part is positive definite.
-  Eigen::ComputationInfo info() const { return bicg_.preconditioner().spd.info(); }
+  Eigen::ComputationInfo info() const { return bicg_.preconditioner().spd->info(); }
   /// The symmetric part's factorisation report.
-  const FactorReport& report() const { return bicg_.preconditioner().spd.report(); }
-  const SPDSolver& symmetric_part_solver() const { return bicg_.preconditioner().spd; }
+  const FactorReport& report() const { return bicg_.preconditioner().spd->report(); }
+  const SPDSolver& symmetric_part_solver() const { return *bicg_.preconditioner().spd; }
   /// |A - A^T|_F / (2 |A|_F): how far A is from symmetric.
   double skewness() const { return skew_; }
   /// Iterations and relative residual of the last solve.
@@ -107,8 +115,14 @@ public:
 
 private:
   // Eigen preconditioner interface around SPDSolver; the factorisation is done by compute() above.
+  struct spd_tag {};
+  NearSymmetricSolver(NearSymmetricOptions options, spd_tag) : options_(options) {
+    check_options();
+    bicg_.preconditioner().spd = std::make_unique<SPDSolver>();
+  }
+
   struct SymmetricPartPreconditioner {
-    SPDSolver spd;
+    std::unique_ptr<SPDSolver> spd;
     template <class Mat>
     SymmetricPartPreconditioner& analyzePattern(const Mat&) { return *this; }
     template <class Mat>
@@ -116,8 +130,8 @@ private:
     template <class Mat>
     SymmetricPartPreconditioner& compute(const Mat&) { return *this; }
     template <class Rhs>
-    Eigen::VectorXd solve(const Rhs& b) const { return spd.solve(Eigen::VectorXd(b)); }
-    Eigen::ComputationInfo info() const { return spd.info(); }
+    Eigen::VectorXd solve(const Rhs& b) const { return spd->solve(Eigen::VectorXd(b)); }
+    Eigen::ComputationInfo info() const { return spd->info(); }
   };
 
   void check_options() {
