@@ -168,44 +168,9 @@ efg::CholmodOptions cholmod_options(Ordering ordering) {
   return options;
 }
 
-// Petrov-Galerkin systems (consistent integration) are symmetric up to the size of the
-// quadrature error: CHOLMOD on the symmetric part preconditions BiCGSTAB (NearSymmetricSolver);
-// --lu takes Eigen's SparseLU instead, for comparison.
-bool use_sparse_lu = false;
-
-Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row,
-                                      Ordering ordering) {
-  Eigen::VectorXd x;
-  if (use_sparse_lu) {
-    efg::SparseLUSolver solver;
-    auto t0 = Clock::now();
-    solver.analyze(A);
-    row.t_analyse = seconds_since(t0);
-    auto t1 = Clock::now();
-    solver.factorize(A);
-    row.t_factor = seconds_since(t1);
-    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
-    auto t2 = Clock::now();
-    x = solver.solve(b);
-    row.t_backsolve = seconds_since(t2);
-  } else {
-    auto t0 = Clock::now();
-    efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, cholmod_options(ordering));
-    solver.compute(A);
-    row.t_factor = seconds_since(t0);  // symmetric part: analysis and factorisation
-    EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
-    auto t2 = Clock::now();
-    x = solver.solve(b);
-    row.t_backsolve = seconds_since(t2);  // BiCGSTAB iterations
-  }
-  row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
-  row.nonzeros = A.nonZeros();
-  return x;
-}
-
-// CHOLMOD analysis, factorisation and solve, timed apart; a failed factorisation throws.
-Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row, Ordering ordering) {
-  efg::CholmodSolver solver(cholmod_options(ordering));
+// Analysis, factorisation and solve of a direct solver, timed apart; a failed factorisation throws.
+template <class Solver>
+Eigen::VectorXd timed_direct_solve(Solver& solver, const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row) {
   auto t0 = Clock::now();
   solver.analyze(A);
   row.t_analyse = seconds_since(t0);
@@ -213,13 +178,45 @@ Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd&
   solver.factorize(A);
   row.t_factor = seconds_since(t1);
   EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
-  row.lnz = solver.factor_nonzeros();
-  row.flops = solver.factor_flops();
   auto t2 = Clock::now();
   Eigen::VectorXd x = solver.solve(b);
   row.t_backsolve = seconds_since(t2);
   row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
   row.nonzeros = A.nonZeros();
+  return x;
+}
+
+Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row, Ordering ordering) {
+  efg::CholmodSolver solver(cholmod_options(ordering));
+  Eigen::VectorXd x = timed_direct_solve(solver, A, b, row);
+  row.lnz = solver.factor_nonzeros();
+  row.flops = solver.factor_flops();
+  return x;
+}
+
+// Petrov-Galerkin systems (consistent integration) are symmetric up to the size of the
+// quadrature error: CHOLMOD on the symmetric part preconditions BiCGSTAB (NearSymmetricSolver);
+// --lu takes Eigen's SparseLU instead, for comparison.
+bool use_sparse_lu = false;
+
+Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row,
+                                      Ordering ordering) {
+  if (use_sparse_lu) {
+    efg::SparseLUSolver solver;
+    return timed_direct_solve(solver, A, b, row);
+  }
+  auto t0 = Clock::now();
+  efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, cholmod_options(ordering));
+  solver.compute(A);
+  row.t_factor = seconds_since(t0);  // symmetric part: analysis and factorisation
+  EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
+  auto t1 = Clock::now();
+  Eigen::VectorXd x = solver.solve(b);
+  row.t_backsolve = seconds_since(t1);  // BiCGSTAB iterations
+  row.t_solve = row.t_factor + row.t_backsolve;
+  row.nonzeros = A.nonZeros();
+  row.lnz = solver.symmetric_part_solver().factor_nonzeros();
+  row.flops = solver.symmetric_part_solver().factor_flops();
   return x;
 }
 
