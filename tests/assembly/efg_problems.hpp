@@ -16,6 +16,7 @@
 #include "efg/post/fields.hpp"
 #include "efg/solve/general.hpp"
 #include "efg/solve/linear.hpp"
+#include "efg/solve/near_symmetric.hpp"
 
 namespace efg::test {
 
@@ -131,7 +132,8 @@ struct CantileverSettings {
   double L = 48, D = 12, nu = 0.3;
   bool plane_strain = false;
   SupportShape shape = SupportShape::circular;
-  int consistency = 0;       ///< 0: plain Gauss; 1, 2: variationally consistent integration (solved by LU)
+  int consistency = 0;       ///< 0: plain Gauss; 1, 2: variationally consistent integration (NearSymmetricSolver)
+  bool sparse_lu = false;    ///< consistency > 0: solve by SparseLUSolver instead
 };
 
 struct CantileverResult {
@@ -181,11 +183,21 @@ CantileverResult solve_cantilever(const CantileverSettings& s) {
   if (!s.lagrange) {
     const PenaltyTerms pen = assembler.penalty({DisplacementCondition{fixed.points, fixed.weights, exact_u}}, {}, s.penalty, K);
     const SparseMatrix A = K + pen.K;
-    if (s.consistency > 0) {  // Petrov-Galerkin: not symmetric
+    if (s.consistency > 0 && s.sparse_lu) {
       SparseLUSolver lu(A);
       r.factor = lu.report();
       if (lu.info() != Eigen::Success) return r;
       U = lu.solve(R + pen.R);
+    } else if (s.consistency > 0) {  // Petrov-Galerkin: symmetric up to the correction
+      NearSymmetricSolver<> solver(A);
+      r.factor = solver.report();
+      if (solver.info() != Eigen::Success) return r;
+      try {
+        U = solver.solve(R + pen.R);
+      } catch (const Error& e) {  // BiCGSTAB did not converge: reported, not returned
+        r.factor.message = e.what();
+        return r;
+      }
     } else {
       SparseSPDSolver solver(A);
       r.factor = solver.report();
