@@ -40,6 +40,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -83,6 +84,44 @@ private:
   template <class T>
   struct has_normals<T, std::void_t<decltype(std::declval<const T&>().normals)>> : std::true_type {};
 };
+
+namespace detail {
+
+/// One finite non-negative weight per finite point and, when `need_normals`, one outward unit
+/// normal per point; `what` names the set in the message (e.g. "ElasticityAssembler: domain").
+inline void check_weighted_points(const WeightedPoints2D& w, const std::string& what, bool need_normals) {
+  EFG_REQUIRE(w.weights.size() == w.points.cols(), what, " has ", w.points.cols(), " points but ", w.weights.size(),
+              " weights; expected one weight per point");
+  EFG_REQUIRE(!need_normals || w.normals.cols() == w.points.cols(), what, " has ", w.points.cols(), " points but ",
+              w.normals.cols(), " normals; expected one outward unit normal per point");
+  for (Index p = 0; p < w.size(); ++p) {
+    EFG_REQUIRE(w.points.col(p).allFinite(), what, " point ", p, " is not finite");
+    EFG_REQUIRE(std::isfinite(w.weights[p]) && w.weights[p] >= 0, what, " weight ", p, " = ", w.weights[p],
+                "; expected a finite non-negative weight");
+    EFG_REQUIRE(!need_normals || (w.normals.col(p).allFinite() && std::abs(w.normals.col(p).norm() - 1) < 1e-6), what,
+                " normal ", p, " = (", w.normals(0, p), ", ", w.normals(1, p), "); expected a unit vector");
+  }
+}
+
+/// max diag(K): the scale of relative penalty and Nitsche parameters (K has `dofs` unknowns).
+/// `who` names the caller, `parameter` the relative parameter ("penalty", "beta").
+inline double stiffness_scale(const SparseMatrix& K, Index dofs, const char* who, const char* parameter) {
+  EFG_REQUIRE(K.rows() == dofs && K.cols() == dofs, who, ": relative ", parameter, " needs the stiffness matrix (", dofs,
+              " x ", dofs, "), got ", K.rows(), " x ", K.cols());
+  const double scale = K.diagonal().maxCoeff();
+  EFG_REQUIRE(std::isfinite(scale) && scale > 0, who, ": max diag(K) = ", scale, ", expected a finite positive number");
+  return scale;
+}
+
+/// h(x) of the relative scalings: the largest support radius of the n nodes covering x.
+template <int Dim>
+double largest_support_radius(const NodeCloud<Dim>& cloud, const std::int32_t* nodes, Index n) {
+  double h = 0;
+  for (Index k = 0; k < n; ++k) h = std::max(h, cloud.support_radius(nodes[k]));
+  return h;
+}
+
+}  // namespace detail
 
 struct AssemblyOptions {
   int threads = 1;        ///< worker threads (results do not depend on it)
@@ -229,15 +268,9 @@ public:
                        const std::vector<PointDisplacement>& points, const Penalty& penalty,
                        const SparseMatrix& K = SparseMatrix()) {
     penalty.check();
-    double scale = 1.0;
-    if (penalty.scaling == Penalty::Scaling::relative) {
-      EFG_REQUIRE(K.rows() == dof_count() && K.cols() == dof_count(), "ElasticityAssembler::penalty: relative "
-                  "penalty needs the stiffness matrix (", dof_count(), " x ", dof_count(), "), got ", K.rows(), " x ",
-                  K.cols());
-      scale = K.diagonal().maxCoeff();
-      EFG_REQUIRE(std::isfinite(scale) && scale > 0, "ElasticityAssembler::penalty: max diag(K) = ", scale,
-                  ", expected a finite positive number");
-    }
+    const double scale = penalty.scaling == Penalty::Scaling::relative
+                             ? detail::stiffness_scale(K, dof_count(), "ElasticityAssembler::penalty", "penalty")
+                             : 1.0;
     // Points of every condition, with their alpha * weight and the prescribed values.
     std::vector<Eigen::Matrix2Xd> point_sets;
     for (std::size_t c = 0; c < boundaries.size(); ++c) {
@@ -305,9 +338,7 @@ public:
           const DisplacementCondition& c = boundaries[s];
           double alpha = penalty.value;
           if (penalty.scaling == Penalty::Scaling::relative) {
-            double h = 0;
-            for (Index k = 0; k < n; ++k) h = std::max(h, mls_.cloud().support_radius(nodes[k]));
-            alpha = penalty.value * scale / h;
+            alpha = penalty.value * scale / detail::largest_support_radius(mls_.cloud(), nodes, n);
           }
           alpha_w = alpha * c.weights[p];
           mask = c.components;
@@ -366,20 +397,7 @@ private:
   }
 
   static void check_points(const WeightedPoints2D& w, const char* what, bool need_normals) {
-    EFG_REQUIRE(w.weights.size() == w.points.cols(), "ElasticityAssembler: ", what, " has ", w.points.cols(),
-                " points but ", w.weights.size(), " weights; expected one weight per point");
-    for (Index p = 0; p < w.size(); ++p) {
-      EFG_REQUIRE(w.points.col(p).allFinite(), "ElasticityAssembler: ", what, " point ", p, " is not finite");
-      EFG_REQUIRE(std::isfinite(w.weights[p]) && w.weights[p] >= 0, "ElasticityAssembler: ", what, " weight ", p,
-                  " = ", w.weights[p], "; expected a finite non-negative weight");
-    }
-    if (need_normals) {
-      EFG_REQUIRE(w.normals.cols() == w.points.cols(), "ElasticityAssembler: ", what, " has ", w.points.cols(),
-                  " points but ", w.normals.cols(), " normals; expected one outward unit normal per point");
-      for (Index p = 0; p < w.size(); ++p)
-        EFG_REQUIRE(w.normals.col(p).allFinite() && std::abs(w.normals.col(p).norm() - 1) < 1e-6, "ElasticityAssembler: ",
-                    what, " normal ", p, " = (", w.normals(0, p), ", ", w.normals(1, p), "); expected a unit vector");
-    }
+    detail::check_weighted_points(w, detail::concat("ElasticityAssembler: ", what), need_normals);
   }
 
   void add_load(Eigen::VectorXd& R, const std::int32_t* nodes, Index n, const double* phi, const Vector2d& f) const {
@@ -519,14 +537,16 @@ private:
         // No domain point in the support: the node has no stiffness rows to correct.
         continue;
       }
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(g);
+      // At most 3 x 3: stack storage, no allocation per node.
+      using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 3, 3>;
+      const Eigen::LDLT<Small> ldlt{Small(g)};
       const double rc = ldlt.rcond();
       EFG_REQUIRE(ldlt.info() == Eigen::Success && ldlt.isPositive() && rc > 1e-12,
                   "ElasticityAssembler: consistent integration of order ", consistency_order_, ": the domain points in "
                   "the support of node ", I, " (", mls_.cloud().position(I)[0], ", ", mls_.cloud().position(I)[1],
                   ") do not determine its correction (moment matrix rcond ", rc, "; expected > 1e-12): too few "
                   "integration points in the support");
-      xi = ldlt.solve(r);
+      xi = ldlt.solve(Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::ColMajor, 3, 2>(r));
     }
     ++report_.consistency_corrections;
     report_.correction_seconds += seconds(t0, clock::now());

@@ -96,20 +96,9 @@ struct NitscheCondition {
 namespace detail {
 
 inline void check_nitsche_condition(const NitscheCondition& c, std::size_t k) {
-  const WeightedPoints2D& b = c.boundary;
   EFG_REQUIRE(static_cast<bool>(c.value), "nitsche_terms: condition ", k, " has no value function");
   EFG_REQUIRE(c.components.any(), "nitsche_terms: condition ", k, " prescribes no component");
-  EFG_REQUIRE(b.weights.size() == b.points.cols(), "nitsche_terms: condition ", k, " has ", b.points.cols(),
-              " points but ", b.weights.size(), " weights; expected one weight per point");
-  EFG_REQUIRE(b.normals.cols() == b.points.cols(), "nitsche_terms: condition ", k, " has ", b.points.cols(),
-              " points but ", b.normals.cols(), " normals; expected one outward unit normal per point");
-  for (Index p = 0; p < b.size(); ++p) {
-    EFG_REQUIRE(b.points.col(p).allFinite(), "nitsche_terms: condition ", k, " point ", p, " is not finite");
-    EFG_REQUIRE(std::isfinite(b.weights[p]) && b.weights[p] >= 0, "nitsche_terms: condition ", k, " weight ", p,
-                " = ", b.weights[p], "; expected a finite non-negative weight");
-    EFG_REQUIRE(b.normals.col(p).allFinite() && std::abs(b.normals.col(p).norm() - 1) < 1e-6, "nitsche_terms: condition ",
-                k, " normal ", p, " = (", b.normals(0, p), ", ", b.normals(1, p), "); expected a unit vector");
-  }
+  check_weighted_points(c.boundary, concat("nitsche_terms: condition ", k), true);
 }
 
 }  // namespace detail
@@ -125,14 +114,9 @@ PenaltyTerms nitsche_terms(const MLS& mls, const Elasticity2D& material, const s
   detail::require_threads(threads, "nitsche_terms");
   beta.check();
   const Index node_count = mls.cloud().size(), dofs = 2 * node_count;
-  double scale = 1.0;
-  if (beta.scaling == NitscheParameter::Scaling::relative) {
-    EFG_REQUIRE(K.rows() == dofs && K.cols() == dofs, "nitsche_terms: relative beta needs the stiffness matrix (", dofs,
-                " x ", dofs, "), got ", K.rows(), " x ", K.cols());
-    scale = K.diagonal().maxCoeff();
-    EFG_REQUIRE(std::isfinite(scale) && scale > 0, "nitsche_terms: max diag(K) = ", scale,
-                ", expected a finite positive number");
-  }
+  const double scale = beta.scaling == NitscheParameter::Scaling::relative
+                           ? detail::stiffness_scale(K, dofs, "nitsche_terms", "beta")
+                           : 1.0;
   for (std::size_t k = 0; k < conditions.size(); ++k) detail::check_nitsche_condition(conditions[k], k);
 
   std::vector<CoveringLists> lists;
@@ -183,12 +167,9 @@ PenaltyTerms nitsche_terms(const MLS& mls, const Elasticity2D& material, const s
         const Index n = cl.size(p);
         const double* phi = phi_all.data() + (cl.begin(p) - base);
         const double* grad = grad_all.data() + 2 * (cl.begin(p) - base);
-        double beta_p = beta.value;
-        if (beta.scaling == NitscheParameter::Scaling::relative) {
-          double h = 0;
-          for (Index j = 0; j < n; ++j) h = std::max(h, mls.cloud().support_radius(nodes[j]));
-          beta_p = beta.value * scale / h;
-        }
+        const double beta_p = beta.scaling == NitscheParameter::Scaling::relative
+                                  ? beta.value * scale / detail::largest_support_radius(mls.cloud(), nodes, n)
+                                  : beta.value;
         const Eigen::Vector2d g = c.value(x);
         EFG_REQUIRE(g.allFinite(), "nitsche_terms: prescribed displacement at (", x.x(), ", ", x.y(), ") is (", g.x(),
                     ", ", g.y(), "); expected finite values");
