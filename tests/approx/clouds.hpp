@@ -20,6 +20,14 @@
 
 namespace efg::test {
 
+/// One MLS configuration of a typed test: basis, weight and support shape.
+template <class B, class W, SupportShape S>
+struct MlsConfig {
+  using Basis = B;
+  using Weight = W;
+  static constexpr SupportShape shape = S;
+};
+
 template <int Dim>
 using Points = Eigen::Matrix<double, Dim, Eigen::Dynamic>;
 template <int Dim>

@@ -41,11 +41,7 @@ using efg::SupportShape;
 using efg::test::CloudKind;
 
 template <class B, class W, SupportShape S>
-struct Config {
-  using Basis = B;
-  using Weight = W;
-  static constexpr SupportShape shape = S;
-};
+using Config = efg::test::MlsConfig<B, W, S>;
 
 constexpr double smooth_tolerance = 1e-12;
 constexpr double unit_roundoff = 1.1102230246251565e-16;

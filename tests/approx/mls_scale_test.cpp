@@ -31,11 +31,7 @@ using efg::SupportShape;
 using efg::test::CloudKind;
 
 template <class B, class W, SupportShape S>
-struct Config {
-  using Basis = B;
-  using Weight = W;
-  static constexpr SupportShape shape = S;
-};
+using Config = efg::test::MlsConfig<B, W, S>;
 
 template <class C>
 class ScaleInvariance : public ::testing::Test {};
