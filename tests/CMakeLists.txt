@@ -24,7 +24,8 @@ endfunction()
 
 # area -> optional component it needs ("" for the core)
 set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
-                   apps:vision io:hdf5 cholmod:cholmod)
+                   apps:vision io:hdf5 cholmod:cholmod
+                   dynamics:spectra estimation:)
 foreach(entry IN LISTS EFG_TEST_AREAS)
   string(REPLACE ":" ";" parts "${entry}:")
   list(GET parts 0 area)

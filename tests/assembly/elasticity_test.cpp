@@ -111,22 +111,6 @@ TEST(ElasticityAssembler, MassMatrixHoldsTotalMass) {
   EXPECT_NEAR(ex.dot(M * ey), 0.0, 1e-14);
 }
 
-// C = lambda_1 M + lambda_2 K entry by entry; a foreign pattern is refused.
-TEST(ElasticityAssembler, RayleighDamping) {
-  UnitSquare s;
-  efg::ElasticityAssembler<Linear> a(s.mls, s.material, s.cells);
-  const auto [K, M] = a.stiffness_and_mass();
-  const efg::SparseMatrix C = efg::ElasticityAssembler<Linear>::rayleigh_damping(M, K, 0.5, 0.01);
-  EXPECT_LT(max_abs(C - (0.5 * M + 0.01 * K)), 1e-14 * max_abs(C));
-  efg::SparseMatrix other(M.rows(), M.cols());
-  other.setIdentity();
-  EXPECT_NE(error_of([&] { efg::ElasticityAssembler<Linear>::rayleigh_damping(other, K, 1, 1); })
-                .find("do not share one pattern"),
-            std::string::npos);
-  EXPECT_NE(error_of([&] { efg::ElasticityAssembler<Linear>::rayleigh_damping(M, K, -1, 1); }).find("lambda_1 = -1"),
-            std::string::npos);
-}
-
 // Load resultants (partition of unity): a constant body force b gives sum R = b * area, a
 // constant traction t on an edge of length 1 gives sum R = t (exact up to round-off).
 TEST(ElasticityAssembler, LoadResultants) {

@@ -3,7 +3,8 @@
 //
 //   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
 //   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
-//   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20
+//   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20: efg::rayleigh_damping in
+//                                          efg/dynamics/second_order.hpp (K and M share one pattern)
 //   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
 //   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
 //
@@ -213,25 +214,6 @@ public:
     ++report_.stiffness_assemblies;
     ++report_.mass_assemblies;
     return {std::move(K), std::move(M)};
-  }
-
-  /// C = lambda_1 M + lambda_2 K (eq. 20); M and K from this assembler (same pattern).
-  static SparseMatrix rayleigh_damping(const SparseMatrix& M, const SparseMatrix& K, double lambda_1,
-                                       double lambda_2) {
-    EFG_REQUIRE(std::isfinite(lambda_1) && std::isfinite(lambda_2) && lambda_1 >= 0 && lambda_2 >= 0,
-                "rayleigh_damping: lambda_1 = ", lambda_1, ", lambda_2 = ", lambda_2,
-                ", expected finite non-negative coefficients");
-    EFG_REQUIRE(M.rows() == K.rows() && M.nonZeros() == K.nonZeros() && M.isCompressed() && K.isCompressed() &&
-                    std::equal(M.outerIndexPtr(), M.outerIndexPtr() + M.outerSize() + 1, K.outerIndexPtr()) &&
-                    std::equal(M.innerIndexPtr(), M.innerIndexPtr() + M.nonZeros(), K.innerIndexPtr()),
-                "rayleigh_damping: M (", M.rows(), " x ", M.cols(), ", ", M.nonZeros(), " entries) and K (", K.rows(),
-                " x ", K.cols(), ", ", K.nonZeros(), " entries) do not share one pattern; assemble both with the "
-                "same ElasticityAssembler");
-    SparseMatrix C = M;
-    Eigen::Map<Eigen::VectorXd>(C.valuePtr(), C.nonZeros()) =
-        lambda_1 * Eigen::Map<const Eigen::VectorXd>(M.valuePtr(), M.nonZeros()) +
-        lambda_2 * Eigen::Map<const Eigen::VectorXd>(K.valuePtr(), K.nonZeros());
-    return C;
   }
 
   /// R_I = sum_q w_q phi_I(x_q) b(x_q) over the domain points.

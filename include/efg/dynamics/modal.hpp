@@ -1,0 +1,355 @@
+#pragma once
+// The modal path: eq. 17 decoupled into independent oscillators, each discretised exactly.
+//
+// With Rayleigh damping C = lambda_1 M + lambda_2 K (K holding K + K^b), the M-orthonormal modes
+// of K phi = omega^2 M phi (Phi^T M Phi = I, Phi^T K Phi = diag omega^2) turn eq. 17 into
+//   q_i'' + c_i q_i' + omega_i^2 q_i = phi_i^T f,   c_i = lambda_1 + lambda_2 omega_i^2,   U = Phi q.
+// Each 2 x 2 system z' = A_i z + e_2 g, A_i = [0 1; -omega_i^2 -c_i], is discretised in closed
+// form. With Z = A_i dT, whose eigenvalues z_1, z_2 have sum s = -c_i dT and product
+// p = omega_i^2 dT^2, Cayley-Hamilton gives (E[..] the divided differences of exp)
+//   e^Z = (1 - p F2) I + F1 Z,   int_0^dT e^{A_i t} dt e_2 = [dT^2 F2; dT F1],
+//   F1 = E[z_1, z_2],   F2 = E[0, z_1, z_2],
+// one formula for under-, critically and over-damped modes and rigid modes (omega = 0, p = 0).
+// F1, F2 and the diagonal of e^Z are real functions of (s, p), evaluated without cancellation:
+// a Taylor series in the complete symmetric polynomials h_k(z_1, z_2) (real recurrence
+// h_k = s h_{k-1} - p h_{k-2}) when max |z| <= 1; otherwise e^m sin(w)/w, e^m (cos w -+ m sin(w)/w)
+// for a complex pair m +- i w, and for real roots the divided-difference forms (cosh and
+// sinh(d)/d of the half gap d when nearly critical), F2 from the fast root.
+// All modes then advance in O(m) per step, and a filter's covariance in O(m^2).
+//
+// A reduced model keeps the m lowest modes (efg/dynamics/sparse_modes.hpp finds them for large
+// sparse models with Spectra); docs/dynamics.md measures its error against the full model.
+//
+// Process noise: a white modal force noise of spectral density S (m x m) gives
+// Q = int_0^dT e^{A s} G S G^T e^{A^T s} ds; it is integrated by 16-point Gauss-Legendre at
+// h = dT / 2^k (every mode's |z| <= 1 there, so the integrand is a smooth entire function and
+// the rule exact to round-off) and doubled k times, Q(2h) = Q(h) + E(h) Q(h) E(h)^T (sums of
+// PSD terms: stable at any stiffness).
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "efg/config.hpp"
+#include "efg/dynamics/second_order.hpp"
+#include "efg/error.hpp"
+#include "efg/integration/gauss.hpp"
+
+namespace efg {
+
+/// M-orthonormal mode shapes (columns) and their omega^2, ascending.
+struct Modes {
+  Eigen::MatrixXd shapes;         ///< n x m, Phi^T M Phi = I
+  Eigen::VectorXd omega_squared;  ///< m, >= 0
+
+  Index count() const { return omega_squared.size(); }
+  Index unknowns() const { return shapes.rows(); }
+};
+
+namespace detail {
+
+/// Clamps round-off negatives of rigid modes to 0; a clearly negative omega^2 means K is
+/// indefinite, which is an error.
+inline void clamp_rigid_modes(Eigen::VectorXd& omega2, double scale, const char* who) {
+  for (Index i = 0; i < omega2.size(); ++i) {
+    EFG_REQUIRE(std::isfinite(omega2[i]), who, ": omega^2 of mode ", i, " is ", omega2[i]);
+    EFG_REQUIRE(omega2[i] >= -1e-8 * scale, who, ": omega^2 of mode ", i, " is ", omega2[i], " (largest ", scale,
+                "); expected K + K^b positive semidefinite");
+    omega2[i] = std::max(omega2[i], 0.0);
+  }
+}
+
+}  // namespace detail
+
+/// All modes (or the `count` lowest) of a system by a dense generalized eigen-decomposition:
+/// O(n^3), for small models. The large-model path is lowest_modes (efg/dynamics/sparse_modes.hpp).
+inline Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
+  system.check("dense_modes");
+  const Index n = system.size();
+  EFG_REQUIRE(count == -1 || (count >= 1 && count <= n), "dense_modes: count = ", count, "; expected 1..", n,
+              " or -1 for all");
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(system.K), Eigen::MatrixXd(system.M),
+                                                               Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
+  EFG_REQUIRE(eig.info() == Eigen::Success, "dense_modes: the generalized eigenproblem failed; expected M symmetric "
+              "positive definite");
+  const Index m = count == -1 ? n : count;
+  Modes modes;
+  modes.omega_squared = eig.eigenvalues().head(m);
+  modes.shapes = eig.eigenvectors().leftCols(m);
+  detail::clamp_rigid_modes(modes.omega_squared, std::abs(eig.eigenvalues()[n - 1]), "dense_modes");
+  return modes;
+}
+
+/// The exact one-step map of q'' + c q' + omega^2 q = g (g constant over the step):
+/// [q; q']_{k+1} = [a00 a01; a10 a11] [q; q']_k + [b0; b1] g.
+struct OscillatorStep {
+  double a00 = 1, a01 = 0, a10 = 0, a11 = 1, b0 = 0, b1 = 0;
+};
+
+namespace detail {
+
+/// For the roots z1, z2 of z^2 - s z + p (s <= 0, p >= 0): F1 = E[z1, z2], F2 = E[0, z1, z2]
+/// and the diagonal of e^Z, e00 = 1 - p F2 and e11 = e00 + s F1, each formed without
+/// cancellation (a decayed stiff mode's e00, e11 keep their relative accuracy).
+struct ExpDividedDifferences {
+  double F1 = 1, F2 = 0.5, e00 = 1, e11 = 1;
+};
+
+inline ExpDividedDifferences exp_divided_differences(double s, double p) {
+  ExpDividedDifferences r;
+  const double D = s * s - 4 * p;
+  const double radius = D >= 0 ? 0.5 * (std::abs(s) + std::sqrt(D)) : std::sqrt(p);
+  if (radius <= 1) {
+    // Taylor: E[x_0..x_j] = sum_k h_k(x_0..x_j) / (k + j)!, and h_k(0, z1, z2) = h_k(z1, z2).
+    double h_prev = 0, h = 1, factorial_1 = 1, factorial_2 = 2;  // (k+1)!, (k+2)!
+    r.F1 = r.F2 = 0;
+    for (int k = 0; k < 30; ++k) {
+      r.F1 += h / factorial_1;
+      r.F2 += h / factorial_2;
+      const double h_next = s * h - p * h_prev;
+      h_prev = h;
+      h = h_next;
+      factorial_1 *= k + 2;
+      factorial_2 *= k + 3;
+    }
+    r.e00 = 1 - p * r.F2;
+    r.e11 = r.e00 + s * r.F1;
+    return r;
+  }
+  const double m = 0.5 * s, em = std::exp(m);
+  if (D < 0) {  // complex pair m +- i w
+    const double w = 0.5 * std::sqrt(-D), sinc = std::sin(w) / w, c = std::cos(w);
+    r.F1 = em * sinc;
+    r.e00 = em * (c - m * sinc);
+    r.e11 = em * (c + m * sinc);
+    r.F2 = (1 - r.e00) / p;
+    return r;
+  }
+  const double z_fast = 0.5 * (s - std::sqrt(D));  // |z_fast| = radius > 1
+  const double z_slow = p / z_fast;
+  const double d = 0.5 * (z_slow - z_fast);
+  if (d > 0.5) {
+    const double e_slow = std::exp(z_slow), e_fast = std::exp(z_fast), gap = z_slow - z_fast;
+    r.F1 = (e_slow - e_fast) / gap;
+    r.e00 = (z_slow * e_fast - z_fast * e_slow) / gap;
+    r.e11 = (z_slow * e_slow - z_fast * e_fast) / gap;
+  } else {  // nearly critical: cosh and sinh(d)/d of the half gap
+    const double sinhc = d == 0 ? 1.0 : std::sinh(d) / d, ch = std::cosh(d);
+    r.F1 = em * sinhc;
+    r.e00 = em * (ch - m * sinhc);
+    r.e11 = em * (ch + m * sinhc);
+  }
+  const double phi1_slow = z_slow == 0 ? 1.0 : std::expm1(z_slow) / z_slow;
+  r.F2 = (r.F1 - phi1_slow) / z_fast;
+  return r;
+}
+
+}  // namespace detail
+
+/// Exact discretisation of one mode over dt (see the file comment): closed form for every
+/// damping, including omega = 0 and c = 0.
+inline OscillatorStep exact_oscillator_step(double omega2, double damping, double dt) {
+  EFG_REQUIRE(std::isfinite(omega2) && omega2 >= 0, "exact_oscillator_step: omega^2 = ", omega2,
+              "; expected a finite non-negative value");
+  EFG_REQUIRE(std::isfinite(damping) && damping >= 0, "exact_oscillator_step: damping c = ", damping,
+              "; expected a finite non-negative value");
+  EFG_REQUIRE(std::isfinite(dt) && dt > 0, "exact_oscillator_step: dt = ", dt, "; expected a finite positive step");
+  const double s = -damping * dt, p = omega2 * dt * dt;
+  EFG_REQUIRE(std::isfinite(s) && std::isfinite(p), "exact_oscillator_step: c dt = ", -s, " or omega^2 dt^2 = ", p,
+              " overflows");
+  const detail::ExpDividedDifferences e = detail::exp_divided_differences(s, p);
+  OscillatorStep step;
+  step.a00 = e.e00;
+  step.a01 = dt * e.F1;
+  step.a10 = -omega2 * dt * e.F1;
+  step.a11 = e.e11;
+  step.b0 = dt * dt * e.F2;
+  step.b1 = dt * e.F1;
+  return step;
+}
+
+/// The exact discrete system of a set of modes, state x = [q; q'] (2m entries), input the
+/// physical force f (n entries, projected as Phi^T f). Models the LinearGaussianModel concept
+/// of efg/estimation/kalman.hpp; every operation is O(m) per state vector.
+class ModalStateSpace {
+public:
+  /// `modes` of a Rayleigh-damped system (modal damping c_i = damping.modal(omega_i^2)).
+  ModalStateSpace(Modes modes, RayleighDamping damping, double dt) : modes_(std::move(modes)), damping_(damping), dt_(dt) {
+    damping_.check();
+    EFG_REQUIRE(std::isfinite(dt) && dt > 0, "ModalStateSpace: dt = ", dt, "; expected a finite positive step");
+    const Index m = modes_.count();
+    EFG_REQUIRE(m >= 1 && modes_.shapes.cols() == m && modes_.shapes.allFinite(), "ModalStateSpace: ", m,
+                " frequencies and ", modes_.shapes.cols(), " finite shapes; expected at least one mode with one shape each");
+    fill_steps();
+  }
+
+  /// The modal state space of a system (all its modes when count = -1, dense decomposition).
+  static ModalStateSpace of(const SecondOrderSystem& system, double dt, Index count = -1) {
+    EFG_REQUIRE(system.rayleigh, "ModalStateSpace::of: the system's damping is not Rayleigh (C = lambda_1 M + "
+                "lambda_2 (K + K^b)); build it with make_second_order_system or use the dense path");
+    return ModalStateSpace(dense_modes(system, count), system.damping, dt);
+  }
+
+  Index mode_count() const { return modes_.count(); }
+  Index state_size() const { return 2 * mode_count(); }
+  double dt() const { return dt_; }
+  const Modes& modes() const { return modes_; }
+  /// The exact one-step map of mode i.
+  OscillatorStep step(Index i) const {
+    EFG_REQUIRE(i >= 0 && i < mode_count(), "ModalStateSpace::step: mode ", i, "; expected 0..", mode_count() - 1);
+    return {a00_[i], a01_[i], a10_[i], a11_[i], b0_[i], b1_[i]};
+  }
+
+  /// A x.
+  Eigen::VectorXd propagate(const Eigen::VectorXd& x) const {
+    check_rows(x.rows(), "propagate");
+    return apply_transition(x);
+  }
+  /// A x + B f, f the physical force (n entries).
+  Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& f) const {
+    Eigen::VectorXd next = propagate(x);
+    const Eigen::VectorXd g = modal_force(f);
+    const Index m = mode_count();
+    next.head(m).array() += b0_.array() * g.array();
+    next.tail(m).array() += b1_.array() * g.array();
+    return next;
+  }
+  /// A P A^T + Q.
+  Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const {
+    check_rows(P.rows(), "propagate_covariance");
+    Eigen::MatrixXd next = apply_transition(Eigen::MatrixXd(apply_transition(P).transpose()));
+    if (Q_.size() != 0) next += Q_;
+    return 0.5 * (next + next.transpose());
+  }
+  /// P A^T.
+  Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const {
+    check_rows(P.cols(), "times_transition_transpose");
+    return apply_transition(Eigen::MatrixXd(P.transpose())).transpose();
+  }
+
+  /// Phi^T f.
+  Eigen::VectorXd modal_force(const Eigen::VectorXd& f) const {
+    EFG_REQUIRE(f.size() == modes_.unknowns(), "ModalStateSpace: the force has ", f.size(), " entries; expected ",
+                modes_.unknowns(), " (one per unknown)");
+    return modes_.shapes.transpose() * f;
+  }
+  /// U = Phi q of a modal state.
+  Eigen::VectorXd displacement(const Eigen::VectorXd& x) const {
+    check_rows(x.rows(), "displacement");
+    return modes_.shapes * x.head(mode_count());
+  }
+  /// The modal rows of a measurement y = D_U U on displacements (D_U: p x n): [D_U Phi, 0].
+  Eigen::MatrixXd measurement_of_displacement(const Eigen::MatrixXd& D_U) const {
+    EFG_REQUIRE(D_U.cols() == modes_.unknowns(), "ModalStateSpace::measurement_of_displacement: D has ", D_U.cols(),
+                " columns; expected ", modes_.unknowns(), " (one per unknown)");
+    Eigen::MatrixXd D = Eigen::MatrixXd::Zero(D_U.rows(), state_size());
+    D.leftCols(mode_count()) = D_U * modes_.shapes;
+    return D;
+  }
+
+  /// Q for a white modal force noise of spectral density S (m x m, symmetric PSD).
+  void set_modal_force_noise(const Eigen::MatrixXd& S) {
+    const Index m = mode_count();
+    EFG_REQUIRE(S.rows() == m && S.cols() == m && S.allFinite(), "ModalStateSpace::set_modal_force_noise: S is ",
+                S.rows(), " x ", S.cols(), "; expected a finite ", m, " x ", m, " matrix");
+    EFG_REQUIRE((S - S.transpose()).norm() <= 1e-12 * S.norm(), "ModalStateSpace::set_modal_force_noise: S is not "
+                "symmetric");
+    double radius = 0;
+    for (Index i = 0; i < m; ++i)
+      radius = std::max(radius, damping_.modal(modes_.omega_squared[i]) * dt_ + std::sqrt(modes_.omega_squared[i]) * dt_);
+    int k = 0;
+    while (std::ldexp(radius, -k) > 1 && k < 1100) ++k;
+    const double h = std::ldexp(dt_, -k);
+    // Base step: Q_ab(h) = S_ij int_0^h v_i(t)_a v_j(t)_b dt with v_i(t) = e^{A_i t} e_2.
+    const GaussRule1D rule = gauss_legendre(16, 0, h);
+    Eigen::MatrixXd V(2 * m, rule.order());  // v_i at the Gauss points, rows [q; q'] blocks
+    for (int g = 0; g < rule.order(); ++g) {
+      const double t = rule.points[g];
+      for (Index i = 0; i < m; ++i) {
+        const OscillatorStep st = exact_oscillator_step(modes_.omega_squared[i], damping_.modal(modes_.omega_squared[i]), t);
+        V(i, g) = st.a01;
+        V(m + i, g) = st.a11;
+      }
+    }
+    Eigen::MatrixXd Sblock(2 * m, 2 * m);
+    Sblock << S, S, S, S;
+    Eigen::MatrixXd Q = (V * rule.weights.asDiagonal() * V.transpose()).cwiseProduct(Sblock);
+    double tau = h;
+    for (int j = 0; j < k; ++j) {
+      const ModalStateSpace at_tau(modes_.omega_squared, damping_, tau);
+      Q += at_tau.apply_transition(Eigen::MatrixXd(at_tau.apply_transition(Q).transpose()));
+      Q = 0.5 * (Q + Q.transpose()).eval();
+      tau *= 2;
+    }
+    EFG_REQUIRE(Q.allFinite(), "ModalStateSpace::set_modal_force_noise: the process noise came out non-finite");
+    Q_ = std::move(Q);
+  }
+  /// Q for a physical white force noise of density S_force (n x n): S = Phi^T S_force Phi.
+  void set_force_noise(const Eigen::MatrixXd& S_force) {
+    EFG_REQUIRE(S_force.rows() == modes_.unknowns() && S_force.cols() == modes_.unknowns(),
+                "ModalStateSpace::set_force_noise: S is ", S_force.rows(), " x ", S_force.cols(), "; expected ",
+                modes_.unknowns(), " x ", modes_.unknowns());
+    set_modal_force_noise(modes_.shapes.transpose() * S_force * modes_.shapes);
+  }
+  /// Q given directly (2m x 2m), e.g. a diagonal tuning.
+  void set_process_noise(Eigen::MatrixXd Q) {
+    EFG_REQUIRE(Q.rows() == state_size() && Q.cols() == state_size() && Q.allFinite(),
+                "ModalStateSpace::set_process_noise: Q is ", Q.rows(), " x ", Q.cols(), "; expected a finite ",
+                state_size(), " x ", state_size(), " matrix");
+    Q_ = std::move(Q);
+  }
+  const Eigen::MatrixXd& process_noise() const { return Q_; }
+
+  /// The transition and input matrices as dense 2m x 2m / 2m x n matrices (tests, small m).
+  Eigen::MatrixXd transition_matrix() const { return apply_transition(Eigen::MatrixXd::Identity(state_size(), state_size())); }
+  Eigen::MatrixXd input_matrix() const {
+    const Index m = mode_count();
+    Eigen::MatrixXd B(2 * m, modes_.unknowns());
+    B.topRows(m) = b0_.asDiagonal() * modes_.shapes.transpose();
+    B.bottomRows(m) = b1_.asDiagonal() * modes_.shapes.transpose();
+    return B;
+  }
+
+private:
+  /// The transition over another step (the noise doubling); shapes are not copied.
+  ModalStateSpace(const Eigen::VectorXd& omega_squared, RayleighDamping damping, double dt) : damping_(damping), dt_(dt) {
+    modes_.omega_squared = omega_squared;
+    fill_steps();
+  }
+
+  void fill_steps() {
+    const Index m = mode_count();
+    a00_.resize(m), a01_.resize(m), a10_.resize(m), a11_.resize(m), b0_.resize(m), b1_.resize(m);
+    for (Index i = 0; i < m; ++i) {
+      const double w2 = modes_.omega_squared[i];
+      const OscillatorStep st = exact_oscillator_step(w2, damping_.modal(w2), dt_);
+      a00_[i] = st.a00, a01_[i] = st.a01, a10_[i] = st.a10, a11_[i] = st.a11, b0_[i] = st.b0, b1_[i] = st.b1;
+    }
+  }
+
+  void check_rows(Index rows, const char* who) const {
+    EFG_REQUIRE(rows == state_size(), "ModalStateSpace::", who, ": ", rows, " rows; expected ", state_size(),
+                " (2 x ", mode_count(), " modes)");
+  }
+
+  /// A X for the block structure [diag a00, diag a01; diag a10, diag a11].
+  template <class Derived>
+  typename Derived::PlainObject apply_transition(const Eigen::MatrixBase<Derived>& X) const {
+    const Index m = mode_count();
+    typename Derived::PlainObject Y(X.rows(), X.cols());
+    Y.topRows(m) = a00_.asDiagonal() * X.topRows(m) + a01_.asDiagonal() * X.bottomRows(m);
+    Y.bottomRows(m) = a10_.asDiagonal() * X.topRows(m) + a11_.asDiagonal() * X.bottomRows(m);
+    return Y;
+  }
+
+  Modes modes_;
+  RayleighDamping damping_;
+  double dt_ = 0;
+  Eigen::VectorXd a00_, a01_, a10_, a11_, b0_, b1_;
+  Eigen::MatrixXd Q_;
+};
+
+}  // namespace efg

@@ -1,0 +1,101 @@
+#pragma once
+// NewmarkIntegrator: deterministic time stepping of eq. 17, M U'' + C U' + K U = f(t), by the
+// Newmark-beta family (default: average acceleration, beta = 1/4, gamma = 1/2: unconditionally
+// stable, second order, no numerical damping; for undamped free vibration it keeps the energy
+// U'^T M U' + U^T K U exactly). One sparse LDL^T of K + gamma/(beta dt) C + 1/(beta dt^2) M is
+// computed at construction and reused every step. It simulates the model the filters of
+// efg/estimation assume; tests check it against the exact discretisation (O(dt^2) apart).
+// Stiff components are neither damped nor resolved: a mode with omega dt >> 1 (the penalty
+// modes) keeps its amplitude at a wrong phase, and from a state that excites such modes the
+// error converges at less than second order (0.8-1.2 measured in tests/dynamics). The exact
+// discretisation (state_space.hpp, modal.hpp) has no such limit.
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/dynamics/second_order.hpp"
+#include "efg/error.hpp"
+#include "efg/solve/linear.hpp"
+
+namespace efg {
+
+struct NewmarkOptions {
+  double beta = 0.25;
+  double gamma = 0.5;
+
+  /// Unconditional stability for linear systems: 1/2 <= gamma <= 2 beta <= 1.
+  void check() const {
+    EFG_REQUIRE(std::isfinite(beta) && std::isfinite(gamma) && gamma >= 0.5 && 2 * beta >= gamma && beta <= 0.5,
+                "NewmarkOptions: beta = ", beta, ", gamma = ", gamma,
+                "; expected 1/2 <= gamma <= 2 beta <= 1 (unconditionally stable)");
+  }
+};
+
+class NewmarkIntegrator {
+public:
+  NewmarkIntegrator(const SecondOrderSystem& system, double dt, NewmarkOptions options = {})
+      : system_(system), dt_(dt), options_(options) {
+    options_.check();
+    EFG_REQUIRE(std::isfinite(dt) && dt > 0, "NewmarkIntegrator: dt = ", dt, "; expected a finite positive step");
+    system_.check("NewmarkIntegrator");
+    const double b = options_.beta, g = options_.gamma;
+    SparseMatrix K_eff = system_.K + (g / (b * dt)) * system_.C + (1 / (b * dt * dt)) * system_.M;
+    K_eff.makeCompressed();
+    effective_.compute(K_eff);
+    EFG_REQUIRE(effective_.info() == Eigen::Success, "NewmarkIntegrator: the effective stiffness cannot be factored (",
+                effective_.report().message, "); expected M positive definite and K, C positive semidefinite");
+  }
+
+  /// Sets U, U' at t = 0 and solves M U'' = f - C U' - K U for the initial acceleration.
+  void initialize(const Eigen::VectorXd& U, const Eigen::VectorXd& V, const Eigen::VectorXd& f) {
+    check_vector(U, "U"), check_vector(V, "V"), check_vector(f, "f");
+    SparseSPDSolver mass(system_.M);
+    EFG_REQUIRE(mass.info() == Eigen::Success, "NewmarkIntegrator::initialize: M cannot be factored (",
+                mass.report().message, ")");
+    U_ = U, V_ = V;
+    A_ = mass.solve(Eigen::VectorXd(f - system_.C * V - system_.K * U));
+    time_ = 0;
+    initialized_ = true;
+  }
+
+  /// Advances by dt with the force f at the end of the step.
+  void step(const Eigen::VectorXd& f_next) {
+    EFG_REQUIRE(initialized_, "NewmarkIntegrator::step: call initialize() first");
+    check_vector(f_next, "f");
+    const double b = options_.beta, g = options_.gamma, dt = dt_;
+    const Eigen::VectorXd rhs = f_next +
+                                system_.M * (U_ / (b * dt * dt) + V_ / (b * dt) + (0.5 / b - 1) * A_) +
+                                system_.C * (g / (b * dt) * U_ + (g / b - 1) * V_ + dt * (0.5 * g / b - 1) * A_);
+    const Eigen::VectorXd U_next = effective_.solve(rhs);
+    const Eigen::VectorXd A_next = (U_next - U_) / (b * dt * dt) - V_ / (b * dt) - (0.5 / b - 1) * A_;
+    V_ += dt * ((1 - g) * A_ + g * A_next);
+    U_ = U_next;
+    A_ = A_next;
+    time_ += dt;
+  }
+
+  const Eigen::VectorXd& displacement() const { return U_; }
+  const Eigen::VectorXd& velocity() const { return V_; }
+  const Eigen::VectorXd& acceleration() const { return A_; }
+  double time() const { return time_; }
+  double dt() const { return dt_; }
+
+private:
+  void check_vector(const Eigen::VectorXd& v, const char* name) const {
+    EFG_REQUIRE(v.size() == system_.size(), "NewmarkIntegrator: ", name, " has ", v.size(), " entries; expected ",
+                system_.size());
+    EFG_REQUIRE(v.allFinite(), "NewmarkIntegrator: ", name, " has non-finite entries");
+  }
+
+  SecondOrderSystem system_;
+  double dt_;
+  NewmarkOptions options_;
+  SparseSPDSolver effective_;
+  Eigen::VectorXd U_, V_, A_;
+  double time_ = 0;
+  bool initialized_ = false;
+};
+
+}  // namespace efg
