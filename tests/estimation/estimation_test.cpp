@@ -251,4 +251,23 @@ TEST(Estimation, BadInput) {
   EXPECT_THAT(error_of([&] { efg::rts_smooth(singular, h); }), HasSubstr("predicted covariance of frame"));
 }
 
+TEST(Smoother, RefusesAGainBuiltFromRoundOff) {
+  // A prediction nearly singular in its second direction and a later smoothed covariance that
+  // does not fit it (as round-off in a stiff direction leaves them): the gain 1e11 would give
+  // a smoothed covariance far above the filtered one, which P_k|N <= P_k|k forbids.
+  efg::DiscreteStateSpace model;
+  model.A = MatrixXd::Identity(2, 2);
+  model.B = MatrixXd::Zero(2, 1);
+  model.Q = MatrixXd::Zero(2, 2);
+  efg::FilterHistory h;
+  const efg::GaussianEstimate unit{VectorXd::Zero(2), MatrixXd::Identity(2, 2)};
+  h.filtered = {unit, unit};
+  h.predicted = {unit, {VectorXd::Zero(2), (VectorXd(2) << 1, 1e-11).finished().asDiagonal()}};
+  EXPECT_THAT(error_of([&] { efg::rts_smooth(model, h); }),
+              HasSubstr("frame 0: the smoothed covariance (trace"));
+  // The same history with a consistent prediction smooths.
+  h.predicted[1].covariance = 2 * MatrixXd::Identity(2, 2);
+  EXPECT_EQ(efg::rts_smooth(model, h).size(), 2u);
+}
+
 }  // namespace

@@ -14,7 +14,6 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "efg/config.hpp"
@@ -56,13 +55,11 @@ inline GaussianEstimate h_infinity_update(GaussianEstimate prior, const Measurem
                           : Eigen::MatrixXd(z.covariance.llt().solve(z.D));
     Y.noalias() += z.D.transpose() * Rinv_D;
   }
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(Y);
-  const double largest = ldlt.vectorD().cwiseAbs().maxCoeff();
-  EFG_REQUIRE(ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 1e-13 * largest,
-              "h_infinity_update: step ", step, ": the bound gamma = ", gamma,
-              " is infeasible (P^-1 - gamma^-2 L^T S L + D^T R^-1 D is not positive definite, smallest pivot ",
-              ldlt.vectorD().minCoeff(), "); raise gamma");
-  prior.covariance = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+  const detail::ScaledLDLT factor(Y);
+  EFG_REQUIRE(factor.positive_definite(), "h_infinity_update: step ", step, ": the bound gamma = ", gamma,
+              " is infeasible (P^-1 - gamma^-2 L^T S L + D^T R^-1 D is not positive definite, smallest scaled pivot ",
+              factor.smallest_pivot(), "); raise gamma");
+  prior.covariance = factor.solve(Eigen::MatrixXd::Identity(n, n));
   detail::symmetrize(prior.covariance);
   if (z.rows() > 0) prior.mean += prior.covariance * (Rinv_D.transpose() * (z.y - z.D * prior.mean));
   return prior;

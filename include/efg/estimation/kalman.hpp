@@ -82,11 +82,61 @@ inline void check_estimate(const GaussianEstimate& e, Index states, const std::s
 
 inline void symmetrize(Eigen::MatrixXd& P) { P = 0.5 * (P + P.transpose()).eval(); }
 
-/// Inverse of a symmetric positive definite matrix by Cholesky; `what` names it in the error.
+/// LDL^T (with pivoting) of a symmetric positive semidefinite A, by default of the
+/// Jacobi-scaled diag(A)^-1/2 A diag(A)^-1/2: covariances of models with stiff modes span 20+
+/// orders of magnitude on their diagonal, which the scaling removes. Pivots at or below
+/// `relative_tolerance` times the largest count as zero; unscaled, the pivoting then works as
+/// a rank-revealing factorisation that drops the directions of negligible variance.
+class ScaledLDLT {
+public:
+  explicit ScaledLDLT(const Eigen::MatrixXd& A, double relative_tolerance = 1e-13, bool jacobi_scaling = true) {
+    scale_ = jacobi_scaling ? Eigen::VectorXd(A.diagonal().cwiseMax(0).cwiseSqrt()) : Eigen::VectorXd::Ones(A.rows());
+    for (Index i = 0; i < scale_.size(); ++i)
+      if (!(scale_[i] > 0)) scale_[i] = 1;
+    ldlt_.compute(scale_.cwiseInverse().asDiagonal() * A * scale_.cwiseInverse().asDiagonal());
+    const Eigen::VectorXd& d = ldlt_.vectorD();
+    const double largest = d.size() ? d.cwiseAbs().maxCoeff() : 0;
+    threshold_ = relative_tolerance * largest;
+    smallest_pivot_ = d.size() ? d.minCoeff() : 0;
+    rank_ = (d.array() > threshold_).count();
+    // Pivot i belongs to the permuted unknown P(i): its unscaled size is d_i scale_P(i)^2.
+    const Eigen::VectorXd squares = ldlt_.transpositionsP() * Eigen::VectorXd(scale_.cwiseAbs2());
+    const double diagonal = A.diagonal().size() ? A.diagonal().cwiseAbs().maxCoeff() : 0;
+    for (Index i = 0; i < d.size(); ++i)
+      if (diagonal > 0) most_negative_ = std::min(most_negative_, d[i] * squares[i] / diagonal);
+  }
+  /// Every pivot above the threshold: positive definite to working precision.
+  bool positive_definite() const { return ldlt_.info() == Eigen::Success && rank_ == scale_.size(); }
+  double smallest_pivot() const { return smallest_pivot_; }
+  /// The most negative pivot in A's own units, relative to max |A_ii| (0 when none is negative).
+  double most_negative_unscaled_pivot() const { return most_negative_; }
+  Index rank() const { return rank_; }
+
+  /// A^+ B with the pivots at or below the threshold left out (a pseudo-inverse on A's range).
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& B) const {
+    Eigen::MatrixXd Y = scale_.cwiseInverse().asDiagonal() * B;
+    Y = ldlt_.transpositionsP() * Y;
+    ldlt_.matrixL().solveInPlace(Y);
+    const Eigen::VectorXd& d = ldlt_.vectorD();
+    for (Index i = 0; i < d.size(); ++i) Y.row(i) *= d[i] > threshold_ ? 1 / d[i] : 0.0;
+    ldlt_.matrixU().solveInPlace(Y);
+    Y = ldlt_.transpositionsP().transpose() * Y;
+    return scale_.cwiseInverse().asDiagonal() * Y;
+  }
+
+private:
+  Eigen::VectorXd scale_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  double threshold_ = 0, smallest_pivot_ = 0, most_negative_ = 0;
+  Index rank_ = 0;
+};
+
+/// Inverse of a symmetric positive definite matrix; `what` names it in the error.
 inline Eigen::MatrixXd spd_inverse(const Eigen::MatrixXd& A, const std::string& who, const std::string& what) {
-  Eigen::LLT<Eigen::MatrixXd> llt(A);
-  EFG_REQUIRE(llt.info() == Eigen::Success, who, ": ", what, " is not positive definite");
-  return llt.solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
+  const ScaledLDLT f(A);
+  EFG_REQUIRE(f.positive_definite(), who, ": ", what, " is not positive definite (rank ", f.rank(), " of ", A.rows(),
+              " after Jacobi scaling)");
+  return f.solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
 }
 
 inline void sequential_update(GaussianEstimate& e, const Measurement& z) {
