@@ -10,6 +10,7 @@
 // vertices on the true curve; the image and mask are rendered from these polygons.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -137,6 +138,25 @@ inline Contour rounded_polygon(const std::vector<Eigen::Vector2d>& vertices, dou
   return out;
 }
 
+/// Pairs of independent N(0, sigma^2) deviates: std::mt19937_64 seeded with `seed` and the
+/// Box-Muller transform written out, so a seed gives the same numbers with any standard library.
+class NormalPairs {
+public:
+  explicit NormalPairs(std::uint64_t seed) : engine_(seed) {}
+
+  std::array<double, 2> operator()(double sigma) {
+    const double radius = sigma * std::sqrt(-2.0 * std::log(uniform()));
+    const double angle = 2 * kPi * uniform();
+    return {radius * std::cos(angle), radius * std::sin(angle)};
+  }
+
+private:
+  // Uniform on (0, 1]: 53 random bits, never 0 so the logarithm is finite.
+  double uniform() { return (static_cast<double>(engine_() >> 11) + 1.0) * 0x1.0p-53; }
+
+  std::mt19937_64 engine_;
+};
+
 }  // namespace detail
 
 /// Bright disk of the given radius (pixels) centred at (x, y) = centre.
@@ -220,16 +240,13 @@ inline Eigen::ArrayXXd add_gaussian_noise(const Eigen::ArrayXXd& img, double snr
   const double variance = (img - img.mean()).square().mean();
   EFG_REQUIRE(variance > 0, "add_gaussian_noise: image is constant (variance 0), so an SNR is undefined");
   const double sigma = std::sqrt(variance / std::pow(10.0, snr_db / 10.0));
-  std::mt19937_64 engine(seed);
-  // Uniform on (0, 1]: 53 random bits, never 0 so the logarithm is finite.
-  auto uniform = [&engine] { return (static_cast<double>(engine() >> 11) + 1.0) * 0x1.0p-53; };
+  detail::NormalPairs normal(seed);
   Eigen::ArrayXXd out = img;
   const Index n = out.size();
   for (Index i = 0; i < n; i += 2) {
-    const double radius = sigma * std::sqrt(-2.0 * std::log(uniform()));
-    const double angle = 2 * detail::kPi * uniform();
-    out(i) += radius * std::cos(angle);
-    if (i + 1 < n) out(i + 1) += radius * std::sin(angle);
+    const std::array<double, 2> z = normal(sigma);
+    out(i) += z[0];
+    if (i + 1 < n) out(i + 1) += z[1];
   }
   return out;
 }

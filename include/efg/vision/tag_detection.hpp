@@ -1,0 +1,488 @@
+#pragma once
+// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
+// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
+//
+// Method: harmonic phase (HARP, Osman et al. 1999), by a Gabor filter evaluated at any sub-pixel
+// point. For tag set j with normal n_j and wave vector k_j = 2π n_j / P,
+//     G_j(x) = Σ_p w(p - x) m(p) (I(p) - μ(x)) exp(-i k_j·(p - x)),
+// w a Gaussian of standard deviation window_periods * P, m the fraction of pixel p inside the
+// myocardium (from the given contours), μ(x) the m-weighted local mean. The phase
+// φ_j(x) = arg(-G_j(x)) is k_j·u_j(X(x)) — a property of the material point — so the tag lines
+// are its zero level sets, a tag-tag crossing is where φ_1 = φ_2 = 0 (Newton in 2-D on the
+// wrapped phases), and a tag-boundary crossing is where φ_j = 0 on the endo- or epicardial
+// polyline (Newton in 1-D along its arc length). Why HARP and not matched templates: the phase is
+// linear in position, so it is located by interpolation-free Newton steps at any sub-pixel point,
+// it does not depend on the tag profile or on the T1 fading of the contrast, and tracking by
+// phase keeps each crossing's identity as long as a frame-to-frame motion stays below P/2. The
+// mask and local mean keep the blood pool and the background out of the window, which matters
+// at the boundaries (measured in docs/tagged_mri.md: without them tag-boundary crossings are
+// biased by the cavity edge).
+//
+// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
+// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
+// every crossing of the ideal grid inside the wall is a candidate. Later frames (track) follow
+// each crossing from its previous positions (constant-velocity prediction); one whose Newton
+// iteration fails, leaves the wall, moves more than P/4 from the prediction or has too low a
+// confidence is absent from that frame and is searched for again in the next one.
+//
+// Confidence in [0, 1]: (harmonic energy of both sets / windowed variance of the image) times
+// the fraction of the window inside the myocardium, times |sin| of the angle between tag line and
+// contour for tag-boundary crossings. A clean grid fully inside the wall scores about 0.8 (the
+// grid's cross harmonics hold the rest); noise, T1 fading and the boundary lower it.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/vision/metrics.hpp"
+
+namespace efg::vision {
+
+/// Tag geometry as the scanner set it: period (pixels) and the angle of set 1's normal from +x
+/// toward +y; set 2's normal is set 1's turned by +90 degrees.
+struct TagGrid {
+  double period_px = 0;
+  double angle_rad = 0;
+};
+
+enum class CrossingKind { tag_tag, tag_endo, tag_epi };
+
+inline const char* to_string(CrossingKind kind) {
+  switch (kind) {
+    case CrossingKind::tag_tag: return "tag-tag";
+    case CrossingKind::tag_endo: return "tag-endo";
+    case CrossingKind::tag_epi: return "tag-epi";
+  }
+  return "?";
+}
+
+/// The myocardium of one frame: two closed polylines in pixel coordinates.
+struct WallContours {
+  Contour endocardium, epicardium;
+};
+
+struct TagCrossing {
+  int id = -1;  ///< the same crossing (material point) in every frame
+  CrossingKind kind = CrossingKind::tag_tag;
+  Eigen::Vector2d position{0, 0};  ///< pixels
+  double confidence = 0;           ///< see the header
+};
+
+struct TagDetectorOptions {
+  double window_periods = 0.4;     ///< Gaussian window standard deviation, in tag periods
+  double min_confidence = 0.02;    ///< weaker crossings are reported missing
+  double min_crossing_sine = 0.3;  ///< tag-boundary crossings where the line grazes the contour are not kept
+  double boundary_margin_px = 1;   ///< frame 0: tag-tag crossings at least this far inside the wall
+  int max_iterations = 20;         ///< Newton iterations per crossing and frame
+  double tolerance_px = 1e-4;      ///< Newton stops when a step is shorter
+};
+
+namespace detail {
+
+inline double wrap_phase(double a) { return a - 2 * 3.14159265358979323846 * std::round(a / (2 * 3.14159265358979323846)); }
+
+inline bool inside_polygon(const Eigen::Vector2d& p, const Contour& poly) {
+  bool inside = false;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[(i + 1) % n];
+    if ((a.y() <= p.y()) != (b.y() <= p.y()) && p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      inside = !inside;
+  }
+  return inside;
+}
+
+// A closed polyline parameterised by arc length s in [0, length).
+class ArcPolyline {
+public:
+  explicit ArcPolyline(const Contour& points) : points_(points), start_(points.size() + 1, 0.0) {
+    for (std::size_t i = 0; i < points_.size(); ++i)
+      start_[i + 1] = start_[i] + (points_[(i + 1) % points_.size()] - points_[i]).norm();
+  }
+  double length() const { return start_.back(); }
+  std::size_t segments() const { return points_.size(); }
+  const Eigen::Vector2d& vertex(std::size_t i) const { return points_[i % points_.size()]; }
+  double segment_start(std::size_t i) const { return start_[i]; }
+
+  Eigen::Vector2d at(double s) const {
+    s -= length() * std::floor(s / length());
+    const std::size_t i = segment_of(s);
+    const double len = start_[i + 1] - start_[i];
+    const double t = len > 0 ? (s - start_[i]) / len : 0.0;
+    return vertex(i) + t * (vertex(i + 1) - vertex(i));
+  }
+  Eigen::Vector2d tangent(double s) const {
+    s -= length() * std::floor(s / length());
+    const std::size_t i = segment_of(s);
+    const Eigen::Vector2d d = vertex(i + 1) - vertex(i);
+    return d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d(1, 0);
+  }
+  // Arc length of the point of the polyline nearest to p.
+  double project(const Eigen::Vector2d& p) const {
+    double best = std::numeric_limits<double>::infinity(), best_s = 0;
+    for (std::size_t i = 0; i < points_.size(); ++i) {
+      const Eigen::Vector2d a = vertex(i), ab = vertex(i + 1) - a;
+      const double len2 = ab.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      const double d = (a + t * ab - p).squaredNorm();
+      if (d < best) {
+        best = d;
+        best_s = start_[i] + t * (start_[i + 1] - start_[i]);
+      }
+    }
+    return best_s;
+  }
+
+private:
+  std::size_t segment_of(double s) const {
+    const auto it = std::upper_bound(start_.begin(), start_.end(), s);
+    const auto i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - start_.begin()) - 1));
+    return std::min(i, points_.size() - 1);
+  }
+
+  Contour points_;
+  std::vector<double> start_;
+};
+
+inline void require_grid(const TagGrid& grid, const char* who) {
+  EFG_REQUIRE(std::isfinite(grid.period_px) && grid.period_px >= 3 && grid.period_px <= 1000, who,
+              ": tag period_px = ", grid.period_px, ", expected 3..1000 pixels (HARP needs >= 3 pixels per period)");
+  EFG_REQUIRE(std::isfinite(grid.angle_rad), who, ": tag angle_rad = ", grid.angle_rad, " is not finite");
+}
+
+inline void require_options(const TagDetectorOptions& o, const char* who) {
+  EFG_REQUIRE(std::isfinite(o.window_periods) && o.window_periods >= 0.2 && o.window_periods <= 2, who,
+              ": window_periods = ", o.window_periods, ", expected 0.2..2");
+  EFG_REQUIRE(std::isfinite(o.min_confidence) && o.min_confidence >= 0 && o.min_confidence < 1, who,
+              ": min_confidence = ", o.min_confidence, ", expected 0 <= value < 1");
+  EFG_REQUIRE(std::isfinite(o.min_crossing_sine) && o.min_crossing_sine >= 0 && o.min_crossing_sine < 1, who,
+              ": min_crossing_sine = ", o.min_crossing_sine, ", expected 0 <= value < 1");
+  EFG_REQUIRE(std::isfinite(o.boundary_margin_px) && o.boundary_margin_px >= 0, who, ": boundary_margin_px = ",
+              o.boundary_margin_px, ", expected a finite value >= 0");
+  EFG_REQUIRE(o.max_iterations >= 1 && o.max_iterations <= 1000, who, ": max_iterations = ", o.max_iterations,
+              ", expected 1..1000");
+  EFG_REQUIRE(std::isfinite(o.tolerance_px) && o.tolerance_px > 0 && o.tolerance_px < 1, who, ": tolerance_px = ",
+              o.tolerance_px, ", expected 0 < value < 1");
+}
+
+inline void require_wall(const WallContours& wall, const char* who) {
+  require_contour(wall.endocardium, 3, who, "endocardium");
+  require_contour(wall.epicardium, 3, who, "epicardium");
+}
+
+}  // namespace detail
+
+/// Harmonic phase of both tag sets of one frame, evaluable at any sub-pixel point (see the header).
+class HarmonicPhase {
+public:
+  struct Sample {
+    std::array<double, 2> phase{0, 0};  ///< φ_1, φ_2 in [-π, π]; 0 on a tag line
+    double confidence = 0;              ///< harmonic energy fraction times window coverage
+    bool valid = false;                 ///< false where the window holds (almost) no myocardium
+  };
+
+  HarmonicPhase(const Eigen::ArrayXXd& image, const WallContours& wall, const TagGrid& grid,
+                const TagDetectorOptions& options = {})
+      : rows_(image.rows()), cols_(image.cols()) {
+    detail::require_grid(grid, "HarmonicPhase");
+    detail::require_options(options, "HarmonicPhase");
+    detail::require_wall(wall, "HarmonicPhase");
+    EFG_REQUIRE(image.rows() >= 8 && image.cols() >= 8, "HarmonicPhase: image is ", image.rows(), " x ",
+                image.cols(), ", expected at least 8 x 8");
+    EFG_REQUIRE(image.allFinite(), "HarmonicPhase: image has non-finite pixels");
+    sigma_ = options.window_periods * grid.period_px;
+    radius_ = static_cast<Index>(std::ceil(3 * sigma_));
+    const double k = 2 * kPi / grid.period_px;
+    wave_[0] = k * Eigen::Vector2d(std::cos(grid.angle_rad), std::sin(grid.angle_rad));
+    wave_[1] = k * Eigen::Vector2d(-std::sin(grid.angle_rad), std::cos(grid.angle_rad));
+    cover_ = detail::polygon_coverage({wall.epicardium, wall.endocardium}, rows_, cols_, 4);
+    cover_image_ = cover_ * image;
+    cover_image2_ = cover_image_ * image;
+    for (int j = 0; j < 2; ++j) {
+      carrier_cover_[j].resize(rows_, cols_);
+      carrier_image_[j].resize(rows_, cols_);
+      for (Index c = 0; c < cols_; ++c)
+        for (Index r = 0; r < rows_; ++r) {
+          const double a = -(wave_[j].x() * static_cast<double>(c) + wave_[j].y() * static_cast<double>(r));
+          const std::complex<double> e(std::cos(a), std::sin(a));
+          carrier_cover_[j](r, c) = cover_(r, c) * e;
+          carrier_image_[j](r, c) = cover_image_(r, c) * e;
+        }
+    }
+  }
+
+  Index rows() const { return rows_; }
+  Index cols() const { return cols_; }
+  const Eigen::Vector2d& wave_vector(int set) const { return wave_[static_cast<std::size_t>(set)]; }
+
+  Sample operator()(const Eigen::Vector2d& x) const {
+    Sample out;
+    if (!x.allFinite()) return out;
+    const Index c0 = std::max<Index>(0, static_cast<Index>(std::floor(x.x())) - radius_);
+    const Index c1 = std::min<Index>(cols_ - 1, static_cast<Index>(std::ceil(x.x())) + radius_);
+    const Index r0 = std::max<Index>(0, static_cast<Index>(std::floor(x.y())) - radius_);
+    const Index r1 = std::min<Index>(rows_ - 1, static_cast<Index>(std::ceil(x.y())) + radius_);
+    if (c0 > c1 || r0 > r1) return out;
+    const double inv2 = 1 / (2 * sigma_ * sigma_);
+    std::vector<double> wx(static_cast<std::size_t>(c1 - c0 + 1)), wy(static_cast<std::size_t>(r1 - r0 + 1));
+    for (Index c = c0; c <= c1; ++c) wx[static_cast<std::size_t>(c - c0)] = std::exp(-(c - x.x()) * (c - x.x()) * inv2);
+    for (Index r = r0; r <= r1; ++r) wy[static_cast<std::size_t>(r - r0)] = std::exp(-(r - x.y()) * (r - x.y()) * inv2);
+    double total = 0, mass = 0, first = 0, second = 0;
+    std::array<std::complex<double>, 2> sum_image{}, sum_cover{};
+    for (Index c = c0; c <= c1; ++c)
+      for (Index r = r0; r <= r1; ++r) {
+        const double w = wx[static_cast<std::size_t>(c - c0)] * wy[static_cast<std::size_t>(r - r0)];
+        total += w;
+        mass += w * cover_(r, c);
+        first += w * cover_image_(r, c);
+        second += w * cover_image2_(r, c);
+        for (std::size_t j = 0; j < 2; ++j) {
+          sum_image[j] += w * carrier_image_[j](r, c);
+          sum_cover[j] += w * carrier_cover_[j](r, c);
+        }
+      }
+    if (!(total > 0) || mass < 1e-3 * total) return out;
+    const double mean = first / mass, variance = second / mass - mean * mean;
+    double harmonic = 0;
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double a = wave_[j].dot(x);
+      const std::complex<double> g = (sum_image[j] - mean * sum_cover[j]) * std::complex<double>(std::cos(a), std::sin(a)) / mass;
+      harmonic += std::norm(g);
+      out.phase[j] = std::abs(g) > 0 ? std::arg(-g) : 0.0;
+    }
+    const double fraction = variance > 0 ? std::min(1.0, 2 * harmonic / variance) : 0.0;
+    out.confidence = fraction * (mass / total);
+    out.valid = variance > 0 && harmonic > 0;
+    return out;
+  }
+
+private:
+  static constexpr double kPi = 3.14159265358979323846;
+  Index rows_, cols_;
+  double sigma_ = 0;
+  Index radius_ = 0;
+  std::array<Eigen::Vector2d, 2> wave_;
+  Eigen::ArrayXXd cover_, cover_image_, cover_image2_;
+  std::array<Eigen::ArrayXXcd, 2> carrier_cover_, carrier_image_;
+};
+
+/// Detects the tag crossings of frame 0 and follows them through later frames (see the header).
+class TagTracker {
+public:
+  explicit TagTracker(const TagGrid& grid, const TagDetectorOptions& options = {}) : grid_(grid), options_(options) {
+    detail::require_grid(grid, "TagTracker");
+    detail::require_options(options, "TagTracker");
+  }
+
+  /// Frame 0: every crossing of the (undeformed) grid with itself inside the wall and with both
+  /// contours, ids 0, 1, ... in the order found.
+  std::vector<TagCrossing> start(const Eigen::ArrayXXd& image, const WallContours& wall) {
+    const HarmonicPhase field(image, wall, grid_, options_);
+    rows_ = image.rows();
+    cols_ = image.cols();
+    tracks_.clear();
+    frame_ = 0;
+    const std::array<double, 2> offset = phase_offsets(field, wall);
+    const double k = 2 * kPi / grid_.period_px;
+    std::array<int, 2> lo{}, hi{};
+    for (std::size_t j = 0; j < 2; ++j) {
+      double a = std::numeric_limits<double>::infinity(), b = -a;
+      for (double x : {0.0, static_cast<double>(cols_ - 1)})
+        for (double y : {0.0, static_cast<double>(rows_ - 1)}) {
+          const double phase = field.wave_vector(static_cast<int>(j)).dot(Eigen::Vector2d(x, y)) + offset[j];
+          a = std::min(a, phase);
+          b = std::max(b, phase);
+        }
+      lo[j] = static_cast<int>(std::floor(a / (2 * kPi)));
+      hi[j] = static_cast<int>(std::ceil(b / (2 * kPi)));
+    }
+    const std::array<Eigen::Vector2d, 2> normal{field.wave_vector(0) / k, field.wave_vector(1) / k};
+    auto line_distance = [&](std::size_t j, int m) { return (2 * kPi * m - offset[j]) / k; };
+
+    std::vector<TagCrossing> found;
+    for (int m1 = lo[0]; m1 <= hi[0]; ++m1)
+      for (int m2 = lo[1]; m2 <= hi[1]; ++m2) {
+        const Eigen::Vector2d guess = line_distance(0, m1) * normal[0] + line_distance(1, m2) * normal[1];
+        if (!inside_wall(guess, wall) || distance_to_contour(guess, wall.endocardium) < options_.boundary_margin_px ||
+            distance_to_contour(guess, wall.epicardium) < options_.boundary_margin_px)
+          continue;
+        Track track{CrossingKind::tag_tag, 0, guess, guess, -1, -1};
+        add_if_found(track, locate_tag_tag(field, wall, guess), found);
+      }
+    for (const auto& [contour, kind] :
+         {std::pair{&wall.endocardium, CrossingKind::tag_endo}, std::pair{&wall.epicardium, CrossingKind::tag_epi}}) {
+      const detail::ArcPolyline arc(*contour);
+      for (std::size_t j = 0; j < 2; ++j)
+        for (int m = lo[j]; m <= hi[j]; ++m) {
+          const double d = line_distance(j, m);
+          for (std::size_t i = 0; i < arc.segments(); ++i) {
+            const double fa = normal[j].dot(arc.vertex(i)) - d, fb = normal[j].dot(arc.vertex(i + 1)) - d;
+            if ((fa < 0) == (fb < 0)) continue;
+            const double t = fa / (fa - fb);
+            const Eigen::Vector2d guess = arc.vertex(i) + t * (arc.vertex(i + 1) - arc.vertex(i));
+            Track track{kind, static_cast<int>(j), guess, guess, -1, -1};
+            add_if_found(track, locate_on_contour(field, arc, static_cast<int>(j), guess), found);
+          }
+        }
+    }
+    return found;
+  }
+
+  /// The next frame: each crossing followed from its previous positions; lost ones are absent.
+  std::vector<TagCrossing> track(const Eigen::ArrayXXd& image, const WallContours& wall) {
+    EFG_REQUIRE(frame_ >= 0, "TagTracker::track: call start with frame 0 first");
+    EFG_REQUIRE(image.rows() == rows_ && image.cols() == cols_, "TagTracker::track: image is ", image.rows(), " x ",
+                image.cols(), ", expected ", rows_, " x ", cols_, " as in frame 0");
+    const HarmonicPhase field(image, wall, grid_, options_);
+    ++frame_;
+    const detail::ArcPolyline endo(wall.endocardium), epi(wall.epicardium);
+    std::vector<TagCrossing> found;
+    for (std::size_t id = 0; id < tracks_.size(); ++id) {
+      Track& track = tracks_[id];
+      const Eigen::Vector2d guess = predict(track);
+      std::optional<TagCrossing> hit;
+      if (track.kind == CrossingKind::tag_tag)
+        hit = locate_tag_tag(field, wall, guess);
+      else
+        hit = locate_on_contour(field, track.kind == CrossingKind::tag_endo ? endo : epi, track.set, guess);
+      if (!hit || (hit->position - guess).norm() > grid_.period_px / 4) continue;
+      hit->id = static_cast<int>(id);
+      hit->kind = track.kind;
+      track.before = track.last;
+      track.before_frame = track.last_frame;
+      track.last = hit->position;
+      track.last_frame = frame_;
+      found.push_back(*hit);
+    }
+    return found;
+  }
+
+private:
+  static constexpr double kPi = 3.14159265358979323846;
+
+  struct Track {
+    CrossingKind kind;
+    int set;  // tag set of a tag-boundary crossing
+    Eigen::Vector2d last, before;
+    int last_frame, before_frame;
+  };
+
+  Eigen::Vector2d predict(const Track& t) const {
+    if (t.before_frame < 0 || t.last_frame <= t.before_frame) return t.last;
+    const Eigen::Vector2d velocity = (t.last - t.before) / static_cast<double>(t.last_frame - t.before_frame);
+    return t.last + velocity * static_cast<double>(frame_ - t.last_frame);
+  }
+
+  void add_if_found(Track track, const std::optional<TagCrossing>& hit, std::vector<TagCrossing>& found) {
+    if (!hit || (hit->position - track.last).norm() > grid_.period_px / 4) return;
+    for (const Track& other : tracks_)  // one line crossing a contour twice in one segment pair
+      if (other.kind == track.kind && other.set == track.set && (other.last - hit->position).norm() < 0.5) return;
+    TagCrossing c = *hit;
+    c.id = static_cast<int>(tracks_.size());
+    c.kind = track.kind;
+    track.last = track.before = c.position;
+    track.last_frame = 0;
+    tracks_.push_back(track);
+    found.push_back(c);
+  }
+
+  static bool inside_wall(const Eigen::Vector2d& x, const WallContours& wall) {
+    return detail::inside_polygon(x, wall.epicardium) && !detail::inside_polygon(x, wall.endocardium);
+  }
+
+  // Phase offsets c_j of frame 0: circular mean of φ_j(p) - k_j·p over pixels well inside the wall.
+  std::array<double, 2> phase_offsets(const HarmonicPhase& field, const WallContours& wall) const {
+    std::array<std::complex<double>, 2> sum{};
+    for (Index c = 0; c < cols_; ++c)
+      for (Index r = 0; r < rows_; ++r) {
+        const Eigen::Vector2d x(static_cast<double>(c), static_cast<double>(r));
+        if (!inside_wall(x, wall)) continue;
+        const HarmonicPhase::Sample s = field(x);
+        if (!s.valid) continue;
+        for (std::size_t j = 0; j < 2; ++j)
+          sum[j] += s.confidence * std::polar(1.0, s.phase[j] - field.wave_vector(static_cast<int>(j)).dot(x));
+      }
+    EFG_REQUIRE(std::abs(sum[0]) > 0 && std::abs(sum[1]) > 0,
+                "TagTracker::start: no tag phase found inside the wall (no myocardium pixels or no tag contrast)");
+    return {std::arg(sum[0]), std::arg(sum[1])};
+  }
+
+  std::optional<TagCrossing> locate_tag_tag(const HarmonicPhase& field, const WallContours& wall,
+                                            Eigen::Vector2d x) const {
+    constexpr double h = 0.25;
+    const Eigen::Vector2d start = x;
+    for (int it = 0; it < options_.max_iterations; ++it) {
+      const HarmonicPhase::Sample s = field(x);
+      if (!s.valid) return std::nullopt;
+      Eigen::Matrix2d jac;
+      for (int axis = 0; axis < 2; ++axis) {
+        const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(axis);
+        const HarmonicPhase::Sample plus = field(x + e), minus = field(x - e);
+        if (!plus.valid || !minus.valid) return std::nullopt;
+        for (int j = 0; j < 2; ++j)
+          jac(j, axis) = detail::wrap_phase(plus.phase[static_cast<std::size_t>(j)] - minus.phase[static_cast<std::size_t>(j)]) / (2 * h);
+      }
+      const double k = 2 * kPi / grid_.period_px;
+      const double det = jac(0, 0) * jac(1, 1) - jac(0, 1) * jac(1, 0);
+      if (std::abs(det) < 0.05 * k * k) return std::nullopt;
+      // Newton step -J^-1 φ, the 2 x 2 inverse written out.
+      Eigen::Vector2d step(-(jac(1, 1) * s.phase[0] - jac(0, 1) * s.phase[1]) / det,
+                           -(-jac(1, 0) * s.phase[0] + jac(0, 0) * s.phase[1]) / det);
+      const double limit = grid_.period_px / 4;
+      if (step.norm() > limit) step *= limit / step.norm();
+      x += step;
+      if ((x - start).norm() > grid_.period_px / 2) return std::nullopt;
+      if (step.norm() < options_.tolerance_px) {
+        const HarmonicPhase::Sample end = field(x);
+        if (!end.valid || end.confidence < options_.min_confidence || !inside_wall(x, wall)) return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, x, end.confidence};
+      }
+    }
+    return std::nullopt;
+  }
+
+  std::optional<TagCrossing> locate_on_contour(const HarmonicPhase& field, const detail::ArcPolyline& arc, int set,
+                                               const Eigen::Vector2d& guess) const {
+    constexpr double h = 0.25;
+    const auto j = static_cast<std::size_t>(set);
+    const double s0 = arc.project(guess);
+    double s = s0;
+    for (int it = 0; it < options_.max_iterations; ++it) {
+      const HarmonicPhase::Sample mid = field(arc.at(s)), plus = field(arc.at(s + h)), minus = field(arc.at(s - h));
+      if (!mid.valid || !plus.valid || !minus.valid) return std::nullopt;
+      const double slope = detail::wrap_phase(plus.phase[j] - minus.phase[j]) / (2 * h);
+      const double k = 2 * kPi / grid_.period_px;
+      if (std::abs(slope) < options_.min_crossing_sine * k) return std::nullopt;
+      const double step = std::clamp(-mid.phase[j] / slope, -grid_.period_px / 4, grid_.period_px / 4);
+      s += step;
+      if (std::abs(s - s0) > grid_.period_px / 2) return std::nullopt;
+      if (std::abs(step) < options_.tolerance_px) {
+        const Eigen::Vector2d x = arc.at(s);
+        const HarmonicPhase::Sample end = field(x);
+        // |sin| of the angle between the tag line (normal n_j) and the contour tangent.
+        const double sine = std::abs(arc.tangent(s).dot(field.wave_vector(set) / k));
+        const double confidence = end.confidence * sine;
+        if (!end.valid || sine < options_.min_crossing_sine || confidence < options_.min_confidence)
+          return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, x, confidence};
+      }
+    }
+    return std::nullopt;
+  }
+
+  TagGrid grid_;
+  TagDetectorOptions options_;
+  Index rows_ = 0, cols_ = 0;
+  int frame_ = -1;
+  std::vector<Track> tracks_;
+};
+
+}  // namespace efg::vision

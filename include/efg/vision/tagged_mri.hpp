@@ -1,0 +1,389 @@
+#pragma once
+// Tagged short-axis MRI phantom of the left ventricle with exact ground truth (the seed's §3.2
+// data, which no package provides). Eigen only.
+//
+// Geometry. An annulus centred at c: endocardial radius R_endo, epicardial R_epi = R_endo + T at
+// end diastole (frame 0). Material points X are end-diastolic positions in pixels (image
+// convention of efg::vision: pixel (r, c) has its centre at x = c, y = r); R, Θ are their polar
+// coordinates about c (R in mm). Frame k of n is at t_k = k * cycle_ms / n.
+//
+// Motion, for a contraction a(t) in [0, 1] (0 at end diastole, 1 at end systole, raised-cosine
+// up to end_systole_phase of the cycle and back down, so a and a' are continuous and periodic):
+//     r_endo(t) = R_endo (1 - (1 - es_endo_fraction) a(t))
+//     J(t)      = 1 + es_wall_area_change a(t)          (area ratio of every ring of the wall)
+//     r(R, t)   = sqrt(r_endo(t)^2 + J(t) (R^2 - R_endo^2))
+//     θ(R, Θ, t) = Θ + ψ(R, t),  ψ = a(t) (φ_endo + (φ_epi - φ_endo) w(R)),
+//     w(R)      = clamp((R - R_endo) / T, 0, 1)^transmural_exponent
+// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
+// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
+//
+// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
+// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
+//     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
+//     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
+//     E_cc = ((r / R)^2 - 1) / 2
+//     E_rc = r^2 ψ_R / (2 R)
+// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
+//
+// Images. Magnetisation at the material point: proton density ρ times the SPAMM grid
+//     g(X) = s(u1) s(u2),  s(u) = (1 - cos(2π u / P)) / 2,  u_j = (X - c)·n_j - tag_offset_mm,
+// n_1 = (cos α, sin α), n_2 = (-sin α, cos α), so tag lines (s = 0, dark) lie at u_j = m P.
+// Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
+// Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
+// tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
+// (default 4: the wall edges are the only non-smooth part, and 4 x 4 puts the mean of a pixel cut
+// by an edge within 1/32 of its area; the tag sinusoid, period >= 3 px, is integrated by the
+// midpoint rule to a relative error below (π ss^-1 / P)^2 / 6 < 0.4%). The magnitude image is
+//     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
+// i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
+// deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
+// Frame k's noise comes from a stream seeded by mixing `seed` and k, so an image does not depend
+// on which frames were made before it.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/vision/metrics.hpp"
+#include "efg/vision/phantoms.hpp"
+#include "efg/vision/tag_detection.hpp"
+
+namespace efg::vision {
+
+struct TaggedMriParams {
+  Index rows = 128, cols = 128;
+  double pixel_mm = 1.25;
+  std::optional<Eigen::Vector2d> centre;  ///< pixels; default the image centre
+  double endo_radius_mm = 20;             ///< at end diastole
+  double wall_thickness_mm = 10;          ///< at end diastole
+  int frames = 16;                        ///< over one cycle; frame 0 is end diastole
+  double cycle_ms = 800;
+  double end_systole_phase = 0.375;       ///< fraction of the cycle at which a(t) = 1
+  double es_endo_fraction = 0.7;          ///< r_endo(end systole) / R_endo
+  double es_wall_area_change = 0;         ///< J(end systole) - 1; 0 = incompressible in-plane
+  double endo_twist_deg = 10;             ///< rotation at end systole, from +x toward +y
+  double epi_twist_deg = 4;
+  double transmural_exponent = 1;         ///< twist weight w = ((R - R_endo) / T)^p, p >= 1
+  double tag_period_mm = 8;
+  double tag_angle_deg = 0;               ///< direction of n_1 from +x toward +y
+  double tag_offset_mm = 0;               ///< tag lines at u_j = m P + offset from the centre
+  double t1_ms = 850;
+  double myocardium_density = 1, blood_density = 0.25, background_density = 0;
+  double snr = 20;                        ///< ρ_myo / σ per channel; infinity = noise-free
+  std::uint64_t seed = 1;
+  int supersampling = 4;                  ///< sub-samples per pixel and axis
+};
+
+/// Lagrangian strain w.r.t. end diastole in the radial / circumferential basis at the material point.
+struct PolarStrain {
+  double radial = 0, circumferential = 0, shear = 0;  ///< E_rr, E_cc, E_rc
+};
+
+/// A crossing of the ideal tag grid with the end-diastolic wall: its material point.
+struct TrueCrossing {
+  Eigen::Vector2d material;  ///< pixels, at end diastole
+  CrossingKind kind = CrossingKind::tag_tag;
+};
+
+class TaggedMriPhantom {
+public:
+  /// Validates every parameter (efg::Error naming the value and the expected range).
+  explicit TaggedMriPhantom(const TaggedMriParams& params) : p_(params) {
+    validate();
+    centre_ = p_.centre ? *p_.centre
+                        : Eigen::Vector2d((static_cast<double>(p_.cols) - 1) / 2, (static_cast<double>(p_.rows) - 1) / 2);
+    const double alpha = p_.tag_angle_deg * detail::kPi / 180;
+    normal_[0] = {std::cos(alpha), std::sin(alpha)};
+    normal_[1] = {-std::sin(alpha), std::cos(alpha)};
+    check_fits_image();
+  }
+
+  const TaggedMriParams& params() const { return p_; }
+  int frames() const { return p_.frames; }
+  const Eigen::Vector2d& centre() const { return centre_; }
+  double time_ms(int frame) const { return require_frame(frame, "time_ms") * p_.cycle_ms / p_.frames; }
+
+  /// a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
+  double contraction(int frame) const {
+    const double s = static_cast<double>(require_frame(frame, "contraction")) / p_.frames;
+    const double es = p_.end_systole_phase;
+    return s <= es ? 0.5 * (1 - std::cos(detail::kPi * s / es)) : 0.5 * (1 + std::cos(detail::kPi * (s - es) / (1 - es)));
+  }
+
+  /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
+  TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * detail::kPi / 180}; }
+
+  double endo_radius_px(int frame) const { return endo_radius_mm(frame) / p_.pixel_mm; }
+  double epi_radius_px(int frame) const { return radius_mm(epi_mm(), frame) / p_.pixel_mm; }
+
+  /// x(X, t): where the material point X (end-diastolic pixel position) is at `frame`. Defined
+  /// wherever r^2 > 0 (the wall and everything outside it, and inside it down to a small radius).
+  Eigen::Vector2d position(const Eigen::Vector2d& material, int frame) const {
+    require_frame(frame, "position");
+    const auto [big_r, big_theta] = polar_mm(material, "position");
+    const double r = radius_mm(big_r, frame);
+    const double theta = big_theta + twist(big_r, frame);
+    return centre_ + (r / p_.pixel_mm) * Eigen::Vector2d(std::cos(theta), std::sin(theta));
+  }
+
+  /// X(x, t): the material point that is at the spatial point x at `frame` (inverse of position).
+  Eigen::Vector2d material_point(const Eigen::Vector2d& spatial, int frame) const {
+    require_frame(frame, "material_point");
+    const auto [r, theta] = polar_mm(spatial, "material_point");
+    const double big_r = material_radius_mm(r, frame);
+    EFG_REQUIRE(big_r > 0, "material_point: spatial point (", spatial.x(), ", ", spatial.y(), ") at frame ", frame,
+                " is inside the cavity where no material point maps (r = ", r, " mm)");
+    const double big_theta = theta - twist(big_r, frame);
+    return centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(big_theta), std::sin(big_theta));
+  }
+
+  /// u(X, t) = x(X, t) - X, pixels.
+  Eigen::Vector2d displacement(const Eigen::Vector2d& material, int frame) const {
+    return position(material, frame) - material;
+  }
+
+  PolarStrain strain(const Eigen::Vector2d& material, int frame) const {
+    require_frame(frame, "strain");
+    const auto [big_r, big_theta] = polar_mm(material, "strain");
+    (void)big_theta;
+    const double r = radius_mm(big_r, frame);
+    const double r_big_r = area_ratio(frame) * big_r / r;
+    const double psi_big_r = twist_derivative(big_r, frame);
+    return {0.5 * (r_big_r * r_big_r + r * r * psi_big_r * psi_big_r - 1), 0.5 * ((r / big_r) * (r / big_r) - 1),
+            0.5 * r * r * psi_big_r / big_r};
+  }
+
+  /// The same strain as a Cartesian 2 x 2 tensor (x, y components).
+  Eigen::Matrix2d strain_tensor(const Eigen::Vector2d& material, int frame) const {
+    const PolarStrain e = strain(material, frame);
+    const Eigen::Vector2d n = (material - centre_).normalized(), t(-n.y(), n.x());
+    return e.radial * n * n.transpose() + e.circumferential * t * t.transpose() +
+           e.shear * (n * t.transpose() + t * n.transpose());
+  }
+
+  /// Pixels whose centre lies in the myocardium at `frame`.
+  Mask mask(int frame) const {
+    require_frame(frame, "mask");
+    const double lo = endo_radius_mm(frame), hi = radius_mm(epi_mm(), frame);
+    Mask m(p_.rows, p_.cols);
+    for (Index c = 0; c < p_.cols; ++c)
+      for (Index r = 0; r < p_.rows; ++r) {
+        const double d = radius_of(Eigen::Vector2d(static_cast<double>(c), static_cast<double>(r)));
+        m(r, c) = d > lo && d < hi;
+      }
+    return m;
+  }
+
+  /// Endocardial contour at `frame`: the images of `points` material points equally spaced in Θ
+  /// on the end-diastolic endocardium (vertex i is the same material point in every frame).
+  Contour endocardium(int frame, std::size_t points = 256) const { return boundary(endo_mm(), frame, points); }
+  Contour epicardium(int frame, std::size_t points = 256) const { return boundary(epi_mm(), frame, points); }
+
+  /// Noise-free image of `frame`.
+  Eigen::ArrayXXd clean_image(int frame) const {
+    require_frame(frame, "clean_image");
+    const double r_endo = endo_radius_mm(frame), r_epi = radius_mm(epi_mm(), frame);
+    const double fade = std::exp(-time_ms(frame) / p_.t1_ms);
+    const double wave = 2 * detail::kPi / p_.tag_period_mm;
+    const int ss = p_.supersampling;
+    const double inv = 1.0 / ss;
+    Eigen::ArrayXXd img(p_.rows, p_.cols);
+    for (Index c = 0; c < p_.cols; ++c)
+      for (Index r = 0; r < p_.rows; ++r) {
+        double sum = 0;
+        for (int k = 0; k < ss; ++k)
+          for (int m = 0; m < ss; ++m) {
+            const Eigen::Vector2d x(static_cast<double>(c) - 0.5 + (m + 0.5) * inv,
+                                    static_cast<double>(r) - 0.5 + (k + 0.5) * inv);
+            const double d = radius_of(x);
+            if (d <= r_endo) {
+              sum += p_.blood_density;
+            } else if (d >= r_epi) {
+              sum += p_.background_density;
+            } else {
+              const Eigen::Vector2d big_x = material_point(x, frame);
+              const Eigen::Vector2d offset = (big_x - centre_) * p_.pixel_mm;
+              double grid = 1;
+              for (const Eigen::Vector2d& n : normal_)
+                grid *= 0.5 * (1 - std::cos(wave * (offset.dot(n) - p_.tag_offset_mm)));
+              sum += p_.myocardium_density * (1 - (1 - grid) * fade);
+            }
+          }
+        img(r, c) = sum * inv * inv;
+      }
+    return img;
+  }
+
+  /// Magnitude image of `frame` with Rician noise at params().snr.
+  Eigen::ArrayXXd image(int frame) const {
+    Eigen::ArrayXXd img = clean_image(frame);
+    if (std::isinf(p_.snr)) return img;
+    const double sigma = p_.myocardium_density / p_.snr;
+    detail::NormalPairs normal(frame_seed(frame));
+    for (Index i = 0; i < img.size(); ++i) {
+      const std::array<double, 2> n = normal(sigma);
+      img(i) = std::hypot(img(i) + n[0], n[1]);
+    }
+    return img;
+  }
+
+  /// Every crossing of the ideal tag lines with each other strictly inside the end-diastolic wall
+  /// (at least `margin_px` from both boundaries) and with the two boundaries.
+  std::vector<TrueCrossing> crossings(double margin_px = 0) const {
+    EFG_REQUIRE(std::isfinite(margin_px) && margin_px >= 0, "crossings: margin_px = ", margin_px,
+                ", expected a finite value >= 0");
+    std::vector<TrueCrossing> out;
+    const double period = p_.tag_period_mm, reach = epi_mm() + period;
+    const int lines = static_cast<int>(std::ceil(reach / period)) + 1;
+    auto line_offset = [&](int m) { return m * period + p_.tag_offset_mm; };
+    for (int m1 = -lines; m1 <= lines; ++m1)
+      for (int m2 = -lines; m2 <= lines; ++m2) {
+        const Eigen::Vector2d d = line_offset(m1) * normal_[0] + line_offset(m2) * normal_[1];
+        const double big_r = d.norm();
+        if (big_r > endo_mm() + margin_px * p_.pixel_mm && big_r < epi_mm() - margin_px * p_.pixel_mm)
+          out.push_back({centre_ + d / p_.pixel_mm, CrossingKind::tag_tag});
+      }
+    for (int set = 0; set < 2; ++set)
+      for (int m = -lines; m <= lines; ++m)
+        for (const auto& [radius, kind] : {std::pair{endo_mm(), CrossingKind::tag_endo}, std::pair{epi_mm(), CrossingKind::tag_epi}}) {
+          const double u = line_offset(m);
+          if (std::abs(u) >= radius) continue;
+          const double along = std::sqrt(radius * radius - u * u);
+          for (double sign : {-1.0, 1.0})
+            out.push_back({centre_ + (u * normal_[set] + sign * along * normal_[1 - set]) / p_.pixel_mm, kind});
+        }
+    return out;
+  }
+
+private:
+  double endo_mm() const { return p_.endo_radius_mm; }
+  double epi_mm() const { return p_.endo_radius_mm + p_.wall_thickness_mm; }
+  double endo_radius_mm(int frame) const { return endo_mm() * (1 - (1 - p_.es_endo_fraction) * contraction(frame)); }
+  double area_ratio(int frame) const { return 1 + p_.es_wall_area_change * contraction(frame); }
+
+  double radius_mm(double big_r, int frame) const {
+    const double re = endo_radius_mm(frame);
+    return std::sqrt(std::max(0.0, re * re + area_ratio(frame) * (big_r * big_r - endo_mm() * endo_mm())));
+  }
+  // R(r, t), 0 where no material point maps (r below the image of the centre).
+  double material_radius_mm(double r, int frame) const {
+    const double re = endo_radius_mm(frame);
+    return std::sqrt(std::max(0.0, endo_mm() * endo_mm() + (r * r - re * re) / area_ratio(frame)));
+  }
+
+  double twist_weight(double u) const { return std::pow(std::clamp(u, 0.0, 1.0), p_.transmural_exponent); }
+  double twist(double big_r, int frame) const {
+    const double deg = detail::kPi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
+    return contraction(frame) * deg *
+           (p_.endo_twist_deg + (p_.epi_twist_deg - p_.endo_twist_deg) * twist_weight(u));
+  }
+  double twist_derivative(double big_r, int frame) const {
+    const double deg = detail::kPi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
+    if (u < 0 || u > 1) return 0;
+    const double dw = p_.transmural_exponent * std::pow(u, p_.transmural_exponent - 1) / p_.wall_thickness_mm;
+    return contraction(frame) * deg * (p_.epi_twist_deg - p_.endo_twist_deg) * dw;
+  }
+
+  double radius_of(const Eigen::Vector2d& x) const { return (x - centre_).norm() * p_.pixel_mm; }
+  std::pair<double, double> polar_mm(const Eigen::Vector2d& x, const char* who) const {
+    EFG_REQUIRE(x.allFinite(), who, ": point (", x.x(), ", ", x.y(), ") is not finite");
+    const Eigen::Vector2d d = x - centre_;
+    const double radius = d.norm() * p_.pixel_mm;
+    EFG_REQUIRE(radius > 1e-9 * endo_mm(), who, ": point (", x.x(), ", ", x.y(),
+                ") is the centre of the ventricle, where the motion has no direction");
+    return {radius, std::atan2(d.y(), d.x())};
+  }
+
+  Contour boundary(double big_r, int frame, std::size_t points) const {
+    require_frame(frame, "contour");
+    EFG_REQUIRE(points >= 8 && points <= 100000, "contour: points = ", points, ", expected 8..100000");
+    Contour out(points);
+    for (std::size_t i = 0; i < points; ++i) {
+      const double a = 2 * detail::kPi * static_cast<double>(i) / static_cast<double>(points);
+      out[i] = position(centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(a), std::sin(a)), frame);
+    }
+    return out;
+  }
+
+  int require_frame(int frame, const char* who) const {
+    EFG_REQUIRE(frame >= 0 && frame < p_.frames, who, ": frame = ", frame, ", expected 0..", p_.frames - 1);
+    return frame;
+  }
+
+  std::uint64_t frame_seed(int frame) const {
+    // splitmix64 finaliser of seed + frame: nearby seeds and frames give unrelated streams.
+    std::uint64_t z = p_.seed + 0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(frame) + 1);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+
+  void validate() const {
+    auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+    EFG_REQUIRE(p_.rows >= 16 && p_.rows <= 4096 && p_.cols >= 16 && p_.cols <= 4096, "TaggedMriPhantom: image size ",
+                p_.rows, " x ", p_.cols, ", expected 16..4096 on each side");
+    EFG_REQUIRE(in(p_.pixel_mm, 1e-3, 100) && p_.pixel_mm > 0, "TaggedMriPhantom: pixel_mm = ", p_.pixel_mm,
+                ", expected a finite value in (0, 100]");
+    EFG_REQUIRE(!p_.centre || p_.centre->allFinite(), "TaggedMriPhantom: centre (", p_.centre ? p_.centre->x() : 0.0,
+                ", ", p_.centre ? p_.centre->y() : 0.0, ") is not finite");
+    EFG_REQUIRE(std::isfinite(p_.endo_radius_mm) && p_.endo_radius_mm > 0, "TaggedMriPhantom: endo_radius_mm = ",
+                p_.endo_radius_mm, ", expected a finite value > 0");
+    EFG_REQUIRE(std::isfinite(p_.wall_thickness_mm) && p_.wall_thickness_mm > 0,
+                "TaggedMriPhantom: wall_thickness_mm = ", p_.wall_thickness_mm, ", expected a finite value > 0");
+    EFG_REQUIRE(p_.frames >= 2 && p_.frames <= 1024, "TaggedMriPhantom: frames = ", p_.frames, ", expected 2..1024");
+    EFG_REQUIRE(std::isfinite(p_.cycle_ms) && p_.cycle_ms > 0, "TaggedMriPhantom: cycle_ms = ", p_.cycle_ms,
+                ", expected a finite value > 0");
+    EFG_REQUIRE(in(p_.end_systole_phase, 0.05, 0.95), "TaggedMriPhantom: end_systole_phase = ", p_.end_systole_phase,
+                ", expected 0.05..0.95 of the cycle");
+    EFG_REQUIRE(in(p_.es_endo_fraction, 0.1, 1.5), "TaggedMriPhantom: es_endo_fraction = ", p_.es_endo_fraction,
+                ", expected 0.1..1.5");
+    EFG_REQUIRE(in(p_.es_wall_area_change, -0.5, 0.5), "TaggedMriPhantom: es_wall_area_change = ",
+                p_.es_wall_area_change, ", expected -0.5..0.5 (0 = incompressible)");
+    EFG_REQUIRE(in(p_.endo_twist_deg, -45, 45) && in(p_.epi_twist_deg, -45, 45), "TaggedMriPhantom: twist endo = ",
+                p_.endo_twist_deg, " deg, epi = ", p_.epi_twist_deg, " deg, expected both in -45..45");
+    EFG_REQUIRE(in(p_.transmural_exponent, 1, 8), "TaggedMriPhantom: transmural_exponent = ", p_.transmural_exponent,
+                ", expected 1..8");
+    EFG_REQUIRE(std::isfinite(p_.tag_period_mm) && p_.tag_period_mm >= 3 * p_.pixel_mm &&
+                    p_.tag_period_mm <= 2 * p_.endo_radius_mm,
+                "TaggedMriPhantom: tag_period_mm = ", p_.tag_period_mm, ", expected 3 pixels (", 3 * p_.pixel_mm,
+                " mm) .. the endocardial diameter (", 2 * p_.endo_radius_mm, " mm)");
+    EFG_REQUIRE(in(p_.tag_angle_deg, -360, 360), "TaggedMriPhantom: tag_angle_deg = ", p_.tag_angle_deg,
+                ", expected -360..360");
+    EFG_REQUIRE(std::isfinite(p_.tag_offset_mm), "TaggedMriPhantom: tag_offset_mm = ", p_.tag_offset_mm,
+                ", expected a finite value");
+    EFG_REQUIRE(std::isfinite(p_.t1_ms) && p_.t1_ms > 0, "TaggedMriPhantom: t1_ms = ", p_.t1_ms,
+                ", expected a finite value > 0");
+    EFG_REQUIRE(in(p_.myocardium_density, 1e-6, 1e6) && in(p_.blood_density, 0, 1e6) &&
+                    in(p_.background_density, 0, 1e6),
+                "TaggedMriPhantom: densities myocardium = ", p_.myocardium_density, ", blood = ", p_.blood_density,
+                ", background = ", p_.background_density, ", expected finite, >= 0 and myocardium > 0");
+    EFG_REQUIRE(!std::isnan(p_.snr) && p_.snr > 0, "TaggedMriPhantom: snr = ", p_.snr,
+                ", expected > 0 (infinity for no noise)");
+    EFG_REQUIRE(p_.supersampling >= 1 && p_.supersampling <= 16, "TaggedMriPhantom: supersampling = ",
+                p_.supersampling, ", expected 1..16");
+  }
+
+  void check_fits_image() const {
+    double widest = 0;
+    for (int k = 0; k < p_.frames; ++k) widest = std::max(widest, epi_radius_px(k));
+    const double room = std::min({centre_.x(), centre_.y(), static_cast<double>(p_.cols) - 1 - centre_.x(),
+                                  static_cast<double>(p_.rows) - 1 - centre_.y()});
+    EFG_REQUIRE(widest + 1 <= room, "TaggedMriPhantom: the epicardium reaches ", widest, " px from the centre (",
+                centre_.x(), ", ", centre_.y(), "), expected it to stay 1 px inside the ", p_.rows, " x ", p_.cols,
+                " image (room ", room, " px)");
+  }
+
+  TaggedMriParams p_;
+  Eigen::Vector2d centre_;
+  std::array<Eigen::Vector2d, 2> normal_;
+};
+
+}  // namespace efg::vision
