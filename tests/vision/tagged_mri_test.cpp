@@ -242,15 +242,15 @@ struct CycleErrors {
   std::map<CrossingKind, int> expected;                // true crossings x frames
   int wrong_identity = 0;  // detections nearer another true crossing than their own
   double mean_confidence = 0;
+  double worst_at_frame0 = 0;  // px
 };
 
-CycleErrors run_cycle(double snr, double tag_angle_deg = 0) {
+void run_cycle(double snr, double tag_angle_deg, CycleErrors& out) {
   TaggedMriParams p = small_params(snr);
   p.tag_angle_deg = tag_angle_deg;
   const TaggedMriPhantom ph(p);
   const std::vector<efg::vision::TrueCrossing> truth = ph.crossings(1.0);
   TagTracker tracker(ph.tag_grid());
-  CycleErrors out;
   std::map<int, std::size_t> truth_of_id;
   double confidence = 0;
   int detections = 0;
@@ -264,31 +264,30 @@ CycleErrors run_cycle(double snr, double tag_angle_deg = 0) {
       EXPECT_TRUE(c.position.allFinite());
       EXPECT_GE(c.confidence, 0.0);
       EXPECT_LE(c.confidence, 1.0);
-      std::size_t nearest = 0;
-      for (std::size_t i = 1; i < truth.size(); ++i)
-        if ((truth_now[i] - c.position).norm() < (truth_now[nearest] - c.position).norm()) nearest = i;
+      // The true crossing of the same kind and tag set nearest to the detection.
+      std::size_t nearest = truth.size();
+      for (std::size_t i = 0; i < truth.size(); ++i)
+        if (truth[i].kind == c.kind && truth[i].set == c.set &&
+            (nearest == truth.size() || (truth_now[i] - c.position).norm() < (truth_now[nearest] - c.position).norm()))
+          nearest = i;
+      EXPECT_LT(nearest, truth.size()) << "no true crossing of kind " << to_string(c.kind) << ", set " << c.set;
+      if (nearest == truth.size()) continue;
       if (frame == 0) {
-        // Identity from frame 0: the true crossing of the same kind nearest to the detection.
-        std::size_t own = truth.size();
-        for (std::size_t i = 0; i < truth.size(); ++i)
-          if (truth[i].kind == c.kind && (own == truth.size() || (truth_now[i] - c.position).norm() <
-                                                                     (truth_now[own] - c.position).norm()))
-            own = i;
-        if (own == truth.size()) continue;
-        truth_of_id[c.id] = own;
+        EXPECT_LT((truth_now[nearest] - c.position).norm(), ph.tag_grid().period_px / 4)
+            << "frame 0 detection far from the grid";
+        truth_of_id[c.id] = nearest;  // identity from frame 0
       }
-      if (!truth_of_id.count(c.id)) continue;
+      ASSERT_TRUE(truth_of_id.count(c.id)) << "id " << c.id << " appeared after frame 0";
       const std::size_t own = truth_of_id[c.id];
-      if (nearest != own && (truth_now[nearest] - c.position).norm() < (truth_now[own] - c.position).norm() - 1e-9)
-        ++out.wrong_identity;
+      if (nearest != own) ++out.wrong_identity;
       out.errors[c.kind].push_back((truth_now[own] - c.position).norm());
+      if (frame == 0) out.worst_at_frame0 = std::max(out.worst_at_frame0, out.errors[c.kind].back());
       confidence += c.confidence;
       ++detections;
     }
   }
   for (const auto& t : truth) out.expected[t.kind] += ph.frames();
   out.mean_confidence = detections > 0 ? confidence / detections : 0;
-  return out;
 }
 
 struct Summary {
@@ -310,17 +309,21 @@ Summary summarise(const std::vector<double>& errors, int expected) {
 TEST(TagDetection, ErrorAgainstGroundTruthPerSnr) {
   // All 16 frames, 64 x 64, tag period 6.4 px; errors in pixels against x(X, t) of the true
   // crossing matched at frame 0. Levels asserted: measured values (docs/tagged_mri.md) with a
-  // margin of 1.5x on the errors and 0.9x on the fraction found.
+  // margin of 1.5x on the errors and 0.9x on the fraction found. Frame 0 without noise is the
+  // undeformed grid the local fit holds exactly: measured <= 0.002 px, asserted < 0.01 px.
   struct Level {
     double snr, mean_tag_tag, p95_tag_tag, mean_boundary, p95_boundary, found;
   };
-  const std::vector<Level> levels{{std::numeric_limits<double>::infinity(), 1, 1, 1, 1, 0},
-                                  {20, 1, 1, 1, 1, 0},
-                                  {10, 1, 1, 1, 1, 0},
-                                  {5, 1, 1, 1, 1, 0}};
+  // Measured (tag-tag mean, p95; the worse of tag-endo and tag-epi mean, p95; the lowest
+  // fraction found of the three kinds).
+  const std::vector<Level> levels{{std::numeric_limits<double>::infinity(), 0.085, 0.225, 0.150, 0.568, 1.0},
+                                  {20, 0.118, 0.257, 0.180, 0.612, 0.998},
+                                  {10, 0.184, 0.410, 0.235, 0.768, 0.997},
+                                  {5, 0.368, 0.806, 0.404, 1.075, 0.919}};
   std::vector<double> confidence;
   for (const Level& level : levels) {
-    CycleErrors run = run_cycle(level.snr);
+    CycleErrors run;
+    run_cycle(level.snr, 0, run);
     EXPECT_EQ(run.wrong_identity, 0) << "snr " << level.snr;
     for (CrossingKind kind : {CrossingKind::tag_tag, CrossingKind::tag_endo, CrossingKind::tag_epi}) {
       const Summary s = summarise(run.errors[kind], run.expected[kind]);
@@ -332,7 +335,11 @@ TEST(TagDetection, ErrorAgainstGroundTruthPerSnr) {
       EXPECT_LT(s.p95, 1.5 * (boundary ? level.p95_boundary : level.p95_tag_tag)) << to_string(kind);
       EXPECT_GT(s.found_fraction, 0.9 * level.found) << to_string(kind);
     }
-    std::printf("snr %5.0f  mean confidence %.3f\n", level.snr, run.mean_confidence);
+    std::printf("snr %5.0f  mean confidence %.3f, worst error at frame 0 %.4f px\n", level.snr, run.mean_confidence,
+                run.worst_at_frame0);
+    if (std::isinf(level.snr)) {
+      EXPECT_LT(run.worst_at_frame0, 0.01);
+    }
     confidence.push_back(run.mean_confidence);
   }
   // The confidence falls with the noise.
@@ -344,7 +351,8 @@ TEST(TagDetection, ErrorAgainstGroundTruthPerSnr) {
 TEST(TagDetection, TrackingKeepsIdentitiesOverTheCycleAtSnr10) {
   // Rotated grid (30 degrees) so the test does not rest on axis-aligned tags. Every detection
   // of every frame lies nearer its own true crossing than any other one, within P / 4.
-  const CycleErrors run = run_cycle(10, 30);
+  CycleErrors run;
+  run_cycle(10, 30, run);
   EXPECT_EQ(run.wrong_identity, 0);
   int total = 0;
   for (const auto& [kind, errors] : run.errors) {
@@ -383,14 +391,22 @@ TEST(TaggedMri, RejectsInvalidParameters) {
   EXPECT_THAT(message([&](TaggedMriParams& p) { p.snr = nan; }), HasSubstr("snr = nan"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.supersampling = 0; }), HasSubstr("supersampling = 0"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.endo_radius_mm = 30; }), HasSubstr("epicardium reaches"));
-  EXPECT_THAT(message([](TaggedMriParams& p) { p.es_wall_area_change = 0.3; }), HasSubstr("epicardium reaches"));
+  // Fits at end diastole, not at end systole (dilating): every frame is checked.
+  EXPECT_THAT(message([](TaggedMriParams& p) {
+                p.es_endo_fraction = 1.5;
+                p.wall_thickness_mm = 12;
+              }),
+              HasSubstr("epicardium reaches"));
   EXPECT_EQ(message([](TaggedMriParams&) {}), "");
 
   const TaggedMriPhantom ph(small_params());
   EXPECT_THAT(error_of([&] { ph.image(16); }), HasSubstr("frame = 16, expected 0..15"));
   EXPECT_THAT(error_of([&] { ph.position(ph.centre(), 2); }), HasSubstr("centre of the ventricle"));
   EXPECT_THAT(error_of([&] { ph.position(Eigen::Vector2d(nan, 1), 2); }), HasSubstr("not finite"));
-  EXPECT_THAT(error_of([&] { ph.material_point(ph.centre() + Eigen::Vector2d(1, 0), 6); }), HasSubstr("cavity"));
+  TaggedMriParams dilating = small_params();
+  dilating.es_endo_fraction = 1.2;  // at end systole no material point is within 10.6 px of the centre
+  EXPECT_THAT(error_of([&] { TaggedMriPhantom(dilating).material_point(ph.centre() + Eigen::Vector2d(1, 0), 6); }),
+              HasSubstr("cavity"));
   EXPECT_THAT(error_of([&] { ph.endocardium(0, 3); }), HasSubstr("points = 3"));
 }
 

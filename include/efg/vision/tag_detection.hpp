@@ -38,6 +38,7 @@
 #include <optional>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "efg/config.hpp"
@@ -72,17 +73,18 @@ struct WallContours {
 struct TagCrossing {
   int id = -1;  ///< the same crossing (material point) in every frame
   CrossingKind kind = CrossingKind::tag_tag;
+  int set = -1;                    ///< tag set (0 or 1) whose line meets the contour; -1 for tag-tag
   Eigen::Vector2d position{0, 0};  ///< pixels
   double confidence = 0;           ///< see the header
 };
 
 struct TagDetectorOptions {
-  double window_periods = 0.4;     ///< Gaussian window standard deviation, in tag periods
+  double window_periods = 0.5;     ///< Gaussian window standard deviation, in tag periods (see docs/tagged_mri.md)
   double min_confidence = 0.02;    ///< weaker crossings are reported missing
   double min_crossing_sine = 0.3;  ///< tag-boundary crossings where the line grazes the contour are not kept
   double boundary_margin_px = 1;   ///< frame 0: tag-tag crossings at least this far inside the wall
   int max_iterations = 20;         ///< Newton iterations per crossing and frame
-  double tolerance_px = 1e-4;      ///< Newton stops when a step is shorter
+  double tolerance_px = 1e-3;      ///< Newton stops when a step is shorter
 };
 
 namespace detail {
@@ -183,15 +185,17 @@ inline void require_wall(const WallContours& wall, const char* who) {
 /// Harmonic phase of both tag sets of one frame, evaluable at any sub-pixel point (see the header).
 class HarmonicPhase {
 public:
+  using Waves = std::array<Eigen::Vector2d, 2>;
+
   struct Sample {
     std::array<double, 2> phase{0, 0};  ///< φ_1, φ_2 in [-π, π]; 0 on a tag line
-    double confidence = 0;              ///< harmonic energy fraction times window coverage
-    bool valid = false;                 ///< false where the window holds (almost) no myocardium
+    double confidence = 0;              ///< fraction of the windowed variance the grid explains, times coverage
+    bool valid = false;                 ///< false where the window holds too little myocardium to fit
   };
 
   HarmonicPhase(const Eigen::ArrayXXd& image, const WallContours& wall, const TagGrid& grid,
                 const TagDetectorOptions& options = {})
-      : rows_(image.rows()), cols_(image.cols()) {
+      : rows_(image.rows()), cols_(image.cols()), image_(image) {
     detail::require_grid(grid, "HarmonicPhase");
     detail::require_options(options, "HarmonicPhase");
     detail::require_wall(wall, "HarmonicPhase");
@@ -199,79 +203,126 @@ public:
                 image.cols(), ", expected at least 8 x 8");
     EFG_REQUIRE(image.allFinite(), "HarmonicPhase: image has non-finite pixels");
     sigma_ = options.window_periods * grid.period_px;
-    radius_ = static_cast<Index>(std::ceil(3 * sigma_));
+    radius_ = static_cast<Index>(std::ceil(2.5 * sigma_));  // the Gaussian is below 5% of its peak beyond
     const double k = 2 * kPi / grid.period_px;
     wave_[0] = k * Eigen::Vector2d(std::cos(grid.angle_rad), std::sin(grid.angle_rad));
     wave_[1] = k * Eigen::Vector2d(-std::sin(grid.angle_rad), std::cos(grid.angle_rad));
-    cover_ = detail::polygon_coverage({wall.epicardium, wall.endocardium}, rows_, cols_, 4);
-    cover_image_ = cover_ * image;
-    cover_image2_ = cover_image_ * image;
-    for (int j = 0; j < 2; ++j) {
-      carrier_cover_[j].resize(rows_, cols_);
-      carrier_image_[j].resize(rows_, cols_);
-      for (Index c = 0; c < cols_; ++c)
-        for (Index r = 0; r < rows_; ++r) {
-          const double a = -(wave_[j].x() * static_cast<double>(c) + wave_[j].y() * static_cast<double>(r));
-          const std::complex<double> e(std::cos(a), std::sin(a));
-          carrier_cover_[j](r, c) = cover_(r, c) * e;
-          carrier_image_[j](r, c) = cover_image_(r, c) * e;
-        }
-    }
+    // Only pixels wholly inside the wall: a pixel cut by a contour mixes in blood or background,
+    // which the grid model does not hold (measured: 0.05 px bias of tag-tag crossings at frame 0).
+    cover_ = (detail::polygon_coverage({wall.epicardium, wall.endocardium}, rows_, cols_, 4) > 0.999).cast<double>();
   }
 
   Index rows() const { return rows_; }
   Index cols() const { return cols_; }
-  const Eigen::Vector2d& wave_vector(int set) const { return wave_[static_cast<std::size_t>(set)]; }
+  /// The nominal (undeformed) wave vectors k_j, radians per pixel.
+  const Waves& waves() const { return wave_; }
 
-  Sample operator()(const Eigen::Vector2d& x) const {
+  /// The phases at x with the nominal wave vectors.
+  Sample operator()(const Eigen::Vector2d& x) const { return at(x, wave_); }
+
+  /// The phases at x, fitting the grid with local wave vectors `waves` (the phase gradients where
+  /// the tags are deformed): weighted least squares over the masked Gaussian window of
+  ///     I(p) ≈ Σ c_i b_i(p),  b = (1, cos a, sin a, cos b, sin b, and the four products),
+  ///     a = waves[0]·(p - x), b = waves[1]·(p - x),
+  /// which holds the SPAMM grid exactly when the deformation is affine over the window; then
+  /// φ_1 = atan2(c_sin a, -c_cos a) and likewise φ_2 (tags are dark: the fundamental is negative).
+  Sample at(const Eigen::Vector2d& x, const Waves& waves) const {
     Sample out;
-    if (!x.allFinite()) return out;
-    const Index c0 = std::max<Index>(0, static_cast<Index>(std::floor(x.x())) - radius_);
-    const Index c1 = std::min<Index>(cols_ - 1, static_cast<Index>(std::ceil(x.x())) + radius_);
-    const Index r0 = std::max<Index>(0, static_cast<Index>(std::floor(x.y())) - radius_);
-    const Index r1 = std::min<Index>(rows_ - 1, static_cast<Index>(std::ceil(x.y())) + radius_);
+    if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return out;
+    const double fx = std::floor(x.x()), fy = std::floor(x.y());
+    if (fx < -static_cast<double>(radius_) || fy < -static_cast<double>(radius_) ||
+        fx > static_cast<double>(cols_ + radius_) || fy > static_cast<double>(rows_ + radius_))
+      return out;
+    const Index c0 = std::max<Index>(0, static_cast<Index>(fx) - radius_);
+    const Index c1 = std::min<Index>(cols_ - 1, static_cast<Index>(fx) + 1 + radius_);
+    const Index r0 = std::max<Index>(0, static_cast<Index>(fy) - radius_);
+    const Index r1 = std::min<Index>(rows_ - 1, static_cast<Index>(fy) + 1 + radius_);
     if (c0 > c1 || r0 > r1) return out;
     const double inv2 = 1 / (2 * sigma_ * sigma_);
-    std::vector<double> wx(static_cast<std::size_t>(c1 - c0 + 1)), wy(static_cast<std::size_t>(r1 - r0 + 1));
-    for (Index c = c0; c <= c1; ++c) wx[static_cast<std::size_t>(c - c0)] = std::exp(-(c - x.x()) * (c - x.x()) * inv2);
-    for (Index r = r0; r <= r1; ++r) wy[static_cast<std::size_t>(r - r0)] = std::exp(-(r - x.y()) * (r - x.y()) * inv2);
+    // Separable window and carriers: exp(i k·(p - x)) = exp(i k_x (c - x)) exp(i k_y (r - y)).
+    const auto nc = static_cast<std::size_t>(c1 - c0 + 1), nr = static_cast<std::size_t>(r1 - r0 + 1);
+    std::vector<double> wx(nc), wy(nr);
+    std::array<std::vector<std::complex<double>>, 2> ex, ey;
+    for (std::size_t j = 0; j < 2; ++j) {
+      ex[j].resize(nc);
+      ey[j].resize(nr);
+    }
+    for (std::size_t i = 0; i < nc; ++i) {
+      const double d = static_cast<double>(c0) + static_cast<double>(i) - x.x();
+      wx[i] = std::exp(-d * d * inv2);
+      for (std::size_t j = 0; j < 2; ++j) ex[j][i] = std::polar(1.0, waves[j].x() * d);
+    }
+    for (std::size_t i = 0; i < nr; ++i) {
+      const double d = static_cast<double>(r0) + static_cast<double>(i) - x.y();
+      wy[i] = std::exp(-d * d * inv2);
+      for (std::size_t j = 0; j < 2; ++j) ey[j][i] = std::polar(1.0, waves[j].y() * d);
+    }
+    using Vector9 = Eigen::Matrix<double, 9, 1>;
+    using Matrix9 = Eigen::Matrix<double, 9, 9>;
+    constexpr int kBasis = 9;
+    std::array<double, kBasis * (kBasis + 1) / 2> lower{};  // normal matrix, packed by rows
+    std::array<double, kBasis> moment{};
     double total = 0, mass = 0, first = 0, second = 0;
-    std::array<std::complex<double>, 2> sum_image{}, sum_cover{};
-    for (Index c = c0; c <= c1; ++c)
-      for (Index r = r0; r <= r1; ++r) {
-        const double w = wx[static_cast<std::size_t>(c - c0)] * wy[static_cast<std::size_t>(r - r0)];
-        total += w;
-        mass += w * cover_(r, c);
-        first += w * cover_image_(r, c);
-        second += w * cover_image2_(r, c);
-        for (std::size_t j = 0; j < 2; ++j) {
-          sum_image[j] += w * carrier_image_[j](r, c);
-          sum_cover[j] += w * carrier_cover_[j](r, c);
+    for (std::size_t ic = 0; ic < nc; ++ic)
+      for (std::size_t ir = 0; ir < nr; ++ir) {
+        const Index c = c0 + static_cast<Index>(ic), r = r0 + static_cast<Index>(ir);
+        const double window = wx[ic] * wy[ir];
+        total += window;
+        const double w = window * cover_(r, c);
+        if (w <= 0) continue;
+        const double v = image_(r, c);
+        mass += w;
+        first += w * v;
+        second += w * v * v;
+        const std::complex<double> ea = ex[0][ic] * ey[0][ir], eb = ex[1][ic] * ey[1][ir];
+        const std::array<double, kBasis> basis{1,
+                                               ea.real(),
+                                               ea.imag(),
+                                               eb.real(),
+                                               eb.imag(),
+                                               ea.real() * eb.real(),
+                                               ea.real() * eb.imag(),
+                                               ea.imag() * eb.real(),
+                                               ea.imag() * eb.imag()};
+        std::size_t at = 0;
+        for (std::size_t a = 0; a < basis.size(); ++a) {
+          const double wa = w * basis[a];
+          moment[a] += wa * v;
+          for (std::size_t b = 0; b <= a; ++b) lower[at++] += wa * basis[b];
         }
       }
-    if (!(total > 0) || mass < 1e-3 * total) return out;
-    const double mean = first / mass, variance = second / mass - mean * mean;
-    double harmonic = 0;
-    for (std::size_t j = 0; j < 2; ++j) {
-      const double a = wave_[j].dot(x);
-      const std::complex<double> g = (sum_image[j] - mean * sum_cover[j]) * std::complex<double>(std::cos(a), std::sin(a)) / mass;
-      harmonic += std::norm(g);
-      out.phase[j] = std::abs(g) > 0 ? std::arg(-g) : 0.0;
+    if (!(total > 0) || mass < 0.05 * total) return out;
+    Matrix9 full;
+    Vector9 rhs;
+    for (int a = 0, at = 0; a < kBasis; ++a) {
+      rhs(a) = moment[static_cast<std::size_t>(a)];
+      for (int b = 0; b <= a; ++b, ++at) full(a, b) = full(b, a) = lower[static_cast<std::size_t>(at)];
     }
-    const double fraction = variance > 0 ? std::min(1.0, 2 * harmonic / variance) : 0.0;
-    out.confidence = fraction * (mass / total);
-    out.valid = variance > 0 && harmonic > 0;
+    const Eigen::LDLT<Matrix9> solver(full);
+    if (solver.info() != Eigen::Success) return out;
+    const Vector9 coef = solver.solve(rhs);
+    if (!coef.allFinite()) return out;
+    const double mean = first / mass, variance = second / mass - mean * mean;
+    const double residual = (second - 2 * coef.dot(rhs) + coef.dot(full * coef)) / mass;
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double cosine = coef(static_cast<Index>(1 + 2 * j)), sine = coef(static_cast<Index>(2 + 2 * j));
+      if (cosine == 0 && sine == 0) return out;
+      out.phase[j] = std::atan2(sine, -cosine);
+    }
+    if (!(variance > 0)) return out;
+    out.confidence = std::clamp(1 - residual / variance, 0.0, 1.0) * (mass / total);
+    out.valid = true;
     return out;
   }
 
 private:
   static constexpr double kPi = 3.14159265358979323846;
   Index rows_, cols_;
+  Eigen::ArrayXXd image_;
   double sigma_ = 0;
   Index radius_ = 0;
-  std::array<Eigen::Vector2d, 2> wave_;
-  Eigen::ArrayXXd cover_, cover_image_, cover_image2_;
-  std::array<Eigen::ArrayXXcd, 2> carrier_cover_, carrier_image_;
+  Waves wave_;
+  Eigen::ArrayXXd cover_;
 };
 
 /// Detects the tag crossings of frame 0 and follows them through later frames (see the header).
@@ -291,20 +342,20 @@ public:
     tracks_.clear();
     frame_ = 0;
     const std::array<double, 2> offset = phase_offsets(field, wall);
-    const double k = 2 * kPi / grid_.period_px;
+    const double k = wave_number();
     std::array<int, 2> lo{}, hi{};
     for (std::size_t j = 0; j < 2; ++j) {
       double a = std::numeric_limits<double>::infinity(), b = -a;
       for (double x : {0.0, static_cast<double>(cols_ - 1)})
         for (double y : {0.0, static_cast<double>(rows_ - 1)}) {
-          const double phase = field.wave_vector(static_cast<int>(j)).dot(Eigen::Vector2d(x, y)) + offset[j];
+          const double phase = field.waves()[j].dot(Eigen::Vector2d(x, y)) + offset[j];
           a = std::min(a, phase);
           b = std::max(b, phase);
         }
       lo[j] = static_cast<int>(std::floor(a / (2 * kPi)));
       hi[j] = static_cast<int>(std::ceil(b / (2 * kPi)));
     }
-    const std::array<Eigen::Vector2d, 2> normal{field.wave_vector(0) / k, field.wave_vector(1) / k};
+    const std::array<Eigen::Vector2d, 2> normal{field.waves()[0] / k, field.waves()[1] / k};
     auto line_distance = [&](std::size_t j, int m) { return (2 * kPi * m - offset[j]) / k; };
 
     std::vector<TagCrossing> found;
@@ -314,8 +365,8 @@ public:
         if (!inside_wall(guess, wall) || distance_to_contour(guess, wall.endocardium) < options_.boundary_margin_px ||
             distance_to_contour(guess, wall.epicardium) < options_.boundary_margin_px)
           continue;
-        Track track{CrossingKind::tag_tag, 0, guess, guess, -1, -1};
-        add_if_found(track, locate_tag_tag(field, wall, guess), found);
+        Track track{CrossingKind::tag_tag, -1, guess, guess, -1, -1, field.waves()};
+        add_if_found(track, locate_tag_tag(field, wall, guess, track.waves), found);
       }
     for (const auto& [contour, kind] :
          {std::pair{&wall.endocardium, CrossingKind::tag_endo}, std::pair{&wall.epicardium, CrossingKind::tag_epi}}) {
@@ -328,8 +379,8 @@ public:
             if ((fa < 0) == (fb < 0)) continue;
             const double t = fa / (fa - fb);
             const Eigen::Vector2d guess = arc.vertex(i) + t * (arc.vertex(i + 1) - arc.vertex(i));
-            Track track{kind, static_cast<int>(j), guess, guess, -1, -1};
-            add_if_found(track, locate_on_contour(field, arc, static_cast<int>(j), guess), found);
+            Track track{kind, static_cast<int>(j), guess, guess, -1, -1, field.waves()};
+            add_if_found(track, locate_on_contour(field, arc, static_cast<int>(j), guess, track.waves), found);
           }
         }
     }
@@ -344,50 +395,152 @@ public:
     const HarmonicPhase field(image, wall, grid_, options_);
     ++frame_;
     const detail::ArcPolyline endo(wall.endocardium), epi(wall.epicardium);
+    const std::size_t n = tracks_.size();
+    std::vector<std::optional<TagCrossing>> hits(n);
+    std::vector<HarmonicPhase::Waves> waves(n);
+    auto locate = [&](std::size_t id, const Eigen::Vector2d& guess) {
+      const Track& track = tracks_[id];
+      waves[id] = track.waves;
+      std::optional<TagCrossing> hit =
+          track.kind == CrossingKind::tag_tag
+              ? locate_tag_tag(field, wall, guess, waves[id])
+              : locate_on_contour(field, track.kind == CrossingKind::tag_endo ? endo : epi, track.set, guess, waves[id]);
+      if (hit && (hit->position - guess).norm() > grid_.period_px / 4) hit.reset();
+      return hit;
+    };
+    for (std::size_t id = 0; id < n; ++id) hits[id] = locate(id, predict(tracks_[id]));
+    // A crossing that moved unlike its neighbours slipped to another tag (noise, a weak tag):
+    // search again from where the neighbours' median motion puts it; lost ones likewise.
+    const std::vector<std::optional<Eigen::Vector2d>> shared = neighbour_motion(hits);
+    for (std::size_t id = 0; id < n; ++id) {
+      if (!shared[id]) continue;
+      const Eigen::Vector2d guess = tracks_[id].last + *shared[id];
+      if (hits[id] && (hits[id]->position - guess).norm() <= grid_.period_px / 4) continue;
+      hits[id] = locate(id, guess);
+    }
     std::vector<TagCrossing> found;
-    for (std::size_t id = 0; id < tracks_.size(); ++id) {
+    for (std::size_t id = 0; id < n; ++id) {
+      if (!hits[id]) continue;
       Track& track = tracks_[id];
-      const Eigen::Vector2d guess = predict(track);
-      std::optional<TagCrossing> hit;
-      if (track.kind == CrossingKind::tag_tag)
-        hit = locate_tag_tag(field, wall, guess);
-      else
-        hit = locate_on_contour(field, track.kind == CrossingKind::tag_endo ? endo : epi, track.set, guess);
-      if (!hit || (hit->position - guess).norm() > grid_.period_px / 4) continue;
-      hit->id = static_cast<int>(id);
-      hit->kind = track.kind;
+      TagCrossing hit = *hits[id];
+      hit.id = static_cast<int>(id);
+      hit.kind = track.kind;
+      hit.set = track.set;
       track.before = track.last;
       track.before_frame = track.last_frame;
-      track.last = hit->position;
+      track.last = hit.position;
       track.last_frame = frame_;
-      found.push_back(*hit);
+      track.waves = waves[id];
+      found.push_back(hit);
     }
     return found;
   }
 
 private:
   static constexpr double kPi = 3.14159265358979323846;
+  // Newton adapts the fit's wave vectors on its first iterations only; after that the phase
+  // function is fixed, so the iteration converges instead of chasing a moving target.
+  static constexpr int kAdaptIterations = 2;
 
   struct Track {
     CrossingKind kind;
-    int set;  // tag set of a tag-boundary crossing
+    int set;  // tag set of a tag-boundary crossing, -1 for tag-tag
     Eigen::Vector2d last, before;
     int last_frame, before_frame;
+    HarmonicPhase::Waves waves;  // local wave vectors where it was last found
   };
 
+  // Phase and its gradient (central differences, h = 1/4 px) at x, fitted with `waves`.
+  struct Local {
+    HarmonicPhase::Sample sample;
+    Eigen::Matrix2d gradient;  // row j = ∇φ_j
+  };
+
+  double wave_number() const { return 2 * kPi / grid_.period_px; }
+
+  std::optional<Local> local(const HarmonicPhase& field, const Eigen::Vector2d& x,
+                             const HarmonicPhase::Waves& waves) const {
+    constexpr double h = 0.25;
+    Local out{field.at(x, waves), Eigen::Matrix2d::Zero()};
+    if (!out.sample.valid) return std::nullopt;
+    for (int axis = 0; axis < 2; ++axis) {
+      const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(axis);
+      const HarmonicPhase::Sample plus = field.at(x + e, waves), minus = field.at(x - e, waves);
+      if (!plus.valid || !minus.valid) return std::nullopt;
+      for (std::size_t j = 0; j < 2; ++j)
+        out.gradient(static_cast<Index>(j), axis) = detail::wrap_phase(plus.phase[j] - minus.phase[j]) / (2 * h);
+    }
+    return out;
+  }
+
+  // Iteration `it` of a Newton search: phase and gradient while the waves adapt, then the phase
+  // alone with the last gradient kept (a chord method: 1 fit per step instead of 5).
+  std::optional<Local> measure(const HarmonicPhase& field, const Eigen::Vector2d& x, const HarmonicPhase::Waves& waves,
+                               int it, Eigen::Matrix2d& gradient) const {
+    if (it < kAdaptIterations) {
+      std::optional<Local> l = local(field, x, waves);
+      if (l) gradient = l->gradient;
+      return l;
+    }
+    const HarmonicPhase::Sample sample = field.at(x, waves);
+    if (!sample.valid) return std::nullopt;
+    return Local{sample, gradient};
+  }
+
+  // The measured phase gradients become the wave vectors of the next fit, unless they are far
+  // from the nominal ones (noise): the deformation changes a tag period by well under 2x.
+  void adapt(HarmonicPhase::Waves& waves, const Eigen::Matrix2d& gradient) const {
+    const double k = wave_number();
+    for (std::size_t j = 0; j < 2; ++j) {
+      const Eigen::Vector2d g = gradient.row(static_cast<Index>(j)).transpose();
+      if (g.norm() > 0.5 * k && g.norm() < 2 * k) waves[j] = g;
+    }
+  }
+
+  // Constant velocity from the last two positions, the step capped at P/4.
   Eigen::Vector2d predict(const Track& t) const {
     if (t.before_frame < 0 || t.last_frame <= t.before_frame) return t.last;
     const Eigen::Vector2d velocity = (t.last - t.before) / static_cast<double>(t.last_frame - t.before_frame);
-    return t.last + velocity * static_cast<double>(frame_ - t.last_frame);
+    Eigen::Vector2d step = velocity * static_cast<double>(frame_ - t.last_frame);
+    const double limit = grid_.period_px / 4;
+    if (step.norm() > limit) step *= limit / step.norm();
+    return t.last + step;
+  }
+
+  // For each track: the component-wise median motion (since its last position) of the found
+  // crossings last seen within 2.5 periods of it, other than itself; none with fewer than 3.
+  std::vector<std::optional<Eigen::Vector2d>> neighbour_motion(const std::vector<std::optional<TagCrossing>>& hits) const {
+    std::vector<std::optional<Eigen::Vector2d>> out(tracks_.size());
+    const double reach = 2.5 * grid_.period_px;
+    std::vector<double> dx, dy;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      dx.clear();
+      dy.clear();
+      for (std::size_t j = 0; j < tracks_.size(); ++j) {
+        if (j == i || !hits[j] || (tracks_[j].last - tracks_[i].last).norm() > reach) continue;
+        const Eigen::Vector2d d = hits[j]->position - tracks_[j].last;
+        dx.push_back(d.x());
+        dy.push_back(d.y());
+      }
+      if (dx.size() < 3) continue;
+      auto median = [](std::vector<double>& v) {
+        const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+        std::nth_element(v.begin(), mid, v.end());
+        return *mid;
+      };
+      out[i] = Eigen::Vector2d(median(dx), median(dy));
+    }
+    return out;
   }
 
   void add_if_found(Track track, const std::optional<TagCrossing>& hit, std::vector<TagCrossing>& found) {
     if (!hit || (hit->position - track.last).norm() > grid_.period_px / 4) return;
-    for (const Track& other : tracks_)  // one line crossing a contour twice in one segment pair
+    for (const Track& other : tracks_)  // the same crossing reached from two guesses
       if (other.kind == track.kind && other.set == track.set && (other.last - hit->position).norm() < 0.5) return;
     TagCrossing c = *hit;
     c.id = static_cast<int>(tracks_.size());
     c.kind = track.kind;
+    c.set = track.set;
     track.last = track.before = c.position;
     track.last_frame = 0;
     tracks_.push_back(track);
@@ -398,7 +551,7 @@ private:
     return detail::inside_polygon(x, wall.epicardium) && !detail::inside_polygon(x, wall.endocardium);
   }
 
-  // Phase offsets c_j of frame 0: circular mean of φ_j(p) - k_j·p over pixels well inside the wall.
+  // Phase offsets c_j of frame 0: circular mean of φ_j(p) - k_j·p over the wall's pixels.
   std::array<double, 2> phase_offsets(const HarmonicPhase& field, const WallContours& wall) const {
     std::array<std::complex<double>, 2> sum{};
     for (Index c = 0; c < cols_; ++c)
@@ -407,72 +560,67 @@ private:
         if (!inside_wall(x, wall)) continue;
         const HarmonicPhase::Sample s = field(x);
         if (!s.valid) continue;
-        for (std::size_t j = 0; j < 2; ++j)
-          sum[j] += s.confidence * std::polar(1.0, s.phase[j] - field.wave_vector(static_cast<int>(j)).dot(x));
+        for (std::size_t j = 0; j < 2; ++j) sum[j] += s.confidence * std::polar(1.0, s.phase[j] - field.waves()[j].dot(x));
       }
     EFG_REQUIRE(std::abs(sum[0]) > 0 && std::abs(sum[1]) > 0,
                 "TagTracker::start: no tag phase found inside the wall (no myocardium pixels or no tag contrast)");
     return {std::arg(sum[0]), std::arg(sum[1])};
   }
 
-  std::optional<TagCrossing> locate_tag_tag(const HarmonicPhase& field, const WallContours& wall,
-                                            Eigen::Vector2d x) const {
-    constexpr double h = 0.25;
+  // Newton on (φ_1, φ_2) = 0 from x; waves are adapted along the way and returned.
+  std::optional<TagCrossing> locate_tag_tag(const HarmonicPhase& field, const WallContours& wall, Eigen::Vector2d x,
+                                            HarmonicPhase::Waves& waves) const {
     const Eigen::Vector2d start = x;
+    const double k = wave_number();
+    Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
     for (int it = 0; it < options_.max_iterations; ++it) {
-      const HarmonicPhase::Sample s = field(x);
-      if (!s.valid) return std::nullopt;
-      Eigen::Matrix2d jac;
-      for (int axis = 0; axis < 2; ++axis) {
-        const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(axis);
-        const HarmonicPhase::Sample plus = field(x + e), minus = field(x - e);
-        if (!plus.valid || !minus.valid) return std::nullopt;
-        for (int j = 0; j < 2; ++j)
-          jac(j, axis) = detail::wrap_phase(plus.phase[static_cast<std::size_t>(j)] - minus.phase[static_cast<std::size_t>(j)]) / (2 * h);
-      }
-      const double k = 2 * kPi / grid_.period_px;
-      const double det = jac(0, 0) * jac(1, 1) - jac(0, 1) * jac(1, 0);
+      const std::optional<Local> l = measure(field, x, waves, it, g);
+      if (!l) return std::nullopt;
+      const double det = g(0, 0) * g(1, 1) - g(0, 1) * g(1, 0);
       if (std::abs(det) < 0.05 * k * k) return std::nullopt;
-      // Newton step -J^-1 φ, the 2 x 2 inverse written out.
-      Eigen::Vector2d step(-(jac(1, 1) * s.phase[0] - jac(0, 1) * s.phase[1]) / det,
-                           -(-jac(1, 0) * s.phase[0] + jac(0, 0) * s.phase[1]) / det);
+      const double p1 = l->sample.phase[0], p2 = l->sample.phase[1];
+      // Newton step -G^-1 φ, the 2 x 2 inverse written out.
+      Eigen::Vector2d step(-(g(1, 1) * p1 - g(0, 1) * p2) / det, -(-g(1, 0) * p1 + g(0, 0) * p2) / det);
       const double limit = grid_.period_px / 4;
       if (step.norm() > limit) step *= limit / step.norm();
       x += step;
       if ((x - start).norm() > grid_.period_px / 2) return std::nullopt;
+      if (it < kAdaptIterations) adapt(waves, g);
       if (step.norm() < options_.tolerance_px) {
-        const HarmonicPhase::Sample end = field(x);
-        if (!end.valid || end.confidence < options_.min_confidence || !inside_wall(x, wall)) return std::nullopt;
-        return TagCrossing{-1, CrossingKind::tag_tag, x, end.confidence};
+        const double confidence = l->sample.confidence;
+        if (confidence < options_.min_confidence || !inside_wall(x, wall)) return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, -1, x, confidence};
       }
     }
     return std::nullopt;
   }
 
+  // Newton on φ_set = 0 along the contour's arc length from the point nearest to guess.
   std::optional<TagCrossing> locate_on_contour(const HarmonicPhase& field, const detail::ArcPolyline& arc, int set,
-                                               const Eigen::Vector2d& guess) const {
-    constexpr double h = 0.25;
+                                               const Eigen::Vector2d& guess, HarmonicPhase::Waves& waves) const {
     const auto j = static_cast<std::size_t>(set);
+    const double k = wave_number();
     const double s0 = arc.project(guess);
     double s = s0;
+    Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
     for (int it = 0; it < options_.max_iterations; ++it) {
-      const HarmonicPhase::Sample mid = field(arc.at(s)), plus = field(arc.at(s + h)), minus = field(arc.at(s - h));
-      if (!mid.valid || !plus.valid || !minus.valid) return std::nullopt;
-      const double slope = detail::wrap_phase(plus.phase[j] - minus.phase[j]) / (2 * h);
-      const double k = 2 * kPi / grid_.period_px;
+      const std::optional<Local> l = measure(field, arc.at(s), waves, it, g);
+      if (!l) return std::nullopt;
+      const Eigen::Vector2d tangent = arc.tangent(s);
+      const double slope = g.row(static_cast<Index>(j)).dot(tangent);
       if (std::abs(slope) < options_.min_crossing_sine * k) return std::nullopt;
-      const double step = std::clamp(-mid.phase[j] / slope, -grid_.period_px / 4, grid_.period_px / 4);
+      const double step = std::clamp(-l->sample.phase[j] / slope, -grid_.period_px / 4, grid_.period_px / 4);
       s += step;
       if (std::abs(s - s0) > grid_.period_px / 2) return std::nullopt;
+      if (it < kAdaptIterations) adapt(waves, g);
       if (std::abs(step) < options_.tolerance_px) {
         const Eigen::Vector2d x = arc.at(s);
-        const HarmonicPhase::Sample end = field(x);
-        // |sin| of the angle between the tag line (normal n_j) and the contour tangent.
-        const double sine = std::abs(arc.tangent(s).dot(field.wave_vector(set) / k));
-        const double confidence = end.confidence * sine;
-        if (!end.valid || sine < options_.min_crossing_sine || confidence < options_.min_confidence)
-          return std::nullopt;
-        return TagCrossing{-1, CrossingKind::tag_tag, x, confidence};
+        // |sin| of the angle between the tag line (normal ∇φ_set) and the contour tangent.
+        const Eigen::Vector2d line_normal = waves[j].normalized();
+        const double sine = std::abs(arc.tangent(s).dot(line_normal));
+        const double confidence = l->sample.confidence * sine;
+        if (sine < options_.min_crossing_sine || confidence < options_.min_confidence) return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, set, x, confidence};
       }
     }
     return std::nullopt;

@@ -91,6 +91,7 @@ struct PolarStrain {
 struct TrueCrossing {
   Eigen::Vector2d material;  ///< pixels, at end diastole
   CrossingKind kind = CrossingKind::tag_tag;
+  int set = -1;  ///< tag set (0 or 1) of a tag-boundary crossing; -1 for tag-tag
 };
 
 class TaggedMriPhantom {
@@ -249,7 +250,7 @@ public:
         const Eigen::Vector2d d = line_offset(m1) * normal_[0] + line_offset(m2) * normal_[1];
         const double big_r = d.norm();
         if (big_r > endo_mm() + margin_px * p_.pixel_mm && big_r < epi_mm() - margin_px * p_.pixel_mm)
-          out.push_back({centre_ + d / p_.pixel_mm, CrossingKind::tag_tag});
+          out.push_back({centre_ + d / p_.pixel_mm, CrossingKind::tag_tag, -1});
       }
     for (int set = 0; set < 2; ++set)
       for (int m = -lines; m <= lines; ++m)
@@ -258,7 +259,7 @@ public:
           if (std::abs(u) >= radius) continue;
           const double along = std::sqrt(radius * radius - u * u);
           for (double sign : {-1.0, 1.0})
-            out.push_back({centre_ + (u * normal_[set] + sign * along * normal_[1 - set]) / p_.pixel_mm, kind});
+            out.push_back({centre_ + (u * normal_[static_cast<std::size_t>(set)] + sign * along * normal_[static_cast<std::size_t>(1 - set)]) / p_.pixel_mm, kind, set});
         }
     return out;
   }
