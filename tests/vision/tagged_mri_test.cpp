@@ -316,10 +316,10 @@ TEST(TagDetection, ErrorAgainstGroundTruthPerSnr) {
   };
   // Measured (tag-tag mean, p95; the worse of tag-endo and tag-epi mean, p95; the lowest
   // fraction found of the three kinds).
-  const std::vector<Level> levels{{std::numeric_limits<double>::infinity(), 0.085, 0.225, 0.150, 0.568, 1.0},
-                                  {20, 0.118, 0.257, 0.180, 0.612, 0.998},
-                                  {10, 0.184, 0.410, 0.235, 0.768, 0.997},
-                                  {5, 0.368, 0.806, 0.404, 1.075, 0.919}};
+  const std::vector<Level> levels{{std::numeric_limits<double>::infinity(), 0.086, 0.225, 0.150, 0.585, 1.0},
+                                  {20, 0.119, 0.259, 0.181, 0.624, 1.0},
+                                  {10, 0.185, 0.406, 0.234, 0.783, 0.978},
+                                  {5, 0.366, 0.797, 0.391, 1.043, 0.919}};
   std::vector<double> confidence;
   for (const Level& level : levels) {
     CycleErrors run;
@@ -408,6 +408,12 @@ TEST(TaggedMri, RejectsInvalidParameters) {
   EXPECT_THAT(error_of([&] { TaggedMriPhantom(dilating).material_point(ph.centre() + Eigen::Vector2d(1, 0), 6); }),
               HasSubstr("cavity"));
   EXPECT_THAT(error_of([&] { ph.endocardium(0, 3); }), HasSubstr("points = 3"));
+  // Default contraction closes the cavity to R = 14.3 mm at end systole (frame 6): a material
+  // point at R = 10 mm (8 px) has no position there, though it has one at frame 0.
+  const Eigen::Vector2d deep = ph.centre() + Eigen::Vector2d(8, 0);
+  EXPECT_THAT(error_of([&] { ph.position(deep, 6); }), HasSubstr("cavity that closes by frame 6"));
+  EXPECT_THAT(error_of([&] { ph.strain(deep, 6); }), HasSubstr("cavity that closes by frame 6"));
+  EXPECT_EQ(error_of([&] { ph.position(deep, 0); }), "");
 }
 
 TEST(TagDetection, RejectsBadInput) {
@@ -433,6 +439,9 @@ TEST(TagDetection, RejectsBadInput) {
   EXPECT_THAT(error_of([&] { tracker.start(bad, wall); }), HasSubstr("non-finite"));
   EXPECT_THAT(error_of([&] { tracker.start(img, WallContours{{}, wall.epicardium}); }), HasSubstr("endocardium has 0 points"));
   EXPECT_THAT(error_of([&] { tracker.start(Eigen::ArrayXXd::Constant(64, 64, 0.5), wall); }), HasSubstr("no tag phase"));
+  const Contour collapsed(5, Eigen::Vector2d(30, 30));
+  EXPECT_THAT(error_of([&] { tracker.start(img, WallContours{collapsed, wall.epicardium}); }),
+              HasSubstr("endocardium has zero length"));
   ASSERT_FALSE(tracker.start(img, wall).empty());
   EXPECT_THAT(error_of([&] { tracker.track(Eigen::ArrayXXd::Zero(72, 64), wall); }),
               HasSubstr("image is 72 x 64, expected 64 x 64"));

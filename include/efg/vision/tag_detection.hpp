@@ -2,33 +2,43 @@
 // Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
 // sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
 //
-// Method: harmonic phase (HARP, Osman et al. 1999), by a Gabor filter evaluated at any sub-pixel
-// point. For tag set j with normal n_j and wave vector k_j = 2π n_j / P,
-//     G_j(x) = Σ_p w(p - x) m(p) (I(p) - μ(x)) exp(-i k_j·(p - x)),
-// w a Gaussian of standard deviation window_periods * P, m the fraction of pixel p inside the
-// myocardium (from the given contours), μ(x) the m-weighted local mean. The phase
-// φ_j(x) = arg(-G_j(x)) is k_j·u_j(X(x)) — a property of the material point — so the tag lines
-// are its zero level sets, a tag-tag crossing is where φ_1 = φ_2 = 0 (Newton in 2-D on the
-// wrapped phases), and a tag-boundary crossing is where φ_j = 0 on the endo- or epicardial
-// polyline (Newton in 1-D along its arc length). Why HARP and not matched templates: the phase is
-// linear in position, so it is located by interpolation-free Newton steps at any sub-pixel point,
-// it does not depend on the tag profile or on the T1 fading of the contrast, and tracking by
-// phase keeps each crossing's identity as long as a frame-to-frame motion stays below P/2. The
-// mask and local mean keep the blood pool and the background out of the window, which matters
-// at the boundaries (measured in docs/tagged_mri.md: without them tag-boundary crossings are
-// biased by the cavity edge).
+// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
+// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
+// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
+// the myocardium (from the given contours) are fitted by weighted least squares with
+//     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
+//     a = k_1·(p - x), b = k_2·(p - x),
+// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
+// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
+// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
+// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
+// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
+// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
+// in the deformed wall) on the first Newton steps.
+//
+// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
+// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
+// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
+// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
+// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
+// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
+// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
+// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
+// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
 //
 // Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
 // is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
-// every crossing of the ideal grid inside the wall is a candidate. Later frames (track) follow
-// each crossing from its previous positions (constant-velocity prediction); one whose Newton
-// iteration fails, leaves the wall, moves more than P/4 from the prediction or has too low a
-// confidence is absent from that frame and is searched for again in the next one.
+// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
+// its contours is a candidate. Later frames (track) follow each crossing from its previous
+// positions (constant-velocity prediction, then a second search from its neighbours' median
+// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
+// more than P/4 from where it was searched for or has too low a confidence is absent from that
+// frame and is searched for again in the next one.
 //
-// Confidence in [0, 1]: (harmonic energy of both sets / windowed variance of the image) times
-// the fraction of the window inside the myocardium, times |sin| of the angle between tag line and
-// contour for tag-boundary crossings. A clean grid fully inside the wall scores about 0.8 (the
-// grid's cross harmonics hold the rest); noise, T1 fading and the boundary lower it.
+// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
+// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
+// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
+// fading and the boundary lower it.
 
 #include <algorithm>
 #include <array>
@@ -44,6 +54,7 @@
 #include "efg/config.hpp"
 #include "efg/error.hpp"
 #include "efg/vision/metrics.hpp"
+#include "efg/vision/phantoms.hpp"
 
 namespace efg::vision {
 
@@ -89,7 +100,7 @@ struct TagDetectorOptions {
 
 namespace detail {
 
-inline double wrap_phase(double a) { return a - 2 * 3.14159265358979323846 * std::round(a / (2 * 3.14159265358979323846)); }
+inline double wrap_phase(double a) { return a - 2 * kPi * std::round(a / (2 * kPi)); }
 
 inline bool inside_polygon(const Eigen::Vector2d& p, const Contour& poly) {
   bool inside = false;
@@ -178,6 +189,8 @@ inline void require_options(const TagDetectorOptions& o, const char* who) {
 inline void require_wall(const WallContours& wall, const char* who) {
   require_contour(wall.endocardium, 3, who, "endocardium");
   require_contour(wall.epicardium, 3, who, "epicardium");
+  for (const auto& [contour, name] : {std::pair{&wall.endocardium, "endocardium"}, std::pair{&wall.epicardium, "epicardium"}})
+    EFG_REQUIRE(ArcPolyline(*contour).length() > 0, who, ": ", name, " has zero length (all its points coincide)");
 }
 
 }  // namespace detail
@@ -204,11 +217,12 @@ public:
     EFG_REQUIRE(image.allFinite(), "HarmonicPhase: image has non-finite pixels");
     sigma_ = options.window_periods * grid.period_px;
     radius_ = static_cast<Index>(std::ceil(2.5 * sigma_));  // the Gaussian is below 5% of its peak beyond
-    const double k = 2 * kPi / grid.period_px;
+    const double k = 2 * detail::kPi / grid.period_px;
     wave_[0] = k * Eigen::Vector2d(std::cos(grid.angle_rad), std::sin(grid.angle_rad));
     wave_[1] = k * Eigen::Vector2d(-std::sin(grid.angle_rad), std::cos(grid.angle_rad));
     // Only pixels wholly inside the wall: a pixel cut by a contour mixes in blood or background,
-    // which the grid model does not hold (measured: 0.05 px bias of tag-tag crossings at frame 0).
+    // which the grid model does not hold (measured with them, window 0.4 P: a mean error of
+    // 0.05 px for tag-tag crossings at frame 0 without noise, against < 0.001 px without them).
     cover_ = (detail::polygon_coverage({wall.epicardium, wall.endocardium}, rows_, cols_, 4) > 0.999).cast<double>();
   }
 
@@ -263,27 +277,29 @@ public:
     std::array<double, kBasis * (kBasis + 1) / 2> lower{};  // normal matrix, packed by rows
     std::array<double, kBasis> moment{};
     double total = 0, mass = 0, first = 0, second = 0;
-    for (std::size_t ic = 0; ic < nc; ++ic)
+    for (std::size_t ic = 0; ic < nc; ++ic) {
+      // Column c of the window, by pointer: this loop is the detector's cost.
+      const Index column = (c0 + static_cast<Index>(ic)) * rows_ + r0;
+      const double* cover = cover_.data() + column;
+      const double* image = image_.data() + column;
       for (std::size_t ir = 0; ir < nr; ++ir) {
-        const Index c = c0 + static_cast<Index>(ic), r = r0 + static_cast<Index>(ir);
         const double window = wx[ic] * wy[ir];
         total += window;
-        const double w = window * cover_(r, c);
+        const double w = window * cover[ir];
         if (w <= 0) continue;
-        const double v = image_(r, c);
+        const double v = image[ir];
         mass += w;
         first += w * v;
         second += w * v * v;
-        const std::complex<double> ea = ex[0][ic] * ey[0][ir], eb = ex[1][ic] * ey[1][ir];
-        const std::array<double, kBasis> basis{1,
-                                               ea.real(),
-                                               ea.imag(),
-                                               eb.real(),
-                                               eb.imag(),
-                                               ea.real() * eb.real(),
-                                               ea.real() * eb.imag(),
-                                               ea.imag() * eb.real(),
-                                               ea.imag() * eb.imag()};
+        // cos and sin of a and b by the angle-sum formulas (std::complex products would go
+        // through the NaN-checking __muldc3).
+        const std::complex<double> &ax = ex[0][ic], &ay = ey[0][ir], &bx = ex[1][ic], &by = ey[1][ir];
+        const double cos_a = ax.real() * ay.real() - ax.imag() * ay.imag();
+        const double sin_a = ax.real() * ay.imag() + ax.imag() * ay.real();
+        const double cos_b = bx.real() * by.real() - bx.imag() * by.imag();
+        const double sin_b = bx.real() * by.imag() + bx.imag() * by.real();
+        const std::array<double, kBasis> basis{
+            1, cos_a, sin_a, cos_b, sin_b, cos_a * cos_b, cos_a * sin_b, sin_a * cos_b, sin_a * sin_b};
         std::size_t at = 0;
         for (std::size_t a = 0; a < basis.size(); ++a) {
           const double wa = w * basis[a];
@@ -291,6 +307,7 @@ public:
           for (std::size_t b = 0; b <= a; ++b) lower[at++] += wa * basis[b];
         }
       }
+    }
     if (!(total > 0) || mass < 0.05 * total) return out;
     Matrix9 full;
     Vector9 rhs;
@@ -316,7 +333,6 @@ public:
   }
 
 private:
-  static constexpr double kPi = 3.14159265358979323846;
   Index rows_, cols_;
   Eigen::ArrayXXd image_;
   double sigma_ = 0;
@@ -352,11 +368,11 @@ public:
           a = std::min(a, phase);
           b = std::max(b, phase);
         }
-      lo[j] = static_cast<int>(std::floor(a / (2 * kPi)));
-      hi[j] = static_cast<int>(std::ceil(b / (2 * kPi)));
+      lo[j] = static_cast<int>(std::floor(a / (2 * detail::kPi)));
+      hi[j] = static_cast<int>(std::ceil(b / (2 * detail::kPi)));
     }
     const std::array<Eigen::Vector2d, 2> normal{field.waves()[0] / k, field.waves()[1] / k};
-    auto line_distance = [&](std::size_t j, int m) { return (2 * kPi * m - offset[j]) / k; };
+    auto line_distance = [&](std::size_t j, int m) { return (2 * detail::kPi * m - offset[j]) / k; };
 
     std::vector<TagCrossing> found;
     for (int m1 = lo[0]; m1 <= hi[0]; ++m1)
@@ -437,7 +453,6 @@ public:
   }
 
 private:
-  static constexpr double kPi = 3.14159265358979323846;
   // Newton adapts the fit's wave vectors on its first iterations only; after that the phase
   // function is fixed, so the iteration converges instead of chasing a moving target.
   static constexpr int kAdaptIterations = 2;
@@ -450,13 +465,14 @@ private:
     HarmonicPhase::Waves waves;  // local wave vectors where it was last found
   };
 
-  // Phase and its gradient (central differences, h = 1/4 px) at x, fitted with `waves`.
+  // Phase and its gradient (forward differences, h = 1/4 px: 3 fits, and the O(h) error only
+  // slows Newton's convergence, it does not move the root) at x, fitted with `waves`.
   struct Local {
     HarmonicPhase::Sample sample;
     Eigen::Matrix2d gradient;  // row j = ∇φ_j
   };
 
-  double wave_number() const { return 2 * kPi / grid_.period_px; }
+  double wave_number() const { return 2 * detail::kPi / grid_.period_px; }
 
   std::optional<Local> local(const HarmonicPhase& field, const Eigen::Vector2d& x,
                              const HarmonicPhase::Waves& waves) const {
@@ -465,10 +481,10 @@ private:
     if (!out.sample.valid) return std::nullopt;
     for (int axis = 0; axis < 2; ++axis) {
       const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(axis);
-      const HarmonicPhase::Sample plus = field.at(x + e, waves), minus = field.at(x - e, waves);
-      if (!plus.valid || !minus.valid) return std::nullopt;
+      const HarmonicPhase::Sample plus = field.at(x + e, waves);
+      if (!plus.valid) return std::nullopt;
       for (std::size_t j = 0; j < 2; ++j)
-        out.gradient(static_cast<Index>(j), axis) = detail::wrap_phase(plus.phase[j] - minus.phase[j]) / (2 * h);
+        out.gradient(static_cast<Index>(j), axis) = detail::wrap_phase(plus.phase[j] - out.sample.phase[j]) / h;
     }
     return out;
   }

@@ -31,9 +31,10 @@
 // Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
 // Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
 // tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
-// (default 4: the wall edges are the only non-smooth part, and 4 x 4 puts the mean of a pixel cut
-// by an edge within 1/32 of its area; the tag sinusoid, period >= 3 px, is integrated by the
-// midpoint rule to a relative error below (π ss^-1 / P)^2 / 6 < 0.4%). The magnitude image is
+// (a box point-spread function). Default ss = 4, measured against 16 x 16 on the 64² test
+// phantom: pixels inside the wall within 0.002 (of ρ_myo = 1; the tag sinusoid is smooth), pixels
+// cut by a contour within 0.05 at end diastole and 0.10 at end systole, against a noise σ of
+// 0.05 at SNR 20; ss = 2 is 4x worse inside, ss = 8 costs 4x the time. The magnitude image is
 //     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
 // i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
 // deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
@@ -122,15 +123,16 @@ public:
   /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
   TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * detail::kPi / 180}; }
 
-  double endo_radius_px(int frame) const { return endo_radius_mm(frame) / p_.pixel_mm; }
-  double epi_radius_px(int frame) const { return radius_mm(epi_mm(), frame) / p_.pixel_mm; }
+  double endo_radius_px(int frame) const { return endo_radius_mm(require_frame(frame, "endo_radius_px")) / p_.pixel_mm; }
+  double epi_radius_px(int frame) const { return epi_radius_mm(require_frame(frame, "epi_radius_px")) / p_.pixel_mm; }
 
   /// x(X, t): where the material point X (end-diastolic pixel position) is at `frame`. Defined
-  /// wherever r^2 > 0 (the wall and everything outside it, and inside it down to a small radius).
+  /// wherever r^2 > 0: the wall, everything outside it, and the cavity down to the radius that
+  /// contraction closes (efg::Error below it).
   Eigen::Vector2d position(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "position");
     const auto [big_r, big_theta] = polar_mm(material, "position");
-    const double r = radius_mm(big_r, frame);
+    const double r = radius_mm(big_r, frame, material, "position");
     const double theta = big_theta + twist(big_r, frame);
     return centre_ + (r / p_.pixel_mm) * Eigen::Vector2d(std::cos(theta), std::sin(theta));
   }
@@ -153,9 +155,8 @@ public:
 
   PolarStrain strain(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "strain");
-    const auto [big_r, big_theta] = polar_mm(material, "strain");
-    (void)big_theta;
-    const double r = radius_mm(big_r, frame);
+    const double big_r = polar_mm(material, "strain").first;
+    const double r = radius_mm(big_r, frame, material, "strain");
     const double r_big_r = area_ratio(frame) * big_r / r;
     const double psi_big_r = twist_derivative(big_r, frame);
     return {0.5 * (r_big_r * r_big_r + r * r * psi_big_r * psi_big_r - 1), 0.5 * ((r / big_r) * (r / big_r) - 1),
@@ -173,7 +174,7 @@ public:
   /// Pixels whose centre lies in the myocardium at `frame`.
   Mask mask(int frame) const {
     require_frame(frame, "mask");
-    const double lo = endo_radius_mm(frame), hi = radius_mm(epi_mm(), frame);
+    const double lo = endo_radius_mm(frame), hi = epi_radius_mm(frame);
     Mask m(p_.rows, p_.cols);
     for (Index c = 0; c < p_.cols; ++c)
       for (Index r = 0; r < p_.rows; ++r) {
@@ -191,7 +192,7 @@ public:
   /// Noise-free image of `frame`.
   Eigen::ArrayXXd clean_image(int frame) const {
     require_frame(frame, "clean_image");
-    const double r_endo = endo_radius_mm(frame), r_epi = radius_mm(epi_mm(), frame);
+    const double r_endo = endo_radius_mm(frame), r_epi = epi_radius_mm(frame);
     const double fade = std::exp(-time_ms(frame) / p_.t1_ms);
     const double wave = 2 * detail::kPi / p_.tag_period_mm;
     const int ss = p_.supersampling;
@@ -270,9 +271,21 @@ private:
   double endo_radius_mm(int frame) const { return endo_mm() * (1 - (1 - p_.es_endo_fraction) * contraction(frame)); }
   double area_ratio(int frame) const { return 1 + p_.es_wall_area_change * contraction(frame); }
 
-  double radius_mm(double big_r, int frame) const {
+  double squared_radius_mm(double big_r, int frame) const {
     const double re = endo_radius_mm(frame);
-    return std::sqrt(std::max(0.0, re * re + area_ratio(frame) * (big_r * big_r - endo_mm() * endo_mm())));
+    return re * re + area_ratio(frame) * (big_r * big_r - endo_mm() * endo_mm());
+  }
+  double epi_radius_mm(int frame) const { return std::sqrt(squared_radius_mm(epi_mm(), frame)); }
+  // r(R, t) of the material point X (for the message): the map folds where r^2 <= 0, deep in
+  // the cavity, so such points have no position.
+  double radius_mm(double big_r, int frame, const Eigen::Vector2d& material, const char* who) const {
+    const double r2 = squared_radius_mm(big_r, frame);
+    EFG_REQUIRE(r2 > 0, who, ": material point (", material.x(), ", ", material.y(), ") at R = ", big_r,
+                " mm lies in the cavity that closes by frame ", frame, "; the motion is defined for R > ",
+                std::sqrt(std::max(0.0, endo_mm() * endo_mm() -
+                                            endo_radius_mm(frame) * endo_radius_mm(frame) / area_ratio(frame))),
+                " mm there");
+    return std::sqrt(r2);
   }
   // R(r, t), 0 where no material point maps (r below the image of the centre).
   double material_radius_mm(double r, int frame) const {
