@@ -362,6 +362,36 @@ TEST(TagDetection, TrackingKeepsIdentitiesOverTheCycleAtSnr10) {
   EXPECT_GT(total, 0);
 }
 
+TEST(TagDetection, CrossingsLostInAFrameAreAbsentAndComeBack) {
+  // Frame 3 carries no tags (a flat image): nothing is reported for it, no NaN. Frame 4 finds
+  // the crossings again from their last positions, with their ids (within P/4 of the truth).
+  const TaggedMriPhantom ph(small_params(20));
+  const std::vector<efg::vision::TrueCrossing> truth = ph.crossings(1.0);
+  TagTracker tracker(ph.tag_grid());
+  std::map<int, Eigen::Vector2d> material;  // id -> material point, matched at frame 0
+  const WallContours wall0{ph.endocardium(0), ph.epicardium(0)};
+  for (const TagCrossing& c : tracker.start(ph.image(0), wall0)) {
+    std::size_t nearest = 0;
+    for (std::size_t i = 1; i < truth.size(); ++i)
+      if ((truth[i].material - c.position).norm() < (truth[nearest].material - c.position).norm()) nearest = i;
+    material[c.id] = truth[nearest].material;
+  }
+  ASSERT_GT(material.size(), 60u);
+  for (int frame = 1; frame <= 4; ++frame) {
+    const WallContours wall{ph.endocardium(frame), ph.epicardium(frame)};
+    const Eigen::ArrayXXd img = frame == 3 ? Eigen::ArrayXXd::Constant(64, 64, 0.5) : ph.image(frame);
+    const std::vector<TagCrossing> found = tracker.track(img, wall);
+    if (frame == 3) {
+      EXPECT_TRUE(found.empty());
+      continue;
+    }
+    EXPECT_GE(found.size(), material.size() - 2) << "frame " << frame;
+    for (const TagCrossing& c : found)
+      EXPECT_LT((c.position - ph.position(material.at(c.id), frame)).norm(), ph.tag_grid().period_px / 4)
+          << "frame " << frame << " id " << c.id;
+  }
+}
+
 TEST(TaggedMri, RejectsInvalidParameters) {
   efg::test::FpeTrapsOff traps_off;
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -123,7 +123,6 @@ public:
   double length() const { return start_.back(); }
   std::size_t segments() const { return points_.size(); }
   const Eigen::Vector2d& vertex(std::size_t i) const { return points_[i % points_.size()]; }
-  double segment_start(std::size_t i) const { return start_[i]; }
 
   Eigen::Vector2d at(double s) const {
     s -= length() * std::floor(s / length());

@@ -105,6 +105,11 @@ public:
     const double alpha = p_.tag_angle_deg * detail::kPi / 180;
     normal_[0] = {std::cos(alpha), std::sin(alpha)};
     normal_[1] = {-std::sin(alpha), std::cos(alpha)};
+    for (int k = 0; k < p_.frames; ++k) {
+      const double s = static_cast<double>(k) / p_.frames, es = p_.end_systole_phase;
+      contraction_.push_back(s <= es ? 0.5 * (1 - std::cos(detail::kPi * s / es))
+                                     : 0.5 * (1 + std::cos(detail::kPi * (s - es) / (1 - es))));
+    }
     check_fits_image();
   }
 
@@ -115,9 +120,7 @@ public:
 
   /// a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
   double contraction(int frame) const {
-    const double s = static_cast<double>(require_frame(frame, "contraction")) / p_.frames;
-    const double es = p_.end_systole_phase;
-    return s <= es ? 0.5 * (1 - std::cos(detail::kPi * s / es)) : 0.5 * (1 + std::cos(detail::kPi * (s - es) / (1 - es)));
+    return contraction_[static_cast<std::size_t>(require_frame(frame, "contraction"))];
   }
 
   /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
@@ -293,7 +296,10 @@ private:
     return std::sqrt(std::max(0.0, endo_mm() * endo_mm() + (r * r - re * re) / area_ratio(frame)));
   }
 
-  double twist_weight(double u) const { return std::pow(std::clamp(u, 0.0, 1.0), p_.transmural_exponent); }
+  double twist_weight(double u) const {
+    const double v = std::clamp(u, 0.0, 1.0);
+    return p_.transmural_exponent == 1 ? v : std::pow(v, p_.transmural_exponent);
+  }
   double twist(double big_r, int frame) const {
     const double deg = detail::kPi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
     return contraction(frame) * deg *
@@ -398,6 +404,7 @@ private:
   TaggedMriParams p_;
   Eigen::Vector2d centre_;
   std::array<Eigen::Vector2d, 2> normal_;
+  std::vector<double> contraction_;  // a(t) per frame
 };
 
 }  // namespace efg::vision
