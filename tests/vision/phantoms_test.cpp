@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "support/fpe_guard.hpp"
+#include "support/polygon_area.hpp"
 
 namespace {
 
@@ -15,17 +16,8 @@ using efg::Index;
 using efg::vision::Contour;
 using efg::vision::Phantom;
 using efg::vision::PhantomStyle;
+using efg::test::shoelace_area;
 using ::testing::HasSubstr;
-
-double shoelace_area(const Contour& c) {
-  double twice = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Eigen::Vector2d& p = c[i];
-    const Eigen::Vector2d& q = c[(i + 1) % c.size()];
-    twice += p.x() * q.y() - q.x() * p.y();
-  }
-  return std::abs(twice) / 2;
-}
 
 double largest_step(const Contour& c) {
   double step = 0;

@@ -17,6 +17,7 @@
 #include "efg/vision/tag_detection.hpp"
 #include "support/error_of.hpp"
 #include "support/fpe_guard.hpp"
+#include "support/polygon_area.hpp"
 
 namespace {
 
@@ -29,6 +30,7 @@ using efg::vision::TaggedMriParams;
 using efg::vision::TaggedMriPhantom;
 using efg::vision::TagTracker;
 using efg::vision::WallContours;
+using efg::test::shoelace_area;
 using ::testing::HasSubstr;
 
 // 64 x 64 at 1.25 mm: the default 20 mm / 10 mm ventricle with 7 px to spare.
@@ -59,16 +61,6 @@ Eigen::Matrix2d deformation_gradient_fd(const TaggedMriPhantom& ph, const Eigen:
     f.col(axis) = (ph.position(x + e, frame) - ph.position(x - e, frame)) / (2 * h);
   }
   return f;
-}
-
-double shoelace_area(const Contour& c) {
-  double twice = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const Eigen::Vector2d& p = c[i];
-    const Eigen::Vector2d& q = c[(i + 1) % c.size()];
-    twice += p.x() * q.y() - q.x() * p.y();
-  }
-  return std::abs(twice) / 2;
 }
 
 TEST(TaggedMri, ClosedFormStrainMatchesFiniteDifferences) {
