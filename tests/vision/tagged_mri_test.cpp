@@ -403,12 +403,15 @@ TEST(TaggedMri, RejectsInvalidParameters) {
   EXPECT_THAT(message([](TaggedMriParams& p) { p.es_endo_fraction = 0; }), HasSubstr("es_endo_fraction = 0"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.es_wall_area_change = 0.9; }), HasSubstr("es_wall_area_change = 0.9"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.epi_twist_deg = 90; }), HasSubstr("epi = 90"));
+  EXPECT_THAT(message([](TaggedMriParams& p) { p.endo_twist_deg = -50; }), HasSubstr("twist endo = -50"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.transmural_exponent = 0.5; }), HasSubstr("transmural_exponent = 0.5"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.tag_period_mm = 2; }), HasSubstr("tag_period_mm = 2"));
   EXPECT_THAT(message([&](TaggedMriParams& p) { p.tag_angle_deg = nan; }), HasSubstr("tag_angle_deg = nan"));
   EXPECT_THAT(message([&](TaggedMriParams& p) { p.tag_offset_mm = nan; }), HasSubstr("tag_offset_mm = nan"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.t1_ms = -850; }), HasSubstr("t1_ms = -850"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.blood_density = -1; }), HasSubstr("blood = -1"));
+  EXPECT_THAT(message([](TaggedMriParams& p) { p.myocardium_density = 0; }), HasSubstr("myocardium = 0"));
+  EXPECT_THAT(message([&](TaggedMriParams& p) { p.background_density = nan; }), HasSubstr("background = nan"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.snr = 0; }), HasSubstr("snr = 0"));
   EXPECT_THAT(message([&](TaggedMriParams& p) { p.snr = nan; }), HasSubstr("snr = nan"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.supersampling = 0; }), HasSubstr("supersampling = 0"));
@@ -452,6 +455,18 @@ TEST(TagDetection, RejectsBadInput) {
   options = {};
   options.max_iterations = 0;
   EXPECT_THAT(error_of([&] { TagTracker t(ph.tag_grid(), options); }), HasSubstr("max_iterations = 0"));
+  options = {};
+  options.min_confidence = 1;
+  EXPECT_THAT(error_of([&] { TagTracker t(ph.tag_grid(), options); }), HasSubstr("min_confidence = 1"));
+  options = {};
+  options.min_crossing_sine = -0.1;
+  EXPECT_THAT(error_of([&] { TagTracker t(ph.tag_grid(), options); }), HasSubstr("min_crossing_sine = -0.1"));
+  options = {};
+  options.boundary_margin_px = std::nan("");
+  EXPECT_THAT(error_of([&] { TagTracker t(ph.tag_grid(), options); }), HasSubstr("boundary_margin_px = nan"));
+  options = {};
+  options.tolerance_px = 0;
+  EXPECT_THAT(error_of([&] { TagTracker t(ph.tag_grid(), options); }), HasSubstr("tolerance_px = 0"));
 
   TagTracker tracker(ph.tag_grid());
   EXPECT_THAT(error_of([&] { tracker.track(img, wall); }), HasSubstr("call start"));
