@@ -1,0 +1,651 @@
+#pragma once
+// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
+// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
+//
+// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
+// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
+// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
+// the myocardium (from the given contours) are fitted by weighted least squares with
+//     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
+//     a = k_1·(p - x), b = k_2·(p - x),
+// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
+// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
+// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
+// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
+// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
+// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
+// in the deformed wall) on the first Newton steps.
+//
+// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
+// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
+// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
+// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
+// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
+// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
+// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
+// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
+// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
+//
+// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
+// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
+// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
+// its contours is a candidate. Later frames (track) follow each crossing from its previous
+// positions (constant-velocity prediction, then a second search from its neighbours' median
+// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
+// more than P/4 from where it was searched for or has too low a confidence is absent from that
+// frame and is searched for again in the next one.
+//
+// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
+// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
+// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
+// fading and the boundary lower it.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "efg/config.hpp"
+#include "efg/error.hpp"
+#include "efg/vision/metrics.hpp"
+#include "efg/vision/phantoms.hpp"
+
+namespace efg::vision {
+
+/// Tag geometry as the scanner set it: period (pixels) and the angle of set 1's normal from +x
+/// toward +y; set 2's normal is set 1's turned by +90 degrees.
+struct TagGrid {
+  double period_px = 0;
+  double angle_rad = 0;
+};
+
+enum class CrossingKind { tag_tag, tag_endo, tag_epi };
+
+inline const char* to_string(CrossingKind kind) {
+  switch (kind) {
+    case CrossingKind::tag_tag: return "tag-tag";
+    case CrossingKind::tag_endo: return "tag-endo";
+    case CrossingKind::tag_epi: return "tag-epi";
+  }
+  return "?";
+}
+
+/// The myocardium of one frame: two closed polylines in pixel coordinates.
+struct WallContours {
+  Contour endocardium, epicardium;
+};
+
+struct TagCrossing {
+  int id = -1;  ///< the same crossing (material point) in every frame
+  CrossingKind kind = CrossingKind::tag_tag;
+  int set = -1;                    ///< tag set (0 or 1) whose line meets the contour; -1 for tag-tag
+  Eigen::Vector2d position{0, 0};  ///< pixels
+  double confidence = 0;           ///< see the header
+};
+
+struct TagDetectorOptions {
+  double window_periods = 0.5;     ///< Gaussian window standard deviation, in tag periods (see docs/tagged_mri.md)
+  double min_confidence = 0.02;    ///< weaker crossings are reported missing
+  double min_crossing_sine = 0.3;  ///< tag-boundary crossings where the line grazes the contour are not kept
+  double boundary_margin_px = 1;   ///< frame 0: tag-tag crossings at least this far inside the wall
+  int max_iterations = 20;         ///< Newton iterations per crossing and frame
+  double tolerance_px = 1e-3;      ///< Newton stops when a step is shorter
+};
+
+namespace detail {
+
+inline double wrap_phase(double a) { return a - 2 * kPi * std::round(a / (2 * kPi)); }
+
+inline bool inside_polygon(const Eigen::Vector2d& p, const Contour& poly) {
+  bool inside = false;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[(i + 1) % n];
+    if ((a.y() <= p.y()) != (b.y() <= p.y()) && p.x() < a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      inside = !inside;
+  }
+  return inside;
+}
+
+// A closed polyline parameterised by arc length s in [0, length).
+class ArcPolyline {
+public:
+  explicit ArcPolyline(const Contour& points) : points_(points), start_(points.size() + 1, 0.0) {
+    for (std::size_t i = 0; i < points_.size(); ++i)
+      start_[i + 1] = start_[i] + (points_[(i + 1) % points_.size()] - points_[i]).norm();
+  }
+  double length() const { return start_.back(); }
+  std::size_t segments() const { return points_.size(); }
+  const Eigen::Vector2d& vertex(std::size_t i) const { return points_[i % points_.size()]; }
+
+  Eigen::Vector2d at(double s) const {
+    s -= length() * std::floor(s / length());
+    const std::size_t i = segment_of(s);
+    const double len = start_[i + 1] - start_[i];
+    const double t = len > 0 ? (s - start_[i]) / len : 0.0;
+    return vertex(i) + t * (vertex(i + 1) - vertex(i));
+  }
+  Eigen::Vector2d tangent(double s) const {
+    s -= length() * std::floor(s / length());
+    const std::size_t i = segment_of(s);
+    const Eigen::Vector2d d = vertex(i + 1) - vertex(i);
+    return d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d(1, 0);
+  }
+  // Arc length of the point of the polyline nearest to p.
+  double project(const Eigen::Vector2d& p) const {
+    double best = std::numeric_limits<double>::infinity(), best_s = 0;
+    for (std::size_t i = 0; i < points_.size(); ++i) {
+      const Eigen::Vector2d a = vertex(i), ab = vertex(i + 1) - a;
+      const double len2 = ab.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      const double d = (a + t * ab - p).squaredNorm();
+      if (d < best) {
+        best = d;
+        best_s = start_[i] + t * (start_[i + 1] - start_[i]);
+      }
+    }
+    return best_s;
+  }
+
+private:
+  std::size_t segment_of(double s) const {
+    const auto it = std::upper_bound(start_.begin(), start_.end(), s);
+    const auto i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - start_.begin()) - 1));
+    return std::min(i, points_.size() - 1);
+  }
+
+  Contour points_;
+  std::vector<double> start_;
+};
+
+inline void require_grid(const TagGrid& grid, const char* who) {
+  EFG_REQUIRE(std::isfinite(grid.period_px) && grid.period_px >= 3 && grid.period_px <= 1000, who,
+              ": tag period_px = ", grid.period_px, ", expected 3..1000 pixels (HARP needs >= 3 pixels per period)");
+  EFG_REQUIRE(std::isfinite(grid.angle_rad), who, ": tag angle_rad = ", grid.angle_rad, " is not finite");
+}
+
+inline void require_options(const TagDetectorOptions& o, const char* who) {
+  EFG_REQUIRE(std::isfinite(o.window_periods) && o.window_periods >= 0.2 && o.window_periods <= 2, who,
+              ": window_periods = ", o.window_periods, ", expected 0.2..2");
+  EFG_REQUIRE(std::isfinite(o.min_confidence) && o.min_confidence >= 0 && o.min_confidence < 1, who,
+              ": min_confidence = ", o.min_confidence, ", expected 0 <= value < 1");
+  EFG_REQUIRE(std::isfinite(o.min_crossing_sine) && o.min_crossing_sine >= 0 && o.min_crossing_sine < 1, who,
+              ": min_crossing_sine = ", o.min_crossing_sine, ", expected 0 <= value < 1");
+  EFG_REQUIRE(std::isfinite(o.boundary_margin_px) && o.boundary_margin_px >= 0, who, ": boundary_margin_px = ",
+              o.boundary_margin_px, ", expected a finite value >= 0");
+  EFG_REQUIRE(o.max_iterations >= 1 && o.max_iterations <= 1000, who, ": max_iterations = ", o.max_iterations,
+              ", expected 1..1000");
+  EFG_REQUIRE(std::isfinite(o.tolerance_px) && o.tolerance_px > 0 && o.tolerance_px < 1, who, ": tolerance_px = ",
+              o.tolerance_px, ", expected 0 < value < 1");
+}
+
+inline void require_wall(const WallContours& wall, const char* who) {
+  require_contour(wall.endocardium, 3, who, "endocardium");
+  require_contour(wall.epicardium, 3, who, "epicardium");
+  for (const auto& [contour, name] : {std::pair{&wall.endocardium, "endocardium"}, std::pair{&wall.epicardium, "epicardium"}})
+    EFG_REQUIRE(ArcPolyline(*contour).length() > 0, who, ": ", name, " has zero length (all its points coincide)");
+}
+
+}  // namespace detail
+
+/// Harmonic phase of both tag sets of one frame, evaluable at any sub-pixel point (see the header).
+class HarmonicPhase {
+public:
+  using Waves = std::array<Eigen::Vector2d, 2>;
+
+  struct Sample {
+    std::array<double, 2> phase{0, 0};  ///< φ_1, φ_2 in [-π, π]; 0 on a tag line
+    double confidence = 0;              ///< fraction of the windowed variance the grid explains, times coverage
+    bool valid = false;                 ///< false where the window holds too little myocardium to fit
+  };
+
+  HarmonicPhase(const Eigen::ArrayXXd& image, const WallContours& wall, const TagGrid& grid,
+                const TagDetectorOptions& options = {})
+      : rows_(image.rows()), cols_(image.cols()), image_(image) {
+    detail::require_grid(grid, "HarmonicPhase");
+    detail::require_options(options, "HarmonicPhase");
+    detail::require_wall(wall, "HarmonicPhase");
+    EFG_REQUIRE(image.rows() >= 8 && image.cols() >= 8, "HarmonicPhase: image is ", image.rows(), " x ",
+                image.cols(), ", expected at least 8 x 8");
+    EFG_REQUIRE(image.allFinite(), "HarmonicPhase: image has non-finite pixels");
+    sigma_ = options.window_periods * grid.period_px;
+    radius_ = static_cast<Index>(std::ceil(2.5 * sigma_));  // the Gaussian is below 5% of its peak beyond
+    const double k = 2 * detail::kPi / grid.period_px;
+    wave_[0] = k * Eigen::Vector2d(std::cos(grid.angle_rad), std::sin(grid.angle_rad));
+    wave_[1] = k * Eigen::Vector2d(-std::sin(grid.angle_rad), std::cos(grid.angle_rad));
+    // Only pixels wholly inside the wall: a pixel cut by a contour mixes in blood or background,
+    // which the grid model does not hold (measured with them, window 0.4 P: a mean error of
+    // 0.05 px for tag-tag crossings at frame 0 without noise, against < 0.001 px without them).
+    cover_ = (detail::polygon_coverage({wall.epicardium, wall.endocardium}, rows_, cols_, 4) > 0.999).cast<double>();
+  }
+
+  Index rows() const { return rows_; }
+  Index cols() const { return cols_; }
+  /// The nominal (undeformed) wave vectors k_j, radians per pixel.
+  const Waves& waves() const { return wave_; }
+
+  /// The phases at x with the nominal wave vectors.
+  Sample operator()(const Eigen::Vector2d& x) const { return at(x, wave_); }
+
+  /// The phases at x, fitting the grid with local wave vectors `waves` (the phase gradients where
+  /// the tags are deformed): weighted least squares over the masked Gaussian window of
+  ///     I(p) ≈ Σ c_i b_i(p),  b = (1, cos a, sin a, cos b, sin b, and the four products),
+  ///     a = waves[0]·(p - x), b = waves[1]·(p - x),
+  /// which holds the SPAMM grid exactly when the deformation is affine over the window; then
+  /// φ_1 = atan2(c_sin a, -c_cos a) and likewise φ_2 (tags are dark: the fundamental is negative).
+  Sample at(const Eigen::Vector2d& x, const Waves& waves) const {
+    Sample out;
+    if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return out;
+    const double fx = std::floor(x.x()), fy = std::floor(x.y());
+    if (fx < -static_cast<double>(radius_) || fy < -static_cast<double>(radius_) ||
+        fx > static_cast<double>(cols_ + radius_) || fy > static_cast<double>(rows_ + radius_))
+      return out;
+    const Index c0 = std::max<Index>(0, static_cast<Index>(fx) - radius_);
+    const Index c1 = std::min<Index>(cols_ - 1, static_cast<Index>(fx) + 1 + radius_);
+    const Index r0 = std::max<Index>(0, static_cast<Index>(fy) - radius_);
+    const Index r1 = std::min<Index>(rows_ - 1, static_cast<Index>(fy) + 1 + radius_);
+    if (c0 > c1 || r0 > r1) return out;
+    const double inv2 = 1 / (2 * sigma_ * sigma_);
+    // Separable window and carriers: exp(i k·(p - x)) = exp(i k_x (c - x)) exp(i k_y (r - y)).
+    const auto nc = static_cast<std::size_t>(c1 - c0 + 1), nr = static_cast<std::size_t>(r1 - r0 + 1);
+    std::vector<double> wx(nc), wy(nr);
+    std::array<std::vector<std::complex<double>>, 2> ex, ey;
+    for (std::size_t j = 0; j < 2; ++j) {
+      ex[j].resize(nc);
+      ey[j].resize(nr);
+    }
+    for (std::size_t i = 0; i < nc; ++i) {
+      const double d = static_cast<double>(c0) + static_cast<double>(i) - x.x();
+      wx[i] = std::exp(-d * d * inv2);
+      for (std::size_t j = 0; j < 2; ++j) ex[j][i] = std::polar(1.0, waves[j].x() * d);
+    }
+    for (std::size_t i = 0; i < nr; ++i) {
+      const double d = static_cast<double>(r0) + static_cast<double>(i) - x.y();
+      wy[i] = std::exp(-d * d * inv2);
+      for (std::size_t j = 0; j < 2; ++j) ey[j][i] = std::polar(1.0, waves[j].y() * d);
+    }
+    using Vector9 = Eigen::Matrix<double, 9, 1>;
+    using Matrix9 = Eigen::Matrix<double, 9, 9>;
+    constexpr int kBasis = 9;
+    std::array<double, kBasis * (kBasis + 1) / 2> lower{};  // normal matrix, packed by rows
+    std::array<double, kBasis> moment{};
+    double total = 0, mass = 0, first = 0, second = 0;
+    for (std::size_t ic = 0; ic < nc; ++ic) {
+      // Column c of the window, by pointer: this loop is the detector's cost.
+      const Index column = (c0 + static_cast<Index>(ic)) * rows_ + r0;
+      const double* cover = cover_.data() + column;
+      const double* image = image_.data() + column;
+      for (std::size_t ir = 0; ir < nr; ++ir) {
+        const double window = wx[ic] * wy[ir];
+        total += window;
+        const double w = window * cover[ir];
+        if (w <= 0) continue;
+        const double v = image[ir];
+        mass += w;
+        first += w * v;
+        second += w * v * v;
+        // cos and sin of a and b by the angle-sum formulas (std::complex products would go
+        // through the NaN-checking __muldc3).
+        const std::complex<double> &ax = ex[0][ic], &ay = ey[0][ir], &bx = ex[1][ic], &by = ey[1][ir];
+        const double cos_a = ax.real() * ay.real() - ax.imag() * ay.imag();
+        const double sin_a = ax.real() * ay.imag() + ax.imag() * ay.real();
+        const double cos_b = bx.real() * by.real() - bx.imag() * by.imag();
+        const double sin_b = bx.real() * by.imag() + bx.imag() * by.real();
+        const std::array<double, kBasis> basis{
+            1, cos_a, sin_a, cos_b, sin_b, cos_a * cos_b, cos_a * sin_b, sin_a * cos_b, sin_a * sin_b};
+        std::size_t at = 0;
+        for (std::size_t a = 0; a < basis.size(); ++a) {
+          const double wa = w * basis[a];
+          moment[a] += wa * v;
+          for (std::size_t b = 0; b <= a; ++b) lower[at++] += wa * basis[b];
+        }
+      }
+    }
+    if (!(total > 0) || mass < 0.05 * total) return out;
+    Matrix9 full;
+    Vector9 rhs;
+    for (int a = 0, at = 0; a < kBasis; ++a) {
+      rhs(a) = moment[static_cast<std::size_t>(a)];
+      for (int b = 0; b <= a; ++b, ++at) full(a, b) = full(b, a) = lower[static_cast<std::size_t>(at)];
+    }
+    const Eigen::LDLT<Matrix9> solver(full);
+    if (solver.info() != Eigen::Success) return out;
+    const Vector9 coef = solver.solve(rhs);
+    if (!coef.allFinite()) return out;
+    const double mean = first / mass, variance = second / mass - mean * mean;
+    const double residual = (second - 2 * coef.dot(rhs) + coef.dot(full * coef)) / mass;
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double cosine = coef(static_cast<Index>(1 + 2 * j)), sine = coef(static_cast<Index>(2 + 2 * j));
+      if (cosine == 0 && sine == 0) return out;
+      out.phase[j] = std::atan2(sine, -cosine);
+    }
+    if (!(variance > 0)) return out;
+    out.confidence = std::clamp(1 - residual / variance, 0.0, 1.0) * (mass / total);
+    out.valid = true;
+    return out;
+  }
+
+private:
+  Index rows_, cols_;
+  Eigen::ArrayXXd image_;
+  double sigma_ = 0;
+  Index radius_ = 0;
+  Waves wave_;
+  Eigen::ArrayXXd cover_;
+};
+
+/// Detects the tag crossings of frame 0 and follows them through later frames (see the header).
+class TagTracker {
+public:
+  explicit TagTracker(const TagGrid& grid, const TagDetectorOptions& options = {}) : grid_(grid), options_(options) {
+    detail::require_grid(grid, "TagTracker");
+    detail::require_options(options, "TagTracker");
+  }
+
+  /// Frame 0: every crossing of the (undeformed) grid with itself inside the wall and with both
+  /// contours, ids 0, 1, ... in the order found.
+  std::vector<TagCrossing> start(const Eigen::ArrayXXd& image, const WallContours& wall) {
+    const HarmonicPhase field(image, wall, grid_, options_);
+    rows_ = image.rows();
+    cols_ = image.cols();
+    tracks_.clear();
+    frame_ = 0;
+    const std::array<double, 2> offset = phase_offsets(field, wall);
+    const double k = wave_number();
+    std::array<int, 2> lo{}, hi{};
+    for (std::size_t j = 0; j < 2; ++j) {
+      double a = std::numeric_limits<double>::infinity(), b = -a;
+      for (double x : {0.0, static_cast<double>(cols_ - 1)})
+        for (double y : {0.0, static_cast<double>(rows_ - 1)}) {
+          const double phase = field.waves()[j].dot(Eigen::Vector2d(x, y)) + offset[j];
+          a = std::min(a, phase);
+          b = std::max(b, phase);
+        }
+      lo[j] = static_cast<int>(std::floor(a / (2 * detail::kPi)));
+      hi[j] = static_cast<int>(std::ceil(b / (2 * detail::kPi)));
+    }
+    const std::array<Eigen::Vector2d, 2> normal{field.waves()[0] / k, field.waves()[1] / k};
+    auto line_distance = [&](std::size_t j, int m) { return (2 * detail::kPi * m - offset[j]) / k; };
+
+    std::vector<TagCrossing> found;
+    for (int m1 = lo[0]; m1 <= hi[0]; ++m1)
+      for (int m2 = lo[1]; m2 <= hi[1]; ++m2) {
+        const Eigen::Vector2d guess = line_distance(0, m1) * normal[0] + line_distance(1, m2) * normal[1];
+        if (!inside_wall(guess, wall) || distance_to_contour(guess, wall.endocardium) < options_.boundary_margin_px ||
+            distance_to_contour(guess, wall.epicardium) < options_.boundary_margin_px)
+          continue;
+        Track track{CrossingKind::tag_tag, -1, guess, guess, -1, -1, field.waves()};
+        add_if_found(track, locate_tag_tag(field, wall, guess, track.waves), found);
+      }
+    for (const auto& [contour, kind] :
+         {std::pair{&wall.endocardium, CrossingKind::tag_endo}, std::pair{&wall.epicardium, CrossingKind::tag_epi}}) {
+      const detail::ArcPolyline arc(*contour);
+      for (std::size_t j = 0; j < 2; ++j)
+        for (int m = lo[j]; m <= hi[j]; ++m) {
+          const double d = line_distance(j, m);
+          for (std::size_t i = 0; i < arc.segments(); ++i) {
+            const double fa = normal[j].dot(arc.vertex(i)) - d, fb = normal[j].dot(arc.vertex(i + 1)) - d;
+            if ((fa < 0) == (fb < 0)) continue;
+            const double t = fa / (fa - fb);
+            const Eigen::Vector2d guess = arc.vertex(i) + t * (arc.vertex(i + 1) - arc.vertex(i));
+            Track track{kind, static_cast<int>(j), guess, guess, -1, -1, field.waves()};
+            add_if_found(track, locate_on_contour(field, arc, static_cast<int>(j), guess, track.waves), found);
+          }
+        }
+    }
+    return found;
+  }
+
+  /// The next frame: each crossing followed from its previous positions; lost ones are absent.
+  std::vector<TagCrossing> track(const Eigen::ArrayXXd& image, const WallContours& wall) {
+    EFG_REQUIRE(frame_ >= 0, "TagTracker::track: call start with frame 0 first");
+    EFG_REQUIRE(image.rows() == rows_ && image.cols() == cols_, "TagTracker::track: image is ", image.rows(), " x ",
+                image.cols(), ", expected ", rows_, " x ", cols_, " as in frame 0");
+    const HarmonicPhase field(image, wall, grid_, options_);
+    ++frame_;
+    const detail::ArcPolyline endo(wall.endocardium), epi(wall.epicardium);
+    const std::size_t n = tracks_.size();
+    std::vector<std::optional<TagCrossing>> hits(n);
+    std::vector<HarmonicPhase::Waves> waves(n);
+    auto locate = [&](std::size_t id, const Eigen::Vector2d& guess) {
+      const Track& track = tracks_[id];
+      waves[id] = track.waves;
+      std::optional<TagCrossing> hit =
+          track.kind == CrossingKind::tag_tag
+              ? locate_tag_tag(field, wall, guess, waves[id])
+              : locate_on_contour(field, track.kind == CrossingKind::tag_endo ? endo : epi, track.set, guess, waves[id]);
+      if (hit && (hit->position - guess).norm() > grid_.period_px / 4) hit.reset();
+      return hit;
+    };
+    for (std::size_t id = 0; id < n; ++id) hits[id] = locate(id, predict(tracks_[id]));
+    // A crossing that moved unlike its neighbours slipped to another tag (noise, a weak tag):
+    // search again from where the neighbours' median motion puts it; lost ones likewise.
+    const std::vector<std::optional<Eigen::Vector2d>> shared = neighbour_motion(hits);
+    for (std::size_t id = 0; id < n; ++id) {
+      if (!shared[id]) continue;
+      const Eigen::Vector2d guess = tracks_[id].last + *shared[id];
+      if (hits[id] && (hits[id]->position - guess).norm() <= grid_.period_px / 4) continue;
+      hits[id] = locate(id, guess);
+    }
+    std::vector<TagCrossing> found;
+    for (std::size_t id = 0; id < n; ++id) {
+      if (!hits[id]) continue;
+      Track& track = tracks_[id];
+      TagCrossing hit = *hits[id];
+      hit.id = static_cast<int>(id);
+      hit.kind = track.kind;
+      hit.set = track.set;
+      track.before = track.last;
+      track.before_frame = track.last_frame;
+      track.last = hit.position;
+      track.last_frame = frame_;
+      track.waves = waves[id];
+      found.push_back(hit);
+    }
+    return found;
+  }
+
+private:
+  // Newton adapts the fit's wave vectors on its first iterations only; after that the phase
+  // function is fixed, so the iteration converges instead of chasing a moving target.
+  static constexpr int kAdaptIterations = 2;
+
+  struct Track {
+    CrossingKind kind;
+    int set;  // tag set of a tag-boundary crossing, -1 for tag-tag
+    Eigen::Vector2d last, before;
+    int last_frame, before_frame;
+    HarmonicPhase::Waves waves;  // local wave vectors where it was last found
+  };
+
+  // Phase and its gradient (forward differences, h = 1/4 px: 3 fits, and the O(h) error only
+  // slows Newton's convergence, it does not move the root) at x, fitted with `waves`.
+  struct Local {
+    HarmonicPhase::Sample sample;
+    Eigen::Matrix2d gradient;  // row j = ∇φ_j
+  };
+
+  double wave_number() const { return 2 * detail::kPi / grid_.period_px; }
+
+  std::optional<Local> local(const HarmonicPhase& field, const Eigen::Vector2d& x,
+                             const HarmonicPhase::Waves& waves) const {
+    constexpr double h = 0.25;
+    Local out{field.at(x, waves), Eigen::Matrix2d::Zero()};
+    if (!out.sample.valid) return std::nullopt;
+    for (int axis = 0; axis < 2; ++axis) {
+      const Eigen::Vector2d e = h * Eigen::Vector2d::Unit(axis);
+      const HarmonicPhase::Sample plus = field.at(x + e, waves);
+      if (!plus.valid) return std::nullopt;
+      for (std::size_t j = 0; j < 2; ++j)
+        out.gradient(static_cast<Index>(j), axis) = detail::wrap_phase(plus.phase[j] - out.sample.phase[j]) / h;
+    }
+    return out;
+  }
+
+  // Iteration `it` of a Newton search: phase and gradient while the waves adapt, then the phase
+  // alone with the last gradient kept (a chord method: 1 fit per step instead of 5).
+  std::optional<Local> measure(const HarmonicPhase& field, const Eigen::Vector2d& x, const HarmonicPhase::Waves& waves,
+                               int it, Eigen::Matrix2d& gradient) const {
+    if (it < kAdaptIterations) {
+      std::optional<Local> l = local(field, x, waves);
+      if (l) gradient = l->gradient;
+      return l;
+    }
+    const HarmonicPhase::Sample sample = field.at(x, waves);
+    if (!sample.valid) return std::nullopt;
+    return Local{sample, gradient};
+  }
+
+  // The measured phase gradients become the wave vectors of the next fit, unless they are far
+  // from the nominal ones (noise): the deformation changes a tag period by well under 2x.
+  void adapt(HarmonicPhase::Waves& waves, const Eigen::Matrix2d& gradient) const {
+    const double k = wave_number();
+    for (std::size_t j = 0; j < 2; ++j) {
+      const Eigen::Vector2d g = gradient.row(static_cast<Index>(j)).transpose();
+      if (g.norm() > 0.5 * k && g.norm() < 2 * k) waves[j] = g;
+    }
+  }
+
+  // Constant velocity from the last two positions, the step capped at P/4.
+  Eigen::Vector2d predict(const Track& t) const {
+    if (t.before_frame < 0 || t.last_frame <= t.before_frame) return t.last;
+    const Eigen::Vector2d velocity = (t.last - t.before) / static_cast<double>(t.last_frame - t.before_frame);
+    Eigen::Vector2d step = velocity * static_cast<double>(frame_ - t.last_frame);
+    const double limit = grid_.period_px / 4;
+    if (step.norm() > limit) step *= limit / step.norm();
+    return t.last + step;
+  }
+
+  // For each track: the component-wise median motion (since its last position) of the found
+  // crossings last seen within 2.5 periods of it, other than itself; none with fewer than 3.
+  std::vector<std::optional<Eigen::Vector2d>> neighbour_motion(const std::vector<std::optional<TagCrossing>>& hits) const {
+    std::vector<std::optional<Eigen::Vector2d>> out(tracks_.size());
+    const double reach = 2.5 * grid_.period_px;
+    std::vector<double> dx, dy;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      dx.clear();
+      dy.clear();
+      for (std::size_t j = 0; j < tracks_.size(); ++j) {
+        if (j == i || !hits[j] || (tracks_[j].last - tracks_[i].last).norm() > reach) continue;
+        const Eigen::Vector2d d = hits[j]->position - tracks_[j].last;
+        dx.push_back(d.x());
+        dy.push_back(d.y());
+      }
+      if (dx.size() < 3) continue;
+      auto median = [](std::vector<double>& v) {
+        const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+        std::nth_element(v.begin(), mid, v.end());
+        return *mid;
+      };
+      out[i] = Eigen::Vector2d(median(dx), median(dy));
+    }
+    return out;
+  }
+
+  void add_if_found(Track track, const std::optional<TagCrossing>& hit, std::vector<TagCrossing>& found) {
+    if (!hit || (hit->position - track.last).norm() > grid_.period_px / 4) return;
+    for (const Track& other : tracks_)  // the same crossing reached from two guesses
+      if (other.kind == track.kind && other.set == track.set && (other.last - hit->position).norm() < 0.5) return;
+    TagCrossing c = *hit;
+    c.id = static_cast<int>(tracks_.size());
+    c.kind = track.kind;
+    c.set = track.set;
+    track.last = track.before = c.position;
+    track.last_frame = 0;
+    tracks_.push_back(track);
+    found.push_back(c);
+  }
+
+  static bool inside_wall(const Eigen::Vector2d& x, const WallContours& wall) {
+    return detail::inside_polygon(x, wall.epicardium) && !detail::inside_polygon(x, wall.endocardium);
+  }
+
+  // Phase offsets c_j of frame 0: circular mean of φ_j(p) - k_j·p over the wall's pixels.
+  std::array<double, 2> phase_offsets(const HarmonicPhase& field, const WallContours& wall) const {
+    std::array<std::complex<double>, 2> sum{};
+    for (Index c = 0; c < cols_; ++c)
+      for (Index r = 0; r < rows_; ++r) {
+        const Eigen::Vector2d x(static_cast<double>(c), static_cast<double>(r));
+        if (!inside_wall(x, wall)) continue;
+        const HarmonicPhase::Sample s = field(x);
+        if (!s.valid) continue;
+        for (std::size_t j = 0; j < 2; ++j) sum[j] += s.confidence * std::polar(1.0, s.phase[j] - field.waves()[j].dot(x));
+      }
+    EFG_REQUIRE(std::abs(sum[0]) > 0 && std::abs(sum[1]) > 0,
+                "TagTracker::start: no tag phase found inside the wall (no myocardium pixels or no tag contrast)");
+    return {std::arg(sum[0]), std::arg(sum[1])};
+  }
+
+  // Newton on (φ_1, φ_2) = 0 from x; waves are adapted along the way and returned.
+  std::optional<TagCrossing> locate_tag_tag(const HarmonicPhase& field, const WallContours& wall, Eigen::Vector2d x,
+                                            HarmonicPhase::Waves& waves) const {
+    const Eigen::Vector2d start = x;
+    const double k = wave_number();
+    Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
+    for (int it = 0; it < options_.max_iterations; ++it) {
+      const std::optional<Local> l = measure(field, x, waves, it, g);
+      if (!l) return std::nullopt;
+      const double det = g(0, 0) * g(1, 1) - g(0, 1) * g(1, 0);
+      if (std::abs(det) < 0.05 * k * k) return std::nullopt;
+      const double p1 = l->sample.phase[0], p2 = l->sample.phase[1];
+      // Newton step -G^-1 φ, the 2 x 2 inverse written out.
+      Eigen::Vector2d step(-(g(1, 1) * p1 - g(0, 1) * p2) / det, -(-g(1, 0) * p1 + g(0, 0) * p2) / det);
+      const double limit = grid_.period_px / 4;
+      if (step.norm() > limit) step *= limit / step.norm();
+      x += step;
+      if ((x - start).norm() > grid_.period_px / 2) return std::nullopt;
+      if (it < kAdaptIterations) adapt(waves, g);
+      if (step.norm() < options_.tolerance_px) {
+        const double confidence = l->sample.confidence;
+        if (confidence < options_.min_confidence || !inside_wall(x, wall)) return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, -1, x, confidence};
+      }
+    }
+    return std::nullopt;
+  }
+
+  // Newton on φ_set = 0 along the contour's arc length from the point nearest to guess.
+  std::optional<TagCrossing> locate_on_contour(const HarmonicPhase& field, const detail::ArcPolyline& arc, int set,
+                                               const Eigen::Vector2d& guess, HarmonicPhase::Waves& waves) const {
+    const auto j = static_cast<std::size_t>(set);
+    const double k = wave_number();
+    const double s0 = arc.project(guess);
+    double s = s0;
+    Eigen::Matrix2d g = Eigen::Matrix2d::Zero();
+    for (int it = 0; it < options_.max_iterations; ++it) {
+      const std::optional<Local> l = measure(field, arc.at(s), waves, it, g);
+      if (!l) return std::nullopt;
+      const Eigen::Vector2d tangent = arc.tangent(s);
+      const double slope = g.row(static_cast<Index>(j)).dot(tangent);
+      if (std::abs(slope) < options_.min_crossing_sine * k) return std::nullopt;
+      const double step = std::clamp(-l->sample.phase[j] / slope, -grid_.period_px / 4, grid_.period_px / 4);
+      s += step;
+      if (std::abs(s - s0) > grid_.period_px / 2) return std::nullopt;
+      if (it < kAdaptIterations) adapt(waves, g);
+      if (std::abs(step) < options_.tolerance_px) {
+        const Eigen::Vector2d x = arc.at(s);
+        // |sin| of the angle between the tag line (normal ∇φ_set) and the contour tangent.
+        const Eigen::Vector2d line_normal = waves[j].normalized();
+        const double sine = std::abs(arc.tangent(s).dot(line_normal));
+        const double confidence = l->sample.confidence * sine;
+        if (sine < options_.min_crossing_sine || confidence < options_.min_confidence) return std::nullopt;
+        return TagCrossing{-1, CrossingKind::tag_tag, set, x, confidence};
+      }
+    }
+    return std::nullopt;
+  }
+
+  TagGrid grid_;
+  TagDetectorOptions options_;
+  Index rows_ = 0, cols_ = 0;
+  int frame_ = -1;
+  std::vector<Track> tracks_;
+};
+
+}  // namespace efg::vision
