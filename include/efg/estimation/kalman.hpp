@@ -82,15 +82,14 @@ inline void check_estimate(const GaussianEstimate& e, Index states, const std::s
 
 inline void symmetrize(Eigen::MatrixXd& P) { P = 0.5 * (P + P.transpose()).eval(); }
 
-/// LDL^T (with pivoting) of a symmetric positive semidefinite A, by default of the
-/// Jacobi-scaled diag(A)^-1/2 A diag(A)^-1/2: covariances of models with stiff modes span 20+
-/// orders of magnitude on their diagonal, which the scaling removes. Pivots at or below
-/// `relative_tolerance` times the largest count as zero; unscaled, the pivoting then works as
-/// a rank-revealing factorisation that drops the directions of negligible variance.
+/// LDL^T (with pivoting) of the Jacobi-scaled diag(A)^-1/2 A diag(A)^-1/2 of a symmetric A:
+/// covariances of models with stiff modes span 20+ orders of magnitude on their diagonal,
+/// which the scaling removes. Pivots at or below `relative_tolerance` times the largest count
+/// as zero.
 class ScaledLDLT {
 public:
-  explicit ScaledLDLT(const Eigen::MatrixXd& A, double relative_tolerance = 1e-13, bool jacobi_scaling = true) {
-    scale_ = jacobi_scaling ? Eigen::VectorXd(A.diagonal().cwiseMax(0).cwiseSqrt()) : Eigen::VectorXd::Ones(A.rows());
+  explicit ScaledLDLT(const Eigen::MatrixXd& A, double relative_tolerance = 1e-13) {
+    scale_ = A.diagonal().cwiseMax(0).cwiseSqrt();
     for (Index i = 0; i < scale_.size(); ++i)
       if (!(scale_[i] > 0)) scale_[i] = 1;
     ldlt_.compute(scale_.cwiseInverse().asDiagonal() * A * scale_.cwiseInverse().asDiagonal());
@@ -99,17 +98,10 @@ public:
     threshold_ = relative_tolerance * largest;
     smallest_pivot_ = d.size() ? d.minCoeff() : 0;
     rank_ = (d.array() > threshold_).count();
-    // Pivot i belongs to the permuted unknown P(i): its unscaled size is d_i scale_P(i)^2.
-    const Eigen::VectorXd squares = ldlt_.transpositionsP() * Eigen::VectorXd(scale_.cwiseAbs2());
-    const double diagonal = A.diagonal().size() ? A.diagonal().cwiseAbs().maxCoeff() : 0;
-    for (Index i = 0; i < d.size(); ++i)
-      if (diagonal > 0) most_negative_ = std::min(most_negative_, d[i] * squares[i] / diagonal);
   }
   /// Every pivot above the threshold: positive definite to working precision.
   bool positive_definite() const { return ldlt_.info() == Eigen::Success && rank_ == scale_.size(); }
   double smallest_pivot() const { return smallest_pivot_; }
-  /// The most negative pivot in A's own units, relative to max |A_ii| (0 when none is negative).
-  double most_negative_unscaled_pivot() const { return most_negative_; }
   Index rank() const { return rank_; }
 
   /// A^+ B with the pivots at or below the threshold left out (a pseudo-inverse on A's range).
@@ -127,7 +119,7 @@ public:
 private:
   Eigen::VectorXd scale_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
-  double threshold_ = 0, smallest_pivot_ = 0, most_negative_ = 0;
+  double threshold_ = 0, smallest_pivot_ = 0;
   Index rank_ = 0;
 };
 

@@ -1,20 +1,20 @@
 #pragma once
 // The Rauch-Tung-Striebel smoother: the optimal estimate of every frame given the whole
 // finished sequence (the seed's multi-frame estimation, offline), from a Kalman run's history
-// (efg/estimation/kalman.hpp). Backwards from the last frame, with G_k = P_k|k A^T P_k+1|k^+
-// solved by a pivoted LDL^T of P_k+1|k (never inverted):
+// (efg/estimation/kalman.hpp). Backwards from the last frame, with G_k = P_k|k A^T P_k+1|k^-1
+// solved by Cholesky of P_k+1|k (never inverted; regularised, see below):
 //   x_k|N = x_k|k + G_k (x_k+1|N - x_k+1|k),   P_k|N = P_k|k + G_k (P_k+1|N - P_k+1|k) G_k^T.
 // On a linear Gaussian model its means equal the batch weighted-least-squares solution of the
 // whole sequence (tested to 1e-9). P_k+1|k is often singular to working precision: a decayed
-// stiff mode (A ~ 0) that the process noise barely reaches is known exactly. Its directions
-// then get no gain (the pseudo-inverse, the usual generalisation of RTS to singular
-// predictions); a prediction with no positive direction, or clearly indefinite, is an error,
-// and so is a smoothed covariance larger than the filtered one (P_k|N <= P_k|k must hold):
-// measured on the dense path of a penalty-clamped EFG model, whose A is accurate to ~1e-9 only
-// in the stiff directions, where the modal path smooths fine (bench/dynamics).
+// stiff mode (A ~ 0) that the process noise barely reaches is known exactly. A Tikhonov term
+// keeps its gain ~0; a prediction that is not positive semidefinite is an error, and so is a
+// smoothed covariance larger than the filtered one (P_k|N <= P_k|k must hold), which is how a
+// gain built from round-off shows (bench/dynamics: the dense path of a penalty-clamped EFG
+// model, whose A is accurate to ~1e-9 only in the stiff directions).
 
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "efg/config.hpp"
@@ -36,16 +36,19 @@ std::vector<GaussianEstimate> rts_smooth(const Model& model, const FilterHistory
     const GaussianEstimate& f = history.filtered[i];
     const GaussianEstimate& p = history.predicted[i + 1];
     detail::check_estimate(f, model.state_size(), "rts_smooth");
-    // Unscaled pivoted LDL^T, pivots below 1e-12 of the largest dropped: on full EFG models the
-    // penalty modes' variances sit 20 orders below the others and carry only the round-off of
-    // A P A^T; a Jacobi-scaled solve gave them gains that blew the smoothed means up to 1e12
-    // (bench/dynamics). Dropping them keeps x_k|N = x_k|k there, wrong by at most their
-    // negligible standard deviation. Indefinite beyond 1e-6 of max P_ii is an error.
-    const detail::ScaledLDLT factor(p.covariance, 1e-12, /*jacobi_scaling=*/false);
-    EFG_REQUIRE(factor.rank() > 0 && factor.most_negative_unscaled_pivot() > -1e-6,
-                "rts_smooth: the predicted covariance of frame ", k + 1, " is not positive semidefinite (rank ",
-                factor.rank(), ", most negative pivot ", factor.most_negative_unscaled_pivot(), " of max P_ii)");
-    // G^T = P_p^+ (A P_f), and A P_f = (P_f A^T)^T.
+    // Cholesky of P_k+1|k + delta I, delta = 1e-11 max P_ii (Tikhonov): on full EFG models
+    // the penalty modes' variances sit 20 orders below the others and carry only round-off;
+    // unregularised (plain, Jacobi-scaled or pivoted pseudo-inverse solves were tried) their
+    // gains blew the smoothed means up to 1e12 (bench/dynamics). A direction of variance
+    // << delta gets a gain of about (A P_f) / delta, which is ~0 there since A ~ 0; directions
+    // of larger variance are solved to ~1e-11 x cond.
+    const double delta = 1e-11 * p.covariance.diagonal().cwiseAbs().maxCoeff();
+    Eigen::MatrixXd regularised = p.covariance;
+    regularised.diagonal().array() += delta;
+    const Eigen::LLT<Eigen::MatrixXd> factor(regularised);
+    EFG_REQUIRE(delta > 0 && factor.info() == Eigen::Success, "rts_smooth: the predicted covariance of frame ", k + 1,
+                " is not positive semidefinite (max P_ii = ", delta * 1e11, ")");
+    // G^T = P_p^-1 (A P_f), and A P_f = (P_f A^T)^T.
     const Eigen::MatrixXd G = factor.solve(Eigen::MatrixXd(model.times_transition_transpose(f.covariance).transpose())).transpose();
     const GaussianEstimate& next = smoothed[i + 1];
     smoothed[i].mean = f.mean + G * (next.mean - p.mean);
