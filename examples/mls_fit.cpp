@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
     const Row& last = rows.back();
     std::printf("mls_fit basis=%s nodes=%ld rms_err=%.3e time_s=%.3f\n", last.basis.c_str(), last.nodes,
                 last.rms_err, last.total_s);
-  } catch (const efg::Error& e) {
+  } catch (const std::exception& e) {
     std::cerr << "mls_fit: " << e.what() << '\n';
     return 1;
   }

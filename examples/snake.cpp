@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
     std::snprintf(t, sizeof t, " time_s=%.4f", result.time_s);
     line << t;
     std::cout << line.str() << std::endl;
-  } catch (const efg::Error& e) {
+  } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';
     return 1;
   }

@@ -346,6 +346,15 @@ bool inside(const Eigen::Matrix2Xd& p, const efg::apps::ImageDomain& d) {
          (p.row(1).array() >= -1e-9).all() && (p.row(1).array() <= d.height - 1 + 1e-9).all();
 }
 
+// A 64 x 64 disk phantom at 5 dB, its GVF force and a start circle of radius 0.45 N.
+struct DiskAt5dB {
+  static constexpr Index N = 64;
+  Eigen::Vector2d centre{(N - 1) / 2.0, (N - 1) / 2.0};
+  vision::GVFResult gvf = gvf_of(vision::disk_phantom(N, N, centre, 0.3 * N), 5.0, 3);
+  efg::apps::FieldForce force{gvf.field};
+  Eigen::Matrix2Xd initial = efg::apps::circle_contour(centre, 0.45 * N, 40);
+};
+
 // Stiff settings: alpha and beta a thousand times the defaults, and a tiny gamma (a huge explicit
 // force step). The semi-implicit scheme and the clamping to the image keep both snakes finite
 // and inside the image, and they stop (converged, collapsed or at max_iterations). Measured:
@@ -353,12 +362,9 @@ bool inside(const Eigen::Matrix2Xd& p, const efg::apps::ImageDomain& d) {
 // gamma = 1e-6 the first step (translations are free in K, so they move by kappa R / gamma)
 // throws the contour against the image border, where the clamp collapses it: stop = collapsed.
 TEST(Snake, StiffSettingsStayBounded) {
-  const Index N = 64;
-  const Eigen::Vector2d c((N - 1) / 2.0, (N - 1) / 2.0);
-  const vision::Phantom p = vision::disk_phantom(N, N, c, 0.3 * N);
-  const vision::GVFResult gvf = gvf_of(p, 5.0, 3);
-  const efg::apps::FieldForce force(gvf.field);
-  const Eigen::Matrix2Xd initial = efg::apps::circle_contour(c, 0.45 * N, 40);
+  const DiskAt5dB disk;
+  const efg::apps::FieldForce& force = disk.force;
+  const Eigen::Matrix2Xd& initial = disk.initial;
   SnakeOptions stiff;
   stiff.alpha *= 1000;
   stiff.beta *= 1000;
@@ -378,6 +384,33 @@ TEST(Snake, StiffSettingsStayBounded) {
                   o.gamma, o.alpha, efg::apps::to_string(r.stop), r.iterations, static_cast<long>(r.particles.cols()));
     }
   }
+}
+
+// A force step far beyond what the semi-implicit scheme can take (kappa = 100, gamma = 0.5: the
+// contour jumps up to ~200 |f| px a step) makes the contour zig-zag; re-spacing used to grow the
+// particle count without bound (45 -> 8,676 in 10 iterations, then std::bad_alloc). The
+// particle limit stops both snakes with an error naming the limit and the force step.
+TEST(Snake, RunawayForceStepStopsAtTheParticleLimit) {
+  const DiskAt5dB disk;
+  const efg::apps::FieldForce& force = disk.force;
+  const Eigen::Matrix2Xd& initial = disk.initial;
+  SnakeOptions o;
+  o.kappa = 100;
+  o.max_iterations = 200;
+  // Default limit: 8 image perimeters at 3 px spacing = ceil(8 * 256 / 3) = 683 particles.
+  const std::string default_limit = efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); });
+  EXPECT_THAT(default_limit, HasSubstr("beyond max_particles = 683"));
+  EXPECT_THAT(default_limit, HasSubstr("the explicit force step kappa / gamma * |force| reached"));
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::fd_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 683"));
+  o.max_particles = 100;
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 100; the explicit force step"));
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::fd_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 100; the explicit force step"));
+  o.max_particles = -1;
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); }),
+              HasSubstr("max_particles = -1, expected >= 0"));
 }
 
 // A 0 dB image (noise as strong as the signal) runs to completion and reports its result. The

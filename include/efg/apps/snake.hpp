@@ -100,6 +100,11 @@ struct SnakeOptions {
   double max_spacing = 6.0;
   bool adaptive = true;      ///< add/remove particles during evolution
   Index initial_particles = 0;  ///< 0: from spacing and the initial contour's length
+  /// Adaptivity never makes more particles than this: a force step too large for the scheme
+  /// (kappa / gamma times the force) makes the contour zig-zag and its length grow without bound,
+  /// and the run then stops with an efg::Error instead of exhausting memory. 0: the count of a
+  /// contour 8 times the image's perimeter at `spacing`, and at least 4 times the initial count.
+  Index max_particles = 0;
   int max_iterations = 2000;
   double tolerance = 0.01;  ///< converged when no contour point moves more than this (px) in a step
 };
@@ -265,6 +270,8 @@ inline void check_options(const SnakeOptions& o, const char* who) {
               " and max_spacing >= 2 * min_spacing = ", 2 * o.min_spacing);
   EFG_REQUIRE(o.initial_particles >= 0, who, ": initial_particles = ", o.initial_particles,
               ", expected >= 0 (0: from the spacing)");
+  EFG_REQUIRE(o.max_particles >= 0, who, ": max_particles = ", o.max_particles,
+              ", expected >= 0 (0: from the image size and the spacing)");
   EFG_REQUIRE(o.max_iterations > 0, who, ": max_iterations = ", o.max_iterations, ", expected > 0");
   EFG_REQUIRE(std::isfinite(o.tolerance) && o.tolerance > 0, who, ": tolerance = ", o.tolerance,
               " px, expected a finite value > 0");
@@ -289,6 +296,32 @@ inline void check_initial(const Eigen::Matrix2Xd& initial, const ImageDomain& do
 inline Index particle_count(double L, double spacing, bool closed, Index min_count) {
   const Index n = static_cast<Index>(std::lround(L / spacing)) + (closed ? 0 : 1);
   return std::max(min_count, n);
+}
+
+/// SnakeOptions::max_particles, its default resolved for this image and initial count.
+inline Index particle_limit(const SnakeOptions& o, const ImageDomain& domain, Index initial_count) {
+  if (o.max_particles > 0) return std::max(o.max_particles, initial_count);
+  const double perimeter = 2 * (domain.width + domain.height);
+  const auto from_image = static_cast<Index>(std::ceil(8 * perimeter / o.spacing));
+  return std::max(from_image, 4 * initial_count);
+}
+
+/// Particle count for the re-distributed contour, or an efg::Error when it exceeds the limit:
+/// the contour's length has run away, which an over-large explicit force step causes.
+inline Index adapted_particle_count(double L, const SnakeOptions& o, bool closed, Index min_count, Index limit,
+                                    double force_step, int iteration, const char* who) {
+  const Index count = particle_count(L, o.spacing, closed, min_count);
+  EFG_REQUIRE(count <= limit, who, ": at iteration ", iteration, " the contour's length grew to ", L, " px, ",
+              count, " particles at spacing ", o.spacing, " px, beyond max_particles = ", limit,
+              "; the explicit force step kappa / gamma * |force| reached ", force_step, " px (kappa = ", o.kappa,
+              ", gamma = ", o.gamma,
+              "): lower kappa or raise gamma (a step of a few px at most), or scale the edge map to [0, 1]");
+  return count;
+}
+
+/// Largest explicit force step kappa / gamma * |f| over the rows of F (forces at contour points).
+inline double largest_force_step(const Eigen::MatrixX2d& F, const SnakeOptions& o) {
+  return F.rows() > 0 ? o.kappa / o.gamma * F.rowwise().norm().maxCoeff() : 0.0;
 }
 
 }  // namespace detail
@@ -741,6 +774,7 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
                                                 : detail::particle_count(poly.length(), options.spacing, closed, min_count);
   EFG_REQUIRE(n >= min_count, who, ": ", n, " particle(s); the ", Basis::size, "-term basis needs at least ",
               min_count, " particles");
+  const Index max_particles = detail::particle_limit(options, domain, n);
   const Eigen::Vector2d end_a = initial.col(0), end_b = initial.col(initial.cols() - 1);
 
   auto uniform = [&](double L, Index count) {
@@ -816,7 +850,8 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
       result.stop = SnakeStop::collapsed;
       break;
     }
-    const Index fresh = detail::particle_count(current.length(), options.spacing, closed, min_count);
+    const Index fresh = detail::adapted_particle_count(current.length(), options, closed, min_count, max_particles,
+                                                       detail::largest_force_step(T, options), it, who);
     Eigen::VectorXd params = uniform(current.length(), fresh);
     rebuild(std::move(params), current);
     X = contour->at_gauss(U);
@@ -853,6 +888,7 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
                                                 : detail::particle_count(poly.length(), options.spacing, closed, min_count);
   EFG_REQUIRE(n >= min_count, who, ": ", n, " point(s); a ", to_string(options.ends), " FD snake needs at least ",
               min_count);
+  const Index max_particles = detail::particle_limit(options, domain, n);
 
   Eigen::MatrixX2d x;  // n x 2
   detail::SnakeSystem system;
@@ -938,7 +974,8 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
       result.stop = SnakeStop::collapsed;
       break;
     }
-    const Index fresh = detail::particle_count(current.length(), options.spacing, closed, min_count);
+    const Index fresh = detail::adapted_particle_count(current.length(), options, closed, min_count, max_particles,
+                                                       detail::largest_force_step(F, options), it, who);
     rebuild(current, fresh);
     ++result.adaptations;
   }
