@@ -9,11 +9,13 @@
 #include <utility>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "approx/clouds.hpp"
 #include "efg/approx/node_cloud.hpp"
 #include "efg/approx/support.hpp"
+#include "support/error_of.hpp"
 
 namespace {
 
@@ -222,6 +224,26 @@ TEST(NodeCloudAccessors, ReportPositionsAndSupports) {
   EXPECT_EQ(none.size(), 0);
   EXPECT_TRUE(none.empty());
   EXPECT_TRUE(none.covering(efg::test::Point<2>::Zero()).empty());
+}
+
+// A default-constructed cloud used to dereference a null pointer in every accessor but size().
+TEST(NodeCloudAccessors, EmptyCloudAnswersForZeroNodes) {
+  const efg::NodeCloud<2> none;
+  EXPECT_EQ(none.positions().cols(), 0);
+  EXPECT_EQ(none.support_sizes().cols(), 0);
+  EXPECT_EQ(none.max_support_radius(), 0.0);
+  EXPECT_EQ(none.level_count(), 0);
+  EXPECT_THAT(efg::test::error_of([&] { none.position(0); }),
+              testing::HasSubstr("NodeCloud::position: node index 0, expected 0 <= index < 0 (the cloud is empty)"));
+  EXPECT_THAT(efg::test::error_of([&] { none.support_radius(0); }),
+              testing::HasSubstr("NodeCloud::support_radius: node index 0"));
+  EXPECT_THAT(efg::test::error_of([&] { none.covers(0, efg::test::Point<2>::Zero()); }),
+              testing::HasSubstr("NodeCloud::covers: node index 0"));
+  EXPECT_THAT(efg::test::error_of([&] { none.nearest(efg::test::Point<2>::Zero(), 1); }),
+              testing::HasSubstr("k = 1, expected 1 <= k <= 0"));
+  const efg::NodeCloud<2> one(efg::test::Point<2>::Zero(), Eigen::VectorXd::Constant(1, 1.0));
+  EXPECT_THAT(efg::test::error_of([&] { one.position(1); }), testing::HasSubstr("node index 1, expected 0 <= index < 1"));
+  EXPECT_THAT(efg::test::error_of([&] { one.support_radius(-1); }), testing::HasSubstr("node index -1"));
 }
 
 TEST(NodeCloudCopies, OutliveTheOriginal) {

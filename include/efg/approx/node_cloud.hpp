@@ -120,17 +120,26 @@ public:
   Index size() const { return data_ ? data_->positions.cols() : 0; }
   bool empty() const { return size() == 0; }
   SupportShape shape() const { return data_ ? data_->shape : SupportShape::circular; }
-  const Points& positions() const { return data_->positions; }
+  // A default-constructed cloud is empty: whole-cloud accessors answer for zero nodes and the
+  // per-node ones refuse every index, as they refuse an index out of range.
+  const Points& positions() const { return data_ ? data_->positions : no_points(); }
   /// Support sizes, one column per node (for circular supports every row equals the radius).
-  const Points& support_sizes() const { return data_->half_widths; }
-  auto position(Index i) const { return data_->positions.col(i); }
+  const Points& support_sizes() const { return data_ ? data_->half_widths : no_points(); }
+  auto position(Index i) const {
+    require_node(i, "position");
+    return data_->positions.col(i);
+  }
   /// Radius of the smallest ball around node i that contains its support.
-  double support_radius(Index i) const { return data_->outer_radius[static_cast<std::size_t>(i)]; }
-  double max_support_radius() const { return data_->max_outer_radius; }
-  int level_count() const { return static_cast<int>(data_->levels.size()); }
+  double support_radius(Index i) const {
+    require_node(i, "support_radius");
+    return data_->outer_radius[static_cast<std::size_t>(i)];
+  }
+  double max_support_radius() const { return data_ ? data_->max_outer_radius : 0.0; }
+  int level_count() const { return data_ ? static_cast<int>(data_->levels.size()) : 0; }
 
   /// True when x lies strictly inside the support of node i (where its weight is nonzero).
   bool covers(Index i, const Point& x) const {
+    require_node(i, "covers");
     const auto xi = data_->positions.col(i);
     const auto h = data_->half_widths.col(i);
     if (data_->shape == SupportShape::circular) return (x - xi).squaredNorm() < h[0] * h[0];
@@ -174,6 +183,16 @@ public:
   }
 
 private:
+  static const Points& no_points() {
+    static const Points none(Dim, 0);
+    return none;
+  }
+
+  void require_node(Index i, const char* accessor) const {
+    EFG_REQUIRE(i >= 0 && i < size(), "NodeCloud::", accessor, ": node index ", i, ", expected 0 <= index < ",
+                size(), size() == 0 ? " (the cloud is empty)" : "");
+  }
+
   struct Data {
     Points positions, half_widths;
     SupportShape shape = SupportShape::circular;
