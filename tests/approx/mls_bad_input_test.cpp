@@ -213,9 +213,10 @@ TEST(BadInput, NearestNeighbourCount) {
 TEST(BadInput, BatchThreadCount) {
   const auto cloud = good_cloud();
   const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
-  for (int threads : {0, -2}) {
+  // Above 1024: one thread per point used to start until the system refused one (std::terminate).
+  for (int threads : {0, -2, 1025, std::numeric_limits<int>::max()}) {
     EFG_EXPECT_ERROR(mls.evaluate_batch(Points2::Constant(2, 3, 0.5), 0, threads),
-                     "threads = " + std::to_string(threads), ">= 1");
+                     "threads = " + std::to_string(threads), "expected 1 <= threads <= 1024");
   }
 }
 

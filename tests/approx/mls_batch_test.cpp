@@ -1,8 +1,16 @@
 // Batch evaluation: evaluate_batch with 1 and 3 threads equals pointwise evaluate bit for bit
 // (same arithmetic per point, whichever thread runs it), the workspace overloads equal the
 // allocating ones, and an error inside a worker thread reaches the caller as efg::Error.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -16,6 +24,35 @@ namespace {
 using efg::Index;
 using efg::SupportShape;
 using efg::test::CloudKind;
+
+// Limits the address space to the current size plus `headroom` bytes (for a forked child).
+[[maybe_unused]] void cap_address_space_above_current(long headroom) {
+  long pages = 0;
+  std::FILE* statm = std::fopen("/proc/self/statm", "r");
+  if (statm == nullptr || std::fscanf(statm, "%ld", &pages) != 1) std::_Exit(3);
+  std::fclose(statm);
+  const auto limit = static_cast<rlim_t>(pages * sysconf(_SC_PAGESIZE) + headroom);
+  const rlimit cap{limit, limit};
+  if (setrlimit(RLIMIT_AS, &cap) != 0) std::_Exit(4);
+}
+
+// True when starting `count` threads at once fails for at least one of them.
+[[maybe_unused]] bool thread_start_fails(int count) {
+  std::vector<std::thread> started;
+  std::atomic<bool> release{false};
+  bool failed = false;
+  try {
+    for (int t = 0; t < count; ++t)
+      started.emplace_back([&] {
+        while (!release) std::this_thread::yield();
+      });
+  } catch (const std::system_error&) {
+    failed = true;
+  }
+  release = true;
+  for (auto& t : started) t.join();
+  return failed;
+}
 
 template <class MLS>
 void expect_table_equals_pointwise(const MLS& mls, const typename MLS::Points& points, int order, int threads) {
@@ -67,6 +104,30 @@ TEST(Batch, RectangularSupports3DAndMoreThreadsThanPoints) {
   const auto empty = mls.evaluate_batch(efg::test::Points<3>(3, 0), 1, 3);
   EXPECT_EQ(empty.point_count(), 0);
   EXPECT_EQ(empty.entry_count(), 0);
+}
+
+// Fewer threads than asked for: with the address space capped a little above what the process
+// uses, thread stacks cannot be mapped and std::thread throws; the batch used to let that
+// escape past joinable threads (std::terminate). Now the calling thread runs the blocks that
+// got no thread, with the same result. Sanitizers reserve terabytes of shadow memory, which no
+// address-space cap allows, so the check runs without them.
+TEST(Batch, RefusedThreadsRunOnTheCallingThread) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "sanitizer shadow memory exceeds any address-space cap";
+#else
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, 8, 830, 6, 2.0, SupportShape::circular);
+  const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
+  const auto points = efg::test::random_points<2>(200, 0.05, 0.95, 831);
+  const auto serial = mls.evaluate_batch(points, 1, 1);
+  EXPECT_EXIT(
+      {
+        cap_address_space_above_current(32 << 20);
+        if (!thread_start_fails(64)) std::_Exit(2);  // the cap did not bite: the test would prove nothing
+        const auto capped = mls.evaluate_batch(points, 1, 64);
+        std::_Exit(capped.values == serial.values && capped.gradients == serial.gradients ? 0 : 1);
+      },
+      testing::ExitedWithCode(0), "");
+#endif
 }
 
 TEST(Batch, WorkspaceOverloadsEqualAllocatingOnes) {

@@ -21,9 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <limits>
-#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -36,6 +34,7 @@
 #include "efg/approx/node_cloud.hpp"
 #include "efg/approx/shape_functions.hpp"
 #include "efg/approx/weight.hpp"
+#include "efg/assembly/parallel.hpp"
 #include "efg/config.hpp"
 #include "efg/error.hpp"
 
@@ -194,39 +193,25 @@ public:
     return evaluate(x, 0).interpolate(u);
   }
 
-  /// Shape functions at many points (one column each), split over `threads` threads in
-  /// contiguous blocks; the result does not depend on the thread count.
+  /// Shape functions at many points (one column each), split over `threads` threads
+  /// (1..1024, as AssemblyOptions::threads) in contiguous blocks; the result does not depend on
+  /// the thread count.
   Table evaluate_batch(const Points& points, int order, int threads = 1) const {
-    EFG_REQUIRE(threads >= 1, "MLSApproximant::evaluate_batch: threads = ", threads, ", expected >= 1");
+    detail::require_threads(threads, "MLSApproximant::evaluate_batch");
     EFG_REQUIRE(order >= 0 && order <= 2, "MLSApproximant: derivative order ", order, ", expected 0, 1 or 2");
     const Index count = points.cols();
     const Index blocks = std::max<Index>(1, std::min<Index>(threads, count));
     std::vector<Table> parts(static_cast<std::size_t>(blocks));
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(blocks));
-    auto run = [&](Index b) {
-      try {
-        Table& part = parts[static_cast<std::size_t>(b)];
-        part.order = order;
-        const Index first = count * b / blocks, last = count * (b + 1) / blocks;
-        Shape shape;
-        Workspace ws;
-        for (Index p = first; p < last; ++p) {
-          evaluate(points.col(p), order, shape, ws);
-          part.append(shape);
-        }
-      } catch (...) {
-        errors[static_cast<std::size_t>(b)] = std::current_exception();
+    detail::parallel_blocks(count, static_cast<int>(blocks), [&](Index first, Index last, Index b) {
+      Table& part = parts[static_cast<std::size_t>(b)];
+      part.order = order;
+      Shape shape;
+      Workspace ws;
+      for (Index p = first; p < last; ++p) {
+        evaluate(points.col(p), order, shape, ws);
+        part.append(shape);
       }
-    };
-    if (blocks == 1) {
-      run(0);
-    } else {
-      std::vector<std::thread> pool;
-      for (Index b = 0; b < blocks; ++b) pool.emplace_back(run, b);
-      for (auto& t : pool) t.join();
-    }
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
+    });
     Table table = std::move(parts[0]);
     table.order = order;
     for (std::size_t b = 1; b < parts.size(); ++b) table.append(parts[b]);

@@ -1,9 +1,11 @@
 #pragma once
 // A minimal fork-join helper: run fn(first, last, block) over `blocks` contiguous ranges of
-// [0, count), one thread per block, and rethrow the first exception (in block order).
+// [0, count), one thread per block, and rethrow the first exception (in block order). When the
+// system refuses a thread, the calling thread runs the blocks that got none.
 
 #include <algorithm>
 #include <exception>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -28,8 +30,14 @@ void parallel_blocks(Index count, int threads, Fn&& fn) {
   } else {
     std::vector<std::thread> pool;
     pool.reserve(static_cast<std::size_t>(blocks - 1));
-    for (Index b = 1; b < blocks; ++b) pool.emplace_back(run, b);
+    Index started = 1;
+    try {
+      for (; started < blocks; ++started) pool.emplace_back(run, started);
+    } catch (const std::system_error&) {
+      // Out of threads (EAGAIN): the blocks from `started` on run here, after block 0.
+    }
     run(0);
+    for (Index b = started; b < blocks; ++b) run(b);
     for (auto& t : pool) t.join();
   }
   for (auto& e : errors)
