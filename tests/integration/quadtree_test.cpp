@@ -252,6 +252,34 @@ TEST(BackgroundCells, ExtremeScalesAndAspectRatio) {
   EXPECT_NEAR(cells.quadrature().weights.sum(), 100.0, 1e-12 * 100);
 }
 
+// Options that would cost minutes and gigabytes are refused from an estimate before anything
+// is allocated: a 100000 x 100000 grid (240 GB of buckets) and 20 subdivision levels of the cut
+// cells (each level doubles them). Segments along the bounding box's sides cut no cell, so a
+// rectangle with 20 levels still runs.
+TEST(BackgroundCells, RefusesOptionsBeyondThePointBudget) {
+  const Domain2D square = Domain2D::rectangle({0, 0}, {1, 1});
+  BackgroundCellOptions o;
+  o.cells_x = o.cells_y = 100000;
+  expect_error([&] { BackgroundCells(square, Eigen::Matrix2Xd(2, 0), o); }, "100000 x 100000 grid cells");
+  expect_error([&] { BackgroundCells(square, Eigen::Matrix2Xd(2, 0), o); }, "beyond max_points = 20000000");
+  const Domain2D plate = Domain2D::quarter_plate_with_hole(5, 1, 256);
+  const Eigen::Matrix2Xd nodes = efg::grid_nodes(plate, 0.25);
+  o = {};
+  o.boundary_subdivision_levels = 20;
+  expect_error([&] { BackgroundCells(plate, nodes, o); }, "cut by the boundary and split 20 times");
+  // The default 3 levels: 8,271 points measured against an estimate of 9,075 (10 cut grid
+  // cells); a budget below the estimate refuses them.
+  o = {};
+  EXPECT_EQ(BackgroundCells(plate, nodes, o).quadrature().size(), 8271);
+  o.max_points = 5000;
+  expect_error([&] { BackgroundCells(plate, nodes, o); }, "10 of them cut by the boundary and split 3 times");
+  expect_error([&] { BackgroundCells(plate, nodes, o); }, "about 9075 quadrature points, beyond max_points = 5000");
+  o = {};
+  o.boundary_subdivision_levels = 20;
+  const BackgroundCells rectangle(square, efg::grid_nodes(square, 0.25), o);
+  EXPECT_NEAR(rectangle.quadrature().weights.sum(), 1.0, 1e-14);
+}
+
 TEST(BackgroundCells, BadInputIsNamed) {
   efg::test::FpeTrapsOff guard;  // NaN is fed on purpose
   const Domain2D square = Domain2D::rectangle({0, 0}, {1, 1});
@@ -271,6 +299,9 @@ TEST(BackgroundCells, BadInputIsNamed) {
   Eigen::Matrix2Xd bad = nodes;
   bad(0, 3) = std::nan("");
   expect_error([&] { BackgroundCells(square, bad, {}); }, "node 3");
+  o = {};
+  o.max_points = 0;
+  expect_error([&] { BackgroundCells(square, nodes, o); }, "max_points = 0, expected >= 1");
   // Without nodes the seed's rules cannot be applied; fixed counts and order work.
   expect_error([&] { BackgroundCells(square, Eigen::Matrix2Xd(2, 0), {}); }, "no nodes given");
   o = {};

@@ -54,6 +54,11 @@ struct BackgroundCellOptions {
   int max_density_levels = 6;  ///< at most this many density splits below a grid cell
   int boundary_subdivision_levels = 3;  ///< splits of cells the boundary passes through
   CutCellRule cut_cells = CutCellRule::drop_outside_points;  ///< the seed's scheme by default
+  /// Refuse (efg::Error naming the estimate) options whose estimated quadrature point count, or
+  /// grid cell count, exceeds this: about 60 bytes each, so the default is ~1.2 GB. The
+  /// estimate counts the grid cells inside the domain and, per cell the boundary crosses, the
+  /// leaves its subdivision makes (doubling per level), each with n_Q^2 points.
+  double max_points = 2e7;
 };
 
 /// One leaf cell that carries quadrature points.
@@ -163,6 +168,7 @@ public:
     const Eigen::AlignedBox2d box = domain.bounding_box();
     const Eigen::Vector2d extent = box.sizes();
     choose_counts(nodes.cols(), extent);
+    check_cost(domain, nodes.cols(), extent);
     nodes_ = &nodes;
     tolerance_ = domain.boundary_tolerance();
     Index offset = 0;
@@ -252,6 +258,7 @@ private:
                 o.max_density_levels, ", expected 0..20");
     EFG_REQUIRE(o.boundary_subdivision_levels >= 0 && o.boundary_subdivision_levels <= 20,
                 "BackgroundCells: boundary_subdivision_levels = ", o.boundary_subdivision_levels, ", expected 0..20");
+    EFG_REQUIRE(o.max_points >= 1, "BackgroundCells: max_points = ", o.max_points, ", expected >= 1");
     for (Index k = 0; k < nodes.cols(); ++k)
       EFG_REQUIRE(detail::all_finite(nodes.col(k)), "BackgroundCells: node ", k, " = (", nodes(0, k), ", ", nodes(1, k),
                   "), expected finite coordinates");
@@ -278,6 +285,44 @@ private:
       nx_ = clamp_count(std::sqrt(n * aspect));
       ny_ = clamp_count(std::sqrt(n / aspect));
     }
+  }
+
+  // Refuses the run before any allocation when the grid or its quadrature points would exceed
+  // max_points (a 100000 x 100000 grid, 20 boundary subdivision levels).
+  void check_cost(const Domain2D& domain, Index node_count, const Eigen::Vector2d& extent) const {
+    const double grid_cells = static_cast<double>(nx_) * static_cast<double>(ny_);
+    const int order = options_.gauss_order > 0
+                          ? options_.gauss_order
+                          : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(node_count) / grid_cells))) + 2;
+    const double per_leaf = static_cast<double>(order) * order;
+    const Eigen::Vector2d cell_size(extent.x() / nx_, extent.y() / ny_);
+    // Grid cells each segment passes through; segments along the box's sides cut none.
+    const Eigen::AlignedBox2d box = domain.bounding_box();
+    auto on_side = [&](const BoundarySegment& seg, int axis) {
+      const double a = seg.start[axis];
+      return a == seg.end[axis] && (a == box.min()[axis] || a == box.max()[axis]);
+    };
+    double crossings = 0;
+    std::vector<bool> loop_cuts(domain.loops().size(), false);  // a cutting loop starts in a cell
+    for (const auto& seg : domain.segments()) {
+      if (on_side(seg, 0) || on_side(seg, 1)) continue;
+      const Eigen::Vector2d d = (seg.end - seg.start).cwiseAbs();
+      crossings += d.x() / cell_size.x() + d.y() / cell_size.y();
+      loop_cuts[static_cast<std::size_t>(seg.loop)] = true;
+    }
+    const auto cutting_loops = static_cast<double>(std::count(loop_cuts.begin(), loop_cuts.end(), true));
+    const double cut_cells = std::min(std::ceil(crossings) + cutting_loops, grid_cells);
+    const double inside_cells = grid_cells * std::clamp(domain.area() / box.volume(), 0.0, 1.0);
+    // A cut cell splits into four, about two of them cut again: 2^levels cut leaves and as many
+    // whole ones per original cut cell.
+    const double subdivided_leaves = cut_cells * 2 * (std::ldexp(1.0, options_.boundary_subdivision_levels) - 1);
+    const double points = std::ceil((inside_cells + subdivided_leaves) * per_leaf);
+    EFG_REQUIRE(grid_cells <= options_.max_points && points <= options_.max_points,
+                "BackgroundCells: the options ask for ", nx_, " x ", ny_, " grid cells, ", cut_cells, " of them cut by the boundary and split ",
+                options_.boundary_subdivision_levels, " times, ", order, " x ", order,
+                " Gauss points per leaf: about ", points, " quadrature points, beyond max_points = ",
+                options_.max_points, "; expected fewer cells, fewer boundary_subdivision_levels (CutCellRule::clip "
+                "needs none), a lower gauss_order, or a larger max_points");
   }
 
   const GaussRule1D& rule(int n) {
