@@ -151,6 +151,56 @@ TEST_F(ImageFiles, UnreadableFilesAreErrorsNamingThePath) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("is a directory")));
 }
 
+// The pixel limit is checked on the size the header declares, before decoding: a 389 KB PNG
+// declaring 20000 x 20000 used to take 6.7 GB and a minute. Each header reader is checked on a
+// file OpenCV wrote (12 x 7 = 84 pixels: refused at 83, read at 84); a format without a reader
+// here (Sun raster) is checked after decoding.
+TEST_F(ImageFiles, PixelLimitIsCheckedBeforeDecoding) {
+  const Eigen::ArrayXXd img = quantised_pattern(7, 12, 255);
+  efg::vision::ImageLoadOptions just_below;
+  just_below.max_pixels = 83;
+  efg::vision::ImageLoadOptions exact;
+  exact.max_pixels = 84;
+  for (const char* name : {"a.png", "a.jpg", "a.pgm", "a.bmp", "a.tif", "a.sr"}) {
+    SCOPED_TRACE(name);
+    efg::vision::save_image(path(name), img);
+    EXPECT_THAT([&] { efg::vision::load_image(path(name), just_below); },
+                testing::ThrowsMessage<efg::Error>(
+                    HasSubstr("declares 12 x 7 = 84 pixels, beyond ImageLoadOptions::max_pixels = 83")));
+    EXPECT_EQ(efg::vision::load_image(path(name), exact).size(), 84);
+    const auto declared = efg::vision::detail::declared_image_size(path(name));
+    EXPECT_EQ(declared.known, std::string(name) != "a.sr");
+    if (declared.known) {
+      EXPECT_EQ(declared.width, 12);
+      EXPECT_EQ(declared.height, 7);
+    }
+  }
+  // Netpbm with a comment before the size, as other writers make it.
+  std::ofstream(path("comment.pgm"), std::ios::binary) << "P5\n# made by hand\n12 7\n255\n" << std::string(84, 'x');
+  EXPECT_THAT([&] { efg::vision::load_image(path("comment.pgm"), just_below); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("declares 12 x 7 = 84 pixels")));
+  EXPECT_EQ(efg::vision::load_image(path("comment.pgm"), exact).size(), 84);
+  // A PNG whose header is edited to declare 20000 x 20000 (its checksum no longer matches, which
+  // shows the limit is met before the decoder reads the header).
+  efg::vision::save_image(path("huge.png"), img);
+  std::string bytes;
+  {
+    std::ifstream in(path("huge.png"), std::ios::binary);
+    bytes.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  const char side[4] = {0, 0, 0x4E, 0x20};  // 20000, big-endian
+  bytes.replace(16, 4, side, 4);
+  bytes.replace(20, 4, side, 4);
+  std::ofstream(path("huge.png"), std::ios::binary) << bytes;
+  EXPECT_THAT([&] { efg::vision::load_image(path("huge.png")); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr(
+                  "declares 20000 x 20000 = 400000000 pixels, beyond ImageLoadOptions::max_pixels = 67108864")));
+  efg::vision::ImageLoadOptions none;
+  none.max_pixels = 0;
+  EXPECT_THAT([&] { efg::vision::load_image(path("a.png"), none); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("max_pixels = 0, expected >= 1")));
+}
+
 TEST_F(ImageFiles, UnwritableFilesAreErrorsNamingThePath) {
   efg::test::FpeTrapsOff guard;
   const Eigen::ArrayXXd img = Eigen::ArrayXXd::Constant(4, 4, 0.5);

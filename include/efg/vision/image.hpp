@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cctype>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -39,9 +42,127 @@ struct OverlayCurve {
   int marker_radius = 0;  ///< > 0 draws a dot of this radius (output pixels) at every point
 };
 
+/// Limits of load_image.
+struct ImageLoadOptions {
+  /// Files declaring more pixels are refused before decoding (8192^2 = 2^26 by default, 512 MB as
+  /// doubles): a small compressed file can declare gigapixels.
+  double max_pixels = 67108864;
+};
+
 namespace detail {
 
 inline std::string describe_path(const std::string& path) { return "'" + path + "'"; }
+
+/// Width and height declared by an image file's header, read without decoding.
+struct DeclaredSize {
+  bool known = false;
+  double width = 0, height = 0;
+};
+
+inline std::uint32_t big_endian(const unsigned char* p, int bytes) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+inline std::uint32_t little_endian(const unsigned char* p, int bytes) {
+  std::uint32_t v = 0;
+  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+/// The size a PNG, JPEG, PNM/PAM/PFM, BMP or TIFF header declares; unknown for other formats
+/// (and for headers this reader does not follow, e.g. BigTIFF), which OpenCV then sizes.
+inline DeclaredSize declared_image_size(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> head(512);
+  in.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  const std::size_t n = head.size();
+  const unsigned char* h = head.data();
+  auto sized = [](double w, double hgt) { return DeclaredSize{true, w, hgt}; };
+  if (n >= 24 && big_endian(h, 4) == 0x89504E47u && std::equal(h + 12, h + 16, "IHDR"))
+    return sized(big_endian(h + 16, 4), big_endian(h + 20, 4));
+  if (n >= 26 && h[0] == 'B' && h[1] == 'M') {
+    const auto height = static_cast<std::int32_t>(little_endian(h + 22, 4));  // negative: top-down rows
+    return sized(little_endian(h + 18, 4), std::abs(static_cast<double>(height)));
+  }
+  if (n >= 8 && (big_endian(h, 4) == 0x49492A00u || big_endian(h, 4) == 0x4D4D002Au)) {
+    const bool little = h[0] == 'I';
+    auto read = [&](std::uint64_t at, int bytes, std::uint32_t& v) {
+      unsigned char b[4];
+      in.clear();
+      in.seekg(static_cast<std::streamoff>(at));
+      if (!in.read(reinterpret_cast<char*>(b), bytes)) return false;
+      v = little ? little_endian(b, bytes) : big_endian(b, bytes);
+      return true;
+    };
+    std::uint32_t ifd = 0, entries = 0, width = 0, height = 0;
+    if (!read(4, 4, ifd) || !read(ifd, 2, entries)) return {};
+    for (std::uint32_t e = 0; e < entries && e < 4096; ++e) {
+      std::uint32_t tag = 0, type = 0, value = 0;
+      const std::uint64_t at = std::uint64_t{ifd} + 2 + 12 * std::uint64_t{e};
+      if (!read(at, 2, tag) || !read(at + 2, 2, type) || !read(at + 8, type == 3 ? 2 : 4, value)) return {};
+      if (tag == 256) width = value;
+      if (tag == 257) height = value;
+    }
+    return width > 0 && height > 0 ? sized(width, height) : DeclaredSize{};
+  }
+  if (n >= 4 && h[0] == 0xFF && h[1] == 0xD8) {
+    // Segments until a start-of-frame marker (C0..CF except DHT C4, JPG C8, DAC CC).
+    std::uint64_t at = 2;
+    for (int segments = 0; segments < 4096; ++segments) {
+      unsigned char b[9];
+      in.clear();
+      in.seekg(static_cast<std::streamoff>(at));
+      if (!in.read(reinterpret_cast<char*>(b), 4) || b[0] != 0xFF) return {};
+      const unsigned marker = b[1];
+      if (marker == 0xFF) {  // fill byte
+        ++at;
+        continue;
+      }
+      if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) {  // no length field
+        at += 2;
+        continue;
+      }
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        if (!in.read(reinterpret_cast<char*>(b + 4), 5)) return {};
+        return sized(big_endian(b + 7, 2), big_endian(b + 5, 2));
+      }
+      at += 2 + big_endian(b + 2, 2);
+    }
+    return {};
+  }
+  if (n >= 3 && h[0] == 'P' && ((h[1] >= '1' && h[1] <= '7') || h[1] == 'f' || h[1] == 'F')) {
+    // Netpbm: two decimal numbers after the magic, with # comments (P7: WIDTH and HEIGHT lines).
+    std::string text(reinterpret_cast<const char*>(h) + 2, n - 2);
+    if (h[1] == '7') {
+      const auto w = text.find("WIDTH"), hh = text.find("HEIGHT");
+      if (w == std::string::npos || hh == std::string::npos) return {};
+      return sized(std::strtod(text.c_str() + w + 5, nullptr), std::strtod(text.c_str() + hh + 6, nullptr));
+    }
+    double numbers[2];
+    std::size_t i = 0;
+    for (int k = 0; k < 2; ++k) {
+      while (i < text.size() && (std::isspace(static_cast<unsigned char>(text[i])) || text[i] == '#')) {
+        if (text[i] == '#') i = text.find('\n', i);
+        if (i == std::string::npos) return {};
+        ++i;
+      }
+      char* end = nullptr;
+      numbers[k] = std::strtod(text.c_str() + i, &end);
+      if (end == text.c_str() + i) return {};
+      i = static_cast<std::size_t>(end - text.c_str());
+    }
+    return sized(numbers[0], numbers[1]);
+  }
+  return {};
+}
+
+inline void check_pixel_count(double width, double height, const ImageLoadOptions& options, const std::string& path) {
+  EFG_REQUIRE(width * height <= options.max_pixels, "load_image: ", describe_path(path), " declares ", width, " x ",
+              height, " = ", width * height, " pixels, beyond ImageLoadOptions::max_pixels = ", options.max_pixels);
+}
 
 // Gray image in [0, 1] -> 8-bit OpenCV matrix (rounded, clamped), non-finite values rejected.
 inline cv::Mat to_cv_gray(const Eigen::ArrayXXd& img, BitDepth depth, const char* who, const std::string& path) {
@@ -82,8 +203,10 @@ inline void write_cv(const std::string& path, const cv::Mat& mat, const char* wh
 /// Reads a PNG, JPEG, PGM/PPM, TIFF (or any format OpenCV decodes) as gray in [0, 1]: colour is
 /// converted to luminance, 8-bit values are divided by 255 and 16-bit by 65535; floating-point
 /// files are taken as they are (must be finite). Throws efg::Error naming the path for a missing,
-/// unreadable, empty or undecodable file.
-inline Eigen::ArrayXXd load_image(const std::string& path) {
+/// unreadable, empty or undecodable file, and for one larger than options.max_pixels (read from
+/// the header before decoding for PNG, JPEG, Netpbm, BMP and TIFF; after decoding otherwise).
+inline Eigen::ArrayXXd load_image(const std::string& path, const ImageLoadOptions& options = {}) {
+  EFG_REQUIRE(options.max_pixels >= 1, "load_image: max_pixels = ", options.max_pixels, ", expected >= 1");
   std::error_code ec;
   EFG_REQUIRE(std::filesystem::exists(path, ec), "load_image: ", detail::describe_path(path), " does not exist");
   EFG_REQUIRE(!std::filesystem::is_directory(path, ec), "load_image: ", detail::describe_path(path),
@@ -91,6 +214,8 @@ inline Eigen::ArrayXXd load_image(const std::string& path) {
   const auto bytes = std::filesystem::file_size(path, ec);
   EFG_REQUIRE(!ec, "load_image: cannot read ", detail::describe_path(path), ": ", ec.message());
   EFG_REQUIRE(bytes > 0, "load_image: ", detail::describe_path(path), " is empty (0 bytes)");
+  const detail::DeclaredSize declared = detail::declared_image_size(path);
+  if (declared.known) detail::check_pixel_count(declared.width, declared.height, options, path);
   cv::Mat mat;
   try {
     mat = cv::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
@@ -99,6 +224,7 @@ inline Eigen::ArrayXXd load_image(const std::string& path) {
   }
   EFG_REQUIRE(!mat.empty(), "load_image: cannot decode ", detail::describe_path(path),
               " (unreadable, corrupt or not an image format OpenCV supports)");
+  detail::check_pixel_count(mat.cols, mat.rows, options, path);
   EFG_REQUIRE(mat.channels() == 1, "load_image: ", detail::describe_path(path), " decoded with ", mat.channels(),
               " channels, expected gray");
   double scale = 1.0;
@@ -112,7 +238,11 @@ inline Eigen::ArrayXXd load_image(const std::string& path) {
                           ", expected unsigned 8- or 16-bit or floating point");
   }
   cv::Mat as_double;
-  mat.convertTo(as_double, CV_64F, scale);
+  try {
+    mat.convertTo(as_double, CV_64F, scale);
+  } catch (const cv::Exception& e) {
+    ::efg::detail::throw_error("load_image: cannot convert ", detail::describe_path(path), " to double: ", e.what());
+  }
   Eigen::ArrayXXd img(as_double.rows, as_double.cols);
   for (int r = 0; r < as_double.rows; ++r) {
     const double* row = as_double.ptr<double>(r);
