@@ -107,6 +107,26 @@ TEST(Rasterize, BadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("point 1 = (1, nan) is not finite")));
 }
 
+// Coordinates near the double range (+-1e308) made the crossing x = p.x + (y - p.y) dx / dy
+// NaN and its cast to a pixel index undefined; they are refused, while a polygon 1e14 px
+// across is rasterised exactly.
+TEST(Rasterize, HugeCoordinatesAreRefusedOrExact) {
+  const Contour huge{{-1e308, -1e308}, {1e308, -1e308}, {0, 1e308}};
+  EXPECT_THAT([&] { efg::vision::rasterize(huge, 5, 5); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("polygon point 0 = (-1e+308, -1e+308) is beyond |x|, |y| <=")));
+  EXPECT_THAT([&] { efg::vision::hausdorff_distance(huge, Contour{{0, 0}}); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("contour a point 0 = (-1e+308, -1e+308) is beyond")));
+  const Contour wide{{-1e14, -1e14}, {1e14, -1e14}, {0, 1e14}};
+  EXPECT_TRUE(efg::vision::rasterize(wide, 5, 5).all());
+  const Contour sliver{{-1e14, 2.2}, {1e14, 2.2}, {1e14, 2.8}, {-1e14, 2.8}};  // between two rows of centres
+  const efg::vision::Mask row = efg::vision::rasterize(sliver, 5, 5);
+  EXPECT_EQ(row.count(), 0);
+  const Contour band{{-1e14, 1.5}, {1e14, 1.5}, {1e14, 2.5}, {-1e14, 2.5}};
+  const efg::vision::Mask rows = efg::vision::rasterize(band, 5, 5);
+  EXPECT_EQ(rows.count(), 5);
+  EXPECT_TRUE(rows.row(2).all());
+}
+
 TEST(ContourDistance, ConcentricCirclesAreTheRadiusDifferenceApart) {
   // Every point of one circle is |R1 - R2| from the other; the polylines deviate from the
   // circles by the sagitta (spacing^2 / 8R < 1e-4 px with 2000 points), hence 1e-3.

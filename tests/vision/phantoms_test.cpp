@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <string>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -187,6 +189,38 @@ TEST(Phantoms, BadInputIsRejected) {
   u.corner_radius = u.slot_width;
   EXPECT_THAT([&] { efg::vision::u_shape_phantom(64, 64, u); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("half the shortest edge")));
+}
+
+// Huge finite sizes used to hang or throw std::bad_alloc (a radius of 1e7 px asks for 2.5e8
+// contour points; 1e300 overflowed the cast of the count to size_t). The count is checked
+// before any point is made; a large shape within the limit still renders.
+TEST(Phantoms, HugeShapesAreRefusedBeforeSampling) {
+  const std::string beyond = "beyond PhantomStyle::max_contour_points = 4000000";
+  for (double r : {1e7, 1e300}) {
+    EXPECT_THAT([&] { efg::vision::disk_phantom(10, 10, {5, 5}, r); },
+                testing::ThrowsMessage<efg::Error>(HasSubstr(beyond)));
+    EXPECT_THAT([&] { efg::vision::ellipse_phantom(10, 10, {5, 5}, 3, r); },
+                testing::ThrowsMessage<efg::Error>(HasSubstr(beyond)));
+    EXPECT_THAT([&] { efg::vision::ring_phantom(10, 10, {5, 5}, 3, r); },
+                testing::ThrowsMessage<efg::Error>(HasSubstr(beyond)));
+    efg::vision::UShape u;
+    u.width = u.height = r;
+    u.slot_width = u.slot_depth = r / 2;
+    EXPECT_THAT([&] { efg::vision::u_shape_phantom(10, 10, u); }, testing::ThrowsMessage<efg::Error>(HasSubstr(beyond)));
+  }
+  EXPECT_THAT([] { efg::vision::disk_phantom(10, 10, {1e300, 5}, 3); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("centre (1.0000000000000001e+300, 5) is beyond |x|, |y| <=")));
+  PhantomStyle few;
+  few.max_contour_points = 100;
+  EXPECT_THAT([&] { efg::vision::disk_phantom(10, 10, {5, 5}, 4, few); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("101 points at contour_spacing = 0.25 px")));
+  few.max_contour_points = 1;
+  EXPECT_THAT([&] { efg::vision::disk_phantom(10, 10, {5, 5}, 4, few); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("max_contour_points = 1, expected >= 16")));
+  // A disk of radius 2000 px (50,266 contour points) covers a 10 x 10 image at its centre.
+  const efg::vision::Phantom big = efg::vision::disk_phantom(10, 10, {5, 5}, 2000);
+  EXPECT_TRUE(big.mask.all());
+  EXPECT_EQ(big.image.minCoeff(), 1.0);
 }
 
 TEST(GaussianNoise, HitsTheRequestedSnr) {

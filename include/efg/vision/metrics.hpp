@@ -24,14 +24,22 @@ using Contour = std::vector<Eigen::Vector2d>;
 
 enum class Closure { closed, open };
 
+/// Largest accepted |x| or |y| of a contour point, px: beyond it a double no longer resolves a
+/// pixel's fraction and squared distances approach overflow.
+constexpr double kMaxContourCoordinate = 1e15;
+
 namespace detail {
 
 inline void require_contour(const Contour& contour, std::size_t min_points, const char* who, const char* name) {
   EFG_REQUIRE(contour.size() >= min_points, who, ": ", name, " has ", contour.size(), " points, expected at least ",
               min_points);
-  for (std::size_t i = 0; i < contour.size(); ++i)
-    EFG_REQUIRE(std::isfinite(contour[i].x()) && std::isfinite(contour[i].y()), who, ": ", name, " point ", i,
-                " = (", contour[i].x(), ", ", contour[i].y(), ") is not finite");
+  for (std::size_t i = 0; i < contour.size(); ++i) {
+    const Eigen::Vector2d& p = contour[i];
+    EFG_REQUIRE(std::isfinite(p.x()) && std::isfinite(p.y()), who, ": ", name, " point ", i, " = (", p.x(), ", ",
+                p.y(), ") is not finite");
+    EFG_REQUIRE(std::abs(p.x()) <= kMaxContourCoordinate && std::abs(p.y()) <= kMaxContourCoordinate, who, ": ", name,
+                " point ", i, " = (", p.x(), ", ", p.y(), ") is beyond |x|, |y| <= ", kMaxContourCoordinate, " px");
+  }
 }
 
 // Per-pixel fraction of ss x ss sub-samples that lie inside the polygons (even-odd rule).
@@ -52,7 +60,10 @@ inline Eigen::ArrayXXd polygon_coverage(const std::vector<Contour>& polygons, In
         for (std::size_t i = 0; i < n; ++i) {
           const Eigen::Vector2d& p = poly[i];
           const Eigen::Vector2d& q = poly[(i + 1) % n];
-          if ((p.y() <= y) != (q.y() <= y)) crossings.push_back(p.x() + (y - p.y()) * (q.x() - p.x()) / (q.y() - p.y()));
+          if ((p.y() <= y) != (q.y() <= y)) {
+            const double t = (y - p.y()) / (q.y() - p.y());  // in [0, 1]; no difference of x overflows
+            crossings.push_back((1 - t) * p.x() + t * q.x());
+          }
         }
       }
       std::sort(crossings.begin(), crossings.end());
@@ -62,7 +73,7 @@ inline Eigen::ArrayXXd polygon_coverage(const std::vector<Contour>& polygons, In
         const double lo = std::floor((crossings[i] + 0.5) * ss - 0.5) + 1;
         const double hi = std::floor((crossings[i + 1] + 0.5) * ss - 0.5);
         const double first = std::max(lo, 0.0), last = std::min(hi, static_cast<double>(sub_cols - 1));
-        if (first > last) continue;
+        if (!(first <= last)) continue;  // outside the image (or not a number): no sub-column
         row_count[static_cast<std::size_t>(first)] += 1;
         row_count[static_cast<std::size_t>(last) + 1] -= 1;
       }

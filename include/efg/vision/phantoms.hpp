@@ -34,6 +34,9 @@ struct PhantomStyle {
   double background = 0.0;
   int supersampling = 4;         ///< sub-samples per pixel and axis for anti-aliasing (1 = binary image)
   double contour_spacing = 0.25; ///< largest distance between consecutive contour points, pixels
+  /// A shape whose contour needs more points at contour_spacing is refused (a radius of 1e7 px
+  /// would ask for 2.5e8); the default allows a disk of radius ~160000 px.
+  double max_contour_points = 4e6;
 };
 
 /// The U-shape of Xu & Prince's GVF paper: a box with a slot cut from its top edge (small y)
@@ -74,6 +77,24 @@ inline void require_style(const PhantomStyle& style, const char* who) {
               ", expected 1..64");
   EFG_REQUIRE(std::isfinite(style.contour_spacing) && style.contour_spacing > 0, who, ": contour_spacing = ",
               style.contour_spacing, ", expected a finite value > 0");
+  EFG_REQUIRE(style.max_contour_points >= 16, who, ": max_contour_points = ", style.max_contour_points,
+              ", expected >= 16");
+}
+
+/// Refuses a shape whose contour, `length` px long, needs more than max_contour_points samples,
+/// before any is made.
+inline void require_contour_length(double length, const PhantomStyle& style, const char* who) {
+  const double points = std::ceil(length / style.contour_spacing);
+  EFG_REQUIRE(points <= style.max_contour_points, who, ": the contour is ", length, " px long, ", points,
+              " points at contour_spacing = ", style.contour_spacing, " px, beyond PhantomStyle::max_contour_points = ",
+              style.max_contour_points, "; expected a smaller shape or a larger spacing");
+}
+
+/// Refuses a centre beyond kMaxContourCoordinate (its contour could not be resolved).
+inline void require_centre(const Eigen::Vector2d& centre, const char* who) {
+  EFG_REQUIRE(centre.allFinite(), who, ": centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  EFG_REQUIRE(centre.cwiseAbs().maxCoeff() <= kMaxContourCoordinate, who, ": centre (", centre.x(), ", ", centre.y(),
+              ") is beyond |x|, |y| <= ", kMaxContourCoordinate, " px");
 }
 
 inline Phantom render_phantom(std::vector<Contour> contours, Index rows, Index cols, const PhantomStyle& style) {
@@ -144,8 +165,9 @@ inline Phantom disk_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
                             const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "disk_phantom");
   detail::require_style(style, "disk_phantom");
-  EFG_REQUIRE(centre.allFinite(), "disk_phantom: centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  detail::require_centre(centre, "disk_phantom");
   EFG_REQUIRE(std::isfinite(radius) && radius > 0, "disk_phantom: radius = ", radius, ", expected > 0");
+  detail::require_contour_length(2 * detail::kPi * radius, style, "disk_phantom");
   return detail::render_phantom({detail::ellipse_contour(centre, radius, radius, 0, style.contour_spacing)}, rows,
                                 cols, style);
 }
@@ -155,9 +177,11 @@ inline Phantom ellipse_phantom(Index rows, Index cols, const Eigen::Vector2d& ce
                                double angle = 0, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "ellipse_phantom");
   detail::require_style(style, "ellipse_phantom");
-  EFG_REQUIRE(centre.allFinite(), "ellipse_phantom: centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  detail::require_centre(centre, "ellipse_phantom");
   EFG_REQUIRE(std::isfinite(semi_x) && semi_x > 0 && std::isfinite(semi_y) && semi_y > 0,
               "ellipse_phantom: semi-axes ", semi_x, " and ", semi_y, ", expected both > 0");
+  // ellipse_contour samples uniformly in angle on the circle of the larger semi-axis.
+  detail::require_contour_length(2 * detail::kPi * std::max(semi_x, semi_y), style, "ellipse_phantom");
   EFG_REQUIRE(std::isfinite(angle), "ellipse_phantom: angle = ", angle, " is not finite");
   return detail::render_phantom({detail::ellipse_contour(centre, semi_x, semi_y, angle, style.contour_spacing)}, rows,
                                 cols, style);
@@ -167,7 +191,7 @@ inline Phantom ellipse_phantom(Index rows, Index cols, const Eigen::Vector2d& ce
 inline Phantom u_shape_phantom(Index rows, Index cols, const UShape& u, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "u_shape_phantom");
   detail::require_style(style, "u_shape_phantom");
-  EFG_REQUIRE(u.centre.allFinite(), "u_shape_phantom: centre (", u.centre.x(), ", ", u.centre.y(), ") is not finite");
+  detail::require_centre(u.centre, "u_shape_phantom");
   EFG_REQUIRE(std::isfinite(u.width) && std::isfinite(u.height) && u.width > 0 && u.height > 0,
               "u_shape_phantom: box ", u.width, " x ", u.height, ", expected positive");
   EFG_REQUIRE(std::isfinite(u.slot_width) && u.slot_width > 0 && u.slot_width < u.width,
@@ -179,6 +203,10 @@ inline Phantom u_shape_phantom(Index rows, Index cols, const UShape& u, const Ph
   EFG_REQUIRE(std::isfinite(u.corner_radius) && u.corner_radius >= 0 && 2 * u.corner_radius < shortest,
               "u_shape_phantom: corner_radius = ", u.corner_radius, ", expected 0 <= corner_radius < ", shortest / 2,
               " (half the shortest edge)");
+  // The polygon's perimeter bounds the rounded one; rounding up per edge and at least two
+  // points per arc add at most 3 points for each of the 8 corners.
+  detail::require_contour_length(2 * (u.width + u.height) + 2 * u.slot_depth + 24 * style.contour_spacing, style,
+                                 "u_shape_phantom");
   const double left = u.centre.x() - u.width / 2, right = u.centre.x() + u.width / 2;
   const double top = u.centre.y() - u.height / 2, bottom = u.centre.y() + u.height / 2;
   const double slot_left = u.centre.x() - u.slot_width / 2, slot_right = u.centre.x() + u.slot_width / 2;
@@ -196,11 +224,12 @@ inline Phantom ring_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
                             double outer_radius, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "ring_phantom");
   detail::require_style(style, "ring_phantom");
-  EFG_REQUIRE(centre.allFinite(), "ring_phantom: centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  detail::require_centre(centre, "ring_phantom");
   EFG_REQUIRE(std::isfinite(inner_radius) && std::isfinite(outer_radius) && inner_radius > 0 &&
                   inner_radius < outer_radius,
               "ring_phantom: radii inner = ", inner_radius, ", outer = ", outer_radius,
               ", expected 0 < inner < outer");
+  detail::require_contour_length(2 * detail::kPi * (inner_radius + outer_radius), style, "ring_phantom");
   return detail::render_phantom({detail::ellipse_contour(centre, outer_radius, outer_radius, 0, style.contour_spacing),
                                  detail::ellipse_contour(centre, inner_radius, inner_radius, 0, style.contour_spacing)},
                                 rows, cols, style);
