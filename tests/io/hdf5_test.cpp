@@ -3,9 +3,11 @@
 // corrupted files, missing datasets and mismatched sizes, each with an efg::Error naming the
 // file and the dataset.
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <string>
 #include <tuple>
@@ -58,6 +60,22 @@ NodeData sample_data(Eigen::Index n, Eigen::Index m) {
 std::string slurp(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Adds a rank-1 dataset through the HDF5 C API, bypassing efg's writer and its checks.
+bool add_raw_dataset(const fs::path& path, const std::string& name, const std::vector<double>& values, hid_t create) {
+  const hid_t f = H5Fopen(path.string().c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  const hsize_t dims[1] = {values.size()};
+  const hid_t space = H5Screate_simple(1, dims, nullptr);
+  const hid_t links = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(links, 1);
+  const hid_t set = H5Dcreate2(f, name.c_str(), H5T_IEEE_F64LE, space, links, create, H5P_DEFAULT);
+  const bool written = set >= 0 && H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0;
+  if (set >= 0) H5Dclose(set);
+  H5Pclose(links);
+  H5Sclose(space);
+  H5Fclose(f);
+  return written;
 }
 
 template <class F>
@@ -318,6 +336,66 @@ TEST_F(Hdf5Test, MismatchedSizesAreRejectedOnReadAndWrite) {
   data.supports(0, 2) = -1;
   m = message_of([&] { efg::io::write_node_data(file("w.h5"), data); });
   EXPECT_NE(m.find("finite and positive"), std::string::npos) << m;
+}
+
+// "x.xmf" used to be written as HDF5 and then overwritten by its own XDMF text: the write
+// returned normally and the data were gone. Refused before anything is written.
+TEST_F(Hdf5Test, NameOfTheXdmfFileIsRefusedForTheData) {
+  const std::string m = message_of([&] { efg::io::write_node_data(file("x.xmf"), sample_data(4, 2)); });
+  EXPECT_NE(m.find("x.xmf' is also the name of its XDMF description"), std::string::npos) << m;
+  EXPECT_NE(m.find("such as '" + file("x.h5").string() + "'"), std::string::npos) << m;
+  EXPECT_FALSE(fs::exists(file("x.xmf")));
+  efg::io::write_node_data(file("x.xmf.h5"), sample_data(4, 2));  // a different name is fine
+  EXPECT_TRUE(fs::exists(file("x.xmf.xmf")));
+  EXPECT_EQ(efg::io::read_node_data(file("x.xmf.h5")).nodes, sample_data(4, 2).nodes);
+}
+
+// The writer refuses non-finite field values; a file holding one (written by another program)
+// used to be read without complaint.
+TEST_F(Hdf5Test, NonFiniteStoredFieldIsRejectedOnRead) {
+  {
+    Hdf5File h5 = Hdf5File::create(file("nan.h5"));
+    h5.write("/nodes", random_matrix(2, 3, 1));
+    h5.close();
+  }
+  const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+  ASSERT_TRUE(add_raw_dataset(file("nan.h5"), "/fields/t", {1.0, std::nan(""), 2.0}, create));
+  H5Pclose(create);
+  const std::string m = message_of([&] { efg::io::read_node_data(file("nan.h5")); });
+  EXPECT_NE(m.find("nan.h5', dataset '/fields/t': values must be finite"), std::string::npos) << m;
+  NodeData data = sample_data(4, 2);
+  data.point_fields["stress"](1, 1) = std::numeric_limits<double>::infinity();
+  EXPECT_NE(message_of([&] { efg::io::write_node_data(file("inf.h5"), data); })
+                .find("dataset '/point_fields/stress': values must be finite"),
+            std::string::npos);
+}
+
+// A dataset written through a filter the reading library lacks (here a pass-through filter
+// registered under LZF's id 32000 for the write, then unregistered) was reported as a checksum
+// mismatch; the message now names the filter.
+TEST_F(Hdf5Test, UnavailableFilterIsNamed) {
+  constexpr H5Z_filter_t kLzf = 32000;
+  const H5Z_class2_t pass_through{H5Z_CLASS_T_VERS, kLzf, 1, 1, "test pass-through", nullptr, nullptr,
+                                  [](unsigned, std::size_t, const unsigned[], std::size_t bytes, std::size_t*,
+                                     void**) -> std::size_t { return bytes; }};
+  ASSERT_GE(H5Zregister(&pass_through), 0);
+  {
+    Hdf5File h5 = Hdf5File::create(file("lzf.h5"));
+    h5.write("/nodes", random_matrix(2, 3, 1));
+    h5.close();
+  }
+  const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+  const hsize_t chunk[1] = {3};
+  ASSERT_GE(H5Pset_chunk(create, 1, chunk), 0);
+  ASSERT_GE(H5Pset_filter(create, kLzf, H5Z_FLAG_MANDATORY, 0, nullptr), 0);
+  ASSERT_TRUE(add_raw_dataset(file("lzf.h5"), "/supports", {1.0, 2.0, 3.0}, create));
+  H5Pclose(create);
+  ASSERT_GE(H5Zunregister(kLzf), 0);
+  const std::string m = message_of([&] { efg::io::read_node_data(file("lzf.h5")); });
+  EXPECT_NE(m.find("dataset '/supports' is stored with HDF5 filter 32000 (test pass-through), which this HDF5 "
+                   "library cannot decode"),
+            std::string::npos)
+      << m;
 }
 
 TEST_F(Hdf5Test, UnwritableLocationIsNamed) {

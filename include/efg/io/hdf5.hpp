@@ -230,6 +230,7 @@ public:
     H5Sget_simple_extent_dims(space.get(), dims, nullptr);
     EFG_REQUIRE(dims[0] > 0 && dims[1] > 0 && dims[0] < (hsize_t(1) << 40) / dims[1], "hdf5: file '", path_.string(),
                 "', dataset '", dataset, "' is ", dims[0], " x ", dims[1], "; expected a non-empty array of sane size");
+    require_filters_available(set, dataset);
     Eigen::MatrixXd values(static_cast<Index>(dims[1]), static_cast<Index>(dims[0]));
     EFG_REQUIRE(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
                 "hdf5: file '", path_.string(), "': reading dataset '", dataset,
@@ -250,6 +251,26 @@ public:
 
 private:
   explicit Hdf5File(std::filesystem::path path) : path_(std::move(path)) {}
+
+  // A dataset compressed by a filter this library lacks (a plugin such as LZF) fails to read
+  // as corrupt data would; name the filter instead.
+  void require_filters_available(const detail::Handle& set, const std::string& dataset) const {
+    const detail::Handle create(H5Dget_create_plist(set.get()), H5Pclose);
+    const int filters = create.valid() ? H5Pget_nfilters(create.get()) : 0;
+    for (int k = 0; k < filters; ++k) {
+      unsigned flags = 0, config = 0;
+      std::size_t values = 0;
+      char name[80] = {};
+      const H5Z_filter_t id =
+          H5Pget_filter2(create.get(), static_cast<unsigned>(k), &flags, &values, nullptr, sizeof name, name, &config);
+      const bool available = id >= 0 && H5Zfilter_avail(id) > 0;
+      H5Eclear2(H5E_DEFAULT);
+      EFG_REQUIRE(available, "hdf5: file '", path_.string(), "', dataset '", dataset, "' is stored with HDF5 filter ",
+                  id, name[0] ? " (" + std::string(name) + ")" : std::string(),
+                  ", which this HDF5 library cannot decode; expected a file without it or the filter's plugin "
+                  "installed (HDF5_PLUGIN_PATH)");
+    }
+  }
 
   void check_path(const std::string& dataset) const {
     EFG_REQUIRE(file_.valid(), "hdf5: file '", path_.string(), "' is closed");
@@ -316,6 +337,7 @@ inline void check_node_data(const NodeData& data, const std::string& where) {
     EFG_REQUIRE(valid_name(name), where, ": field name '", name, "' must be non-empty without '/'");
     EFG_REQUIRE(values.cols() == n && values.rows() >= 1, where, ", dataset '/fields/", name, "' has ",
                 values.cols(), " entries; expected ", n, " (the number of nodes in /nodes)");
+    EFG_REQUIRE(values.allFinite(), where, ", dataset '/fields/", name, "': values must be finite");
   }
   const Index m = data.points.cols();
   if (data.points.size() > 0)
@@ -325,13 +347,19 @@ inline void check_node_data(const NodeData& data, const std::string& where) {
     EFG_REQUIRE(valid_name(name), where, ": point field name '", name, "' must be non-empty without '/'");
     EFG_REQUIRE(m > 0 && values.cols() == m && values.rows() >= 1, where, ", dataset '/point_fields/", name,
                 "' has ", values.cols(), " entries; expected ", m, " (the number of points in /points)");
+    EFG_REQUIRE(values.allFinite(), where, ", dataset '/point_fields/", name, "': values must be finite");
   }
 }
 
 }  // namespace detail
 
-/// Writes `data` to `h5_path` and its XDMF description to xdmf_path_for(h5_path).
+/// Writes `data` to `h5_path` and its XDMF description to xdmf_path_for(h5_path); refuses an
+/// `h5_path` ending in .xmf, whose description would overwrite the data.
 inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
+  EFG_REQUIRE(xdmf_path_for(h5_path) != h5_path, "write_node_data: '", h5_path.string(),
+              "' is also the name of its XDMF description (extension .xmf), which would overwrite the data; "
+              "expected an HDF5 file name such as '", std::filesystem::path(h5_path).replace_extension(".h5").string(),
+              "'");
   detail::check_node_data(data, "write_node_data for '" + h5_path.string() + "'");
   Hdf5File file = Hdf5File::create(h5_path);
   file.write("/nodes", data.nodes);
