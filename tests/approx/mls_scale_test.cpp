@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -85,14 +86,16 @@ efg::NodeCloud<D> cloud_of(const efg::test::Points<D>& pos, const efg::test::Poi
   return efg::NodeCloud<D>(pos, sizes, shape);
 }
 
-TYPED_TEST(ScaleInvariance, ScaledAndShiftedCloudsGiveTheSameShapeFunctions) {
+// phi, s grad phi and s^2 hess phi of the transformed cloud against the reference recovered
+// from it (see the construction at the top).
+template <class TypeParam>
+void expect_transform_invariance(const Setup<TypeParam>& base, const std::vector<Transform>& transforms) {
   using Basis = typename TypeParam::Basis;
   using Weight = typename TypeParam::Weight;
   constexpr int D = Basis::dim;
-  const auto base = base_setup<TypeParam>();
-  for (const Transform t : {Transform{1e-6, 0}, Transform{1e6, 0}, Transform{1, 1e6}, Transform{1e-6, 1.0},
-                            Transform{1e6, 1e12}, Transform{1e-3, -5e3}}) {
-    SCOPED_TRACE("scale " + std::to_string(t.scale) + ", offset " + std::to_string(t.offset));
+  for (const Transform t : transforms) {
+    SCOPED_TRACE("scale " + std::to_string(t.scale) + " (" + efg::detail::concat(t.scale) + "), offset " +
+                 std::to_string(t.offset));
     const efg::test::Points<D> big = (t.scale * base.positions).array() + t.offset;
     const efg::test::Points<D> big_points = (t.scale * base.points).array() + t.offset;
     const efg::test::Points<D> big_sizes = t.scale * base.sizes;
@@ -124,6 +127,45 @@ TYPED_TEST(ScaleInvariance, ScaledAndShiftedCloudsGiveTheSameShapeFunctions) {
     }
     std::printf("scale %g offset %g: worst differences value %.1e gradient %.1e Hessian %.1e\n", t.scale, t.offset,
                 worst_value, worst_gradient, worst_hessian);
+  }
+}
+
+TYPED_TEST(ScaleInvariance, ScaledAndShiftedCloudsGiveTheSameShapeFunctions) {
+  expect_transform_invariance(base_setup<TypeParam>(), {Transform{1e-6, 0}, Transform{1e6, 0}, Transform{1, 1e6},
+                                                        Transform{1e-6, 1.0}, Transform{1e6, 1e12},
+                                                        Transform{1e-3, -5e3}});
+}
+
+// Extreme scales. The weight derivatives used to form 1 / (rho d) in x: at 1e-160 gradients
+// were NaN, below 1e-78 Hessians NaN, above 1e82 Hessians wrong (6.71 against -14.02), all
+// with a good rcond and no error. They are now computed in local coordinates x / s and scaled
+// at the end, so 1e-140 ... 1e140 meet the same tolerance as 1e-6; clouds whose squared
+// distances would leave the double range are refused by NodeCloud.
+TYPED_TEST(ScaleInvariance, ExtremeScalesAreExactOrRefused) {
+  constexpr int D = TypeParam::Basis::dim;
+  const auto base = base_setup<TypeParam>();
+  expect_transform_invariance(base, {Transform{1e-140, 0}, Transform{1e-100, 0}, Transform{1e-78, 0},
+                                     Transform{1e82, 0}, Transform{1e100, 0}, Transform{1e140, 0}});
+  for (double scale : {1e-300, 1e-160}) {
+    const efg::test::Points<D> positions = scale * base.positions, sizes = scale * base.sizes;
+    try {
+      cloud_of<D>(positions, sizes, TypeParam::shape);
+      ADD_FAILURE() << "scale " << scale << " accepted";
+    } catch (const efg::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("expected a size within [1e-150, 1e150]"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  for (double scale : {1e160, 1e300}) {
+    const efg::test::Points<D> positions = scale * base.positions, sizes = scale * base.sizes;
+    try {
+      cloud_of<D>(positions, sizes, TypeParam::shape);
+      ADD_FAILURE() << "scale " << scale << " accepted";
+    } catch (const efg::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("expected |coordinate| <= 1e150"), std::string::npos)
+          << e.what();
+    }
   }
 }
 

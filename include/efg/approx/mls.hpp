@@ -229,7 +229,7 @@ public:
     for (Index I : ws.nodes) {
       BasisVector p;
       Basis::eval((Point(cloud_.position(I)) - x) / s, p);
-      A.noalias() += weight_at<0>(x, I, nullptr) * p * p.transpose();
+      A.noalias() += weight_at<0>(x, I, 1.0 / s, nullptr) * p * p.transpose();
     }
     const BasisVector d = A.diagonal().cwiseMax(std::numeric_limits<double>::min()).cwiseSqrt().cwiseInverse();
     const Matrix scaled = d.asDiagonal() * A * d.asDiagonal();
@@ -268,16 +268,17 @@ private:
       return weight_(r);
   }
 
-  // w_I(x) and its x-derivatives up to Order, written to out[0 .. weight_stride) (if non-null).
+  // w_I(x) and its derivatives up to Order in the local coordinates x / s (inv_s = 1 / s),
+  // written to out[0 .. weight_stride) (if non-null).
   template <int Order>
-  double weight_at(const Point& x, Index I, double* out) const {
+  double weight_at(const Point& x, Index I, double inv_s, double* out) const {
     const auto xi = cloud_.position(I);
-    const auto h = cloud_.support_sizes().col(I);
+    const Point h = cloud_.support_sizes().col(I) * inv_s;
     double buf[weight_stride];
     double* o = out ? out : buf;
     if (cloud_.shape() == SupportShape::circular) {
       const double d = h[0];
-      const Point dx = x - xi;
+      const Point dx = (x - xi) * inv_s;
       const double rho = dx.norm();
       const double r = rho / d;
       const WeightDerivatives W = weight_(r);
@@ -299,7 +300,7 @@ private:
       WeightDerivatives W[dim];
       double sign[dim];
       for (int k = 0; k < dim; ++k) {
-        const double dxk = x[k] - xi[k];
+        const double dxk = (x[k] - xi[k]) * inv_s;
         W[k] = rectangular_factor(std::abs(dxk) / h[k]);
         sign[k] = (dxk < 0 ? -1.0 : 1.0) / h[k];
       }
@@ -328,7 +329,7 @@ private:
         if (o[0] == 0.0) return 0.0;
         double t = 0, dt[dim];
         for (int k = 0; k < dim; ++k) {
-          const double dxk = x[k] - xi[k];
+          const double dxk = (x[k] - xi[k]) * inv_s;
           t += dxk * dxk / (h[k] * h[k]);
           dt[k] = 2.0 * dxk / (h[k] * h[k]);
         }
@@ -447,8 +448,10 @@ private:
     }
   };
 
-  // Per covering node: the weight and its derivatives (ws.weights), p_I = p((x_I - x) / s)
-  // (ws.p), and A += w_I p_I p_I^T (lower triangle). Zero weights add exact zeros.
+  // Per covering node: the weight and its derivatives in the local coordinates x / s
+  // (ws.weights), p_I = p((x_I - x) / s) (ws.p), and A += w_I p_I p_I^T (lower triangle). Zero
+  // weights add exact zeros. Local coordinates keep every intermediate near 1 whatever the
+  // cloud's scale (derivatives in x would form 1 / (rho d), which overflows below ~1e-154).
   template <int Order, bool Circular>
   EFG_MLS_FLATTEN void accumulate_moments(const Point& x, const std::vector<Index>& nodes, double inv_s, Workspace& ws,
                                           double (&A)[basis_size][basis_size]) const {
@@ -460,12 +463,13 @@ private:
     double acc[Triangle::size] = {};
     for (std::size_t k = 0; k < un; ++k) {
       const Index I = nodes[k];
-      Point dx;
-      for (int d = 0; d < dim; ++d) dx[d] = x[d] - positions[I * dim + d];
+      Point y;  // (x - x_I) / s
+      for (int d = 0; d < dim; ++d) y[d] = (x[d] - positions[I * dim + d]) * inv_s;
       double* wk = &ws.weights[k * weight_stride];
-      const double w = Circular ? circular_weight<Order>(dx, sizes[I * dim], wk) : weight_at<Order>(x, I, wk);
+      const double w =
+          Circular ? circular_weight<Order>(y, sizes[I * dim] * inv_s, wk) : weight_at<Order>(x, I, inv_s, wk);
       BasisVector& p = ws.p[k];
-      Basis::eval(-dx * inv_s, p);
+      Basis::eval(-y, p);
       double wp[basis_size];
       for (int b = 0; b < basis_size; ++b) wp[b] = w * p[b];
       detail::unroll(std::make_integer_sequence<int, Triangle::size>{}, [&](auto t) {
@@ -538,11 +542,12 @@ private:
     double* phi = out.value_data();
 
     // phi_I = w_I p_I . gamma; with it the right-hand sides of
-    // A gamma_,i = p_,i - A_,i gamma, where A_,i gamma = sum dw_I/dx_i (p_I . gamma) p_I.
+    // A gamma_,i = p_,i - A_,i gamma, where A_,i gamma = sum dw_I/dy_i (p_I . gamma) p_I.
+    // Derivatives are taken in y = x / s and scaled to x at the end.
     BasisVector rhs[dim];
     for (int i = 0; i < dim; ++i) {
       rhs[i].setZero();
-      rhs[i][Basis::linear_term(i)] = inv_s;
+      rhs[i][Basis::linear_term(i)] = 1.0;
     }
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
@@ -566,7 +571,7 @@ private:
           BasisVector& r = rhs2[hessian_index(dim, i, j)];
           r.setZero();
           const int q = Basis::quadratic_term(i, j);
-          if (q >= 0) r[q] = (i == j ? 2.0 : 1.0) * inv_s * inv_s;
+          if (q >= 0) r[q] = i == j ? 2.0 : 1.0;
         }
     double* grad = out.gradient_data();
     for (std::size_t k = 0; k < un; ++k) {
@@ -585,7 +590,10 @@ private:
             rhs2[h].noalias() -= c * p;
           }
     }
-    if (Order == 1) return;
+    if (Order == 1) {
+      scale_derivatives(x, out, inv_s, 1);
+      return;
+    }
 
     BasisVector gamma_dd[hsize];
     for (int h = 0; h < hsize; ++h) gamma_dd[h] = F.solve(rhs2[h]);
@@ -601,6 +609,26 @@ private:
                                 wk[0] * p.dot(gamma_dd[h]);
         }
     }
+    scale_derivatives(x, out, inv_s, 2);
+  }
+
+  // Derivatives in y = x / s to derivatives in x: gradients times 1 / s, Hessians times 1 / s^2.
+  // A derivative that overflows (1 / s^2 beyond the double range) is an error, not an inf.
+  static void scale_derivatives(const Point& x, Shape& out, double inv_s, int order) {
+    const Index n = out.size();
+    double* grad = out.gradient_data();
+    for (Index e = 0; e < n * dim; ++e) grad[e] *= inv_s;
+    if (order >= 2) {
+      const double inv_s2 = inv_s * inv_s;
+      double* hess = out.hessian_data();
+      for (Index e = 0; e < n * hsize; ++e) hess[e] *= inv_s2;
+    }
+    const bool finite = std::all_of(grad, grad + n * dim, [](double v) { return std::isfinite(v); }) &&
+                        (order < 2 || std::all_of(out.hessian_data(), out.hessian_data() + n * hsize,
+                                                  [](double v) { return std::isfinite(v); }));
+    EFG_REQUIRE(finite, "MLSApproximant: at point ", format(x), " the derivatives of order ", order,
+                " overflow at the support scale ", 1 / inv_s, " (they scale as 1 / scale^", order,
+                "); expected coordinates rescaled toward 1");
   }
 
   [[noreturn]] void singular(const Point& x, Index n, double rcond) const {

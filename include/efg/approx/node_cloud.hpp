@@ -92,6 +92,10 @@ class NodeCloud {
 
 public:
   static constexpr int dim = Dim;
+  /// Accepted magnitudes: |coordinate| and support sizes up to 1e150, sizes from 1e-150, so that
+  /// squared distances (and second derivatives, ~1 / size^2) stay normal doubles.
+  static constexpr double max_coordinate = 1e150;
+  static constexpr double min_support_size = 1e-150;
   using Point = Eigen::Matrix<double, Dim, 1>;
   using Points = Eigen::Matrix<double, Dim, Eigen::Dynamic>;
 
@@ -219,6 +223,14 @@ private:
                     positions(d, i), "; expected a finite number");
         EFG_REQUIRE(std::isfinite(half_widths(d, i)) && half_widths(d, i) > 0, "NodeCloud: node ", i,
                     " has support size ", half_widths(d, i), " along axis ", d, "; expected a finite positive size");
+        EFG_REQUIRE(std::abs(positions(d, i)) <= max_coordinate, "NodeCloud: node ", i, " has coordinate ", d,
+                    " = ", positions(d, i),
+                    "; expected |coordinate| <= 1e150 (squared distances must stay within the double range; "
+                    "rescale the coordinates)");
+        EFG_REQUIRE(half_widths(d, i) >= min_support_size && half_widths(d, i) <= max_coordinate, "NodeCloud: node ",
+                    i, " has support size ", half_widths(d, i), " along axis ", d,
+                    "; expected a size within [1e-150, 1e150] (squared distances must stay within the double "
+                    "range; rescale the coordinates)");
       }
     }
     auto data = std::make_shared<Data>();
