@@ -358,7 +358,7 @@ struct DiskAt5dB {
 // Stiff settings: alpha and beta a thousand times the defaults, and a tiny gamma (a huge explicit
 // force step). The semi-implicit scheme and the clamping to the image keep both snakes finite
 // and inside the image, and they stop (converged, collapsed or at max_iterations). Measured:
-// the stiff snake shrinks to a small loop of the minimum particle count and converges; with
+// the stiff snake shrinks below the length of its minimum particle count: collapsed; with
 // gamma = 1e-6 the first step (translations are free in K, so they move by kappa R / gamma)
 // throws the contour against the image border, where the clamp collapses it: stop = collapsed.
 TEST(Snake, StiffSettingsStayBounded) {
@@ -411,6 +411,63 @@ TEST(Snake, RunawayForceStepStopsAtTheParticleLimit) {
   o.max_particles = -1;
   EXPECT_THAT(efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); }),
               HasSubstr("max_particles = -1, expected >= 0"));
+}
+
+// "converged" used to be reported for results that say nothing about the image. Each now has
+// its stop reason: a contour pulled to a point is collapsed; a zero force (a blank image)
+// leaves the start contour settled at iteration 1: no_force; from a figure-eight start on the
+// disk phantom the FD snake settles with a loop left where the start crossed itself
+// (measured: ~15 px of its 128 px, around (13, 27); Dice 0.986 all the same): self_intersecting.
+TEST(Snake, SettledResultsThatAreNotSegmentationsSayWhy) {
+  const RadialForce to_centre{0.0, 0.05};  // kappa g / gamma = 0.3: a stable explicit step
+  const Eigen::Matrix2Xd circle = efg::apps::circle_contour(kCentre, 40, 80);
+  const auto zero_force = [](const Eigen::Vector2d&) { return Eigen::Vector2d(0, 0); };
+  SnakeOptions o;
+  o.max_iterations = 500;
+  for (const SnakeResult& r : {efg::apps::efg_snake(circle, to_centre, kDomain, o),
+                               efg::apps::fd_snake(circle, to_centre, kDomain, o)}) {
+    EXPECT_EQ(r.stop, efg::apps::SnakeStop::collapsed) << r.method << ": " << efg::apps::to_string(r.stop);
+    EXPECT_FALSE(r.converged) << r.method;
+  }
+  for (const SnakeResult& r : {efg::apps::efg_snake(circle, zero_force, kDomain, o),
+                               efg::apps::fd_snake(circle, zero_force, kDomain, o)}) {
+    EXPECT_EQ(r.stop, efg::apps::SnakeStop::no_force) << r.method << ": " << efg::apps::to_string(r.stop);
+    EXPECT_EQ(r.iterations, 1) << r.method;
+    EXPECT_FALSE(r.converged) << r.method;
+  }
+  const DiskAt5dB disk;
+  Eigen::Matrix2Xd eight(2, 80);
+  for (Index i = 0; i < eight.cols(); ++i) {
+    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    eight.col(i) = disk.centre + Eigen::Vector2d(26 * std::sin(t), 25 * std::sin(2 * t));
+  }
+  const SnakeResult fd = efg::apps::fd_snake(eight, disk.force, disk.force.domain(), SnakeOptions{});
+  EXPECT_EQ(fd.stop, efg::apps::SnakeStop::self_intersecting) << efg::apps::to_string(fd.stop);
+  EXPECT_FALSE(fd.converged);
+}
+
+// Crossings of parts farther apart along the contour than min_separation count; folds between
+// nearer parts do not. Touching and collinear overlap (a doubled path) count as crossings.
+TEST(Snake, SelfIntersectionTest) {
+  Eigen::Matrix2Xd square(2, 4), bowtie(2, 4), doubled(2, 4);
+  square << 0, 1, 1, 0, 0, 0, 1, 1;
+  bowtie << 0, 1, 0, 1, 0, 0, 1, 1;
+  doubled << 0, 1, 2, 1, 0, 0, 0, 0;  // there and back along one line
+  EXPECT_FALSE(efg::apps::detail::self_intersects(square, true));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(square, false));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(bowtie, true));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(doubled, true));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(doubled, false));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(efg::apps::circle_contour(kCentre, 5, 50), true));
+  // A figure eight (lobes 40 px apart along it) crosses at its centre whatever the separation
+  // asked; the bow tie's crossing segments are 1 px apart, under a 2 px separation.
+  Eigen::Matrix2Xd eight(2, 60);
+  for (Index i = 0; i < eight.cols(); ++i) {
+    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    eight.col(i) = kCentre + Eigen::Vector2d(20 * std::sin(t), 10 * std::sin(2 * t));
+  }
+  EXPECT_TRUE(efg::apps::detail::self_intersects(eight, true, 12.0));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(bowtie, true, 2.0));
 }
 
 // A 0 dB image (noise as strong as the signal) runs to completion and reports its result. The

@@ -74,6 +74,31 @@ TEST(SparseSPDSolver, ReportsSingularMatrix) {
   EXPECT_NE(solver.report().message.find("singular"), std::string::npos);
 }
 
+// Only the lower triangle is factored: a non-symmetric matrix, or an SPD matrix stored as its
+// upper triangle, used to factor "successfully" and solve a different system (residual 4.9).
+// Both are refused; lower-triangle storage and round-off asymmetry pass.
+TEST(SparseSPDSolver, RefusesNonSymmetricMatrices) {
+  efg::SparseMatrix skewed = laplacian(6);
+  skewed.coeffRef(1, 2) = -0.5;
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(skewed); })
+                .find("SparseSPDSolver::factorize: the matrix is not symmetric: entry (1, 2) = -0.5 but (2, 1) = -1"),
+            std::string::npos);
+  const efg::SparseMatrix upper = laplacian(6).triangularView<Eigen::Upper>();
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(upper); }).find("entry (0, 1) = -1 but (1, 0) = 0"),
+            std::string::npos);
+  const efg::SparseMatrix lower = laplacian(6).triangularView<Eigen::Lower>();
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(6, 1, 2);
+  efg::SparseSPDSolver from_lower(lower);
+  ASSERT_EQ(from_lower.info(), Eigen::Success);
+  EXPECT_LT((laplacian(6) * from_lower.solve(laplacian(6) * x) - laplacian(6) * x).norm(), 1e-12);
+  efg::SparseMatrix rounded = laplacian(6);
+  rounded.coeffRef(1, 2) *= 1 + 1e-14;
+  EXPECT_EQ(efg::SparseSPDSolver(rounded).info(), Eigen::Success);
+  efg::SPDSolverOptions unchecked;
+  unchecked.symmetry_tolerance = -1;
+  EXPECT_EQ(efg::SparseSPDSolver(skewed, unchecked).info(), Eigen::Success);  // the caller's choice
+}
+
 TEST(SparseSPDSolver, BadInputNamed) {
   efg::test::FpeTrapsOff guard;
   efg::SparseMatrix rect(3, 4);

@@ -120,10 +120,29 @@ struct EfgSnakeOptions {
   int output_samples = 8;  ///< result contour points per interval between particles
 };
 
-enum class SnakeStop { converged, max_iterations, collapsed };
+/// Why a run stopped. Only `converged` is a result on the image: the contour settled (no point
+/// moved more than `tolerance` normal to it), with a force acting and a simple (not
+/// self-intersecting) final contour.
+enum class SnakeStop {
+  converged,
+  max_iterations,
+  /// The contour shrank below the length its minimum particle count needs at min_spacing.
+  collapsed,
+  /// It settled where the external force is exactly zero at every point (a blank image): the
+  /// image took no part in the result.
+  no_force,
+  /// It settled as a self-intersecting curve (e.g. from a self-intersecting start).
+  self_intersecting
+};
 
 inline const char* to_string(SnakeStop s) {
-  return s == SnakeStop::converged ? "converged" : (s == SnakeStop::max_iterations ? "max_iterations" : "collapsed");
+  switch (s) {
+    case SnakeStop::converged: return "converged";
+    case SnakeStop::max_iterations: return "max_iterations";
+    case SnakeStop::collapsed: return "collapsed";
+    case SnakeStop::no_force: return "no_force";
+    default: return "self_intersecting";
+  }
 }
 
 struct SnakeResult {
@@ -135,7 +154,7 @@ struct SnakeResult {
   Eigen::VectorXd parameters;   ///< s_I, arc length at the last parametrisation
   double parameter_length = 0;  ///< L: the period (closed) or the end of the parameter interval
   int iterations = 0;
-  bool converged = false;
+  bool converged = false;        ///< stop == SnakeStop::converged
   SnakeStop stop = SnakeStop::max_iterations;
   double movement = 0;          ///< largest displacement normal to the contour in the last step, px
   int adaptations = 0;          ///< how often particles were added/removed
@@ -322,6 +341,79 @@ inline Index adapted_particle_count(double L, const SnakeOptions& o, bool closed
 /// Largest explicit force step kappa / gamma * |f| over the rows of F (forces at contour points).
 inline double largest_force_step(const Eigen::MatrixX2d& F, const SnakeOptions& o) {
   return F.rows() > 0 ? o.kappa / o.gamma * F.rowwise().norm().maxCoeff() : 0.0;
+}
+
+/// Below this length a contour cannot hold its minimum particle count at min_spacing.
+inline double collapse_length(const SnakeOptions& o, bool closed, Index min_count) {
+  return static_cast<double>(closed ? min_count : min_count - 1) * o.min_spacing;
+}
+
+/// Whether two segments of a polyline cross or touch (collinear overlap included).
+inline bool segments_meet(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,
+                          const Eigen::Vector2d& d) {
+  auto orient = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r) {
+    const double v = (q.x() - p.x()) * (r.y() - p.y()) - (q.y() - p.y()) * (r.x() - p.x());
+    return (v > 0) - (v < 0);
+  };
+  auto on_segment = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r) {
+    return std::min(p.x(), q.x()) <= r.x() && r.x() <= std::max(p.x(), q.x()) && std::min(p.y(), q.y()) <= r.y() &&
+           r.y() <= std::max(p.y(), q.y());
+  };
+  const int o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
+  if (o1 != o2 && o3 != o4) return true;
+  return (o1 == 0 && on_segment(a, b, c)) || (o2 == 0 && on_segment(a, b, d)) || (o3 == 0 && on_segment(c, d, a)) ||
+         (o4 == 0 && on_segment(c, d, b));
+}
+
+/// Whether the polyline (columns; closed: last joins first) meets itself between segments more
+/// than `min_separation` apart along it (arc length, px): a crossing of distant parts such as a
+/// figure eight or a doubled curve, not a fold a few samples long. O(n^2) with a bounding-box
+/// test, run once a run.
+inline bool self_intersects(const Eigen::Matrix2Xd& p, bool closed, double min_separation = 0) {
+  const Index n = p.cols();
+  const Index segments = closed ? n : n - 1;
+  std::vector<double> arc(static_cast<std::size_t>(n) + 1, 0.0);
+  for (Index j = 0; j < n; ++j)
+    arc[static_cast<std::size_t>(j) + 1] = arc[static_cast<std::size_t>(j)] + (p.col((j + 1) % n) - p.col(j)).norm();
+  const double total = closed ? arc.back() : arc[static_cast<std::size_t>(n - 1)];
+  for (Index i = 0; i < segments; ++i) {
+    const Eigen::Vector2d a = p.col(i), b = p.col((i + 1) % n);
+    const Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+    for (Index j = i + 2; j < segments; ++j) {
+      if (closed && i == 0 && j == segments - 1) continue;  // neighbours across the closing point
+      // Arc length between the segments, the shorter way round for a closed contour.
+      const double along = arc[static_cast<std::size_t>(j)] - arc[static_cast<std::size_t>(i) + 1];
+      if (std::min(along, closed ? total - along : along) < min_separation) continue;
+      const Eigen::Vector2d c = p.col(j), d = p.col((j + 1) % n);
+      if ((c.cwiseMax(d).array() < lo.array()).any() || (c.cwiseMin(d).array() > hi.array()).any()) continue;
+      if (segments_meet(a, b, c, d)) return true;
+    }
+  }
+  return false;
+}
+
+/// After a step (result.movement set): stop as collapsed when the contour's `length` is below
+/// `collapsed_below`, or as settled when it moved less than `tolerance`, noting whether the
+/// `forces` of that step were all zero. True when the run stops.
+inline bool step_stops(double length, double collapsed_below, const Eigen::MatrixX2d& forces, double tolerance,
+                       SnakeResult& result, bool& force_was_zero) {
+  if (length < collapsed_below) {
+    result.stop = SnakeStop::collapsed;
+    return true;
+  }
+  if (!(result.movement < tolerance)) return false;
+  result.stop = SnakeStop::converged;
+  force_was_zero = forces.cwiseAbs().maxCoeff() == 0;
+  return true;
+}
+
+/// A settled run is converged only when a force acted and no two parts of the contour more
+/// than 4 particle spacings apart along it cross (sub-pixel folds between neighbouring
+/// particles are left alone).
+inline SnakeStop settled_stop(bool force_was_zero, const Eigen::Matrix2Xd& contour, bool closed,
+                              const SnakeOptions& o) {
+  if (force_was_zero) return SnakeStop::no_force;
+  return self_intersects(contour, closed, 4 * o.spacing) ? SnakeStop::self_intersecting : SnakeStop::converged;
 }
 
 }  // namespace detail
@@ -811,6 +903,8 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
     }
   };
   rebuild(uniform(poly.length(), n), poly);
+  const double collapsed_below = detail::collapse_length(options, closed, min_count);
+  bool force_was_zero = false;
 
   SnakeResult result;
   result.method = "efg";
@@ -830,17 +924,13 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
     result.iterations = it;
     result.movement = detail::normal_movement(X, X_next, D);
     X.swap(X_next);
-    if (result.movement < options.tolerance) {
-      result.converged = true;
-      result.stop = SnakeStop::converged;
-      break;
-    }
-    if (!options.adaptive) continue;
     // Arc length of every interval between particles, by the same Gauss rule.
     Eigen::VectorXd cell_length = Eigen::VectorXd::Zero(contour->cells());
     const auto& quad = contour->quadrature();
     for (Index g = 0; g < D.rows(); ++g)
       cell_length[quad.cell[static_cast<std::size_t>(g)]] += quad.weights[static_cast<std::size_t>(g)] * D.row(g).norm();
+    if (detail::step_stops(cell_length.sum(), collapsed_below, T, options.tolerance, result, force_was_zero)) break;
+    if (!options.adaptive) continue;
     const bool too_close = cell_length.minCoeff() < options.min_spacing && contour->size() > min_count;
     if (!too_close && cell_length.maxCoeff() <= options.max_spacing) continue;
     // Re-parametrise by arc length along the polyline through the Gauss points (about four
@@ -857,9 +947,9 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
     X = contour->at_gauss(U);
     ++result.adaptations;
   }
-  if (!result.converged && result.stop != SnakeStop::collapsed) result.stop = SnakeStop::max_iterations;
-
   result.contour = contour->sample(U, efg_options.output_samples);
+  if (result.stop == SnakeStop::converged) result.stop = detail::settled_stop(force_was_zero, result.contour, closed, options);
+  result.converged = result.stop == SnakeStop::converged;
   result.coefficients = U.transpose();
   result.parameters = contour->parameters();
   result.parameter_length = contour->length();
@@ -935,6 +1025,8 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
     }
   };
   rebuild(poly, n);
+  const double collapsed_below = detail::collapse_length(options, closed, min_count);
+  bool force_was_zero = false;
 
   SnakeResult result;
   result.method = "fd";
@@ -955,18 +1047,15 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
     }
     result.movement = detail::normal_movement(x, next, tangent);
     x = next;
-    if (result.movement < options.tolerance) {
-      result.converged = true;
-      result.stop = SnakeStop::converged;
-      break;
-    }
-    if (!options.adaptive) continue;
-    double lo = std::numeric_limits<double>::infinity(), hi = 0;
+    double lo = std::numeric_limits<double>::infinity(), hi = 0, length = 0;
     for (Index i = 0; i < (closed ? count : count - 1); ++i) {
       const double d = (x.row((i + 1) % count) - x.row(i)).norm();
       lo = std::min(lo, d);
       hi = std::max(hi, d);
+      length += d;
     }
+    if (detail::step_stops(length, collapsed_below, F, options.tolerance, result, force_was_zero)) break;
+    if (!options.adaptive) continue;
     const bool too_close = lo < options.min_spacing && count > min_count;
     if (!too_close && hi <= options.max_spacing) continue;
     detail::Polyline current(Eigen::Matrix2Xd(x.transpose()), closed);
@@ -979,9 +1068,9 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
     rebuild(current, fresh);
     ++result.adaptations;
   }
-  if (!result.converged && result.stop != SnakeStop::collapsed) result.stop = SnakeStop::max_iterations;
-
   result.contour = x.transpose();
+  if (result.stop == SnakeStop::converged) result.stop = detail::settled_stop(force_was_zero, result.contour, closed, options);
+  result.converged = result.stop == SnakeStop::converged;
   result.particles = result.contour;
   result.coefficients = result.contour;
   const Index count = x.rows();

@@ -193,6 +193,7 @@ public:
 
   CholmodSolver& factorize(const SparseMatrix& A) {
     check_factorizable(A);
+    detail::check_symmetric(A, options_.symmetry_tolerance, "CholmodSolver::factorize");
     llt_.factorize(A);
     const Eigen::VectorXd diag = A.diagonal();
     const cholmod_factor* L = llt_.factor();

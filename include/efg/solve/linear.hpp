@@ -17,6 +17,7 @@
 // The relative pivot d_k / A_kk is the fraction of the diagonal left after elimination: 1 for a
 // diagonal matrix, about 1/cond for the weakest direction of an ill-conditioned one.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -58,6 +59,12 @@ struct SPDSolverOptions {
   /// null space leaves round-off of order eps there, while the stiffest penalty systems met in
   /// practice keep d_k / A_kk above 1e-13.
   double singular_tolerance = 1e-14;
+  /// factorize() throws efg::Error for a matrix with entries above the diagonal that is not
+  /// symmetric: |A_ij - A_ji| > symmetry_tolerance sqrt(|A_ii A_jj|) (or of max(|A_ij|, |A_ji|)
+  /// where a diagonal entry is 0). Only the lower triangle is factored, so a non-symmetric or
+  /// upper-triangle-only matrix would otherwise be solved as a different one. A matrix stored
+  /// as its lower triangle only passes. A negative value turns the O(nnz) check off.
+  double symmetry_tolerance = 1e-10;
 };
 
 namespace detail {
@@ -74,6 +81,35 @@ void check_finite(const SparseMatrix& A, const Who& who) {
     for (SparseMatrix::InnerIterator it(A, k); it; ++it)
       EFG_REQUIRE(std::isfinite(it.value()), who, ": matrix entry (", it.row(), ", ", it.col(), ") = ", it.value(),
                   "; expected finite values");
+}
+
+/// Throws unless A is stored as its lower triangle only or is symmetric to `tolerance` (see
+/// SPDSolverOptions::symmetry_tolerance); one pass over A and its transpose.
+template <class Who>
+void check_symmetric(const SparseMatrix& A, double tolerance, const Who& who) {
+  if (tolerance < 0) return;
+  bool upper = false;
+  for (Index k = 0; k < A.outerSize() && !upper; ++k)
+    for (SparseMatrix::InnerIterator it(A, k); it; ++it)
+      if (it.row() < it.col()) {
+        upper = true;
+        break;
+      }
+  if (!upper) return;  // lower-triangle storage
+  const Eigen::VectorXd diag = A.diagonal().cwiseAbs();
+  const SparseMatrix skew = SparseMatrix(A.transpose()) - A;
+  for (Index k = 0; k < skew.outerSize(); ++k)
+    for (SparseMatrix::InnerIterator it(skew, k); it; ++it) {
+      const Index i = it.row(), j = it.col();
+      if (i >= j) continue;  // each pair once
+      const double a_ij = A.coeff(i, j), a_ji = A.coeff(j, i);
+      const double diagonal_scale = std::sqrt(diag[i] * diag[j]);
+      const double scale = diagonal_scale > 0 ? diagonal_scale : std::max(std::abs(a_ij), std::abs(a_ji));
+      EFG_REQUIRE(std::abs(it.value()) <= tolerance * scale, who, ": the matrix is not symmetric: entry (", i, ", ",
+                  j, ") = ", a_ij, " but (", j, ", ", i, ") = ", a_ji, " (beyond symmetry_tolerance ", tolerance,
+                  " of ", scale, "); expected a symmetric matrix stored in full or as its lower triangle (only the "
+                  "lower triangle is read, so an upper triangle alone reads as its diagonal)");
+    }
 }
 
 /// FNV-1a over the sparsity pattern (sizes, column starts, row indices).
@@ -226,6 +262,7 @@ public:
   /// Numeric factorisation of A, which must have the analysed pattern.
   SparseSPDSolver& factorize(const SparseMatrix& A) {
     check_factorizable(A);
+    detail::check_symmetric(A, options_.symmetry_tolerance, "SparseSPDSolver::factorize");
     ldlt_.factorize(A);
     const Eigen::VectorXd diag = A.diagonal();
     const auto& pinv = ldlt_.permutationPinv();
