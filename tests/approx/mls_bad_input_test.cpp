@@ -53,6 +53,10 @@ TEST(BadInput, DuplicateNodes) {
   // Nearly coincident (1e-14 of the support) counts as a duplicate too.
   p.col(9) = p.col(2) + Eigen::Vector2d(1e-15, 0);
   EFG_EXPECT_ERROR(efg::NodeCloud<2>(p, Eigen::VectorXd::Constant(p.cols(), 0.5)), "coincide");
+  // Distinct nodes under supports 1e13 times the spacing used to be reported as coinciding "at
+  // distance 0.33"; the message now says why they count as one.
+  EFG_EXPECT_ERROR(efg::NodeCloud<2>(grid(4), Eigen::VectorXd::Constant(16, 1e13)), "apart, below 1e-12 of node",
+                   "support radius 10000000000000", "smaller supports");
 }
 
 TEST(BadInput, SupportSizes) {

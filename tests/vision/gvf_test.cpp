@@ -360,6 +360,9 @@ TEST(GradientVectorFlow, BadInputIsRejected) {
   huge(2, 2) = 1e160;  // |grad f|^2 ~ 1e320 overflows
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(huge); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("|grad f|^2 overflows")));
+  // A mu that swamps the data term used to be reported as an edge map "too close to constant".
+  EXPECT_THAT([&] { efg::vision::gradient_vector_flow(f, with_mu(1e300)); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("mu = 1e+300 against max |grad f|^2 = ")));
   Eigen::ArrayXXd nan_map = f;
   nan_map(3, 4) = std::nan("");
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(nan_map); },

@@ -283,9 +283,17 @@ private:
         const double tol = 1e-12 * data->outer_radius[static_cast<std::size_t>(i)];
         for (std::size_t j = 0; j < result.size(); ++j) {
           const Index other = static_cast<Index>(idx[j]);
-          EFG_REQUIRE(other == i || std::sqrt(dist[j]) > tol, "NodeCloud: nodes ", std::min(i, other), " and ",
-                      std::max(i, other), " coincide at distance ", std::sqrt(dist[j]),
-                      "; expected distinct node positions");
+          const double apart = std::sqrt(dist[j]);
+          if (other == i || apart > tol) continue;
+          if (apart == 0)
+            detail::throw_error("NodeCloud: nodes ", std::min(i, other), " and ", std::max(i, other),
+                                " coincide (distance 0); expected distinct node positions");
+          // Apart, but not at the scale of the supports (e.g. supports far too large for the cloud).
+          detail::throw_error("NodeCloud: nodes ", std::min(i, other), " and ", std::max(i, other), " are ", apart,
+                              " apart, below 1e-12 of node ", i, "'s support radius ",
+                              data->outer_radius[static_cast<std::size_t>(i)],
+                              ", so they coincide at that support size; expected distinct node positions or "
+                              "smaller supports");
         }
       }
     }

@@ -243,9 +243,15 @@ public:
       unit(k) = 0.0;
     }
     coarse_solver_.compute(dense);
-    EFG_REQUIRE(coarse_solver_.info() == Eigen::Success,
-                "gradient_vector_flow: coarsest multigrid level is not positive definite (", n,
-                " unknowns); the edge map may be too close to constant");
+    if (coarse_solver_.info() == Eigen::Success) return;
+    // G + mu L is singular to rounding when mu L swamps G (L alone has the constant null space).
+    const double g_max = levels_.front().g.maxCoeff(), mu = levels_.front().wx;
+    EFG_REQUIRE(!(mu > 1e12 * g_max), "gradient_vector_flow: mu = ", mu, " against max |grad f|^2 = ", g_max,
+                ": the data term is lost to rounding (coarsest multigrid level of ", n,
+                " unknowns not positive definite); expected mu within 1e12 of the edge map's |grad f|^2 (a mu "
+                "of 0.01 to 1 for an edge map in [0, 1])");
+    ::efg::detail::throw_error("gradient_vector_flow: coarsest multigrid level is not positive definite (", n,
+                               " unknowns); the edge map may be too close to constant");
   }
 
   const GVFLevel& finest() const { return levels_.front(); }
