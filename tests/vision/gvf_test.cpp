@@ -362,7 +362,7 @@ TEST(GradientVectorFlow, BadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("|grad f|^2 overflows")));
   // A mu that swamps the data term used to be reported as an edge map "too close to constant".
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(f, with_mu(1e300)); },
-              testing::ThrowsMessage<efg::Error>(HasSubstr("mu = 1e+300 against max |grad f|^2 = ")));
+              testing::ThrowsMessage<efg::Error>(HasSubstr("the data term is lost to rounding")));
   Eigen::ArrayXXd nan_map = f;
   nan_map(3, 4) = std::nan("");
   EXPECT_THAT([&] { efg::vision::gradient_vector_flow(nan_map); },

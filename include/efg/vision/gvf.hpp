@@ -245,7 +245,7 @@ public:
     coarse_solver_.compute(dense);
     if (coarse_solver_.info() == Eigen::Success) return;
     // G + mu L is singular to rounding when mu L swamps G (L alone has the constant null space).
-    const double g_max = levels_.front().g.maxCoeff(), mu = levels_.front().wx;
+    const double g_max = g.maxCoeff();
     EFG_REQUIRE(!(mu > 1e12 * g_max), "gradient_vector_flow: mu = ", mu, " against max |grad f|^2 = ", g_max,
                 ": the data term is lost to rounding (coarsest multigrid level of ", n,
                 " unknowns not positive definite); expected mu within 1e12 of the edge map's |grad f|^2 (a mu "
