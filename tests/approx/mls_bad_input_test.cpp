@@ -53,6 +53,10 @@ TEST(BadInput, DuplicateNodes) {
   // Nearly coincident (1e-14 of the support) counts as a duplicate too.
   p.col(9) = p.col(2) + Eigen::Vector2d(1e-15, 0);
   EFG_EXPECT_ERROR(efg::NodeCloud<2>(p, Eigen::VectorXd::Constant(p.cols(), 0.5)), "coincide");
+  // Distinct nodes under supports 1e13 times the spacing used to be reported as coinciding "at
+  // distance 0.33"; the message now says why they count as one.
+  EFG_EXPECT_ERROR(efg::NodeCloud<2>(grid(4), Eigen::VectorXd::Constant(16, 1e13)), "apart, below 1e-12 of node",
+                   "support radius 10000000000000", "smaller supports");
 }
 
 TEST(BadInput, SupportSizes) {
@@ -213,9 +217,10 @@ TEST(BadInput, NearestNeighbourCount) {
 TEST(BadInput, BatchThreadCount) {
   const auto cloud = good_cloud();
   const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
-  for (int threads : {0, -2}) {
+  // Above 1024: one thread per point used to start until the system refused one (std::terminate).
+  for (int threads : {0, -2, 1025, std::numeric_limits<int>::max()}) {
     EFG_EXPECT_ERROR(mls.evaluate_batch(Points2::Constant(2, 3, 0.5), 0, threads),
-                     "threads = " + std::to_string(threads), ">= 1");
+                     "threads = " + std::to_string(threads), "expected 1 <= threads <= 1024");
   }
 }
 

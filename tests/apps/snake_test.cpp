@@ -346,19 +346,25 @@ bool inside(const Eigen::Matrix2Xd& p, const efg::apps::ImageDomain& d) {
          (p.row(1).array() >= -1e-9).all() && (p.row(1).array() <= d.height - 1 + 1e-9).all();
 }
 
+// A 64 x 64 disk phantom at 5 dB, its GVF force and a start circle of radius 0.45 N.
+struct DiskAt5dB {
+  static constexpr Index N = 64;
+  Eigen::Vector2d centre{(N - 1) / 2.0, (N - 1) / 2.0};
+  vision::GVFResult gvf = gvf_of(vision::disk_phantom(N, N, centre, 0.3 * N), 5.0, 3);
+  efg::apps::FieldForce force{gvf.field};
+  Eigen::Matrix2Xd initial = efg::apps::circle_contour(centre, 0.45 * N, 40);
+};
+
 // Stiff settings: alpha and beta a thousand times the defaults, and a tiny gamma (a huge explicit
 // force step). The semi-implicit scheme and the clamping to the image keep both snakes finite
 // and inside the image, and they stop (converged, collapsed or at max_iterations). Measured:
-// the stiff snake shrinks to a small loop of the minimum particle count and converges; with
+// the stiff snake shrinks below the length of its minimum particle count: collapsed; with
 // gamma = 1e-6 the first step (translations are free in K, so they move by kappa R / gamma)
 // throws the contour against the image border, where the clamp collapses it: stop = collapsed.
 TEST(Snake, StiffSettingsStayBounded) {
-  const Index N = 64;
-  const Eigen::Vector2d c((N - 1) / 2.0, (N - 1) / 2.0);
-  const vision::Phantom p = vision::disk_phantom(N, N, c, 0.3 * N);
-  const vision::GVFResult gvf = gvf_of(p, 5.0, 3);
-  const efg::apps::FieldForce force(gvf.field);
-  const Eigen::Matrix2Xd initial = efg::apps::circle_contour(c, 0.45 * N, 40);
+  const DiskAt5dB disk;
+  const efg::apps::FieldForce& force = disk.force;
+  const Eigen::Matrix2Xd& initial = disk.initial;
   SnakeOptions stiff;
   stiff.alpha *= 1000;
   stiff.beta *= 1000;
@@ -378,6 +384,90 @@ TEST(Snake, StiffSettingsStayBounded) {
                   o.gamma, o.alpha, efg::apps::to_string(r.stop), r.iterations, static_cast<long>(r.particles.cols()));
     }
   }
+}
+
+// A force step far beyond what the semi-implicit scheme can take (kappa = 100, gamma = 0.5: the
+// contour jumps up to ~200 |f| px a step) makes the contour zig-zag; re-spacing used to grow the
+// particle count without bound (45 -> 8,676 in 10 iterations, then std::bad_alloc). The
+// particle limit stops both snakes with an error naming the limit and the force step.
+TEST(Snake, RunawayForceStepStopsAtTheParticleLimit) {
+  const DiskAt5dB disk;
+  const efg::apps::FieldForce& force = disk.force;
+  const Eigen::Matrix2Xd& initial = disk.initial;
+  SnakeOptions o;
+  o.kappa = 100;
+  o.max_iterations = 200;
+  // Default limit: 8 image perimeters at 3 px spacing = ceil(8 * 256 / 3) = 683 particles.
+  const std::string default_limit = efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); });
+  EXPECT_THAT(default_limit, HasSubstr("beyond max_particles = 683"));
+  EXPECT_THAT(default_limit, HasSubstr("the explicit force step kappa / gamma * |force| reached"));
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::fd_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 683"));
+  o.max_particles = 100;
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 100; the explicit force step"));
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::fd_snake(initial, force, force.domain(), o); }),
+              HasSubstr("beyond max_particles = 100; the explicit force step"));
+  o.max_particles = -1;
+  EXPECT_THAT(efg::test::error_of([&] { efg::apps::efg_snake(initial, force, force.domain(), o); }),
+              HasSubstr("max_particles = -1, expected >= 0"));
+}
+
+// "converged" used to be reported for results that say nothing about the image. Each now has
+// its stop reason: a contour pulled to a point is collapsed; a zero force (a blank image)
+// leaves the start contour settled at iteration 1: no_force; from a figure-eight start on the
+// disk phantom the FD snake settles with a loop left where the start crossed itself
+// (measured: ~15 px of its 128 px, around (13, 27); Dice 0.986 all the same): self_intersecting.
+TEST(Snake, SettledResultsThatAreNotSegmentationsSayWhy) {
+  const RadialForce to_centre{0.0, 0.05};  // kappa g / gamma = 0.3: a stable explicit step
+  const Eigen::Matrix2Xd circle = efg::apps::circle_contour(kCentre, 40, 80);
+  const auto zero_force = [](const Eigen::Vector2d&) { return Eigen::Vector2d(0, 0); };
+  SnakeOptions o;
+  o.max_iterations = 500;
+  for (const SnakeResult& r : {efg::apps::efg_snake(circle, to_centre, kDomain, o),
+                               efg::apps::fd_snake(circle, to_centre, kDomain, o)}) {
+    EXPECT_EQ(r.stop, efg::apps::SnakeStop::collapsed) << r.method << ": " << efg::apps::to_string(r.stop);
+    EXPECT_FALSE(r.converged) << r.method;
+  }
+  for (const SnakeResult& r : {efg::apps::efg_snake(circle, zero_force, kDomain, o),
+                               efg::apps::fd_snake(circle, zero_force, kDomain, o)}) {
+    EXPECT_EQ(r.stop, efg::apps::SnakeStop::no_force) << r.method << ": " << efg::apps::to_string(r.stop);
+    EXPECT_EQ(r.iterations, 1) << r.method;
+    EXPECT_FALSE(r.converged) << r.method;
+  }
+  const DiskAt5dB disk;
+  Eigen::Matrix2Xd eight(2, 80);
+  for (Index i = 0; i < eight.cols(); ++i) {
+    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    eight.col(i) = disk.centre + Eigen::Vector2d(26 * std::sin(t), 25 * std::sin(2 * t));
+  }
+  const SnakeResult fd = efg::apps::fd_snake(eight, disk.force, disk.force.domain(), SnakeOptions{});
+  EXPECT_EQ(fd.stop, efg::apps::SnakeStop::self_intersecting) << efg::apps::to_string(fd.stop);
+  EXPECT_FALSE(fd.converged);
+}
+
+// Crossings of parts farther apart along the contour than min_separation count; folds between
+// nearer parts do not. Touching and collinear overlap (a doubled path) count as crossings.
+TEST(Snake, SelfIntersectionTest) {
+  Eigen::Matrix2Xd square(2, 4), bowtie(2, 4), doubled(2, 4);
+  square << 0, 1, 1, 0, 0, 0, 1, 1;
+  bowtie << 0, 1, 0, 1, 0, 0, 1, 1;
+  doubled << 0, 1, 2, 1, 0, 0, 0, 0;  // there and back along one line
+  EXPECT_FALSE(efg::apps::detail::self_intersects(square, true));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(square, false));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(bowtie, true));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(doubled, true));
+  EXPECT_TRUE(efg::apps::detail::self_intersects(doubled, false));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(efg::apps::circle_contour(kCentre, 5, 50), true));
+  // A figure eight (lobes 40 px apart along it) crosses at its centre whatever the separation
+  // asked; the bow tie's crossing segments are 1 px apart, under a 2 px separation.
+  Eigen::Matrix2Xd eight(2, 60);
+  for (Index i = 0; i < eight.cols(); ++i) {
+    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    eight.col(i) = kCentre + Eigen::Vector2d(20 * std::sin(t), 10 * std::sin(2 * t));
+  }
+  EXPECT_TRUE(efg::apps::detail::self_intersects(eight, true, 12.0));
+  EXPECT_FALSE(efg::apps::detail::self_intersects(bowtie, true, 2.0));
 }
 
 // A 0 dB image (noise as strong as the signal) runs to completion and reports its result. The

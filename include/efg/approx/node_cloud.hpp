@@ -92,6 +92,10 @@ class NodeCloud {
 
 public:
   static constexpr int dim = Dim;
+  /// Accepted magnitudes: |coordinate| and support sizes up to 1e150, sizes from 1e-150, so that
+  /// squared distances (and second derivatives, ~1 / size^2) stay normal doubles.
+  static constexpr double max_coordinate = 1e150;
+  static constexpr double min_support_size = 1e-150;
   using Point = Eigen::Matrix<double, Dim, 1>;
   using Points = Eigen::Matrix<double, Dim, Eigen::Dynamic>;
 
@@ -120,17 +124,26 @@ public:
   Index size() const { return data_ ? data_->positions.cols() : 0; }
   bool empty() const { return size() == 0; }
   SupportShape shape() const { return data_ ? data_->shape : SupportShape::circular; }
-  const Points& positions() const { return data_->positions; }
+  // A default-constructed cloud is empty: whole-cloud accessors answer for zero nodes and the
+  // per-node ones refuse every index, as they refuse an index out of range.
+  const Points& positions() const { return data_ ? data_->positions : no_points(); }
   /// Support sizes, one column per node (for circular supports every row equals the radius).
-  const Points& support_sizes() const { return data_->half_widths; }
-  auto position(Index i) const { return data_->positions.col(i); }
+  const Points& support_sizes() const { return data_ ? data_->half_widths : no_points(); }
+  auto position(Index i) const {
+    require_node(i, "position");
+    return data_->positions.col(i);
+  }
   /// Radius of the smallest ball around node i that contains its support.
-  double support_radius(Index i) const { return data_->outer_radius[static_cast<std::size_t>(i)]; }
-  double max_support_radius() const { return data_->max_outer_radius; }
-  int level_count() const { return static_cast<int>(data_->levels.size()); }
+  double support_radius(Index i) const {
+    require_node(i, "support_radius");
+    return data_->outer_radius[static_cast<std::size_t>(i)];
+  }
+  double max_support_radius() const { return data_ ? data_->max_outer_radius : 0.0; }
+  int level_count() const { return data_ ? static_cast<int>(data_->levels.size()) : 0; }
 
   /// True when x lies strictly inside the support of node i (where its weight is nonzero).
   bool covers(Index i, const Point& x) const {
+    require_node(i, "covers");
     const auto xi = data_->positions.col(i);
     const auto h = data_->half_widths.col(i);
     if (data_->shape == SupportShape::circular) return (x - xi).squaredNorm() < h[0] * h[0];
@@ -174,6 +187,16 @@ public:
   }
 
 private:
+  static const Points& no_points() {
+    static const Points none(Dim, 0);
+    return none;
+  }
+
+  void require_node(Index i, const char* accessor) const {
+    EFG_REQUIRE(i >= 0 && i < size(), "NodeCloud::", accessor, ": node index ", i, ", expected 0 <= index < ",
+                size(), size() == 0 ? " (the cloud is empty)" : "");
+  }
+
   struct Data {
     Points positions, half_widths;
     SupportShape shape = SupportShape::circular;
@@ -200,6 +223,14 @@ private:
                     positions(d, i), "; expected a finite number");
         EFG_REQUIRE(std::isfinite(half_widths(d, i)) && half_widths(d, i) > 0, "NodeCloud: node ", i,
                     " has support size ", half_widths(d, i), " along axis ", d, "; expected a finite positive size");
+        EFG_REQUIRE(std::abs(positions(d, i)) <= max_coordinate, "NodeCloud: node ", i, " has coordinate ", d,
+                    " = ", positions(d, i),
+                    "; expected |coordinate| <= 1e150 (squared distances must stay within the double range; "
+                    "rescale the coordinates)");
+        EFG_REQUIRE(half_widths(d, i) >= min_support_size && half_widths(d, i) <= max_coordinate, "NodeCloud: node ",
+                    i, " has support size ", half_widths(d, i), " along axis ", d,
+                    "; expected a size within [1e-150, 1e150] (squared distances must stay within the double "
+                    "range; rescale the coordinates)");
       }
     }
     auto data = std::make_shared<Data>();
@@ -252,9 +283,17 @@ private:
         const double tol = 1e-12 * data->outer_radius[static_cast<std::size_t>(i)];
         for (std::size_t j = 0; j < result.size(); ++j) {
           const Index other = static_cast<Index>(idx[j]);
-          EFG_REQUIRE(other == i || std::sqrt(dist[j]) > tol, "NodeCloud: nodes ", std::min(i, other), " and ",
-                      std::max(i, other), " coincide at distance ", std::sqrt(dist[j]),
-                      "; expected distinct node positions");
+          const double apart = std::sqrt(dist[j]);
+          if (other == i || apart > tol) continue;
+          if (apart == 0)
+            detail::throw_error("NodeCloud: nodes ", std::min(i, other), " and ", std::max(i, other),
+                                " coincide (distance 0); expected distinct node positions");
+          // Apart, but not at the scale of the supports (e.g. supports far too large for the cloud).
+          detail::throw_error("NodeCloud: nodes ", std::min(i, other), " and ", std::max(i, other), " are ", apart,
+                              " apart, below 1e-12 of node ", i, "'s support radius ",
+                              data->outer_radius[static_cast<std::size_t>(i)],
+                              ", so they coincide at that support size; expected distinct node positions or "
+                              "smaller supports");
         }
       }
     }
