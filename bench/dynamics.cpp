@@ -158,7 +158,7 @@ double rms_error(const Scene& s, const std::vector<VectorXd>& estimate) {
 
 struct Row {
   std::string path, estimator;
-  Index nodes = 0, states = 0, modes = 0;
+  Index nodes = 0, model_states = 0, states = 0, modes = 0;  // model_states: 2 x unknowns
   double seconds = 0, error = 0;
 };
 
@@ -186,11 +186,11 @@ void estimate(const std::string& path, const Model& m, const Scene& s, const Sta
   const efg::FilterHistory h = efg::run_kalman(model, prior, z);
   const double t_filter = seconds_since(t0);
   const Index states = model.state_size();
-  rows.push_back({path, "kalman", m.nodes, states, modes, setup + t_filter, rms_error(s, displacements(h.filtered))});
+  rows.push_back({path, "kalman", m.nodes, 2 * m.system.size(), states, modes, setup + t_filter, rms_error(s, displacements(h.filtered))});
   t0 = Clock::now();
   try {
     const std::vector<efg::GaussianEstimate> smooth = efg::rts_smooth(model, h);
-    rows.push_back({path, "smoother", m.nodes, states, modes, setup + t_filter + seconds_since(t0),
+    rows.push_back({path, "smoother", m.nodes, 2 * m.system.size(), states, modes, setup + t_filter + seconds_since(t0),
                     rms_error(s, displacements(smooth))});
   } catch (const efg::Error& e) {
     std::printf("  %s, %td states: the smoother refused: %s\n", path.c_str(), states, e.what());
@@ -201,7 +201,7 @@ void estimate(const std::string& path, const Model& m, const Scene& s, const Sta
     t0 = Clock::now();
     try {
       const efg::FilterHistory hi = efg::run_h_infinity(model, prior, z, options);
-      rows.push_back({path, "hinf", m.nodes, states, modes, setup + seconds_since(t0), rms_error(s, displacements(hi.filtered))});
+      rows.push_back({path, "hinf", m.nodes, 2 * m.system.size(), states, modes, setup + seconds_since(t0), rms_error(s, displacements(hi.filtered))});
     } catch (const efg::Error& e) {
       std::printf("  %s: H-infinity at gamma = %g: %s\n", path.c_str(), gamma, e.what());
     }
@@ -254,7 +254,7 @@ void reduced_path(const Model& m, const Scene& s, Index count, bool hinf, std::v
     U.push_back(model.displacement(x));
     x = model.propagate(x, s.forces[static_cast<std::size_t>(k)]);
   }
-  rows.push_back({"reduced", "known-force", m.nodes, model.state_size(), count, setup, rms_error(s, U)});
+  rows.push_back({"reduced", "known-force", m.nodes, 2 * m.system.size(), model.state_size(), count, setup, rms_error(s, U)});
 }
 
 // H-infinity runs on the reduced path only: the full models' P is singular to working
@@ -318,18 +318,19 @@ int run_main(int argc, char** argv) {
 
   const std::string csv = out + "/dynamics.csv";
   std::ofstream f(csv);
-  f << "path,estimator,nodes,states,modes,time_s,error\n";
+  f << "path,estimator,nodes,model_states,states,modes,time_s,error\n";
   for (const Row& r : rows) {
-    f << r.path << ',' << r.estimator << ',' << r.nodes << ',' << r.states << ',' << r.modes << ',' << r.seconds << ','
+    f << r.path << ',' << r.estimator << ',' << r.nodes << ',' << r.model_states << ',' << r.states << ',' << r.modes << ',' << r.seconds << ','
       << r.error << '\n';
-    std::printf("dynamics path=%s estimator=%s nodes=%td states=%td modes=%td time_s=%.4g error=%.3g\n", r.path.c_str(),
-                r.estimator.c_str(), r.nodes, r.states, r.modes, r.seconds, r.error);
+    std::printf("dynamics path=%s estimator=%s nodes=%td model_states=%td states=%td modes=%td time_s=%.4g error=%.3g\n",
+                r.path.c_str(), r.estimator.c_str(), r.nodes, r.model_states, r.states, r.modes, r.seconds, r.error);
   }
   f.close();
   std::printf("wrote %s; load average at the end: %s\n", csv.c_str(), load_average().c_str());
   if (!no_plot) {
     const std::string script = std::string(EFG_BENCH_SOURCE_DIR) + "/plot_dynamics.py";
     const std::string command = "/usr/bin/python3 '" + script + "' '" + csv + "' '" + out + "'";
+    std::fflush(stdout);
     if (std::system(command.c_str()) != 0) std::printf("plot: %s failed\n", command.c_str());
   }
   return 0;

@@ -5,7 +5,8 @@
 
 Writes OUT_DIR/dynamics.png (relative RMS displacement error against seconds, one line per
 path and estimator, reduced-model points labelled with their mode count) and
-OUT_DIR/dynamics_scaling.png (seconds of filter + smoother against states, one line per path).
+OUT_DIR/dynamics_scaling.png (seconds of set-up + filter + smoother against the full model's
+states, one line per path).
 Needs matplotlib (Debian: python3-matplotlib); no display is used (Agg backend).
 """
 import csv
@@ -37,7 +38,8 @@ def main():
         rs.sort(key=lambda r: float(r["time_s"]))
         t = [float(r["time_s"]) for r in rs]
         e = [float(r["error"]) for r in rs]
-        ax.loglog(t, e, "o-" if path == "reduced" else "s", label=f"{path}, {estimator}")
+        style = {"hinf": "^--", "kalman": "o-", "smoother": "s-", "known-force": "d:"}.get(estimator, "o-")
+        ax.loglog(t, e, style, label=f"{path}, {estimator}")
         if path == "reduced":
             for r in rs:
                 ax.annotate(f"m={r['modes']}", (float(r["time_s"]), float(r["error"])), fontsize=7,
@@ -56,8 +58,8 @@ def main():
         if r["estimator"] == "smoother" and (r["path"] != "reduced" or r["modes"] == "40"):
             scaling[r["path"] if r["path"] != "reduced" else "reduced, m = 40"].append(r)
     for label, rs in sorted(scaling.items()):
-        rs.sort(key=lambda r: int(r["states"]))
-        ax.loglog([int(r["states"]) for r in rs], [float(r["time_s"]) for r in rs], "o-", label=label)
+        rs.sort(key=lambda r: int(r["model_states"]))
+        ax.loglog([int(r["model_states"]) for r in rs], [float(r["time_s"]) for r in rs], "o-", label=label)
     ax.set_xlabel("states of the full model (2 x unknowns)")
     ax.set_ylabel("seconds: set-up + Kalman + RTS smoother, 16 frames")
     ax.set_title("Where each path stops being practical")

@@ -453,7 +453,8 @@ TEST(Newmark, BadInput) {
 
 TEST(CantileverModes, FirstThreeBendingFrequenciesWithinOnePercentOfEulerBernoulli) {
   // L / D = 40: the shear and rotary-inertia corrections Euler-Bernoulli leaves out are about
-  // 0.05 / 0.4 / 1.1 % below the EB values for modes 1 / 2 / 3 (Timoshenko, nu = 0.3).
+  // 0.04 / 0.24 / 0.66 % below the EB values for modes 1 / 2 / 3 (first-order Timoshenko,
+  // nu = 0.3); measured 1.0001 / 0.9972 / 0.9927 (consistent M), 1.0000 / 0.9969 / 0.9918 (lumped).
   const double L = 20, D = 0.5;
   const Beam b = efg_beam(L, D, 0.125);
   const double EI_over_rhoA = D * D / 12.0;  // E = density = 1
