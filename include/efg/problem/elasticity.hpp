@@ -1,0 +1,285 @@
+#pragma once
+// One way to state a 2D EFG elasticity problem and have it built and solved.
+//
+//   efg::ElasticityProblem p(efg::Domain2D::rectangle({0, -6}, {48, 6}), efg::Elasticity2D{efg::PlaneStress{3e7, 0.3}});
+//   p.spacing = 1.5;
+//   p.tractions.push_back({efg::boundary_tag::right, load});
+//   p.displacements.push_back({efg::boundary_tag::left, exact});
+//   efg::ElasticityModel<efg::LinearBasis<2>> model(p);
+//   efg::ElasticitySolution s = model.solve();          // or model.solve<efg::CholmodSolver>()
+//
+// Defaults, and how each part is replaced:
+//   nodes       grid_nodes(domain, spacing); set `nodes` to use any cloud instead.
+//   supports    SupportRule (dmax 2, circular, k = the basis size when neighbours = 0).
+//   integration domain_quadrature(domain, nodes, cells) with cells_x / cells_y from the spacing
+//               (one cell per node spacing) when left 0; set `domain_points` to use any rule.
+//   boundaries  boundary_quadrature(domain, {tag}, boundary_gauss, spacing) per condition; a
+//               condition's own `points` replace it.
+//   essential   penalty (Penalty::relative(default_penalty_factor)), Nitsche
+//               (NitscheParameter::relative(default_nitsche_factor)) or Lagrange multipliers
+//               collocated at the nodes lying on the condition's tag.
+//   solver      solve<SPDSolver>(): SPDSolver (default SparseSPDSolver, Eigen only) for a
+//               symmetric system, NearSymmetricSolver<SPDSolver> after consistent integration,
+//               a saddle-point solve with multipliers.
+// The model keeps the approximant, assembler and stiffness, so callers that need more (a mass
+// matrix, loads of their own, a different time integration) take the parts and go on by hand.
+//
+// Template requirements of ElasticityModel<Basis, Weight>: those of MLSApproximant<Basis, Weight>
+// with Basis::dim == 2.
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "efg/approx/mls.hpp"
+#include "efg/approx/support.hpp"
+#include "efg/assembly/elasticity.hpp"
+#include "efg/assembly/lagrange.hpp"
+#include "efg/assembly/nitsche.hpp"
+#include "efg/assembly/penalty.hpp"
+#include "efg/geometry/domain.hpp"
+#include "efg/geometry/node_generators.hpp"
+#include "efg/integration/boundary.hpp"
+#include "efg/integration/quadtree.hpp"
+#include "efg/solve/linear.hpp"
+#include "efg/solve/near_symmetric.hpp"
+
+namespace efg {
+
+enum class EssentialMethod { penalty, nitsche, multipliers };
+
+using TractionFunction = std::function<Eigen::Vector2d(const Eigen::Vector2d& x, const Eigen::Vector2d& normal)>;
+
+/// A traction t(x, n) on the boundary segments tagged `tag`.
+struct TagTraction {
+  int tag = 0;
+  TractionFunction value;
+  std::optional<WeightedPoints2D> points = std::nullopt;  ///< replaces the tag's boundary quadrature (normals needed)
+};
+
+/// u_c = g_c(x) on the boundary segments tagged `tag`.
+struct TagDisplacement {
+  int tag = 0;
+  PrescribedValue value;
+  ComponentMask components = ComponentMask::both();
+  std::optional<WeightedPoints2D> points = std::nullopt;  ///< replaces the tag's boundary quadrature (normals needed for Nitsche)
+};
+
+/// The statement of a problem; every field has a documented default (see the file comment).
+struct ElasticityProblem {
+  ElasticityProblem(Domain2D domain_, Elasticity2D material_) : domain(std::move(domain_)), material(material_) {}
+
+  Domain2D domain;
+  Elasticity2D material;
+  double spacing = 0;                      ///< node spacing; > 0 unless `nodes` and `domain_points` are both given
+  Eigen::Matrix2Xd nodes;                  ///< the cloud; empty: grid_nodes(domain, spacing)
+  SupportRule support;                     ///< neighbours 0: the basis size
+  BackgroundCellOptions cells;             ///< cells_x, cells_y 0: one cell per spacing
+  std::optional<WeightedPoints2D> domain_points;  ///< replaces the background-cell quadrature
+  int boundary_gauss = 4;                  ///< Gauss points per boundary piece (pieces <= spacing)
+  std::vector<TagTraction> tractions;
+  std::vector<TagDisplacement> displacements;
+  EssentialMethod essential = EssentialMethod::penalty;
+  Penalty penalty = Penalty::relative(default_penalty_factor);
+  NitscheParameter nitsche = NitscheParameter::relative(default_nitsche_factor);
+  int consistency = 0;                     ///< > 0: variationally consistent integration of this order
+  AssemblyOptions assembly;
+};
+
+/// Wall time of each phase, seconds.
+struct ProblemTimes {
+  double setup = 0;     ///< nodes, supports, quadrature, covering
+  double assembly = 0;  ///< stiffness, loads, essential terms
+  double solve = 0;
+};
+
+struct ElasticitySolution {
+  bool solved = false;
+  Eigen::VectorXd U;     ///< nodal parameters (2 per node, x then y)
+  FactorReport factor;   ///< the factorisation's report; factor.message says why when !solved
+  ProblemTimes times;
+};
+
+template <class Basis, class Weight = CubicSpline>
+class ElasticityModel {
+  static_assert(Basis::dim == 2, "ElasticityModel: the basis must be two-dimensional");
+
+public:
+  using MLS = MLSApproximant<Basis, Weight>;
+  using Assembler = ElasticityAssembler<MLS>;
+
+  explicit ElasticityModel(ElasticityProblem problem) : p_(std::move(problem)) {
+    const auto t0 = clock::now();
+    check_problem();
+    if (p_.nodes.cols() == 0) p_.nodes = grid_nodes(p_.domain, p_.spacing);
+    SupportRule rule = p_.support;
+    if (rule.neighbours == 0) rule.neighbours = Basis::size;
+    mls_ = std::make_unique<MLS>(make_node_cloud<2>(p_.nodes, rule));
+    WeightedPoints2D domain_points;
+    if (p_.domain_points) {
+      domain_points = *p_.domain_points;
+    } else {
+      BackgroundCellOptions cells = p_.cells;
+      const Eigen::AlignedBox2d box = p_.domain.bounding_box();
+      if (cells.cells_x == 0) cells.cells_x = std::max(1, static_cast<int>(std::lround(box.sizes().x() / p_.spacing)));
+      if (cells.cells_y == 0) cells.cells_y = std::max(1, static_cast<int>(std::lround(box.sizes().y() / p_.spacing)));
+      const QuadraturePoints2D q = domain_quadrature(p_.domain, p_.nodes, cells);
+      domain_points = {q.points, q.weights, {}};
+    }
+    assembler_ = std::make_unique<Assembler>(*mls_, p_.material, std::move(domain_points), p_.assembly);
+    if (p_.consistency > 0)
+      assembler_->use_consistent_integration(
+          WeightedPoints2D::from(boundary_quadrature(p_.domain, {}, p_.boundary_gauss, boundary_piece())), p_.consistency);
+    times_.setup = seconds_since(t0);
+  }
+
+  const ElasticityProblem& problem() const { return p_; }
+  const Eigen::Matrix2Xd& nodes() const { return p_.nodes; }
+  const MLS& approximant() const { return *mls_; }
+  Assembler& assembler() { return *assembler_; }
+  const ProblemTimes& times() const { return times_; }
+
+  /// Gauss points on the segments tagged `tag`, with weights and outward normals.
+  WeightedPoints2D boundary_points(int tag) const {
+    return WeightedPoints2D::from(boundary_quadrature(p_.domain, {tag}, p_.boundary_gauss, boundary_piece()));
+  }
+
+  /// The stiffness K, assembled on first use.
+  const SparseMatrix& stiffness() {
+    if (!K_) {
+      const auto t0 = clock::now();
+      K_ = assembler_->stiffness();
+      times_.assembly += seconds_since(t0);
+    }
+    return *K_;
+  }
+
+  /// The load vector of the tractions.
+  Eigen::VectorXd load() {
+    const auto t0 = clock::now();
+    Eigen::VectorXd R = Eigen::VectorXd::Zero(assembler_->dof_count());
+    for (const TagTraction& t : p_.tractions) R += assembler_->traction(t.points ? *t.points : boundary_points(t.tag), t.value);
+    times_.assembly += seconds_since(t0);
+    return R;
+  }
+
+  /// The penalty or Nitsche terms of the displacement conditions (zero for multipliers).
+  PenaltyTerms essential_terms() {
+    const SparseMatrix& K = stiffness();
+    const auto t0 = clock::now();
+    PenaltyTerms terms{SparseMatrix(K.rows(), K.cols()), Eigen::VectorXd::Zero(K.rows())};
+    if (p_.displacements.empty() || p_.essential == EssentialMethod::multipliers) return terms;
+    if (p_.essential == EssentialMethod::penalty) {
+      std::vector<DisplacementCondition> conditions;
+      for (const TagDisplacement& d : p_.displacements) {
+        const WeightedPoints2D w = d.points ? *d.points : boundary_points(d.tag);
+        conditions.push_back({w.points, w.weights, d.value, d.components});
+      }
+      terms = assembler_->penalty(conditions, {}, p_.penalty, K);
+    } else {
+      std::vector<NitscheCondition> conditions;
+      for (const TagDisplacement& d : p_.displacements)
+        conditions.push_back({d.points ? *d.points : boundary_points(d.tag), d.value, d.components});
+      terms = nitsche_terms(*assembler_, conditions, p_.nitsche, K, p_.assembly.threads);
+    }
+    times_.assembly += seconds_since(t0);
+    return terms;
+  }
+
+  /// The nodes lying on the segments tagged `tag` (within the domain's boundary tolerance).
+  std::vector<Index> nodes_on(int tag) const {
+    std::vector<Index> on;
+    const double tol = p_.domain.boundary_tolerance();
+    for (Index I = 0; I < p_.nodes.cols(); ++I)
+      for (const BoundarySegment& s : p_.domain.segments())
+        if (s.tag == tag && detail::segment_distance_sq(p_.nodes.col(I), s.start, s.end) <= tol * tol) {
+          on.push_back(I);
+          break;
+        }
+    return on;
+  }
+
+  /// Assembles what is not yet assembled and solves. Numerical failure is reported in the
+  /// solution (solved = false, factor.message), not thrown.
+  template <class SPDSolver = SparseSPDSolver>
+  ElasticitySolution solve() {
+    ElasticitySolution out;
+    const SparseMatrix& K = stiffness();
+    const Eigen::VectorXd R = load();
+    const PenaltyTerms terms = essential_terms();
+    const auto t0 = clock::now();
+    if (p_.essential == EssentialMethod::multipliers && !p_.displacements.empty()) {
+      std::vector<PointDisplacement> at;
+      for (const TagDisplacement& d : p_.displacements)
+        for (Index I : nodes_on(d.tag)) at.push_back({p_.nodes.col(I), d.value(p_.nodes.col(I)), d.components});
+      const SaddlePointSolution sol = solve_saddle_point(K, R, collocation_constraints(*mls_, at));
+      out.factor.message = sol.message;
+      out.solved = sol.info == Eigen::Success;
+      if (out.solved) out.U = sol.U;
+    } else {
+      const SparseMatrix A = K + terms.K;
+      if (assembler_->symmetric_stiffness()) {
+        SPDSolver solver(A);
+        out.factor = solver.report();
+        if (solver.info() == Eigen::Success) {
+          out.U = solver.solve(R + terms.R);
+          out.solved = true;
+        }
+      } else {
+        NearSymmetricSolver<SPDSolver> solver(A);
+        out.factor = solver.report();
+        if (solver.info() == Eigen::Success) {
+          try {
+            out.U = solver.solve(R + terms.R);
+            out.solved = true;
+          } catch (const Error& e) {  // the iterative correction did not converge: reported, not thrown
+            out.factor.message = e.what();
+          }
+        }
+      }
+    }
+    times_.solve += seconds_since(t0);
+    out.times = times_;
+    return out;
+  }
+
+private:
+  using clock = std::chrono::steady_clock;
+  static double seconds_since(clock::time_point t0) {
+    return std::chrono::duration<double>(clock::now() - t0).count();
+  }
+
+  // Boundary pieces no longer than a node spacing (the domain's diameter when no spacing is given).
+  double boundary_piece() const { return p_.spacing > 0 ? p_.spacing : p_.domain.diameter(); }
+
+  void check_problem() const {
+    const bool own_cloud = p_.nodes.cols() > 0, own_rule = p_.domain_points.has_value();
+    EFG_REQUIRE(std::isfinite(p_.spacing) && (p_.spacing > 0 || (p_.spacing == 0 && own_cloud && own_rule)),
+                "ElasticityProblem: spacing = ", p_.spacing,
+                ", expected a finite value > 0 (or 0 with both `nodes` and `domain_points` given)");
+    EFG_REQUIRE(p_.boundary_gauss >= 1 && p_.boundary_gauss <= 64, "ElasticityProblem: boundary_gauss = ",
+                p_.boundary_gauss, ", expected 1..64");
+    EFG_REQUIRE(p_.consistency >= 0 && p_.consistency <= 2, "ElasticityProblem: consistency = ", p_.consistency,
+                ", expected 0, 1 or 2");
+    for (const TagTraction& t : p_.tractions) {
+      EFG_REQUIRE(static_cast<bool>(t.value), "ElasticityProblem: traction on tag ", t.tag, " has no value function");
+      EFG_REQUIRE(t.points || p_.domain.has_tag(t.tag), "ElasticityProblem: traction on tag ", t.tag,
+                  ", which the domain's boundary does not use");
+    }
+    for (const TagDisplacement& d : p_.displacements) {
+      EFG_REQUIRE(static_cast<bool>(d.value), "ElasticityProblem: displacement on tag ", d.tag, " has no value function");
+      EFG_REQUIRE(d.points || p_.domain.has_tag(d.tag), "ElasticityProblem: displacement on tag ", d.tag,
+                  ", which the domain's boundary does not use");
+    }
+  }
+
+  ElasticityProblem p_;
+  std::unique_ptr<MLS> mls_;              // heap-held: the assembler keeps a reference to it
+  std::unique_ptr<Assembler> assembler_;
+  std::optional<SparseMatrix> K_;
+  ProblemTimes times_;
+};
+
+}  // namespace efg
