@@ -1,0 +1,435 @@
+#pragma once
+// The elastic annulus (Liu & Shi, ICCV 2003, §3.1.2, eq. 29, Fig. 4): a 2D elastic solid filling
+// the region between an inner and an outer closed contour segments both boundaries of a ring
+// (the myocardium of a short-axis slice) at once. Needs the vision component (through snake.hpp).
+//
+// Model. The body is the ring between the current outer polygon (tag boundary_tag::outer) and
+// inner polygon (tag boundary_tag::inner), stated as an efg::ElasticityProblem (plane stress, E
+// and nu regularise the motion: E / gamma is the length, in px, over which the wall's motion is
+// smoothed). Eq. 29, K U = eta F, is evolved as an updated-Lagrangian iteration
+//     (K(x^k) + gamma M_G(x^k)) dU = F(x^k),   F_I = int_G phi_I kappa f(x) dG,
+// K the stiffness of the current cloud, M_G = int_G phi phi^T dG the boundary viscosity (the
+// penalty matrix of a zero displacement, so a free body is regular), f the image force of each
+// boundary (eta is folded into kappa). The boundary particles and (without refinement) the
+// nodes move by the MLS displacement u(x) = sum phi_J(x) dU_J; the shape functions are rebuilt
+// on the moved cloud at every step. A boundary alone would move by at most kappa / gamma px per
+// step. Stops when no particle moves more than `tolerance` px normal to its contour.
+//
+// Inner and outer boundary told apart by edge polarity. Between the two edges of a ring the GVF
+// of the edge map points both ways, so a shared field would let a boundary settle on the other
+// boundary's edge. annulus_forces splits the edge map by the sign of the smoothed image gradient
+// along the radial direction r = (x - c) / |x - c| (c: a point inside the inner contour, by
+// default its centroid): for a wall brighter than its surroundings the inner edge has
+// grad I . r > 0 and the outer edge grad I . r < 0. Each part weighted by |cos| of that angle
+// gets its own GVF; the inner boundary follows only the inner field and the outer only the outer
+// one (Polarity::darker_wall swaps them). A single field given to segment_annulus drives both
+// boundaries; then each initial contour must lie nearer its own edge. The split assumes the
+// ring is star-shaped about c (true of the left ventricle).
+//
+// Node refinement. In the deformed configuration the particle spacing along each contour is
+// compared with the target spacing h; when any gap leaves [refine_below h, refine_above h], or a
+// node has left the body, the particles of that contour are re-spaced by arc length and the
+// interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
+// iteration carries no state from step to step except the geometry, so nothing else needs
+// transferring. refine = false keeps the initial nodes and particles (moved by u).
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "efg/apps/snake.hpp"
+#include "efg/post/fields.hpp"
+#include "efg/problem/elasticity.hpp"
+#include "efg/vision/gvf.hpp"
+#include "efg/vision/metrics.hpp"
+
+namespace efg::apps {
+
+/// The image force of each boundary, one vector per pixel (x = column, y = row).
+struct AnnulusForces {
+  vision::VectorField inner, outer;
+};
+
+enum class Polarity { brighter_wall, darker_wall };
+
+struct AnnulusForceOptions {
+  double sigma = 1.5;                    ///< Gaussian smoothing of the edge map, px
+  vision::GVFOptions gvf{};              ///< mu etc. of both GVF solves
+  Polarity polarity = Polarity::brighter_wall;
+  double saturation = 0.2;               ///< f = v / sqrt(|v|^2 + (s max|v|)^2): unit far away, linear at the edge
+};
+
+struct AnnulusOptions {
+  double E = 2.0, nu = 0.3;  ///< plane-stress regulariser (px units)
+  double gamma = 1.0;        ///< boundary viscosity (> 0)
+  double kappa = 0.5;        ///< image-force weight (eta of eq. 29), px per step at unit force and gamma = 1
+  double spacing = 3.0;      ///< target node and particle spacing, px
+  double dmax = 2.0;         ///< support scaling of eq. 14
+  int gauss_order = 2;       ///< Gauss points per cell and direction
+  bool refine = true;        ///< re-space particles and re-seed nodes when the spacing indicator says so
+  double refine_below = 0.6, refine_above = 1.5;  ///< the indicator's band, in units of `spacing`
+  int max_iterations = 400;
+  double tolerance = 0.02;   ///< converged when no particle moves more than this (px) normal to its contour
+  Index image_rows = 0, image_cols = 0;  ///< the image the contours refer to (0: the force field's size)
+};
+
+enum class AnnulusStop { converged, max_iterations, crossing };
+inline const char* to_string(AnnulusStop s) {
+  return s == AnnulusStop::converged ? "converged" : s == AnnulusStop::max_iterations ? "max_iterations" : "crossing";
+}
+
+/// Wall time per phase, seconds.
+struct AnnulusTimes {
+  double forces = 0;    ///< edge map and GVF (the image overload only)
+  double setup = 0;     ///< clouds, supports, quadrature
+  double assembly = 0;  ///< K, M_G, F
+  double solve = 0;
+  double update = 0;    ///< moving, checks, refinement
+  double total = 0;
+};
+
+struct AnnulusResult {
+  vision::Contour inner, outer;  ///< final boundary particles (closed polygons, same orientation as the input)
+  Eigen::Matrix2Xd nodes;        ///< the final node cloud
+  int iterations = 0;
+  int refinements = 0;           ///< how often the cloud was re-seeded
+  AnnulusStop stop = AnnulusStop::max_iterations;
+  double movement = 0;           ///< largest normal particle movement of the last step, px
+  AnnulusTimes times;
+  /// The wall (pixels whose centre lies between the contours).
+  vision::Mask mask(Index rows, Index cols) const { return vision::rasterize({outer, inner}, rows, cols); }
+};
+
+/// Dice of the wall, and mean / Hausdorff distance of each boundary to its truth.
+struct AnnulusMetrics {
+  double dice = 0, mcd_inner = 0, mcd_outer = 0, hausdorff_inner = 0, hausdorff_outer = 0;
+  double hausdorff() const { return std::max(hausdorff_inner, hausdorff_outer); }
+};
+
+inline AnnulusMetrics annulus_metrics(const AnnulusResult& r, const vision::Contour& inner_truth,
+                                      const vision::Contour& outer_truth, const vision::Mask& mask_truth) {
+  AnnulusMetrics m;
+  m.dice = vision::dice(r.mask(mask_truth.rows(), mask_truth.cols()), mask_truth);
+  m.mcd_inner = vision::mean_contour_distance(r.inner, inner_truth);
+  m.mcd_outer = vision::mean_contour_distance(r.outer, outer_truth);
+  m.hausdorff_inner = vision::hausdorff_distance(r.inner, inner_truth);
+  m.hausdorff_outer = vision::hausdorff_distance(r.outer, outer_truth);
+  return m;
+}
+
+namespace detail {
+
+inline Eigen::Vector2d centroid(const vision::Contour& c) {
+  Eigen::Vector2d s = Eigen::Vector2d::Zero();
+  for (const auto& p : c) s += p;
+  return s / static_cast<double>(c.size());
+}
+
+inline vision::VectorField saturated(const vision::VectorField& v, double saturation) {
+  const Eigen::ArrayXXd norm2 = v.u.square() + v.v.square();
+  const double c = saturation * std::sqrt(norm2.maxCoeff());
+  if (!(c > 0)) return v;
+  const Eigen::ArrayXXd scale = (norm2 + c * c).rsqrt();
+  return {v.u * scale, v.v * scale};
+}
+
+}  // namespace detail
+
+/// The polarity-split forces of `image` (see the file comment), radial directions about `centre`.
+inline AnnulusForces annulus_forces(const Eigen::ArrayXXd& image, const Eigen::Vector2d& centre,
+                                    const AnnulusForceOptions& options = {}) {
+  EFG_REQUIRE(centre.allFinite(), "annulus_forces: centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  EFG_REQUIRE(std::isfinite(options.saturation) && options.saturation > 0 && options.saturation <= 1,
+              "annulus_forces: saturation = ", options.saturation, ", expected 0 < saturation <= 1");
+  const Eigen::ArrayXXd f = vision::edge_map(image, options.sigma);  // validates image and sigma
+  const vision::VectorField g = vision::gradient(vision::detail::gaussian_blur(image, options.sigma));
+  Eigen::ArrayXXd inner_part(f.rows(), f.cols()), outer_part(f.rows(), f.cols());
+  const double sign = options.polarity == Polarity::brighter_wall ? 1.0 : -1.0;
+  for (Index c = 0; c < f.cols(); ++c)
+    for (Index r = 0; r < f.rows(); ++r) {
+      Eigen::Vector2d radial(static_cast<double>(c) - centre.x(), static_cast<double>(r) - centre.y());
+      const Eigen::Vector2d grad(g.u(r, c), g.v(r, c));
+      const double lengths = radial.norm() * grad.norm();
+      const double cosine = lengths > 0 ? sign * radial.dot(grad) / lengths : 0.0;
+      inner_part(r, c) = f(r, c) * std::max(cosine, 0.0);
+      outer_part(r, c) = f(r, c) * std::max(-cosine, 0.0);
+    }
+  return {detail::saturated(vision::gradient_vector_flow(inner_part, options.gvf).field, options.saturation),
+          detail::saturated(vision::gradient_vector_flow(outer_part, options.gvf).field, options.saturation)};
+}
+
+namespace detail {
+
+inline double signed_area(const vision::Contour& c) {
+  double a = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector2d& p = c[i];
+    const Eigen::Vector2d& q = c[(i + 1) % c.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return a / 2;
+}
+
+// First pair of segments (i of a, j of b) that meet; a == b: non-adjacent segments only.
+inline bool first_crossing(const vision::Contour& a, const vision::Contour& b, bool same, std::size_t& i_out,
+                           std::size_t& j_out) {
+  const std::size_t n = a.size(), m = b.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d &p = a[i], &q = a[(i + 1) % n];
+    const Eigen::AlignedBox2d box(p.cwiseMin(q), p.cwiseMax(q));
+    for (std::size_t j = same ? i + 2 : 0; j < m; ++j) {
+      if (same && i == 0 && j == m - 1) continue;  // the closing segment touches the first
+      const Eigen::Vector2d &r = b[j], &s = b[(j + 1) % m];
+      if (!box.intersects(Eigen::AlignedBox2d(r.cwiseMin(s), r.cwiseMax(s)))) continue;
+      if (efg::detail::segments_intersect(p, q, r, s)) {
+        i_out = i;
+        j_out = j;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+inline bool inside_polygon(const Eigen::Vector2d& x, const vision::Contour& c) {
+  bool inside = false;
+  for (std::size_t i = 0, n = c.size(); i < n; ++i) {
+    const Eigen::Vector2d &a = c[i], &b = c[(i + 1) % n];
+    if ((a.y() > x.y()) != (b.y() > x.y()) && x.x() < a.x() + (x.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y()))
+      inside = !inside;
+  }
+  return inside;
+}
+
+inline void check_contour(const vision::Contour& c, const char* name, const Eigen::Vector2d& extent) {
+  EFG_REQUIRE(c.size() >= 3, "segment_annulus: ", name, " contour has ", c.size(), " points, expected at least 3");
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    EFG_REQUIRE(c[i].allFinite(), "segment_annulus: ", name, " contour point ", i, " is not finite");
+    EFG_REQUIRE(c[i].x() >= 0 && c[i].y() >= 0 && c[i].x() <= extent.x() && c[i].y() <= extent.y(),
+                "segment_annulus: ", name, " contour point ", i, " (", c[i].x(), ", ", c[i].y(),
+                ") lies outside the force field [0, ", extent.x(), "] x [0, ", extent.y(), "]");
+  }
+  std::size_t i = 0, j = 0;
+  EFG_REQUIRE(!first_crossing(c, c, true, i, j), "segment_annulus: ", name, " contour crosses itself (segments ", i,
+              " and ", j, ")");
+}
+
+// Particles at equal arc length, as close to `spacing` apart as a whole number allows.
+inline vision::Contour respace(const vision::Contour& c, double spacing) {
+  const Polyline line(to_matrix(c), true);
+  const auto n = std::max<Index>(3, static_cast<Index>(std::lround(line.length() / spacing)));
+  vision::Contour out(static_cast<std::size_t>(n));
+  for (Index k = 0; k < n; ++k) out[static_cast<std::size_t>(k)] = line.at(line.length() * static_cast<double>(k) / static_cast<double>(n));
+  return out;
+}
+
+inline bool spacing_out_of_band(const vision::Contour& c, double low, double high) {
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double gap = (c[(i + 1) % c.size()] - c[i]).norm();
+    if (gap < low || gap > high) return true;
+  }
+  return false;
+}
+
+inline ClosedPolyline polyline_of(const vision::Contour& c, int tag) { return {to_matrix(c), tag}; }
+
+// Largest movement of particles normal to their (new) contour.
+inline double normal_movement(const vision::Contour& before, const vision::Contour& after) {
+  double m = 0;
+  for (std::size_t i = 0, n = after.size(); i < n; ++i) {
+    const Eigen::Vector2d t = after[(i + 1) % n] - after[(i + n - 1) % n];
+    const Eigen::Vector2d normal = Eigen::Vector2d(t.y(), -t.x()).normalized();
+    m = std::max(m, std::abs(normal.dot(after[i] - before[i])));
+  }
+  return m;
+}
+
+inline void check_options(const AnnulusOptions& o) {
+  EFG_REQUIRE(std::isfinite(o.E) && o.E > 0, "segment_annulus: E = ", o.E, ", expected a finite value > 0");
+  EFG_REQUIRE(std::isfinite(o.nu) && o.nu >= 0 && o.nu < 0.5, "segment_annulus: nu = ", o.nu, ", expected 0 <= nu < 0.5");
+  EFG_REQUIRE(std::isfinite(o.gamma) && o.gamma > 0, "segment_annulus: gamma = ", o.gamma, ", expected a finite value > 0");
+  EFG_REQUIRE(std::isfinite(o.kappa) && o.kappa > 0, "segment_annulus: kappa = ", o.kappa, ", expected a finite value > 0");
+  EFG_REQUIRE(std::isfinite(o.spacing) && o.spacing > 0, "segment_annulus: spacing = ", o.spacing,
+              ", expected a finite value > 0");
+  EFG_REQUIRE(o.gauss_order >= 1 && o.gauss_order <= 16, "segment_annulus: gauss_order = ", o.gauss_order, ", expected 1..16");
+  EFG_REQUIRE(o.refine_below > 0 && o.refine_below < 1 && o.refine_above > 1 && std::isfinite(o.refine_above),
+              "segment_annulus: refinement band [", o.refine_below, ", ", o.refine_above, "], expected 0 < below < 1 < above");
+  EFG_REQUIRE(o.max_iterations >= 1, "segment_annulus: max_iterations = ", o.max_iterations, ", expected >= 1");
+  EFG_REQUIRE(std::isfinite(o.tolerance) && o.tolerance > 0, "segment_annulus: tolerance = ", o.tolerance,
+              ", expected a finite value > 0");
+  EFG_REQUIRE(o.image_rows >= 0 && o.image_cols >= 0, "segment_annulus: image size ", o.image_rows, " x ", o.image_cols,
+              ", expected >= 0");
+}
+
+}  // namespace detail
+
+/// Evolves the ring between `inner` and `outer` (closed polylines, same orientation, inner
+/// inside outer, not crossing) under `forces` (see the file comment). Throws efg::Error for bad
+/// input; a step that would make the boundaries cross ends the run (stop = crossing, the last
+/// valid state returned).
+template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
+AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour& inner, const vision::Contour& outer,
+                              const AnnulusOptions& options = {}) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  detail::check_options(options);
+  const vision::VectorField* fields[2] = {&forces.inner, &forces.outer};
+  for (const vision::VectorField* f : fields)
+    EFG_REQUIRE(f->u.size() > 0 && f->u.rows() == f->v.rows() && f->u.cols() == f->v.cols(),
+                "segment_annulus: force components ", f->u.rows(), " x ", f->u.cols(), " and ", f->v.rows(), " x ",
+                f->v.cols(), ", expected two non-empty arrays of the same size");
+  EFG_REQUIRE(forces.inner.rows() == forces.outer.rows() && forces.inner.cols() == forces.outer.cols(),
+              "segment_annulus: inner force field ", forces.inner.rows(), " x ", forces.inner.cols(),
+              " and outer one ", forces.outer.rows(), " x ", forces.outer.cols(), " differ in size");
+  const Index rows = forces.inner.rows(), cols = forces.inner.cols();
+  EFG_REQUIRE(options.image_rows <= rows && options.image_cols <= cols, "segment_annulus: force field ", rows, " x ",
+              cols, " is smaller than the image ", options.image_rows, " x ", options.image_cols);
+  const Eigen::Vector2d extent(static_cast<double>(cols - 1), static_cast<double>(rows - 1));
+  detail::check_contour(inner, "inner", extent);
+  detail::check_contour(outer, "outer", extent);
+  const double area_inner = detail::signed_area(inner), area_outer = detail::signed_area(outer);
+  EFG_REQUIRE(area_inner != 0 && area_outer != 0 && (area_inner > 0) == (area_outer > 0),
+              "segment_annulus: contours of mixed orientation (signed areas inner ", area_inner, ", outer ", area_outer,
+              "), expected both counter-clockwise or both clockwise");
+  std::size_t si = 0, so = 0;
+  EFG_REQUIRE(!detail::first_crossing(inner, outer, false, si, so), "segment_annulus: the inner contour (segment ", si,
+              ") crosses the outer one (segment ", so, ")");
+  EFG_REQUIRE(detail::inside_polygon(inner.front(), outer) && std::abs(area_inner) < std::abs(area_outer),
+              "segment_annulus: the inner contour lies outside the outer one (inner point 0 at (", inner.front().x(), ", ",
+              inner.front().y(), "))");
+
+  AnnulusResult result;
+  vision::Contour particles[2] = {detail::respace(inner, options.spacing), detail::respace(outer, options.spacing)};
+  const Index minimum = 2 * Basis::size;
+  for (int b = 0; b < 2; ++b)
+    EFG_REQUIRE(static_cast<Index>(particles[b].size()) >= minimum, "segment_annulus: the ", b == 0 ? "inner" : "outer",
+                " contour gives ", particles[b].size(), " particles at spacing ", options.spacing,
+                " px; the basis needs at least ", minimum, " per boundary (reduce the spacing)");
+  const Elasticity2D material{PlaneStress{options.E, options.nu}};
+  auto ring = [&] {
+    return Domain2D(detail::polyline_of(particles[1], boundary_tag::outer), {detail::polyline_of(particles[0], boundary_tag::inner)});
+  };
+  // Nodes: the particles of both boundaries, then the interior points of the grid at `spacing`.
+  auto seed_nodes = [&](const Domain2D& body) {
+    const Eigen::Matrix2Xd grid = grid_nodes(body, options.spacing);
+    std::vector<Eigen::Vector2d> all(particles[0].begin(), particles[0].end());
+    all.insert(all.end(), particles[1].begin(), particles[1].end());
+    for (Index I = 0; I < grid.cols(); ++I)
+      if (body.locate(grid.col(I)) == PointLocation::inside) all.emplace_back(grid.col(I));
+    Eigen::Matrix2Xd out(2, static_cast<Index>(all.size()));
+    for (std::size_t k = 0; k < all.size(); ++k) out.col(static_cast<Index>(k)) = all[k];
+    return out;
+  };
+  Eigen::Matrix2Xd nodes = seed_nodes(ring());
+  auto clamp = [&](Eigen::Vector2d p) { return Eigen::Vector2d(p.cwiseMax(0.0).cwiseMin(extent)); };
+
+  for (result.iterations = 0; result.iterations < options.max_iterations;) {
+    auto t0 = clock::now();
+    ElasticityProblem problem(ring(), material);
+    problem.spacing = options.spacing;
+    problem.nodes = nodes;
+    problem.support.dmax = options.dmax;
+    problem.cells.gauss_order = options.gauss_order;
+    problem.boundary_gauss = 2;
+    problem.essential = EssentialMethod::penalty;
+    problem.penalty = Penalty::absolute(options.gamma);
+    const int tags[2] = {boundary_tag::inner, boundary_tag::outer};
+    for (int b = 0; b < 2; ++b) {
+      const vision::VectorField* field = fields[b];
+      problem.tractions.push_back({tags[b], [field, &options](const Eigen::Vector2d& x, const Eigen::Vector2d&) {
+                                     return Eigen::Vector2d(options.kappa * vision::sample(*field, x));
+                                   }});
+      problem.displacements.push_back({tags[b], zero_displacement()});
+    }
+    ElasticityModel<Basis, Weight> model(std::move(problem));
+    const ElasticitySolution step = model.solve();
+    EFG_REQUIRE(step.solved, "segment_annulus: iteration ", result.iterations, ": the step's system is singular (",
+                step.factor.message, ")");
+    result.times.setup += model.times().setup;
+    result.times.assembly += model.times().assembly;
+    result.times.solve += model.times().solve;
+    t0 = clock::now();
+
+    const ElasticField<typename ElasticityModel<Basis, Weight>::MLS> field(model.approximant(), material, step.U);
+    vision::Contour moved[2];
+    for (int b = 0; b < 2; ++b) {
+      moved[b] = particles[b];
+      for (auto& p : moved[b]) p = clamp(p + field.displacement(p));
+    }
+    ++result.iterations;
+    std::size_t i = 0, j = 0;
+    if (detail::first_crossing(moved[0], moved[1], false, i, j) || detail::first_crossing(moved[0], moved[0], true, i, j) ||
+        detail::first_crossing(moved[1], moved[1], true, i, j)) {
+      result.stop = AnnulusStop::crossing;
+      result.times.update += since(t0);
+      break;
+    }
+    result.movement = std::max(detail::normal_movement(particles[0], moved[0]), detail::normal_movement(particles[1], moved[1]));
+    const Index boundary_count = static_cast<Index>(particles[0].size() + particles[1].size());
+    particles[0] = std::move(moved[0]);
+    particles[1] = std::move(moved[1]);
+    // The boundary nodes are the particles; the interior ones move by u.
+    {
+      Index I = 0;
+      for (const auto& c : particles)
+        for (const auto& p : c) nodes.col(I++) = p;
+      for (; I < nodes.cols(); ++I) nodes.col(I) = clamp(nodes.col(I) + field.displacement(nodes.col(I)));
+    }
+    if (options.refine) {
+      const double low = options.refine_below * options.spacing, high = options.refine_above * options.spacing;
+      bool reseed = false;
+      for (auto& c : particles)
+        if (detail::spacing_out_of_band(c, low, high)) {
+          c = detail::respace(c, options.spacing);
+          reseed = true;
+        }
+      const Domain2D body = ring();
+      for (Index I = boundary_count; I < nodes.cols() && !reseed; ++I)
+        reseed = body.locate(nodes.col(I)) != PointLocation::inside;
+      if (reseed) {
+        nodes = seed_nodes(body);
+        ++result.refinements;
+      }
+    }  // without refinement: the first cloud, moved (interior nodes that left the body still cover it)
+    result.times.update += since(t0);
+    if (result.movement <= options.tolerance) {
+      result.stop = AnnulusStop::converged;
+      break;
+    }
+  }
+  result.inner = particles[0];
+  result.outer = particles[1];
+  result.nodes = nodes;
+  result.times.total = since(t_start);
+  return result;
+}
+
+/// Both boundaries driven by one field (e.g. a GVF the caller computed); see the file comment.
+template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
+AnnulusResult segment_annulus(const vision::VectorField& force, const vision::Contour& inner, const vision::Contour& outer,
+                              const AnnulusOptions& options = {}) {
+  return segment_annulus<Basis, Weight>(AnnulusForces{force, force}, inner, outer, options);
+}
+
+/// From the image: polarity-split GVF forces about the inner contour's centroid, then the model.
+template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
+AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contour& inner, const vision::Contour& outer,
+                              const AnnulusOptions& options = {}, const AnnulusForceOptions& force_options = {}) {
+  EFG_REQUIRE(!inner.empty(), "segment_annulus: inner contour has 0 points, expected at least 3");
+  const auto t0 = std::chrono::steady_clock::now();
+  const AnnulusForces forces = annulus_forces(image, detail::centroid(inner), force_options);
+  const double forces_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  AnnulusOptions o = options;
+  if (o.image_rows == 0 && o.image_cols == 0) {
+    o.image_rows = image.rows();
+    o.image_cols = image.cols();
+  }
+  AnnulusResult r = segment_annulus<Basis, Weight>(forces, inner, outer, o);
+  r.times.forces = forces_s;
+  r.times.total += forces_s;
+  return r;
+}
+
+}  // namespace efg::apps

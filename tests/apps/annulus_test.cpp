@@ -1,0 +1,227 @@
+// The elastic annulus (efg/apps/annulus.hpp) on the ring phantoms of issue 9 (efg/vision/
+// ring_phantoms.hpp): accuracy at 5 dB, thin and elliptic walls, large initialisation with
+// refinement, 0 dB, and bad input.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "efg/apps/annulus.hpp"
+#include "efg/vision/ring_phantoms.hpp"
+#include "support/error_of.hpp"
+
+namespace {
+
+using efg::Index;
+using efg::apps::AnnulusOptions;
+using efg::apps::AnnulusResult;
+using efg::apps::AnnulusStop;
+using testing::HasSubstr;
+namespace vision = efg::vision;
+namespace apps = efg::apps;
+
+struct Segmentation {
+  AnnulusResult result;
+  apps::AnnulusMetrics metrics;
+};
+
+// Phantom of `shape` at `snr_db`, initial contours the true ones scaled about the centre by
+// `scale` and shifted by `offset`, segmented from the image.
+Segmentation segment(const vision::RingShape& shape, double snr_db, double inner_scale, double outer_scale,
+            const Eigen::Vector2d& offset = {0, 0}, const AnnulusOptions& options = {}, Index size = 128) {
+  const vision::Phantom ph = vision::ring_shape_phantom(size, size, shape);
+  const Eigen::ArrayXXd image = std::isfinite(snr_db) ? vision::add_gaussian_noise(ph.image, snr_db, 11) : ph.image;
+  const std::vector<vision::Contour> truth = vision::ring_contours(shape);
+  auto initial = [&](const vision::Contour& c, double s) {
+    vision::Contour out;
+    for (std::size_t k = 0; k < c.size(); k += 8) out.push_back(shape.centre + offset + s * (c[k] - shape.centre));
+    return out;
+  };
+  Segmentation r;
+  r.result = apps::segment_annulus(image, initial(truth[0], inner_scale), initial(truth[1], outer_scale), options);
+  r.metrics = apps::annulus_metrics(r.result, truth[0], truth[1], ph.mask);
+  std::printf("  stop=%s iterations=%d refinements=%d nodes=%td dice=%.4f mcd_in=%.3f mcd_out=%.3f haus_in=%.3f "
+              "haus_out=%.3f time_s=%.3f\n",
+              apps::to_string(r.result.stop), r.result.iterations, r.result.refinements, r.result.nodes.cols(),
+              r.metrics.dice, r.metrics.mcd_inner, r.metrics.mcd_outer, r.metrics.hausdorff_inner,
+              r.metrics.hausdorff_outer, r.result.times.total);
+  return r;
+}
+
+// No point of one boundary inside the other's region on the wrong side: the inner polygon lies
+// strictly inside the outer one and they share no segment crossing.
+void expect_no_crossing(const AnnulusResult& r) {
+  std::size_t i = 0, j = 0;
+  EXPECT_FALSE(apps::detail::first_crossing(r.inner, r.outer, false, i, j)) << "segments " << i << ", " << j;
+  for (const auto& p : r.inner) EXPECT_TRUE(apps::detail::inside_polygon(p, r.outer));
+}
+
+vision::RingShape circular(double wall = 12) {
+  vision::RingShape s;
+  s.centre = {64, 64};
+  s.inner_x = s.inner_y = 26;
+  s.wall = wall;
+  return s;
+}
+
+TEST(Annulus, CircularRingAt5dBMeetsTheIssueTargets) {
+  const Segmentation r = segment(circular(), 5, 0.85, 1.15);
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_GE(r.metrics.dice, 0.95);
+  EXPECT_LE(r.metrics.mcd_inner, 0.5);
+  EXPECT_LE(r.metrics.mcd_outer, 0.5);
+  EXPECT_LE(r.metrics.hausdorff(), 2.0);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, ThinWallEachBoundaryOnItsOwnEdge) {
+  // 3 px wall: both initial contours start outside the wall's own side by 4 px.
+  vision::RingShape s = circular(3);
+  s.inner_x = s.inner_y = 30;
+  const Segmentation r = segment(s, 20, 26.0 / 30, 37.0 / 33);
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_LE(r.metrics.mcd_inner, 1.0);
+  EXPECT_LE(r.metrics.mcd_outer, 1.0);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, EllipticRingAxisRatioTwo) {
+  vision::RingShape s;
+  s.centre = {64, 64};
+  s.inner_x = 36;
+  s.inner_y = 18;
+  s.wall = 10;
+  const Segmentation r = segment(s, 10, 0.85, 1.12);
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_LE(r.metrics.mcd_inner, 1.0);
+  EXPECT_LE(r.metrics.mcd_outer, 1.0);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, LargeInitialisationWithRefinement) {
+  // The issue's 1.6x radii: inner 26 -> 41.6, outer 38 -> 60.8 (the inner start lies beyond
+  // the true outer edge, which only the polarity split makes passable).
+  const Segmentation r = segment(circular(), 5, 1.6, 1.6);
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_GT(r.result.refinements, 0);
+  EXPECT_GE(r.metrics.dice, 0.93);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, OffsetByHalfTheWall) {
+  const Segmentation r = segment(circular(), 5, 1.0, 1.0, {6, 0});
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_GE(r.metrics.dice, 0.93);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, ZeroDecibelsStaysBounded) {
+  const Segmentation r = segment(circular(), 0, 0.85, 1.15);
+  EXPECT_NE(r.result.stop, AnnulusStop::crossing);
+  // Measured: Dice 0.980, mean distances 0.20 / 0.28 px, Hausdorff 1.08 px (bounded: within
+  // the 5 dB targets' order, not required to meet them).
+  EXPECT_GE(r.metrics.dice, 0.95);
+  EXPECT_LE(r.metrics.hausdorff(), 2.5);
+  expect_no_crossing(r.result);
+}
+
+TEST(Annulus, ResultMaskIsTheWallBetweenTheContours) {
+  const Segmentation r = segment(circular(), 20, 0.9, 1.1);
+  const vision::Mask m = r.result.mask(128, 128);
+  EXPECT_FALSE(m(64, 64));              // the cavity
+  EXPECT_TRUE(m(64, 64 + 26 + 6));      // mid-wall
+  EXPECT_FALSE(m(64, 64 + 26 + 12 + 6));  // outside
+}
+
+TEST(RingPhantoms, ShapesHaveTheirExactWalls) {
+  vision::RingShape s = circular();
+  s.wall_variation = 0.5;
+  s.outer_offset = {2, 1};
+  const std::vector<vision::Contour> c = vision::ring_contours(s);
+  const vision::Phantom ph = vision::ring_shape_phantom(128, 128, s);
+  EXPECT_EQ(ph.contours.size(), 2u);
+  // Along +x (t = 0): inner at 26, outer at 26 + 12 * 1.5 + 2 (offset along x).
+  EXPECT_NEAR(c[0][0].x() - 64, 26, 1e-12);
+  EXPECT_NEAR(c[1][0].x() - 64, 26 + 18 + 2, 1e-12);
+  EXPECT_TRUE(ph.mask(64, 64 + 26 + 9));
+  EXPECT_FALSE(ph.mask(64, 64 + 26 + 21));
+  EXPECT_FALSE(ph.mask(64, 64));
+  EXPECT_THAT(efg::test::error_of([&] {
+                vision::RingShape bad = circular();
+                bad.wall_variation = 1.2;
+                vision::ring_contours(bad);
+              }),
+              HasSubstr("wall_variation = 1.2"));
+  EXPECT_THAT(efg::test::error_of([&] {
+                vision::RingShape bad = circular(3);
+                bad.outer_offset = {4, 0};
+                vision::ring_contours(bad);
+              }),
+              HasSubstr("thinnest part"));
+}
+
+class AnnulusBadInput : public testing::Test {
+protected:
+  vision::VectorField field{Eigen::ArrayXXd::Zero(128, 128), Eigen::ArrayXXd::Zero(128, 128)};
+  vision::Contour circle(double r, Index n = 64, bool clockwise = false, Eigen::Vector2d c = {64, 64}) {
+    return apps::to_contour(clockwise ? Eigen::Matrix2Xd(apps::circle_contour(c, r, n).rowwise().reverse())
+                                      : apps::circle_contour(c, r, n));
+  }
+  std::string error(const vision::Contour& inner, const vision::Contour& outer, const AnnulusOptions& o = {}) {
+    return efg::test::error_of([&] { apps::segment_annulus(field, inner, outer, o); });
+  }
+};
+
+TEST_F(AnnulusBadInput, CrossingContours) {
+  EXPECT_THAT(error(circle(20), circle(20, 64, false, {80, 64})), HasSubstr("crosses the outer one"));
+}
+
+TEST_F(AnnulusBadInput, InnerOutsideOuter) {
+  EXPECT_THAT(error(circle(30), circle(20)), HasSubstr("inner contour lies outside the outer one"));
+  EXPECT_THAT(error(circle(10, 64, false, {20, 20}), circle(10, 64, false, {90, 90})),
+              HasSubstr("inner contour lies outside the outer one"));
+}
+
+TEST_F(AnnulusBadInput, MixedOrientation) {
+  EXPECT_THAT(error(circle(20, 64, true), circle(30)), HasSubstr("mixed orientation"));
+}
+
+TEST_F(AnnulusBadInput, SelfCrossingContour) {
+  vision::Contour bow{{40, 40}, {80, 80}, {80, 40}, {40, 80}};
+  EXPECT_THAT(error(circle(5), bow), HasSubstr("outer contour crosses itself"));
+}
+
+TEST_F(AnnulusBadInput, TooFewNodesForTheBasis) {
+  AnnulusOptions o;
+  o.spacing = 20;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("inner contour gives 3 particles at spacing 20"));
+}
+
+TEST_F(AnnulusBadInput, ForceFieldSmallerThanTheImage) {
+  AnnulusOptions o;
+  o.image_rows = 256;
+  o.image_cols = 256;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("force field 128 x 128 is smaller than the image 256 x 256"));
+  EXPECT_THAT(error(circle(10), circle(70)), HasSubstr("lies outside the force field"));
+}
+
+TEST_F(AnnulusBadInput, Options) {
+  AnnulusOptions o;
+  o.E = -1;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("E = -1"));
+  o = {};
+  o.nu = 0.5;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("nu = 0.5"));
+  o = {};
+  o.gamma = 0;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("gamma = 0"));
+  o = {};
+  o.tolerance = std::nan("");
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("tolerance = nan"));
+  vision::Contour two{{10, 10}, {20, 20}};
+  EXPECT_THAT(error(two, circle(30)), HasSubstr("inner contour has 2 points"));
+}
+
+}  // namespace
