@@ -1,0 +1,98 @@
+// The elastic annulus (efg/apps/annulus.hpp) on a ring phantom: with no arguments a 128 x 128
+// circular ring (inner radius 26 px, wall 12 px) at 5 dB, initial contours 15 % inside / outside
+// the true ones. Writes <out>.png (image, initial contours red, final ones green with their
+// particles as dots) and <out>.csv (boundary, x, y of the final particles); the last line printed is
+//   annulus method=efg nodes=... iterations=... dice=... mcd_inner_px=... mcd_outer_px=... hausdorff_px=... time_s=...
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "efg/apps/annulus.hpp"
+#include "efg/vision/image.hpp"
+#include "efg/vision/ring_phantoms.hpp"
+
+namespace {
+
+namespace vision = efg::vision;
+namespace apps = efg::apps;
+
+vision::Contour scaled(const vision::Contour& c, const Eigen::Vector2d& centre, double s, const Eigen::Vector2d& offset) {
+  vision::Contour out;
+  for (std::size_t k = 0; k < c.size(); k += 8) out.push_back(centre + offset + s * (c[k] - centre));
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Elastic annulus segmentation of a ring phantom (Liu & Shi, eq. 29)"};
+  std::string method = "efg", out = "annulus";
+  double snr = 5, inner_scale = 0.85, outer_scale = 1.15, offset_x = 0;
+  vision::RingShape shape;
+  shape.centre = {64, 64};
+  shape.inner_x = shape.inner_y = 26;
+  shape.wall = 12;
+  Eigen::Index size = 128;
+  apps::AnnulusOptions options;
+  apps::AnnulusForceOptions forces;
+  app.add_option("--method", method, "efg (the FEM baseline is not built yet)")->check(CLI::IsMember({"efg"}));
+  app.add_option("--out", out, "output prefix")->capture_default_str();
+  app.add_option("--snr", snr, "SNR of the added noise, dB (inf: none)")->capture_default_str();
+  app.add_option("--size", size, "image side, px")->capture_default_str();
+  app.add_option("--inner-x", shape.inner_x, "inner semi-axis along x, px")->capture_default_str();
+  app.add_option("--inner-y", shape.inner_y, "inner semi-axis along y, px")->capture_default_str();
+  app.add_option("--wall", shape.wall, "mean wall thickness, px")->capture_default_str();
+  app.add_option("--wall-variation", shape.wall_variation, "relative variation of the thickness")->capture_default_str();
+  app.add_option("--inner-scale", inner_scale, "initial inner contour / true one")->capture_default_str();
+  app.add_option("--outer-scale", outer_scale, "initial outer contour / true one")->capture_default_str();
+  app.add_option("--offset-x", offset_x, "shift of both initial contours along x, px")->capture_default_str();
+  app.add_option("--E", options.E, "Young's modulus (regulariser)")->capture_default_str();
+  app.add_option("--gamma", options.gamma, "boundary viscosity")->capture_default_str();
+  app.add_option("--kappa", options.kappa, "image-force weight")->capture_default_str();
+  app.add_option("--spacing", options.spacing, "node spacing, px")->capture_default_str();
+  app.add_option("--tolerance", options.tolerance, "convergence tolerance, px")->capture_default_str();
+  app.add_option("--max-iterations", options.max_iterations, "iteration limit")->capture_default_str();
+  app.add_flag("!--no-refine", options.refine, "keep the initial cloud (no node refinement)");
+  app.add_option("--sigma", forces.sigma, "edge-map smoothing, px")->capture_default_str();
+  app.add_option("--mu", forces.gvf.mu, "GVF regularisation")->capture_default_str();
+  app.add_option("--saturation", forces.saturation, "force saturation")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    shape.centre = Eigen::Vector2d::Constant(static_cast<double>(size) / 2);
+    const vision::Phantom ph = vision::ring_shape_phantom(size, size, shape);
+    const Eigen::ArrayXXd image = std::isfinite(snr) ? vision::add_gaussian_noise(ph.image, snr, 11) : ph.image;
+    const std::vector<vision::Contour> truth = vision::ring_contours(shape);
+    const vision::Contour inner = scaled(truth[0], shape.centre, inner_scale, {offset_x, 0});
+    const vision::Contour outer = scaled(truth[1], shape.centre, outer_scale, {offset_x, 0});
+    const apps::AnnulusResult r = apps::segment_annulus(image, inner, outer, options, forces);
+    const apps::AnnulusMetrics m = apps::annulus_metrics(r, truth[0], truth[1], ph.mask);
+
+    std::vector<vision::OverlayCurve> curves{{inner, true, vision::Rgb{255, 40, 40}, 1, 0},
+                                             {outer, true, vision::Rgb{255, 40, 40}, 1, 0},
+                                             {r.inner, true, vision::Rgb{40, 220, 40}, 1, 3},
+                                             {r.outer, true, vision::Rgb{40, 220, 40}, 1, 3}};
+    vision::save_overlay(out + ".png", image.cwiseMax(0.0).cwiseMin(1.0), curves, 4);
+    std::ofstream csv(out + ".csv");
+    EFG_REQUIRE(csv.good(), "annulus: cannot write '", out, ".csv'");
+    csv << "boundary,x,y\n";
+    for (const auto& p : r.inner) csv << "inner," << p.x() << ',' << p.y() << '\n';
+    for (const auto& p : r.outer) csv << "outer," << p.x() << ',' << p.y() << '\n';
+    std::printf("stop=%s refinements=%d last_movement_px=%.3g times_s: forces %.3f setup %.3f assembly %.3f solve %.3f "
+                "update %.3f\n",
+                apps::to_string(r.stop), r.refinements, r.movement, r.times.forces, r.times.setup, r.times.assembly,
+                r.times.solve, r.times.update);
+    std::printf("annulus method=%s nodes=%td iterations=%d dice=%.4f mcd_inner_px=%.3f mcd_outer_px=%.3f "
+                "hausdorff_px=%.3f time_s=%.3f\n",
+                method.c_str(), r.nodes.cols(), r.iterations, m.dice, m.mcd_inner, m.mcd_outer, m.hausdorff(),
+                r.times.total);
+  } catch (const efg::Error& e) {
+    std::cerr << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
