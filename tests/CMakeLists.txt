@@ -23,7 +23,7 @@ function(efg_add_test source)
 endfunction()
 
 # area -> optional component it needs ("" for the core)
-set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
+set(EFG_TEST_AREAS approx: geometry: integration: assembly: problem: solve: post: fem: stability: vision:vision
                    apps:vision io:hdf5 cholmod:cholmod
                    dynamics:spectra estimation:)
 foreach(entry IN LISTS EFG_TEST_AREAS)

@@ -13,8 +13,8 @@
 //   supports    SupportRule (dmax 2, circular, k = the basis size when neighbours = 0).
 //   integration domain_quadrature(domain, nodes, cells) with cells_x / cells_y from the spacing
 //               (one cell per node spacing) when left 0; set `domain_points` to use any rule.
-//   boundaries  boundary_quadrature(domain, {tag}, boundary_gauss, spacing) per condition; a
-//               condition's own `points` replace it.
+//   boundaries  boundary_quadrature(domain, {tag}, boundary_gauss, spacing) per condition
+//               (spacing 0: sqrt(area / nodes)); a condition's own `points` replace it.
 //   essential   penalty (Penalty::relative(default_penalty_factor)), Nitsche
 //               (NitscheParameter::relative(default_nitsche_factor)) or Lagrange multipliers
 //               collocated at the nodes lying on the condition's tag.
@@ -251,8 +251,11 @@ private:
     return std::chrono::duration<double>(clock::now() - t0).count();
   }
 
-  // Boundary pieces no longer than a node spacing (the domain's diameter when no spacing is given).
-  double boundary_piece() const { return p_.spacing > 0 ? p_.spacing : p_.domain.diameter(); }
+  // Boundary pieces no longer than a node spacing (without one: the mean spacing of the cloud,
+  // sqrt(area / nodes), so the default boundary rule still resolves the shape functions).
+  double boundary_piece() const {
+    return p_.spacing > 0 ? p_.spacing : std::sqrt(p_.domain.area() / static_cast<double>(p_.nodes.cols()));
+  }
 
   void check_problem() const {
     const bool own_cloud = p_.nodes.cols() > 0, own_rule = p_.domain_points.has_value();
