@@ -2,20 +2,30 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 option(EFG_PACKAGING_TESTS "Run the install / find_package / add_subdirectory tests" ON)
 
-# Every tests/<area>/*_test.cpp is one test program; its tests are registered with ctest as
-# <area>.<Suite>.<Test>. An area that needs an optional component is built only when that
-# component exists, and links only that component.
+# Every tests/<area>/ is one test program, <area>_tests, built as one translation unit from its
+# *_test.cpp files (CMake unity build): the files of an area instantiate the same kernels (MLS,
+# assembler, Eigen's sparse code), and compiling them once per area instead of once per file is
+# what keeps CI's two builds of the suite within its time on 2 cores. Its tests are registered
+# with ctest as <area>.<Suite>.<Test>. An area that needs an optional component is built only when
+# that component exists, and links only that component. Files of one area therefore share one
+# namespace scope: helpers go in a namespace named after the file, suites have distinct names.
 add_library(efg_test_main STATIC support/test_main.cpp)
 target_link_libraries(efg_test_main PUBLIC efg GTest::gtest GTest::gmock)
 target_include_directories(efg_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 efg_strict(efg_test_main)
 
-function(efg_add_test source)
-  get_filename_component(name ${source} NAME_WE)
-  get_filename_component(area ${source} DIRECTORY)
-  get_filename_component(area ${area} NAME)
-  set(target ${area}_${name})
-  add_executable(${target} ${source})
+option(EFG_TEST_UNITY "Compile each test area as one translation unit" ON)
+
+function(efg_add_test_area area)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target ${area}_tests)
+  add_executable(${target} ${sources})
+  if(EFG_TEST_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  endif()
   target_link_libraries(${target} PRIVATE efg_test_main ${ARGN})
   efg_strict(${target})
   gtest_discover_tests(${target} TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 120
@@ -23,9 +33,9 @@ function(efg_add_test source)
 endfunction()
 
 # area -> optional component it needs ("" for the core)
-set(EFG_TEST_AREAS approx: geometry: integration: assembly: problem: solve: post: fem: stability: vision:vision
+set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
                    apps:vision io:hdf5 cholmod:cholmod
-                   dynamics:spectra estimation:)
+                   dynamics:spectra estimation: problem:)
 foreach(entry IN LISTS EFG_TEST_AREAS)
   string(REPLACE ":" ";" parts "${entry}:")
   list(GET parts 0 area)
@@ -38,10 +48,7 @@ foreach(entry IN LISTS EFG_TEST_AREAS)
     endif()
     set(libs efg_${component})
   endif()
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
-  foreach(source IN LISTS sources)
-    efg_add_test(${source} ${libs})
-  endforeach()
+  efg_add_test_area(${area} ${libs})
 endforeach()
 
 add_subdirectory(packaging)

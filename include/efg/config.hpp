@@ -13,4 +13,7 @@ namespace efg {
 /// Signed index type used for nodes, points and degrees of freedom (matches Eigen::Index).
 using Index = std::ptrdiff_t;
 
+/// pi to double precision (std::numbers::pi is C++20).
+inline constexpr double pi = 3.14159265358979323846;
+
 }  // namespace efg

@@ -28,6 +28,19 @@ struct MlsConfig {
   static constexpr SupportShape shape = S;
 };
 
+/// Readable gtest names of MlsConfig type parameters: weight_<dim>d_order<k>_<shape>.
+class MlsConfigNames {
+public:
+  template <class C>
+  static std::string GetName(int) {
+    return std::string(C::Weight::name) + "_" + std::to_string(C::Basis::dim) + "d_order" +
+           std::to_string(C::Basis::order) + "_" + efg::to_string(C::shape);
+  }
+};
+
+/// A smooth non-polynomial field for convergence checks: sin(2x + 1) e^y.
+inline double smooth_field(const Eigen::Vector2d& x) { return std::sin(2 * x[0] + 1) * std::exp(x[1]); }
+
 template <int Dim>
 using Points = Eigen::Matrix<double, Dim, Eigen::Dynamic>;
 template <int Dim>

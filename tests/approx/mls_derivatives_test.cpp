@@ -31,7 +31,7 @@ using Circ = Config<Basis, Weight, SupportShape::circular>;
 template <class Basis, class Weight>
 using Rect = Config<Basis, Weight, SupportShape::rectangular>;
 
-using Configs = ::testing::Types<
+using DerivativeConfigs = ::testing::Types<
     Circ<efg::LinearBasis<2>, efg::CubicSpline>, Rect<efg::LinearBasis<2>, efg::CubicSpline>,
     Circ<efg::LinearBasis<2>, efg::QuarticSpline>, Rect<efg::LinearBasis<2>, efg::QuarticSpline>,
     Circ<efg::LinearBasis<2>, efg::TruncatedGaussian>, Rect<efg::LinearBasis<2>, efg::TruncatedGaussian>,
@@ -44,15 +44,7 @@ using Configs = ::testing::Types<
     Rect<efg::QuadraticBasis<1>, efg::SingularWeight>, Circ<efg::QuadraticBasis<3>, efg::CubicSpline>,
     Rect<efg::LinearBasis<3>, efg::QuarticSpline>>;
 
-class ConfigNames {
-public:
-  template <class C>
-  static std::string GetName(int) {
-    return std::string(C::Weight::name) + "_" + std::to_string(C::Basis::dim) + "d_order" +
-           std::to_string(C::Basis::order) + "_" + efg::to_string(C::shape);
-  }
-};
-TYPED_TEST_SUITE(FiniteDifferences, Configs, ConfigNames);
+TYPED_TEST_SUITE(FiniteDifferences, DerivativeConfigs, efg::test::MlsConfigNames);
 
 template <int D>
 std::map<Index, Index> positions_of(const efg::ShapeFunctions<D>& s) {
@@ -154,7 +146,7 @@ TYPED_TEST(FiniteDifferences, DerivativeOrdersAgree) {
 }
 
 // A smooth non-polynomial field and its exact derivatives.
-double field(const Eigen::Vector2d& x) { return std::sin(2 * x[0] + 1) * std::exp(x[1]); }
+using efg::test::smooth_field;
 Eigen::Vector2d field_gradient(const Eigen::Vector2d& x) {
   return {2 * std::cos(2 * x[0] + 1) * std::exp(x[1]), std::sin(2 * x[0] + 1) * std::exp(x[1])};
 }
@@ -176,14 +168,14 @@ FitErrors fit_errors(int n, SupportShape shape) {
   const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, n, 400, Basis::size, 2.0, shape);
   const efg::MLSApproximant<Basis, Weight> mls(cloud);
   Eigen::VectorXd u(cloud.size());
-  for (Index i = 0; i < cloud.size(); ++i) u[i] = field(cloud.position(i));
+  for (Index i = 0; i < cloud.size(); ++i) u[i] = smooth_field(cloud.position(i));
   const auto points = efg::test::random_points<2>(40, 0.3, 0.7, 401);
   FitErrors e;
   for (Index c = 0; c < points.cols(); ++c) {
     const Eigen::Vector2d x = points.col(c);
     const auto s = mls.evaluate(x, 2);
     const Eigen::VectorXd local = u(s.nodes());
-    e.value = std::max(e.value, std::abs(s.values().dot(local) - field(x)));
+    e.value = std::max(e.value, std::abs(s.values().dot(local) - smooth_field(x)));
     e.gradient = std::max(e.gradient, (s.gradients() * local - field_gradient(x)).cwiseAbs().maxCoeff());
     const Eigen::Vector3d packed = s.hessians() * local;
     const Eigen::Matrix2d hx = field_hessian(x);

@@ -24,7 +24,7 @@ using efg::Index;
 using efg::SupportShape;
 using efg::test::CloudKind;
 
-double field(const Eigen::Vector2d& x) { return std::sin(2 * x[0] + 1) * std::exp(x[1]); }
+using efg::test::smooth_field;
 
 // w_J(x) for the cloud's support shape, computed directly from the weight function.
 template <class Weight>
@@ -52,7 +52,7 @@ NodalErrors check_nodal_values(CloudKind kind, SupportShape shape, double eps) {
   const efg::SingularWeight w(eps);
   const efg::MLSApproximant<Basis, efg::SingularWeight> mls(cloud, w);
   Eigen::VectorXd u(cloud.size());
-  for (Index i = 0; i < cloud.size(); ++i) u[i] = field(cloud.position(i));
+  for (Index i = 0; i < cloud.size(); ++i) u[i] = smooth_field(cloud.position(i));
   const double floor = 1e-12 * u.cwiseAbs().maxCoeff();
   NodalErrors result;
   for (Index I = 0; I < cloud.size(); ++I) {
@@ -100,7 +100,7 @@ TEST(InterpolatingMLS, RegularWeightDoesNotInterpolate) {
   const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, 9, 600, 3, 2.5, SupportShape::circular);
   const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
   Eigen::VectorXd u(cloud.size());
-  for (Index i = 0; i < cloud.size(); ++i) u[i] = field(cloud.position(i));
+  for (Index i = 0; i < cloud.size(); ++i) u[i] = smooth_field(cloud.position(i));
   double worst = 0;
   for (Index I = 0; I < cloud.size(); ++I) worst = std::max(worst, std::abs(mls.approximate(cloud.position(I), u) - u[I]));
   EXPECT_GT(worst, 1e-4);

@@ -145,7 +145,7 @@ using Rect = Config<Basis, Weight, SupportShape::rectangular>;
   Shape<Basis, efg::CubicSpline>, Shape<Basis, efg::QuarticSpline>, Shape<Basis, efg::TruncatedGaussian>, \
       Shape<Basis, efg::SingularWeight>
 
-using Configs = ::testing::Types<
+using ReproductionConfigs = ::testing::Types<
     // 2D: every weight, linear / quadratic / cubic, both support shapes
     EFG_ALL_WEIGHTS(Circ, efg::LinearBasis<2>), EFG_ALL_WEIGHTS(Rect, efg::LinearBasis<2>),
     EFG_ALL_WEIGHTS(Circ, efg::QuadraticBasis<2>), EFG_ALL_WEIGHTS(Rect, efg::QuadraticBasis<2>),
@@ -159,15 +159,7 @@ using Configs = ::testing::Types<
     EFG_ALL_WEIGHTS(Circ, efg::QuadraticBasis<3>), EFG_ALL_WEIGHTS(Rect, efg::QuadraticBasis<3>)>;
 #undef EFG_ALL_WEIGHTS
 
-class ConfigNames {
-public:
-  template <class C>
-  static std::string GetName(int) {
-    return std::string(C::Weight::name) + "_" + std::to_string(C::Basis::dim) + "d_order" +
-           std::to_string(C::Basis::order) + "_" + efg::to_string(C::shape);
-  }
-};
-TYPED_TEST_SUITE(Reproduction, Configs, ConfigNames);
+TYPED_TEST_SUITE(Reproduction, ReproductionConfigs, efg::test::MlsConfigNames);
 
 TYPED_TEST(Reproduction, PartitionOfUnityAndBasisWithDerivatives) {
   using Basis = typename TypeParam::Basis;

@@ -37,7 +37,7 @@ using Config = efg::test::MlsConfig<B, W, S>;
 template <class C>
 class ScaleInvariance : public ::testing::Test {};
 
-using Configs = ::testing::Types<Config<efg::LinearBasis<2>, efg::CubicSpline, SupportShape::circular>,
+using ScaleConfigs = ::testing::Types<Config<efg::LinearBasis<2>, efg::CubicSpline, SupportShape::circular>,
                                  Config<efg::QuadraticBasis<2>, efg::QuarticSpline, SupportShape::rectangular>,
                                  Config<efg::CubicBasis<2>, efg::TruncatedGaussian, SupportShape::circular>,
                                  Config<efg::QuadraticBasis<2>, efg::SingularWeight, SupportShape::circular>,
@@ -45,15 +45,7 @@ using Configs = ::testing::Types<Config<efg::LinearBasis<2>, efg::CubicSpline, S
                                  Config<efg::LinearBasis<3>, efg::QuarticSpline, SupportShape::rectangular>,
                                  Config<efg::QuadraticBasis<3>, efg::CubicSpline, SupportShape::circular>>;
 
-class ConfigNames {
-public:
-  template <class C>
-  static std::string GetName(int) {
-    return std::string(C::Weight::name) + "_" + std::to_string(C::Basis::dim) + "d_order" +
-           std::to_string(C::Basis::order) + "_" + efg::to_string(C::shape);
-  }
-};
-TYPED_TEST_SUITE(ScaleInvariance, Configs, ConfigNames);
+TYPED_TEST_SUITE(ScaleInvariance, ScaleConfigs, efg::test::MlsConfigNames);
 
 struct Transform {
   double scale, offset;

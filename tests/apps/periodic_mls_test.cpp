@@ -16,7 +16,7 @@ using efg::Index;
 using efg::PeriodicMLS;
 using testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
+using efg::pi;
 
 Eigen::VectorXd uniform_params(Index n, double period) {
   Eigen::VectorXd s(n);
@@ -115,7 +115,7 @@ TEST(PeriodicMLS, IsPeriodic) {
 // O(h^3) in value (the consistency order + 1), so halving h cuts the error by about 8; we require
 // more than 5 to leave room for the pre-asymptotic range.
 TEST(PeriodicMLS, ConvergesOnASmoothPeriodicFunction) {
-  const double period = 2 * kPi;
+  const double period = 2 * pi;
   double previous = 0;
   for (Index n : {16, 32, 64}) {
     const Eigen::VectorXd s = uniform_params(n, period);

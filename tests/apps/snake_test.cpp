@@ -24,7 +24,7 @@ using efg::apps::SnakeResult;
 using testing::HasSubstr;
 namespace vision = efg::vision;
 
-constexpr double kPi = 3.14159265358979323846;
+using efg::pi;
 const efg::apps::ImageDomain kDomain{128, 128};
 const Eigen::Vector2d kCentre(64, 64);
 
@@ -84,7 +84,7 @@ TEST(Snake, ClosedContourReachesTheAnalyticEquilibrium) {
   for (const SnakeResult* r : {&efg, &fd}) {
     SCOPED_TRACE(r->method);
     EXPECT_TRUE(r->converged);
-    const double r0 = r->parameter_length / (2 * kPi);
+    const double r0 = r->parameter_length / (2 * pi);
     const double expected = equilibrium_radius(o, force, r0);
     EXPECT_LT(expected, 30.0 - 0.1);  // the test is sensitive to the internal forces
     EXPECT_NEAR(mean_radius(r->contour), expected, r->method == "efg" ? 1e-3 : 2e-2);
@@ -113,7 +113,7 @@ TEST(Snake, ConstantProfileEqualsScaledParameter) {
 // on MLS second derivatives (measured 1.5e-3 at spacing 3, 3.7e-4 at 1.5: O(h^2) on equally
 // spaced particles): we require 5e-3 and a decrease of at least 2x when h halves.
 TEST(EfgContour, EnergiesOfACircle) {
-  const double R = 20, L = 2 * kPi * R;
+  const double R = 20, L = 2 * pi * R;
   double previous = 0;
   for (Index n : {42, 84}) {
     Eigen::VectorXd s(n);
@@ -127,11 +127,11 @@ TEST(EfgContour, EnergiesOfACircle) {
     const auto Ka = contour.stiffness(tension), Kb = contour.stiffness(bending);
     const double Ea = (U.col(0).dot(Ka * U.col(0)) + U.col(1).dot(Ka * U.col(1)));
     const double Eb = (U.col(0).dot(Kb * U.col(0)) + U.col(1).dot(Kb * U.col(1)));
-    std::printf("n=%ld tension error %.2e bending error %.2e\n", static_cast<long>(n), Ea / (2 * kPi * R) - 1,
-                Eb / (2 * kPi / R) - 1);
-    EXPECT_NEAR(Ea / (2 * kPi * R), 1.0, 1e-4);
-    EXPECT_NEAR(Eb / (2 * kPi / R), 1.0, 5e-3);
-    const double error = std::abs(Eb / (2 * kPi / R) - 1);
+    std::printf("n=%ld tension error %.2e bending error %.2e\n", static_cast<long>(n), Ea / (2 * pi * R) - 1,
+                Eb / (2 * pi / R) - 1);
+    EXPECT_NEAR(Ea / (2 * pi * R), 1.0, 1e-4);
+    EXPECT_NEAR(Eb / (2 * pi / R), 1.0, 5e-3);
+    const double error = std::abs(Eb / (2 * pi / R) - 1);
     if (previous > 0) {
       EXPECT_LT(error, previous / 2);
     }
@@ -198,7 +198,7 @@ TEST(Snake, AddsAndRemovesParticles) {
   for (double start : {15.0, 55.0}) {
     const RadialForce force{start < 30 ? 45.0 : 20.0, 0.05};  // kappa g / gamma = 0.3: a stable explicit step
     const Eigen::Matrix2Xd initial = efg::apps::circle_contour(kCentre, start, 40);
-    const Index n0 = std::lround(2 * kPi * start / o.spacing);
+    const Index n0 = std::lround(2 * pi * start / o.spacing);
     for (const SnakeResult& r : {efg::apps::efg_snake(initial, force, kDomain, o),
                                  efg::apps::fd_snake(initial, force, kDomain, o)}) {
       SCOPED_TRACE(r.method + " from radius " + std::to_string(start));
@@ -438,7 +438,7 @@ TEST(Snake, SettledResultsThatAreNotSegmentationsSayWhy) {
   const DiskAt5dB disk;
   Eigen::Matrix2Xd eight(2, 80);
   for (Index i = 0; i < eight.cols(); ++i) {
-    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    const double t = 2 * pi * static_cast<double>(i) / static_cast<double>(eight.cols());
     eight.col(i) = disk.centre + Eigen::Vector2d(26 * std::sin(t), 25 * std::sin(2 * t));
   }
   const SnakeResult fd = efg::apps::fd_snake(eight, disk.force, disk.force.domain(), SnakeOptions{});
@@ -463,7 +463,7 @@ TEST(Snake, SelfIntersectionTest) {
   // asked; the bow tie's crossing segments are 1 px apart, under a 2 px separation.
   Eigen::Matrix2Xd eight(2, 60);
   for (Index i = 0; i < eight.cols(); ++i) {
-    const double t = 2 * kPi * static_cast<double>(i) / static_cast<double>(eight.cols());
+    const double t = 2 * pi * static_cast<double>(i) / static_cast<double>(eight.cols());
     eight.col(i) = kCentre + Eigen::Vector2d(20 * std::sin(t), 10 * std::sin(2 * t));
   }
   EXPECT_TRUE(efg::apps::detail::self_intersects(eight, true, 12.0));

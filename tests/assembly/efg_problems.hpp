@@ -20,6 +20,11 @@
 
 namespace efg::test {
 
+/// Largest |entry| of a sparse matrix.
+inline double max_abs(const SparseMatrix& A) {
+  return Eigen::Map<const Eigen::VectorXd>(A.valuePtr(), A.nonZeros()).cwiseAbs().maxCoeff();
+}
+
 /// n-point Gauss-Legendre rule on [-1, 1] by Golub-Welsch.
 inline void gauss_rule(int n, Eigen::VectorXd& x, Eigen::VectorXd& w) {
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);

@@ -24,9 +24,7 @@ struct UnitSquare {
   efg::WeightedPoints2D cells = efg::test::rectangle_rule(0, 1, 0, 1, 8, 8, 4);
 };
 
-double max_abs(const efg::SparseMatrix& A) {
-  return Eigen::Map<const Eigen::VectorXd>(A.valuePtr(), A.nonZeros()).cwiseAbs().maxCoeff();
-}
+using efg::test::max_abs;
 
 // K is symmetric, and the rigid-body motions (reproduced exactly by a linear MLS basis) are in
 // its null space: K U_rigid = 0 up to round-off of the sums (1e-12 relative).

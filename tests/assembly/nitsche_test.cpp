@@ -24,9 +24,7 @@ using Vec2 = Eigen::Vector2d;
 
 using efg::test::error_of;
 
-double max_abs(const efg::SparseMatrix& A) {
-  return Eigen::Map<const Eigen::VectorXd>(A.valuePtr(), A.nonZeros()).cwiseAbs().maxCoeff();
-}
+using efg::test::max_abs;
 
 // A linear field on the unit square: u* = u0 + G x, constant strain and stress.
 struct LinearField {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "support/fpe_guard.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -17,15 +18,7 @@ using Eigen::Vector2d;
 const double pi = std::acos(-1.0);
 
 // Expects efg::Error whose message contains `part`.
-template <class F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "expected efg::Error mentioning '" << part << "'";
-  } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
+using efg::test::expect_error;
 
 Eigen::Matrix2Xd square(double lo, double hi, bool ccw = true) {
   Eigen::Matrix2Xd v(2, 4);

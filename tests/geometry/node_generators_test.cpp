@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "support/fpe_guard.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -17,15 +18,7 @@ using efg::Domain2D;
 using efg::Index;
 using Eigen::Vector2d;
 
-template <class F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "expected efg::Error mentioning '" << part << "'";
-  } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
+using efg::test::expect_error;
 
 // Smallest distance between two nodes (brute force; the clouds here are small).
 double min_separation(const Eigen::Matrix2Xd& nodes) {

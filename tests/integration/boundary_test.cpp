@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "support/fpe_guard.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -15,15 +16,7 @@ using efg::Index;
 using Eigen::Vector2d;
 const double pi = std::acos(-1.0);
 
-template <class F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "expected efg::Error mentioning '" << part << "'";
-  } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
+using efg::test::expect_error;
 
 TEST(BoundaryQuadrature, PerimeterAndClosedNormalIntegral) {
   // Weights sum to the polygon's perimeter; the integral of the normal over a closed polygon

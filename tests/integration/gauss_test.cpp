@@ -7,18 +7,11 @@
 #include <gtest/gtest.h>
 
 #include "support/fpe_guard.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
-template <class F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "expected efg::Error mentioning '" << part << "'";
-  } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
+using efg::test::expect_error;
 
 // Integral of x^k over [-1, 1].
 double monomial_integral(int k) { return k % 2 ? 0.0 : 2.0 / (k + 1); }

@@ -10,6 +10,7 @@
 #include "support/fpe_guard.hpp"
 
 #include "efg/geometry/node_generators.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -19,15 +20,7 @@ using efg::Domain2D;
 using efg::Index;
 using Eigen::Vector2d;
 
-template <class F>
-void expect_error(F&& f, const std::string& part) {
-  try {
-    f();
-    ADD_FAILURE() << "expected efg::Error mentioning '" << part << "'";
-  } catch (const efg::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
-  }
-}
+using efg::test::expect_error;
 
 // Exact moments of the polygon domain: integral of x^p y^q for p + q <= 2, as a sum of signed
 // triangles (origin, a, b) with the edge-midpoint rule (exact for quadratics).
