@@ -13,6 +13,8 @@ endif()
 option(EFG_BUILD_TESTS "Build the efg tests" ${EFG_TOP_LEVEL})
 option(EFG_BUILD_EXAMPLES "Build the efg examples" ${EFG_TOP_LEVEL})
 option(EFG_BUILD_BENCH "Build the efg benchmarks" ${EFG_TOP_LEVEL})
+# CI only checks that the examples and benchmarks compile; at -O0 that costs a fraction of -O3.
+option(EFG_OPTIMIZE_PROGRAMS "Compile examples and benchmarks with the build type's optimisation (OFF: -O0)" ON)
 option(EFG_WERROR "Treat warnings as errors in efg's own targets" ${EFG_TOP_LEVEL})
 option(EFG_INSTALL "Generate efg's install rules" ON)
 set(EFG_SANITIZE "" CACHE STRING "Sanitizers for efg's own targets, e.g. address,undefined")

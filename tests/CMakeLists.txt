@@ -15,6 +15,7 @@ target_include_directories(efg_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 efg_strict(efg_test_main)
 
 option(EFG_TEST_UNITY "Compile each test area as one translation unit" ON)
+option(EFG_UNIT_TESTS "Build the test programs of tests/<area>/ (OFF: the packaging tests only)" ON)
 
 function(efg_add_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
@@ -36,6 +37,9 @@ endfunction()
 set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
                    apps:vision io:hdf5 cholmod:cholmod
                    dynamics:spectra estimation: problem:)
+if(NOT EFG_UNIT_TESTS)
+  set(EFG_TEST_AREAS "")
+endif()
 foreach(entry IN LISTS EFG_TEST_AREAS)
   string(REPLACE ":" ";" parts "${entry}:")
   list(GET parts 0 area)
