@@ -36,7 +36,7 @@ endfunction()
 # area -> optional component it needs ("" for the core)
 set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
                    apps:vision io:hdf5 cholmod:cholmod
-                   dynamics:spectra estimation: problem:)
+                   dynamics:spectra estimation: problem: lv:)
 if(NOT EFG_UNIT_TESTS)
   set(EFG_TEST_AREAS "")
 endif()

@@ -403,4 +403,17 @@ TEST(Sample, BadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("field components differ in size")));
 }
 
+// The public blur: a constant stays constant (renormalised kernel, reflected borders), sigma 0
+// is the identity, a bad sigma is named.
+TEST(GaussianBlur, ConstantIdentityAndBadSigma) {
+  const Eigen::ArrayXXd c = Eigen::ArrayXXd::Constant(12, 9, 0.7);
+  EXPECT_LT((efg::vision::gaussian_blur(c, 2.0) - 0.7).abs().maxCoeff(), 1e-14);
+  Eigen::ArrayXXd img = Eigen::ArrayXXd::Zero(12, 9);
+  img(5, 4) = 1;
+  EXPECT_EQ((efg::vision::gaussian_blur(img, 0.0) - img).abs().maxCoeff(), 0.0);
+  EXPECT_NEAR(efg::vision::gaussian_blur(img, 1.0).sum(), 1.0, 1e-12);
+  EXPECT_THAT([&] { efg::vision::gaussian_blur(img, -1.0); },
+              testing::ThrowsMessage<efg::Error>(testing::HasSubstr("gaussian_blur: sigma = -1")));
+}
+
 }  // namespace

@@ -273,4 +273,32 @@ TEST_F(ImageFiles, OverlayBadInputIsRejected) {
               testing::ThrowsMessage<efg::Error>(HasSubstr("cannot write '" + no_dir + "'")));
 }
 
+// The colour map: masked pixels black, the ramp's ends at the range's colours, a colour bar on
+// the right; bad ranges and sizes named.
+TEST_F(ImageFiles, ColourMapWithBarAndBadInput) {
+  efg::test::FpeTrapsOff guard;
+  Eigen::ArrayXXd values(4, 6);
+  for (Index r = 0; r < 4; ++r)
+    for (Index c = 0; c < 6; ++c) values(r, c) = c / 5.0;
+  efg::vision::Mask mask = efg::vision::Mask::Constant(4, 6, true);
+  mask(0, 0) = false;
+  efg::vision::save_colour_map(path("map.png"), values, mask, 0.0, 1.0, {}, 2);
+  const cv::Mat out = cv::imread(path("map.png"), cv::IMREAD_COLOR);
+  ASSERT_EQ(out.rows, 8);
+  EXPECT_GT(out.cols, 12 + 16) << "map and colour bar";
+  EXPECT_EQ(out.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 0)) << "masked pixel";
+  cv::Mat level(1, 2, CV_8UC1), ramp;
+  level.at<std::uint8_t>(0, 0) = 0;
+  level.at<std::uint8_t>(0, 1) = 255;
+  cv::applyColorMap(level, ramp, cv::COLORMAP_VIRIDIS);
+  EXPECT_EQ(out.at<cv::Vec3b>(2, 0), ramp.at<cv::Vec3b>(0, 0)) << "lo end";
+  EXPECT_EQ(out.at<cv::Vec3b>(2, 11), ramp.at<cv::Vec3b>(0, 1)) << "hi end";
+  EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, mask, 1.0, 1.0); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("range [1, 1]")));
+  EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, efg::vision::Mask(3, 6), 0.0, 1.0); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("mask 3 x 6")));
+  EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, mask, 0.0, 1.0, {}, 0); },
+              testing::ThrowsMessage<efg::Error>(HasSubstr("scale = 0")));
+}
+
 }  // namespace

@@ -375,6 +375,16 @@ inline VectorField gradient(const Eigen::ArrayXXd& img) {
   return g;
 }
 
+/// G_sigma * I: Gaussian smoothing (standard deviation sigma px, truncated at 4 sigma, borders
+/// reflected; sigma = 0 returns the image), e.g. to suppress a periodic pattern before segmenting.
+inline Eigen::ArrayXXd gaussian_blur(const Eigen::ArrayXXd& img, double sigma) {
+  detail::require_image(img, "gaussian_blur");
+  const auto longest = static_cast<double>(std::max(img.rows(), img.cols()));
+  EFG_REQUIRE(std::isfinite(sigma) && sigma >= 0 && sigma <= longest, "gaussian_blur: sigma = ", sigma,
+              ", expected 0 <= sigma <= ", longest, " pixels (the longer image side)");
+  return detail::gaussian_blur(img, sigma);
+}
+
 /// Edge map f = |grad(G_sigma * I)|^2 divided by its maximum, so f is in [0, 1] (all zero for a
 /// constant image). G_sigma: Gaussian of standard deviation sigma pixels, truncated at 4 sigma,
 /// borders reflected; sigma = 0 means no smoothing. Cost O(pixels * sigma).

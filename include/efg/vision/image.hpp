@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cctype>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -252,6 +253,38 @@ inline Eigen::ArrayXXd load_image(const std::string& path, const ImageLoadOption
   return img;
 }
 
+namespace detail {
+
+// Draws the curves on a BGR image enlarged `scale` times from pixel coordinates: the pixel
+// centre c of the input is at scale * c + (scale - 1) / 2 in the output.
+inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves, int scale, const char* who) {
+  constexpr int kShift = 4;  // OpenCV fixed-point fraction bits for sub-pixel drawing
+  constexpr double kOne = 1 << kShift;
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    const OverlayCurve& curve = curves[k];
+    EFG_REQUIRE(curve.thickness >= 1 && curve.marker_radius >= 0, who, ": curve ", k, " has thickness ",
+                curve.thickness, " and marker_radius ", curve.marker_radius, ", expected >= 1 and >= 0");
+    std::vector<cv::Point> points;
+    points.reserve(curve.points.size());
+    for (std::size_t i = 0; i < curve.points.size(); ++i) {
+      const Eigen::Vector2d& p = curve.points[i];
+      EFG_REQUIRE(p.allFinite() && std::abs(p.x()) < 1e6 && std::abs(p.y()) < 1e6, who, ": curve ", k,
+                  " point ", i, " = (", p.x(), ", ", p.y(), ") is not finite or far outside the image");
+      const double x = scale * p.x() + (scale - 1) / 2.0, y = scale * p.y() + (scale - 1) / 2.0;
+      points.emplace_back(static_cast<int>(std::lround(x * kOne)), static_cast<int>(std::lround(y * kOne)));
+    }
+    if (points.empty()) continue;
+    const cv::Scalar bgr(curve.colour.b, curve.colour.g, curve.colour.r);
+    cv::polylines(colour, std::vector<std::vector<cv::Point>>{points}, curve.closed, bgr, curve.thickness, cv::LINE_AA,
+                  kShift);
+    if (curve.marker_radius > 0)
+      for (const cv::Point& p : points)
+        cv::circle(colour, p, curve.marker_radius << kShift, bgr, cv::FILLED, cv::LINE_AA, kShift);
+  }
+}
+
+}  // namespace detail
+
 /// Writes img as a gray image (format from the extension), values clamped to [0, 1] and rounded
 /// to 8 or 16 bits (16-bit needs PNG, TIFF or PGM). Throws efg::Error naming the path on failure.
 inline void save_image(const std::string& path, const Eigen::ArrayXXd& img, BitDepth depth = BitDepth::u8) {
@@ -266,31 +299,57 @@ inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, co
   cv::Mat gray = detail::to_cv_gray(img, BitDepth::u8, "save_overlay", path), colour;
   if (scale > 1) cv::resize(gray, gray, cv::Size(), scale, scale, cv::INTER_NEAREST);
   cv::cvtColor(gray, colour, cv::COLOR_GRAY2BGR);
-  constexpr int kShift = 4;  // OpenCV fixed-point fraction bits for sub-pixel drawing
-  constexpr double kOne = 1 << kShift;
-  for (std::size_t k = 0; k < curves.size(); ++k) {
-    const OverlayCurve& curve = curves[k];
-    EFG_REQUIRE(curve.thickness >= 1 && curve.marker_radius >= 0, "save_overlay: curve ", k, " has thickness ",
-                curve.thickness, " and marker_radius ", curve.marker_radius, ", expected >= 1 and >= 0");
-    std::vector<cv::Point> points;
-    points.reserve(curve.points.size());
-    for (std::size_t i = 0; i < curve.points.size(); ++i) {
-      const Eigen::Vector2d& p = curve.points[i];
-      EFG_REQUIRE(p.allFinite() && std::abs(p.x()) < 1e6 && std::abs(p.y()) < 1e6, "save_overlay: curve ", k,
-                  " point ", i, " = (", p.x(), ", ", p.y(), ") is not finite or far outside the image");
-      // Pixel centre c of the input is at scale * c + (scale - 1) / 2 in the output.
-      const double x = scale * p.x() + (scale - 1) / 2.0, y = scale * p.y() + (scale - 1) / 2.0;
-      points.emplace_back(static_cast<int>(std::lround(x * kOne)), static_cast<int>(std::lround(y * kOne)));
-    }
-    if (points.empty()) continue;
-    const cv::Scalar bgr(curve.colour.b, curve.colour.g, curve.colour.r);
-    cv::polylines(colour, std::vector<std::vector<cv::Point>>{points}, curve.closed, bgr, curve.thickness, cv::LINE_AA,
-                  kShift);
-    if (curve.marker_radius > 0)
-      for (const cv::Point& p : points)
-        cv::circle(colour, p, curve.marker_radius << kShift, bgr, cv::FILLED, cv::LINE_AA, kShift);
-  }
+  detail::draw_curves(colour, curves, scale, "save_overlay");
   detail::write_cv(path, colour, "save_overlay");
+}
+
+/// Writes `values` as a colour map (OpenCV's viridis, `lo` dark to `hi` bright, clamped) where
+/// `mask` is set and black elsewhere, enlarged `scale` times, with a colour bar on the right
+/// labelled lo and hi, and the curves drawn on top as in save_overlay. One fixed scale across
+/// several maps is what makes them comparable (the seed's Fig. 6).
+inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& values, const Mask& mask, double lo,
+                            double hi, const std::vector<OverlayCurve>& curves = {}, int scale = 4) {
+  EFG_REQUIRE(values.rows() == mask.rows() && values.cols() == mask.cols() && values.size() > 0, "save_colour_map: values ",
+              values.rows(), " x ", values.cols(), " and mask ", mask.rows(), " x ", mask.cols(),
+              ", expected one non-empty size");
+  EFG_REQUIRE(std::isfinite(lo) && std::isfinite(hi) && lo < hi, "save_colour_map: range [", lo, ", ", hi,
+              "], expected finite lo < hi");
+  EFG_REQUIRE(scale >= 1 && scale <= 16, "save_colour_map: scale = ", scale, ", expected 1..16");
+  const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
+  cv::Mat level(rows, cols, CV_8UC1);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const double v = values(r, c);
+      const double t = std::isfinite(v) ? std::clamp((v - lo) / (hi - lo), 0.0, 1.0) : 0.0;
+      level.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(std::lround(255 * t));
+    }
+  cv::Mat map;
+  cv::applyColorMap(level, map, cv::COLORMAP_VIRIDIS);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (!mask(r, c) || !std::isfinite(values(r, c))) map.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 0);
+  if (scale > 1) cv::resize(map, map, cv::Size(), scale, scale, cv::INTER_NEAREST);
+  detail::draw_curves(map, curves, scale, "save_colour_map");
+  // Colour bar: a vertical ramp, hi at the top, with its two limits written beside it.
+  const int bar_width = 16, margin = 8, label_width = 72, height = map.rows;
+  cv::Mat out(height, map.cols + margin + bar_width + label_width, CV_8UC3, cv::Scalar(255, 255, 255));
+  map.copyTo(out(cv::Rect(0, 0, map.cols, map.rows)));
+  cv::Mat ramp(height, 1, CV_8UC1);
+  for (int r = 0; r < height; ++r)
+    ramp.at<std::uint8_t>(r, 0) = static_cast<std::uint8_t>(std::lround(255.0 * (height - 1 - r) / std::max(1, height - 1)));
+  cv::Mat ramp_colour;
+  cv::applyColorMap(ramp, ramp_colour, cv::COLORMAP_VIRIDIS);
+  cv::resize(ramp_colour, ramp_colour, cv::Size(bar_width, height), 0, 0, cv::INTER_NEAREST);
+  ramp_colour.copyTo(out(cv::Rect(map.cols + margin, 0, bar_width, height)));
+  auto label = [&](double v, int y) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", v);
+    cv::putText(out, text, cv::Point(map.cols + margin + bar_width + 4, y), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  };
+  label(hi, 14);
+  label(lo, height - 4);
+  detail::write_cv(path, out, "save_colour_map");
 }
 
 /// Convenience overload: closed[k] says whether polylines[k] is closed (all closed if empty);

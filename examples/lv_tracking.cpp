@@ -1,0 +1,208 @@
+// Left-ventricle motion from tagged MRI, end to end (efg/apps/lv_tracking.hpp, the seed's §3.2):
+// with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10 and its exact
+// end-diastolic contours (--segment: the elastic annulus on the tag-suppressed frame 0 instead,
+// which does not yet find the endocardium there); tag crossings tracked; the EFG model, its modal state space and the Kalman filter + RTS smoother estimate the
+// motion; errors against the phantom's exact displacement and strain. Writes into --out:
+//   fig5_frame0.png            frame 0 with the segmented contours, the nodes and the crossings
+//   fig6_displacement_KK.png   displacement from frame KK to KK+1 (arrows x 4) for KK = 1, 5, 9, 13
+//   fig6_radial_strain_KK.png  E_rr w.r.t. end diastole at frames 1, 5, 9, 13 (one colour scale)
+//   frames.csv                 per frame: crossings, end-point error, strain errors, raw-crossing error
+// The last line printed is
+//   lv frames=16 nodes=... crossings=... epe_px=... strain_err_pp=... time_s=...
+// (strain_err_pp: mean of the radial and circumferential errors, each also printed).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "efg/apps/annulus.hpp"
+#include "efg/apps/lv_tracking.hpp"
+#include "efg/vision/gvf.hpp"
+#include "efg/vision/image.hpp"
+#include "efg/vision/tagged_mri.hpp"
+
+namespace {
+
+namespace vision = efg::vision;
+namespace apps = efg::apps;
+using efg::Index;
+
+vision::Contour circle(const Eigen::Vector2d& c, double radius, int points) {
+  vision::Contour out;
+  for (int k = 0; k < points; ++k) {
+    const double a = 2 * efg::pi * k / points;
+    out.emplace_back(c + radius * Eigen::Vector2d(std::cos(a), std::sin(a)));
+  }
+  return out;
+}
+
+// Grey-scale closing (max then min over a square window of side 2 radius + 1): removes dark
+// lines thinner than the window (the tags) and keeps the edges of the bright wall in place.
+Eigen::ArrayXXd grey_closing(const Eigen::ArrayXXd& img, Index radius) {
+  auto filter = [&](const Eigen::ArrayXXd& in, bool take_max) {
+    Eigen::ArrayXXd rows_done(in.rows(), in.cols()), out(in.rows(), in.cols());
+    auto pick = [&](double a, double b) { return take_max ? std::max(a, b) : std::min(a, b); };
+    for (Index r = 0; r < in.rows(); ++r)
+      for (Index c = 0; c < in.cols(); ++c) {
+        double v = in(r, c);
+        for (Index d = std::max<Index>(0, c - radius); d <= std::min<Index>(in.cols() - 1, c + radius); ++d) v = pick(v, in(r, d));
+        rows_done(r, c) = v;
+      }
+    for (Index r = 0; r < in.rows(); ++r)
+      for (Index c = 0; c < in.cols(); ++c) {
+        double v = rows_done(r, c);
+        for (Index d = std::max<Index>(0, r - radius); d <= std::min<Index>(in.rows() - 1, r + radius); ++d)
+          v = pick(v, rows_done(d, c));
+        out(r, c) = v;
+      }
+    return out;
+  };
+  return filter(filter(img, true), false);
+}
+
+struct FrameErrors {
+  double epe = 0, radial_pp = 0, circumferential_pp = 0, raw_epe = 0;
+  long points = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Left-ventricle motion from a tagged-MRI phantom (Liu & Shi, section 3.2)"};
+  std::string out = "lv_tracking", estimator = "smoother";
+  double snr = 10;
+  Index size = 128;
+  bool segment = false;
+  double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
+  apps::LVTrackingOptions options;
+  app.add_option("--out", out, "output folder")->capture_default_str();
+  app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
+  app.add_option("--size", size, "image side, px")->capture_default_str();
+  app.add_option("--estimator", estimator, "static | kalman | smoother")
+      ->check(CLI::IsMember({"static", "kalman", "smoother"}))
+      ->capture_default_str();
+  app.add_option("--spacing", options.model.spacing, "node spacing, px")->capture_default_str();
+  app.add_option("--modes", options.model.modes, "modes of the reduced model")->capture_default_str();
+  app.add_option("--force-noise", options.force_noise, "modal force noise density")->capture_default_str();
+  app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
+  app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
+  app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();
+  app.add_option("--blur", blur, "Gaussian blur after the closing, px")->capture_default_str();
+  app.add_flag("--segment", segment, "segment the ED wall with the elastic annulus (not yet reliable on tagged frames: see docs/lv_tracking.md) instead of taking the phantom's contours");
+  CLI11_PARSE(app, argc, argv);
+  options.estimator = estimator == "static"   ? apps::LVEstimator::static_penalty
+                      : estimator == "kalman" ? apps::LVEstimator::kalman
+                                              : apps::LVEstimator::smoother;
+  try {
+    std::filesystem::create_directories(out);
+    vision::TaggedMriParams params;
+    params.rows = params.cols = size;
+    params.snr = snr;
+    params.tag_offset_mm = 1.7;
+    const vision::TaggedMriPhantom phantom(params);
+    std::vector<Eigen::ArrayXXd> frames;
+    for (int k = 0; k < phantom.frames(); ++k) frames.push_back(phantom.image(k));
+    const auto t_start = std::chrono::steady_clock::now();
+
+    // End diastole: the elastic annulus on frame 0 with the tags suppressed (a grey closing over
+    // one tag period, then a light blur: fresh tags average the wall down to the blood's level,
+    // so a plain low-pass leaves no inner edge), from circles a quarter of the wall
+    // outside the true wall (in the blood pool and the background), as a user would place them.
+    vision::WallContours ed{phantom.endocardium(0), phantom.epicardium(0)};
+    double dice = 1;
+    if (segment) {
+      const double period = phantom.tag_grid().period_px;
+      const Eigen::ArrayXXd suppressed = vision::gaussian_blur(grey_closing(frames[0], static_cast<Index>(std::ceil(period / 2))), blur);
+      const double r_in = phantom.endo_radius_px(0), r_out = phantom.epi_radius_px(0), wall = r_out - r_in;
+      const apps::AnnulusResult seg =
+          apps::segment_annulus(suppressed, circle(phantom.centre(), r_in + init_inner * wall, 48),
+                                circle(phantom.centre(), r_out + init_outer * wall, 64));
+      dice = vision::dice(seg.mask(size, size), phantom.mask(0));
+      ed = {seg.inner, seg.outer};
+      std::printf("segmentation: %s after %d iterations, dice %.4f\n", apps::to_string(seg.stop), seg.iterations, dice);
+    }
+
+    apps::LVModel<> model(ed, options.model);
+    const apps::LVTrackingResult r = apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
+    const double time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+    // Errors at the ED pixel centres of the true wall that the model covers.
+    const vision::Mask truth_mask = phantom.mask(0);
+    const vision::Mask model_mask = vision::rasterize({ed.epicardium, ed.endocardium}, size, size);
+    std::vector<Eigen::Vector2d> wall;
+    for (Index y = 0; y < size; ++y)
+      for (Index x = 0; x < size; ++x)
+        if (truth_mask(y, x) && model_mask(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
+    std::ofstream csv(out + "/frames.csv");
+    EFG_REQUIRE(csv.good(), "lv_tracking: cannot write '", out, "/frames.csv'");
+    csv << "frame,crossings,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
+    FrameErrors total;
+    std::size_t crossings = 0;
+    for (int k = 1; k < phantom.frames(); ++k) {
+      FrameErrors f;
+      for (const Eigen::Vector2d& X : wall) {
+        const Eigen::Vector2d u = phantom.displacement(X, k);
+        f.epe += (model.displacement(r.displacement[k], X) - u).norm();
+        f.raw_epe += (apps::interpolate_crossings(r.crossings[k], r.reference, X, phantom.tag_grid().period_px) - u).norm();
+        const vision::PolarStrain est = model.polar_strain(r.displacement[k], X), exact = phantom.strain(X, k);
+        f.radial_pp += 100 * std::abs(est.radial - exact.radial);
+        f.circumferential_pp += 100 * std::abs(est.circumferential - exact.circumferential);
+        ++f.points;
+      }
+      crossings += r.crossings[k].size();
+      const double n = static_cast<double>(std::max(f.points, 1L));
+      csv << k << ',' << r.crossings[k].size() << ',' << f.epe / n << ',' << f.radial_pp / n << ','
+          << f.circumferential_pp / n << ',' << f.raw_epe / n << '\n';
+      total.epe += f.epe;
+      total.radial_pp += f.radial_pp;
+      total.circumferential_pp += f.circumferential_pp;
+      total.raw_epe += f.raw_epe;
+      total.points += f.points;
+    }
+    const double n = static_cast<double>(std::max(total.points, 1L));
+
+    // Fig. 5: frame 0, contours (green), nodes (yellow dots), crossings (red dots).
+    std::vector<vision::OverlayCurve> fig5{{ed.endocardium, true, {40, 220, 40}, 1, 0},
+                                           {ed.epicardium, true, {40, 220, 40}, 1, 0}};
+    for (Index i = 0; i < model.nodes().cols(); ++i) fig5.push_back({{model.nodes().col(i)}, false, {250, 220, 0}, 1, 1});
+    for (const auto& c : r.crossings[0]) fig5.push_back({{c.position}, false, {255, 40, 40}, 1, 2});
+    vision::save_overlay(out + "/fig5_frame0.png", frames[0].cwiseMax(0.0).cwiseMin(1.0), fig5, 4);
+    // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps.
+    for (int k : {1, 5, 9, 13}) {
+      std::vector<vision::OverlayCurve> arrows;
+      const Eigen::VectorXd step = r.displacement[static_cast<std::size_t>(k + 1)] - r.displacement[static_cast<std::size_t>(k)];
+      for (Index i = 0; i < model.nodes().cols(); ++i) {
+        const Eigen::Vector2d X = model.nodes().col(i);
+        const Eigen::Vector2d at = X + model.displacement(r.displacement[static_cast<std::size_t>(k)], X);
+        arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0});
+      }
+      char name[64];
+      std::snprintf(name, sizeof name, "/fig6_displacement_%02d.png", k);
+      vision::save_overlay(out + name, frames[static_cast<std::size_t>(k)].cwiseMax(0.0).cwiseMin(1.0), arrows, 4);
+      Eigen::ArrayXXd radial = Eigen::ArrayXXd::Constant(size, size, std::nan(""));
+      for (const Eigen::Vector2d& X : wall)
+        radial(static_cast<Index>(X.y()), static_cast<Index>(X.x())) =
+            model.polar_strain(r.displacement[static_cast<std::size_t>(k)], X).radial;
+      std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
+      vision::save_colour_map(out + name, radial, truth_mask && model_mask, -0.1, 0.6, {}, 4);
+    }
+    std::printf("estimator %s, %td modes; times_s: model %.3f detection %.3f estimation %.3f (tracking total %.3f)\n",
+                apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
+                r.times.total);
+    std::printf("raw crossings (no model) epe_px=%.3f; radial_err_pp=%.2f circumferential_err_pp=%.2f; dice=%.4f\n",
+                total.raw_epe / n, total.radial_pp / n, total.circumferential_pp / n, dice);
+    std::printf("lv frames=%d nodes=%td crossings=%zu epe_px=%.3f strain_err_pp=%.2f time_s=%.3f\n", phantom.frames(),
+                model.nodes().cols(), crossings, total.epe / n, 0.5 * (total.radial_pp + total.circumferential_pp) / n,
+                time_s);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,392 @@
+#pragma once
+// Left-ventricle motion from tagged MRI (Liu & Shi, ICCV 2003, §3.2, Figs. 5-6): tag crossings
+// followed through a cardiac cycle become displacement measurements of an EFG elastic model of
+// the myocardium, and the state-space form of its dynamics (eqs. 17, 30-34) with an optimal
+// filter and smoother estimates the motion of every material point. Eigen only.
+//
+// Pipeline (track_lv):
+//   model      the wall between the end-diastolic (ED) endo- and epicardial contours as an
+//              ElasticityProblem (plane strain, so nu -> 0.5 conserves the wall's area in-plane as
+//              the myocardium does; free body), nodes at `spacing`; K and the
+//              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition).
+//   crossings  TagTracker: frame 0 fixes each crossing's material point X_i (its ED position);
+//              in frame k the crossing at x_i^k measures the displacement d_i^k = x_i^k - X_i.
+//   measure    d_i^k = u(X_i) + e,  u(X) = sum_J phi_J(X) U_J: two rows of shape functions at the
+//              ED point (Lagrangian description, so D is the same matrix in every frame), with
+//              variance sigma^2 / confidence: the seed's penalty factor alpha of eq. 22 following
+//              each crossing's reliability is this weight, alpha = 1 / variance.
+//   estimate   static:   per frame, (K + K^b) U = R^b with K^b = D^T W D, R^b = D^T W d (the
+//                        seed's penalty constraints, no dynamics; W = R^-1);
+//              kalman:   the modal state space (exact step of each mode) driven by white modal
+//                        force noise, updated by each frame's crossings (eq. 31);
+//              smoother: the Kalman run followed by the Rauch-Tung-Striebel smoother, so every
+//                        frame uses the whole cycle's crossings.
+//   contours   frame k's wall (the tracker's window mask) is the ED wall moved by the predicted
+//              displacement (kalman/smoother) or by frame k-1's estimate (static).
+// Displacement and Lagrangian strain E = (F^T F - I) / 2, F = I + grad u, with respect to ED at
+// any point follow from the nodal parameters (displacement, strain, polar_strain).
+//
+// Template requirements of LVModel<Basis, Weight>: those of ElasticityModel<Basis, Weight>.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "efg/dynamics/modal.hpp"
+#include "efg/dynamics/second_order.hpp"
+#include "efg/estimation/kalman.hpp"
+#include "efg/estimation/smoother.hpp"
+#include "efg/problem/elasticity.hpp"
+#include "efg/solve/linear.hpp"
+#include "efg/vision/tag_detection.hpp"
+#include "efg/vision/tagged_mri.hpp"
+
+namespace efg::apps {
+
+enum class LVEstimator { static_penalty, kalman, smoother };
+
+inline const char* to_string(LVEstimator e) {
+  return e == LVEstimator::static_penalty ? "static" : e == LVEstimator::kalman ? "kalman" : "smoother";
+}
+
+/// The elastic model of the wall; lengths in px, time in frames.
+struct LVModelOptions {
+  double spacing = 2.0;   ///< node spacing in the wall, px
+  double dmax = 2.0;      ///< support scaling of eq. 14
+  double E = 1.0;         ///< Young's modulus (plane strain); with density 1 it sets the modes' frequencies
+  double nu = 0.45;       ///< near-incompressible myocardium (the phantom conserves wall area)
+  double density = 1.0;
+  RayleighDamping damping{0.5, 0.0};  ///< lambda_1 per frame, lambda_2 in frames
+  Index modes = 20;       ///< lowest modes of the reduced model (clamped to the unknowns); see docs/lv_tracking.md
+};
+
+struct LVTrackingOptions {
+  LVModelOptions model;
+  LVEstimator estimator = LVEstimator::smoother;
+  double measurement_sigma_px = 0.25;  ///< crossing localisation error at confidence 1
+  double min_confidence = 0.05;        ///< confidences below are raised to this (variance bounded)
+  double force_noise = 1000;           ///< spectral density of the white modal force (mass-normalised modes)
+  double initial_velocity_sigma = 0.5; ///< px per frame, of every mode at ED
+  int passes = 2;                      ///< tracking passes per frame (each with the wall of the last estimate)
+  vision::TagDetectorOptions detector;
+};
+
+/// The EFG model of the ED wall and the maps from nodal parameters to fields.
+template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
+class LVModel {
+public:
+  using Elastic = ElasticityModel<Basis, Weight>;
+  using MLS = typename Elastic::MLS;
+
+  LVModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
+    check(options);
+    vision::detail::require_wall(ed_wall, "LVModel");
+    const Domain2D domain(ClosedPolyline(decimated(ed_wall.epicardium, options.spacing), boundary_tag::outer),
+                          {ClosedPolyline(decimated(ed_wall.endocardium, options.spacing), boundary_tag::inner)});
+    ElasticityProblem problem(domain, Elasticity2D{PlaneStrain{options.E, options.nu}, options.density});
+    problem.spacing = options.spacing;
+    problem.support.dmax = options.dmax;
+    model_ = std::make_unique<Elastic>(std::move(problem));
+    centre_ = Eigen::Vector2d::Zero();
+    for (const auto& p : ed_wall.endocardium) centre_ += p;
+    centre_ /= static_cast<double>(ed_wall.endocardium.size());
+  }
+
+  const MLS& approximant() const { return model_->approximant(); }
+  const Eigen::Matrix2Xd& nodes() const { return model_->nodes(); }
+  Index unknowns() const { return 2 * nodes().cols(); }
+  /// The centroid of the ED endocardium: the pole of the radial / circumferential directions.
+  const Eigen::Vector2d& centre() const { return centre_; }
+  Elastic& elastic() { return *model_; }
+
+  /// M, C, K of eq. 17 (free body: no K^b).
+  SecondOrderSystem system() {
+    const SparseMatrix& K = model_->stiffness();
+    const SparseMatrix M = model_->assembler().mass();
+    return make_second_order_system(M, K, SparseMatrix(), options_.damping);
+  }
+
+  /// Two rows (x, y) of shape functions at each point: u(X_i) = D U.
+  SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& points) const {
+    std::vector<Eigen::Triplet<double>> t;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const auto s = evaluate(points[i], 0, "LVModel::displacement_rows");
+      for (Index k = 0; k < s.size(); ++k) {
+        t.emplace_back(static_cast<Index>(2 * i), 2 * s.node(k), s.value(k));
+        t.emplace_back(static_cast<Index>(2 * i + 1), 2 * s.node(k) + 1, s.value(k));
+      }
+    }
+    SparseMatrix D(static_cast<Index>(2 * points.size()), unknowns());
+    D.setFromTriplets(t.begin(), t.end());
+    return D;
+  }
+
+  Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    check_parameters(U, "LVModel::displacement");
+    const auto s = evaluate(X, 0, "LVModel::displacement");
+    Eigen::Vector2d u = Eigen::Vector2d::Zero();
+    for (Index k = 0; k < s.size(); ++k) u += s.value(k) * U.segment<2>(2 * s.node(k));
+    return u;
+  }
+
+  /// Lagrangian (Green) strain with respect to ED at the material point X.
+  Eigen::Matrix2d strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    check_parameters(U, "LVModel::strain");
+    const auto s = evaluate(X, 1, "LVModel::strain");
+    Eigen::Matrix2d grad = Eigen::Matrix2d::Zero();  // grad(i, j) = d u_i / d X_j
+    for (Index k = 0; k < s.size(); ++k) grad += U.segment<2>(2 * s.node(k)) * s.gradients().col(k).transpose();
+    const Eigen::Matrix2d F = Eigen::Matrix2d::Identity() + grad;
+    return 0.5 * (F.transpose() * F - Eigen::Matrix2d::Identity());
+  }
+
+  /// E_rr, E_cc, E_rc in the polar basis about centre() at X.
+  vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    const Eigen::Vector2d r = X - centre_;
+    EFG_REQUIRE(r.norm() > 0, "LVModel::polar_strain: X = (", X.x(), ", ", X.y(), ") is the centre; expected a point in the wall");
+    const Eigen::Matrix2d E = strain(U, X);
+    const Eigen::Vector2d er = r.normalized(), ec(-er.y(), er.x());
+    return {er.dot(E * er), ec.dot(E * ec), er.dot(E * ec)};
+  }
+
+private:
+  static void check(const LVModelOptions& o) {
+    EFG_REQUIRE(std::isfinite(o.spacing) && o.spacing >= 0.5 && o.spacing <= 50, "LVModel: spacing = ", o.spacing,
+                " px; expected 0.5..50");
+    EFG_REQUIRE(std::isfinite(o.E) && o.E > 0, "LVModel: E = ", o.E, "; expected a finite positive modulus");
+    EFG_REQUIRE(std::isfinite(o.nu) && o.nu >= 0 && o.nu < 0.5, "LVModel: nu = ", o.nu, "; expected 0 <= nu < 0.5");
+    EFG_REQUIRE(std::isfinite(o.density) && o.density > 0, "LVModel: density = ", o.density, "; expected > 0");
+    EFG_REQUIRE(o.modes >= 1, "LVModel: modes = ", o.modes, "; expected at least 1");
+    o.damping.check();
+  }
+
+  // The contour's vertices thinned to about `spacing` apart: the domain polygon needs no more.
+  static Eigen::Matrix2Xd decimated(const vision::Contour& c, double spacing) {
+    double length = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) length += (c[(i + 1) % c.size()] - c[i]).norm();
+    const std::size_t keep = std::clamp<std::size_t>(static_cast<std::size_t>(length / spacing), 8, c.size());
+    Eigen::Matrix2Xd v(2, static_cast<Index>(keep));
+    for (std::size_t k = 0; k < keep; ++k) v.col(static_cast<Index>(k)) = c[k * c.size() / keep];
+    return v;
+  }
+
+  typename MLS::Shape evaluate(const Eigen::Vector2d& X, int order, const char* who) const {
+    try {
+      return approximant().evaluate(X, order);
+    } catch (const Error& e) {
+      throw Error(efg::detail::concat("efg: ", who, ": X = (", X.x(), ", ", X.y(), ") is not covered by the model's nodes (",
+                                 e.what(), "); expected a point of the end-diastolic wall"));
+    }
+  }
+
+  void check_parameters(const Eigen::VectorXd& U, const char* who) const {
+    EFG_REQUIRE(U.size() == unknowns(), who, ": ", U.size(), " nodal parameters; expected ", unknowns());
+  }
+
+  LVModelOptions options_;
+  std::unique_ptr<Elastic> model_;
+  Eigen::Vector2d centre_;
+};
+
+/// Wall time per phase, seconds (image synthesis is the caller's).
+struct LVTimes {
+  double model = 0;       ///< nodes, K, M, modes, discretisation
+  double detection = 0;   ///< tag tracking over all frames
+  double estimation = 0;  ///< measurements, filter, smoother / static solves
+  double total = 0;
+};
+
+struct LVTrackingResult {
+  std::vector<Eigen::VectorXd> displacement;           ///< nodal parameters of u(X, frame) w.r.t. ED, per frame
+  std::vector<std::vector<vision::TagCrossing>> crossings;  ///< detections per frame (ids of frame 0)
+  std::vector<Eigen::Vector2d> reference;              ///< ED position X_i of crossing id i
+  std::vector<vision::WallContours> walls;             ///< the contours each frame was tracked with
+  int frames_without_crossings = 0;
+  Index modes = 0;                                     ///< modes of the reduced model (0 for static)
+  LVTimes times;
+};
+
+namespace detail {
+
+inline double lv_seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+inline void check_tracking_options(const LVTrackingOptions& o) {
+  EFG_REQUIRE(std::isfinite(o.measurement_sigma_px) && o.measurement_sigma_px > 0, "track_lv: measurement_sigma_px = ",
+              o.measurement_sigma_px, "; expected a finite positive length");
+  EFG_REQUIRE(std::isfinite(o.min_confidence) && o.min_confidence > 0 && o.min_confidence <= 1,
+              "track_lv: min_confidence = ", o.min_confidence, "; expected 0 < min_confidence <= 1");
+  EFG_REQUIRE(std::isfinite(o.force_noise) && o.force_noise > 0, "track_lv: force_noise = ", o.force_noise,
+              "; expected a finite positive spectral density");
+  EFG_REQUIRE(o.passes >= 1 && o.passes <= 10, "track_lv: passes = ", o.passes, "; expected 1..10");
+  EFG_REQUIRE(std::isfinite(o.initial_velocity_sigma) && o.initial_velocity_sigma > 0,
+              "track_lv: initial_velocity_sigma = ", o.initial_velocity_sigma, "; expected a finite positive value");
+}
+
+inline vision::Contour moved(const vision::Contour& c, const std::vector<Eigen::Vector2d>& u) {
+  vision::Contour out(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) out[i] = c[i] + u[i];
+  return out;
+}
+
+}  // namespace detail
+
+/// The displacement measurements of one frame's crossings: d = x - X_i at the ED points.
+template <class Model>
+Measurement lv_measurement(const Model& model, const std::vector<vision::TagCrossing>& found,
+                           const std::vector<Eigen::Vector2d>& reference, const LVTrackingOptions& options) {
+  std::vector<Eigen::Vector2d> points;
+  Measurement z;
+  z.y.resize(static_cast<Index>(2 * found.size()));
+  z.variance.resize(z.y.size());
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    const auto& c = found[i];
+    EFG_REQUIRE(c.id >= 0 && static_cast<std::size_t>(c.id) < reference.size(), "lv_measurement: crossing id ", c.id,
+                "; expected 0..", reference.size(), " - 1 (the ids of frame 0)");
+    const Eigen::Vector2d X = reference[static_cast<std::size_t>(c.id)];
+    points.push_back(X);
+    const Eigen::Index r = static_cast<Index>(2 * i);
+    z.y.segment<2>(r) = c.position - X;
+    const double sigma = options.measurement_sigma_px;
+    z.variance.segment<2>(r).setConstant(sigma * sigma / std::max(c.confidence, options.min_confidence));
+  }
+  z.D = Eigen::MatrixXd(model.displacement_rows(points));
+  return z;
+}
+
+/// Motion of the wall over `frames` (frame 0 = ED, whose contours are `ed_wall`); see the file
+/// comment. The model is built here; pass one to reuse it across runs.
+template <class Basis, class Weight>
+LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen::ArrayXXd>& frames,
+                          const vision::WallContours& ed_wall, const vision::TagGrid& grid,
+                          const LVTrackingOptions& options = {}) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  detail::check_tracking_options(options);
+  EFG_REQUIRE(frames.size() >= 2, "track_lv: ", frames.size(), " frames; expected at least 2 (ED and one more)");
+  LVTrackingResult result;
+  const Index n = model.unknowns();
+
+  // The reduced modal model (not needed by the static estimator).
+  auto t0 = clock::now();
+  SecondOrderSystem system = model.system();
+  std::unique_ptr<ModalStateSpace> dynamics;
+  if (options.estimator != LVEstimator::static_penalty) {
+    dynamics = std::make_unique<ModalStateSpace>(dense_modes(system, std::min(options.model.modes, n)),
+                                                 system.damping, 1.0);
+    const Index m = dynamics->mode_count();
+    dynamics->set_modal_force_noise(options.force_noise * Eigen::MatrixXd::Identity(m, m));
+    result.modes = m;
+  }
+  result.times.model = detail::lv_seconds_since(t0);
+
+  vision::TagTracker tracker(grid, options.detector);
+  GaussianEstimate state, filtered;
+  FilterHistory history;
+  Eigen::VectorXd U_previous = Eigen::VectorXd::Zero(n);
+  SparseSPDSolver solver;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    // This frame's wall: ED moved by the best displacement known before its crossings.
+    Eigen::VectorXd U_guess = U_previous;
+    if (dynamics) {
+      if (k == 0) {
+        const Index m = dynamics->mode_count();
+        state.mean = Eigen::VectorXd::Zero(2 * m);
+        state.covariance = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+        state.covariance.diagonal().head(m).setConstant(1e-6);
+        state.covariance.diagonal().tail(m).setConstant(options.initial_velocity_sigma * options.initial_velocity_sigma);
+      } else {
+        state = kalman_predict(*dynamics, history.filtered.back());
+      }
+      U_guess = dynamics->displacement(state.mean);
+    }
+    // Tag-boundary crossings are located on the given contours and the phase fit is windowed by
+    // them, so a wall off by a pixel moves the measurements by as much: the frame is tracked
+    // again with the wall of its own estimate (`passes` times), from the same tracker state.
+    vision::WallContours wall;
+    std::vector<vision::TagCrossing> found;
+    const vision::TagTracker before = tracker;
+    const int passes = k == 0 ? 1 : options.passes;
+    for (int pass = 0; pass < passes; ++pass) {
+      t0 = clock::now();
+      wall = ed_wall;
+      if (k > 0) {
+        for (auto* contour : {&wall.endocardium, &wall.epicardium}) {
+          std::vector<Eigen::Vector2d> u;
+          for (const auto& X : *contour) u.push_back(model.displacement(U_guess, X));
+          *contour = detail::moved(*contour, u);
+        }
+        tracker = before;
+      }
+      found = k == 0 ? tracker.start(frames[k], wall) : tracker.track(frames[k], wall);
+      if (k == 0) {
+        result.reference.resize(found.size());
+        for (const auto& c : found) result.reference[static_cast<std::size_t>(c.id)] = c.position;
+      }
+      result.times.detection += detail::lv_seconds_since(t0);
+
+      t0 = clock::now();
+      Measurement z = lv_measurement(model, found, result.reference, options);
+      if (dynamics) {
+        Measurement modal = z;
+        modal.D = dynamics->measurement_of_displacement(z.D);
+        try {
+          filtered = kalman_update(state, modal);
+        } catch (const Error& e) {
+          throw Error(efg::detail::concat("efg: track_lv: frame ", k, ": ", e.what()));
+        }
+        U_guess = dynamics->displacement(filtered.mean);
+      } else if (z.rows() > 0) {
+        // (K + D^T W D) U = D^T W d: the crossings as point penalty constraints.
+        const SparseMatrix D = z.D.sparseView();
+        const SparseMatrix W = SparseMatrix(z.variance.cwiseInverse().asDiagonal());
+        const SparseMatrix A = system.K + SparseMatrix(D.transpose() * W * D);
+        solver.compute(A);
+        EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: frame ", k, ": K + K^b is singular with ", found.size(),
+                    " crossings (", solver.report().message, "); expected crossings that fix the rigid motion");
+        U_guess = solver.solve(Eigen::VectorXd(D.transpose() * (W * z.y)));
+      }
+      result.times.estimation += detail::lv_seconds_since(t0);
+    }
+    if (found.empty()) ++result.frames_without_crossings;
+    if (dynamics) {
+      history.predicted.push_back(state);
+      history.filtered.push_back(filtered);
+    }
+    U_previous = U_guess;
+    result.displacement.push_back(U_previous);
+    result.crossings.push_back(std::move(found));
+    result.walls.push_back(std::move(wall));
+  }
+  if (options.estimator == LVEstimator::smoother) {
+    t0 = clock::now();
+    const std::vector<GaussianEstimate> smoothed = rts_smooth(*dynamics, history);
+    for (std::size_t k = 0; k < frames.size(); ++k) result.displacement[k] = dynamics->displacement(smoothed[k].mean);
+    result.times.estimation += detail::lv_seconds_since(t0);
+  }
+  result.times.total = detail::lv_seconds_since(t_start);
+  return result;
+}
+
+/// The raw crossings without a model: per frame, the Gaussian-weighted mean (width h px) of the
+/// measured crossing displacements around X — the baseline the model has to beat.
+inline Eigen::Vector2d interpolate_crossings(const std::vector<vision::TagCrossing>& found,
+                                             const std::vector<Eigen::Vector2d>& reference, const Eigen::Vector2d& X,
+                                             double h) {
+  EFG_REQUIRE(std::isfinite(h) && h > 0, "interpolate_crossings: h = ", h, "; expected a positive width");
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double weights = 0;
+  for (const auto& c : found) {
+    const Eigen::Vector2d& Xi = reference.at(static_cast<std::size_t>(c.id));
+    const double w = std::exp(-0.5 * (X - Xi).squaredNorm() / (h * h));
+    sum += w * (c.position - Xi);
+    weights += w;
+  }
+  return weights > 0 ? Eigen::Vector2d(sum / weights) : Eigen::Vector2d::Zero();
+}
+
+}  // namespace efg::apps

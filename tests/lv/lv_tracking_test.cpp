@@ -1,0 +1,224 @@
+// Left-ventricle motion from tagged MRI (efg/apps/lv_tracking.hpp) on the tagged-MRI phantom,
+// whose displacement and strain are known in closed form: error levels per estimator, the
+// extreme cases (no crossings in a frame, one-sided crossings, very stiff model, 0 dB) and bad
+// input. The levels asserted are the measured ones (64 x 64, 16 frames, docs/lv_tracking.md)
+// with a stated margin.
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "efg/apps/lv_tracking.hpp"
+#include "efg/vision/tagged_mri.hpp"
+#include "support/error_of.hpp"
+
+namespace {
+
+using efg::Index;
+using efg::apps::LVEstimator;
+using efg::apps::LVModel;
+using efg::apps::LVTrackingOptions;
+using efg::apps::LVTrackingResult;
+using efg::test::error_of;
+using testing::HasSubstr;
+namespace vision = efg::vision;
+
+vision::TaggedMriParams phantom_params(double snr) {
+  vision::TaggedMriParams p;
+  p.rows = p.cols = 64;
+  p.snr = snr;
+  p.tag_offset_mm = 1.7;  // no tag line through the centre
+  return p;
+}
+
+struct Scene {
+  explicit Scene(double snr) : phantom(phantom_params(snr)) {
+    for (int k = 0; k < phantom.frames(); ++k) frames.push_back(phantom.image(k));
+    ed = {phantom.endocardium(0), phantom.epicardium(0)};
+    const vision::Mask mask = phantom.mask(0);
+    for (Index r = 0; r < mask.rows(); ++r)
+      for (Index c = 0; c < mask.cols(); ++c)
+        if (mask(r, c)) wall.emplace_back(static_cast<double>(c), static_cast<double>(r));
+  }
+  vision::TaggedMriPhantom phantom;
+  std::vector<Eigen::ArrayXXd> frames;
+  vision::WallContours ed;
+  std::vector<Eigen::Vector2d> wall;  // ED pixel centres of the myocardium
+};
+
+// Mean end-point error (px) and mean |E_rr| / |E_cc| errors (percentage points) over all wall
+// pixels and frames 1..15, and the same end-point error of the model-free crossing interpolation.
+struct Errors {
+  double epe = 0, radial_pp = 0, circumferential_pp = 0, raw_epe = 0;
+};
+
+template <class Model>
+Errors errors_of(const Scene& s, const Model& model, const LVTrackingResult& r) {
+  Errors e;
+  long count = 0;
+  const double h = s.phantom.tag_grid().period_px;
+  for (int k = 1; k < s.phantom.frames(); ++k)
+    for (const Eigen::Vector2d& X : s.wall) {
+      const Eigen::Vector2d truth = s.phantom.displacement(X, k);
+      e.epe += (model.displacement(r.displacement[k], X) - truth).norm();
+      e.raw_epe += (efg::apps::interpolate_crossings(r.crossings[k], r.reference, X, h) - truth).norm();
+      const vision::PolarStrain est = model.polar_strain(r.displacement[k], X), exact = s.phantom.strain(X, k);
+      e.radial_pp += 100 * std::abs(est.radial - exact.radial);
+      e.circumferential_pp += 100 * std::abs(est.circumferential - exact.circumferential);
+      ++count;
+    }
+  e.epe /= count;
+  e.raw_epe /= count;
+  e.radial_pp /= count;
+  e.circumferential_pp /= count;
+  return e;
+}
+
+bool all_finite(const LVTrackingResult& r) {
+  for (const auto& U : r.displacement)
+    if (!U.allFinite()) return false;
+  return true;
+}
+
+const Scene& snr10() {
+  static const Scene scene(10);
+  return scene;
+}
+
+// SNR 10 (measured: smoother 0.314 px, E_cc 1.12 pp, E_rr 5.27 pp; Kalman 0.316 px; static
+// penalty 0.659 px, E_cc 6.7 pp). The radial strain is limited by the data, not the estimator:
+// with an 8 mm tag period the 10 mm wall holds one row of tag-tag crossings, so E_rr, which
+// falls from 0.5 at the endocardium to 0.15 at the epicardium at end systole, is seen mostly as
+// its mean across the wall.
+TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
+  const Scene& s = snr10();
+  LVModel<> model(s.ed, {});
+  LVTrackingOptions options;
+  const LVTrackingResult smoothed = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_EQ(smoothed.displacement.size(), 16u);
+  ASSERT_TRUE(all_finite(smoothed));
+  EXPECT_EQ(smoothed.frames_without_crossings, 0);
+  EXPECT_EQ(smoothed.modes, 20);
+  EXPECT_GT(smoothed.reference.size(), 50u);
+  EXPECT_TRUE(smoothed.displacement[0].isZero(1e-2)) << "end diastole is the reference";
+  const Errors e = errors_of(s, model, smoothed);
+  EXPECT_LT(e.epe, 0.36);
+  EXPECT_LT(e.circumferential_pp, 1.4);
+  EXPECT_LT(e.radial_pp, 6.0);
+
+  options.estimator = LVEstimator::kalman;
+  const Errors kalman = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
+  EXPECT_LT(kalman.epe, 0.36);
+  EXPECT_LE(e.epe, kalman.epe + 0.005) << "the smoother uses every frame's crossings";
+
+  options.estimator = LVEstimator::static_penalty;
+  const Errors penalty = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
+  EXPECT_LT(penalty.epe, 0.78);
+  EXPECT_GT(penalty.epe, 1.5 * e.epe) << "the modal prior is what makes the estimate";
+}
+
+// Frame 7 without tags (an empty image): no crossing there, the estimate comes from the
+// dynamics alone and stays finite; the tracker finds the crossings again in frame 8.
+TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
+  Scene s = snr10();
+  s.frames[7].setZero();
+  LVModel<> model(s.ed, {});
+  const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid());
+  EXPECT_EQ(r.frames_without_crossings, 1);
+  EXPECT_TRUE(r.crossings[7].empty());
+  EXPECT_GT(r.crossings[8].size(), r.reference.size() / 2);
+  ASSERT_TRUE(all_finite(r));
+  const Errors e = errors_of(s, model, r);
+  EXPECT_LT(e.epe, 0.6);
+}
+
+// Crossings on one side only (the left half of every frame blanked): the observed half is
+// estimated about as well as with all crossings (below 0.45 px; all crossings: 0.314); the other
+// half is extrapolated by the modes and poorly determined (a plane-stress model of the same
+// scene reached 17 px against a true 5 px there), but finite.
+TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
+  Scene s = snr10();
+  for (auto& f : s.frames) f.leftCols(f.cols() / 2).setZero();
+  LVModel<> model(s.ed, {});
+  const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid());
+  ASSERT_TRUE(all_finite(r));
+  const double period = s.phantom.tag_grid().period_px, half = s.frames[0].cols() / 2.0;
+  for (const auto& c : r.crossings[0]) EXPECT_GE(c.position.x(), half - period);
+  double observed = 0;
+  long count = 0;
+  for (int k = 1; k < 16; ++k)
+    for (const Eigen::Vector2d& X : s.wall)
+      if (X.x() >= half + period) {
+        observed += (model.displacement(r.displacement[k], X) - s.phantom.displacement(X, k)).norm();
+        ++count;
+      }
+  EXPECT_LT(observed / count, 0.45);
+}
+
+// E x 1e6 with the same force noise: the elastic modes barely move, so the estimate is close to
+// the rigid motion (between 1 and 3 px mean end-point error); bounded, not NaN.
+TEST(LVTracking, AVeryStiffModelGivesABoundedRigidEstimate) {
+  const Scene& s = snr10();
+  efg::apps::LVModelOptions stiff;
+  stiff.E = 1e6;
+  LVModel<> model(s.ed, stiff);
+  LVTrackingOptions options;
+  options.model = stiff;
+  const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(r));
+  const Errors e = errors_of(s, model, r);
+  EXPECT_GT(e.epe, 1.0);
+  EXPECT_LT(e.epe, 3.0);
+}
+
+// 0 dB (SNR 1): most crossings are lost or wrong; the run finishes with a finite estimate.
+TEST(LVTracking, ZeroDecibelsFinishesWithAFiniteEstimate) {
+  const Scene s(1.0);
+  LVModel<> model(s.ed, {});
+  const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid());
+  ASSERT_TRUE(all_finite(r));
+  const Errors e = errors_of(s, model, r);
+  EXPECT_LT(e.epe, 8.0);
+}
+
+TEST(LVTracking, BadInput) {
+  const Scene& s = snr10();
+  efg::apps::LVModelOptions o;
+  o.spacing = 0.1;
+  EXPECT_THAT(error_of([&] { LVModel<> m(s.ed, o); }), HasSubstr("spacing = 0.1"));
+  o = {};
+  o.nu = 0.5;
+  EXPECT_THAT(error_of([&] { LVModel<> m(s.ed, o); }), HasSubstr("nu = 0.5"));
+  o = {};
+  o.modes = 0;
+  EXPECT_THAT(error_of([&] { LVModel<> m(s.ed, o); }), HasSubstr("modes = 0"));
+  EXPECT_THAT(error_of([&] { LVModel<> m(vision::WallContours{s.ed.endocardium, {}}, {}); }), HasSubstr("epicardium"));
+
+  LVModel<> model(s.ed, {});
+  const auto grid = s.phantom.tag_grid();
+  auto run = [&](auto change, std::vector<Eigen::ArrayXXd> frames) {
+    LVTrackingOptions options;
+    change(options);
+    return error_of([&] { efg::apps::track_lv(model, frames, s.ed, grid, options); });
+  };
+  auto none = [](LVTrackingOptions&) {};
+  EXPECT_THAT(run(none, {s.frames[0]}), HasSubstr("1 frames; expected at least 2"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.measurement_sigma_px = 0; }, s.frames), HasSubstr("measurement_sigma_px = 0"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.min_confidence = 2; }, s.frames), HasSubstr("min_confidence = 2"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.force_noise = -1; }, s.frames), HasSubstr("force_noise = -1"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.passes = 0; }, s.frames), HasSubstr("passes = 0"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.initial_velocity_sigma = std::nan(""); }, s.frames),
+              HasSubstr("initial_velocity_sigma = nan"));
+  std::vector<Eigen::ArrayXXd> mixed = {s.frames[0], Eigen::ArrayXXd::Zero(32, 32)};
+  EXPECT_THAT(run(none, mixed), HasSubstr("32 x 32"));
+
+  const Eigen::VectorXd U = Eigen::VectorXd::Zero(model.unknowns());
+  EXPECT_THAT(error_of([&] { model.displacement(Eigen::VectorXd::Zero(3), {32, 10}); }), HasSubstr("3 nodal parameters"));
+  EXPECT_THAT(error_of([&] { model.displacement(U, {1000, 1000}); }), HasSubstr("not covered"));
+  EXPECT_THAT(error_of([&] { model.polar_strain(U, model.centre()); }), HasSubstr("is the centre"));
+  EXPECT_THAT(error_of([&] { efg::apps::interpolate_crossings({}, {}, {0, 0}, 0); }), HasSubstr("h = 0"));
+}
+
+}  // namespace
