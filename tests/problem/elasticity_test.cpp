@@ -1,6 +1,7 @@
 // The problem layer (efg/problem/elasticity.hpp): the Timoshenko cantilever stated once and
-// solved with each essential-condition method, the same answer as the hand-wired set-up of
-// tests/assembly/efg_problems.hpp, replaceable parts, and bad input.
+// solved with each essential-condition method, the same answer as a set-up wired by hand from
+// the assembler and the test rules of tests/assembly/efg_problems.hpp, replaceable parts, the
+// caller's solver with the solve timed by parts, the mass matrix, and bad input.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -35,14 +36,12 @@ struct Measured {
   efg::Index nodes = 0;
 };
 
-Measured solve(const efg::ElasticityProblem& p) {
-  efg::ElasticityModel<efg::LinearBasis<2>> model(p);
-  const efg::ElasticitySolution s = model.solve();
-  EXPECT_TRUE(s.solved) << s.factor.message;
+using LinearMLS = efg::MLSApproximant<efg::LinearBasis<2>>;
+
+Measured measure(const LinearMLS& mls, const efg::Elasticity2D& material, const Eigen::VectorXd& U) {
   Measured m;
-  m.nodes = model.nodes().cols();
-  if (!s.solved) return m;
-  const efg::ElasticField<efg::ElasticityModel<efg::LinearBasis<2>>::MLS> field(model.approximant(), p.material, s.U);
+  m.nodes = mls.cloud().size();
+  const efg::ElasticField<LinearMLS> field(mls, material, U);
   m.tip_error = std::abs(field.displacement({kBeam.L, 0}).y() / kBeam.tip_deflection() - 1);
   const efg::WeightedPoints2D q = efg::test::rectangle_rule(0, kBeam.L, -kBeam.D / 2, kBeam.D / 2, 32, 8, 5);
   m.energy_error = efg::error_norms(field, q.points, q.weights, [](const Eigen::Vector2d& x) { return kBeam.displacement(x); },
@@ -52,16 +51,42 @@ Measured solve(const efg::ElasticityProblem& p) {
   return m;
 }
 
+Measured solve(const efg::ElasticityProblem& p) {
+  efg::ElasticityModel<efg::LinearBasis<2>> model(p);
+  const efg::ElasticitySolution s = model.solve();
+  EXPECT_TRUE(s.solved) << s.factor.message;
+  if (!s.solved) return {};
+  return measure(model.approximant(), p.material, s.U);
+}
+
+// The reference the layer is checked against: 33 x 9 nodes, 32 x 8 cells of 4 x 4 Gauss points,
+// the end traction and the penalty on x = 0 on 8 pieces of 4 points, assembled and solved by hand.
+Measured hand_wired() {
+  const double L = kBeam.L, D = kBeam.D;
+  const LinearMLS mls = efg::test::make_mls<efg::LinearBasis<2>>(efg::test::grid_cloud(0, L, -D / 2, D / 2, 33, 9), 2.0);
+  const efg::Elasticity2D material{efg::PlaneStress{kBeam.E, kBeam.nu}};
+  efg::ElasticityAssembler<LinearMLS> assembler(mls, material, efg::test::rectangle_rule(0, L, -D / 2, D / 2, 32, 8, 4));
+  const efg::SparseMatrix K = assembler.stiffness();
+  const Eigen::VectorXd R =
+      assembler.traction(efg::test::segment_rule({L, -D / 2}, {L, D / 2}, 8, 4, {1, 0}),
+                         [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return kBeam.traction(x, n); });
+  const efg::WeightedPoints2D fixed = efg::test::segment_rule({0, -D / 2}, {0, D / 2}, 8, 4, {-1, 0});
+  const efg::PenaltyTerms pen = assembler.penalty(
+      {efg::DisplacementCondition{fixed.points, fixed.weights, [](const Eigen::Vector2d& x) { return kBeam.displacement(x); }}},
+      {}, efg::Penalty{}, K);
+  efg::SparseSPDSolver solver(K + pen.K);
+  EXPECT_EQ(solver.info(), Eigen::Success) << solver.report().message;
+  std::printf("  hand-wired:");
+  return measure(mls, material, solver.solve(R + pen.R));
+}
+
 TEST(ElasticityProblem, CantileverByPenaltyMatchesTheHandWiredSetUp) {
   const Measured m = solve(cantilever(EssentialMethod::penalty));
   EXPECT_EQ(m.nodes, 33 * 9);
-  const efg::test::CantileverResult hand = efg::test::solve_cantilever<efg::LinearBasis<2>>({});
-  ASSERT_TRUE(hand.solved);
-  const double hand_tip = std::abs(hand.tip_deflection / hand.exact_tip - 1);
-  std::printf("  hand-wired: tip_error=%.3e energy_error=%.3e\n", hand_tip, hand.errors.relative_energy());
+  const Measured hand = hand_wired();
   // Same nodes, cells and conditions; the two Gauss-rule implementations agree to round-off.
-  EXPECT_NEAR(m.tip_error, hand_tip, 1e-6);
-  EXPECT_NEAR(m.energy_error, hand.errors.relative_energy(), 1e-6);
+  EXPECT_NEAR(m.tip_error, hand.tip_error, 1e-6);
+  EXPECT_NEAR(m.energy_error, hand.energy_error, 1e-6);
 }
 
 TEST(ElasticityProblem, CantileverByNitscheAndByMultipliers) {
@@ -80,9 +105,8 @@ TEST(ElasticityProblem, EveryPartIsReplaceable) {
   p.tractions[0].points = efg::test::segment_rule({kBeam.L, -kBeam.D / 2}, {kBeam.L, kBeam.D / 2}, 8, 4, {1, 0});
   p.displacements[0].points = efg::test::segment_rule({0, -kBeam.D / 2}, {0, kBeam.D / 2}, 8, 4, {-1, 0});
   p.spacing = 0;  // nothing is generated
-  const efg::test::CantileverResult hand = efg::test::solve_cantilever<efg::LinearBasis<2>>({});
   const Measured m = solve(p);
-  EXPECT_NEAR(m.tip_error, std::abs(hand.tip_deflection / hand.exact_tip - 1), 1e-6);
+  EXPECT_NEAR(m.tip_error, hand_wired().tip_error, 1e-6);
 }
 
 TEST(ElasticityProblem, NodesOnATag) {
@@ -90,6 +114,49 @@ TEST(ElasticityProblem, NodesOnATag) {
   const std::vector<efg::Index> left = model.nodes_on(efg::boundary_tag::left);
   EXPECT_EQ(left.size(), 9u);
   for (efg::Index I : left) EXPECT_EQ(model.nodes()(0, I), 0.0);
+  // The statement as built: the cell counts the spacing gave.
+  EXPECT_EQ(model.problem().cells.cells_x, 32);
+  EXPECT_EQ(model.problem().cells.cells_y, 8);
+}
+
+TEST(ElasticityProblem, SolveWithTheCallersSolverTimesItsParts) {
+  efg::ElasticityModel<efg::LinearBasis<2>> model(cantilever(EssentialMethod::penalty));
+  const efg::ElasticitySolution by_default = model.solve();
+  efg::SparseSPDSolver spd;
+  const efg::ElasticitySolution s = model.solve_with(spd);
+  ASSERT_TRUE(s.solved) << s.factor.message;
+  EXPECT_EQ((s.U - by_default.U).norm(), 0.0);  // the same solver on the same matrix
+  EXPECT_EQ(spd.info(), Eigen::Success);        // the caller's solver keeps its factorisation
+  EXPECT_GT(s.nonzeros, model.nodes().cols() * 4);
+  const efg::ProblemTimes& t = s.times;
+  EXPECT_GT(t.factor, 0.0);
+  EXPECT_LE(t.analyse + t.factor + t.backsolve, t.solve);
+  EXPECT_EQ(t.assembly, model.times().assembly);
+
+  // Consistent integration: a general solver as it is, or the NearSymmetricSolver of solve().
+  efg::ElasticityProblem p = cantilever(EssentialMethod::penalty);
+  p.consistency = 1;
+  efg::ElasticityModel<efg::LinearBasis<2>> consistent(p);
+  efg::SparseLUSolver lu;
+  const efg::ElasticitySolution by_lu = consistent.solve_with(lu);
+  const efg::ElasticitySolution near = consistent.solve();
+  ASSERT_TRUE(by_lu.solved && near.solved) << by_lu.factor.message << near.factor.message;
+  EXPECT_LT((by_lu.U - near.U).norm(), 1e-9 * near.U.norm());
+  EXPECT_GT(near.times.factor, 0.0);  // NearSymmetricSolver: compute() counted as factor
+}
+
+TEST(ElasticityProblem, MassAndStiffnessFromOnePass) {
+  efg::ElasticityModel<efg::LinearBasis<2>> model(cantilever(EssentialMethod::penalty));
+  const efg::SparseMatrix M = model.mass();
+  const int passes = model.assembler().report().stiffness_assemblies;
+  const efg::SparseMatrix K = model.stiffness();
+  EXPECT_EQ(model.assembler().report().stiffness_assemblies, passes);  // K came with M
+  efg::ElasticityModel<efg::LinearBasis<2>> alone(cantilever(EssentialMethod::penalty));
+  EXPECT_LT(efg::SparseMatrix(K - alone.stiffness()).norm(), 1e-12 * K.norm());
+  // MLS reproduces constants: a unit x translation carries the whole mass, density 1 x area.
+  Eigen::VectorXd ex = Eigen::VectorXd::Zero(M.rows());
+  for (efg::Index I = 0; I < model.nodes().cols(); ++I) ex[2 * I] = 1;
+  EXPECT_NEAR(ex.dot(M * ex), kBeam.L * kBeam.D, 1e-9 * kBeam.L * kBeam.D);
 }
 
 TEST(ElasticityProblem, BadInputIsNamed) {
@@ -111,6 +178,14 @@ TEST(ElasticityProblem, BadInputIsNamed) {
   p = cantilever(EssentialMethod::penalty);
   p.consistency = 3;
   EXPECT_THAT(error(p), HasSubstr("consistency = 3"));
+  p = cantilever(EssentialMethod::penalty);
+  p.consistency = 1;
+  efg::ElasticityModel<efg::LinearBasis<2>> consistent(p);
+  efg::SparseSPDSolver spd;
+  EXPECT_THAT(efg::test::error_of([&] { consistent.solve_with(spd); }),
+              HasSubstr("consistency = 1 makes K non-symmetric, which SparseSPDSolver does not factor"));
+  efg::ElasticityModel<efg::LinearBasis<2>> multipliers(cantilever(EssentialMethod::multipliers));
+  EXPECT_THAT(efg::test::error_of([&] { multipliers.solve_with(spd); }), HasSubstr("multipliers"));
 }
 
 }  // namespace

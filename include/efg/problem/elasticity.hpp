@@ -20,9 +20,13 @@
 //               collocated at the nodes lying on the condition's tag.
 //   solver      solve<SPDSolver>(): SPDSolver (default SparseSPDSolver, Eigen only) for a
 //               symmetric system, NearSymmetricSolver<SPDSolver> after consistent integration,
-//               a saddle-point solve with multipliers.
-// The model keeps the approximant, assembler and stiffness, so callers that need more (a mass
-// matrix, loads of their own, a different time integration) take the parts and go on by hand.
+//               a saddle-point solve with multipliers. solve_with(solver) takes a solver the
+//               caller made (its options, its statistics afterwards) for penalty or Nitsche: any
+//               direct solver for a symmetric system; after consistent integration one that
+//               factors non-symmetric matrices (solves_nonsymmetric: SparseLUSolver,
+//               NearSymmetricSolver<...>).
+// The model keeps the approximant, assembler, stiffness and mass, so callers that need more
+// (loads of their own, a time integration, another solver) take the parts and go on by hand.
 //
 // Template requirements of ElasticityModel<Basis, Weight>: those of MLSApproximant<Basis, Weight>
 // with Basis::dim == 2.
@@ -31,6 +35,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "efg/approx/mls.hpp"
@@ -43,6 +49,7 @@
 #include "efg/geometry/node_generators.hpp"
 #include "efg/integration/boundary.hpp"
 #include "efg/integration/quadtree.hpp"
+#include "efg/solve/general.hpp"
 #include "efg/solve/linear.hpp"
 #include "efg/solve/near_symmetric.hpp"
 
@@ -91,16 +98,37 @@ struct ElasticityProblem {
 /// Wall time of each phase, seconds.
 struct ProblemTimes {
   double setup = 0;     ///< nodes, supports, quadrature, covering
-  double assembly = 0;  ///< stiffness, loads, essential terms
-  double solve = 0;
+  double assembly = 0;  ///< stiffness, loads, essential terms, K + K^b
+  double solve = 0;     ///< analyse + factor + backsolve (and the saddle-point solve)
+  // The solve's parts; a solver without analyze() (NearSymmetricSolver) counts its compute()
+  // as factor and its iterations as backsolve.
+  double analyse = 0, factor = 0, backsolve = 0;
 };
 
 struct ElasticitySolution {
   bool solved = false;
   Eigen::VectorXd U;     ///< nodal parameters (2 per node, x then y)
   FactorReport factor;   ///< the factorisation's report; factor.message says why when !solved
+  Index nonzeros = 0;    ///< stored entries of the matrix solved (K + K^b; K for multipliers)
   ProblemTimes times;
 };
+
+/// Whether a solver factors a non-symmetric matrix, so solve_with() may give it the system of
+/// consistent integration; specialise for a solver of your own.
+template <class Solver>
+struct solves_nonsymmetric : std::false_type {};
+template <>
+struct solves_nonsymmetric<SparseLUSolver> : std::true_type {};
+template <class SPDSolver>
+struct solves_nonsymmetric<NearSymmetricSolver<SPDSolver>> : std::true_type {};
+
+namespace detail {
+template <class Solver, class = void>
+struct has_analyze : std::false_type {};
+template <class Solver>
+struct has_analyze<Solver, std::void_t<decltype(std::declval<Solver&>().analyze(std::declval<const SparseMatrix&>()))>>
+    : std::true_type {};
+}  // namespace detail
 
 template <class Basis, class Weight = CubicSpline>
 class ElasticityModel {
@@ -121,7 +149,7 @@ public:
     if (p_.domain_points) {
       domain_points = *p_.domain_points;
     } else {
-      BackgroundCellOptions cells = p_.cells;
+      BackgroundCellOptions& cells = p_.cells;  // filled in, so problem() tells the cells used
       const Eigen::AlignedBox2d box = p_.domain.bounding_box();
       if (cells.cells_x == 0) cells.cells_x = std::max(1, static_cast<int>(std::lround(box.sizes().x() / p_.spacing)));
       if (cells.cells_y == 0) cells.cells_y = std::max(1, static_cast<int>(std::lround(box.sizes().y() / p_.spacing)));
@@ -135,6 +163,7 @@ public:
     times_.setup = seconds_since(t0);
   }
 
+  /// The statement as built: generated nodes and cell counts filled in.
   const ElasticityProblem& problem() const { return p_; }
   const Eigen::Matrix2Xd& nodes() const { return p_.nodes; }
   const MLS& approximant() const { return *mls_; }
@@ -154,6 +183,19 @@ public:
       times_.assembly += seconds_since(t0);
     }
     return *K_;
+  }
+
+  /// The mass matrix (the material's density); K comes from the same pass when not yet
+  /// assembled, so a dynamics caller asks for mass() first and pays for one domain loop.
+  const SparseMatrix& mass() {
+    if (!M_) {
+      const auto t0 = clock::now();
+      auto [K, M] = assembler_->stiffness_and_mass();
+      if (!K_) K_ = std::move(K);
+      M_ = std::move(M);
+      times_.assembly += seconds_since(t0);
+    }
+    return *M_;
   }
 
   /// The load vector of the tractions.
@@ -205,40 +247,56 @@ public:
   /// solution (solved = false, factor.message), not thrown.
   template <class SPDSolver = SparseSPDSolver>
   ElasticitySolution solve() {
+    if (p_.essential == EssentialMethod::multipliers && !p_.displacements.empty()) return solve_saddle_point_system();
+    if (assembler_->symmetric_stiffness()) {
+      SPDSolver solver;
+      return solve_with(solver);
+    }
+    NearSymmetricSolver<SPDSolver> solver;
+    return solve_with(solver);
+  }
+
+  /// As solve(), by the caller's `solver` (penalty or Nitsche), which keeps its factorisation
+  /// and statistics; timed analyse / factor / backsolve apart.
+  template <class Solver>
+  ElasticitySolution solve_with(Solver& solver) {
+    EFG_REQUIRE(p_.essential != EssentialMethod::multipliers || p_.displacements.empty(),
+                "ElasticityModel::solve_with: the displacements are imposed by multipliers, a saddle-point system; "
+                "use solve()");
+    if constexpr (!solves_nonsymmetric<Solver>::value)
+      EFG_REQUIRE(assembler_->symmetric_stiffness(), "ElasticityModel::solve_with: consistency = ", p_.consistency,
+                  " makes K non-symmetric, which ", Solver::name,
+                  " does not factor (use SparseLUSolver or NearSymmetricSolver)");
     ElasticitySolution out;
     const SparseMatrix& K = stiffness();
     const Eigen::VectorXd R = load();
     const PenaltyTerms terms = essential_terms();
-    const auto t0 = clock::now();
-    if (p_.essential == EssentialMethod::multipliers && !p_.displacements.empty()) {
-      std::vector<PointDisplacement> at;
-      for (const TagDisplacement& d : p_.displacements)
-        for (Index I : nodes_on(d.tag)) at.push_back({p_.nodes.col(I), d.value(p_.nodes.col(I)), d.components});
-      const SaddlePointSolution sol = solve_saddle_point(K, R, collocation_constraints(*mls_, at));
-      out.factor.message = sol.message;
-      out.solved = sol.info == Eigen::Success;
-      if (out.solved) out.U = sol.U;
+    auto t0 = clock::now();
+    const SparseMatrix A = K + terms.K;
+    const Eigen::VectorXd b = R + terms.R;
+    times_.assembly += seconds_since(t0);
+    out.nonzeros = A.nonZeros();
+    t0 = clock::now();
+    if constexpr (detail::has_analyze<Solver>::value) {
+      solver.analyze(A);
+      times_.analyse += seconds_since(t0);
+      const auto t1 = clock::now();
+      solver.factorize(A);
+      times_.factor += seconds_since(t1);
     } else {
-      const SparseMatrix A = K + terms.K;
-      if (assembler_->symmetric_stiffness()) {
-        SPDSolver solver(A);
-        out.factor = solver.report();
-        if (solver.info() == Eigen::Success) {
-          out.U = solver.solve(R + terms.R);
-          out.solved = true;
-        }
-      } else {
-        NearSymmetricSolver<SPDSolver> solver(A);
-        out.factor = solver.report();
-        if (solver.info() == Eigen::Success) {
-          try {
-            out.U = solver.solve(R + terms.R);
-            out.solved = true;
-          } catch (const Error& e) {  // the iterative correction did not converge: reported, not thrown
-            out.factor.message = e.what();
-          }
-        }
+      solver.compute(A);
+      times_.factor += seconds_since(t0);
+    }
+    out.factor = solver.report();
+    if (solver.info() == Eigen::Success) {
+      const auto t1 = clock::now();
+      try {
+        out.U = solver.solve(b);
+        out.solved = true;
+      } catch (const Error& e) {  // an iteration that did not converge: reported, not thrown
+        out.factor.message = e.what();
       }
+      times_.backsolve += seconds_since(t1);
     }
     times_.solve += seconds_since(t0);
     out.times = times_;
@@ -249,6 +307,24 @@ private:
   using clock = std::chrono::steady_clock;
   static double seconds_since(clock::time_point t0) {
     return std::chrono::duration<double>(clock::now() - t0).count();
+  }
+
+  ElasticitySolution solve_saddle_point_system() {
+    ElasticitySolution out;
+    const SparseMatrix& K = stiffness();
+    const Eigen::VectorXd R = load();
+    const auto t0 = clock::now();
+    std::vector<PointDisplacement> at;
+    for (const TagDisplacement& d : p_.displacements)
+      for (Index I : nodes_on(d.tag)) at.push_back({p_.nodes.col(I), d.value(p_.nodes.col(I)), d.components});
+    const SaddlePointSolution sol = solve_saddle_point(K, R, collocation_constraints(*mls_, at));
+    out.factor.message = sol.message;
+    out.solved = sol.info == Eigen::Success;
+    if (out.solved) out.U = sol.U;
+    out.nonzeros = K.nonZeros();
+    times_.solve += seconds_since(t0);
+    out.times = times_;
+    return out;
   }
 
   // Boundary pieces no longer than a node spacing (without one: the mean spacing of the cloud,
@@ -281,7 +357,7 @@ private:
   ElasticityProblem p_;
   std::unique_ptr<MLS> mls_;              // heap-held: the assembler keeps a reference to it
   std::unique_ptr<Assembler> assembler_;
-  std::optional<SparseMatrix> K_;
+  std::optional<SparseMatrix> K_, M_;
   ProblemTimes times_;
 };
 
