@@ -14,6 +14,7 @@
 #include "efg/efg.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
+#include "efg/problem/elasticity.hpp"
 #include "efg/solve/general.hpp"
 #include "efg/solve/linear.hpp"
 #include "efg/solve/near_symmetric.hpp"
@@ -152,7 +153,9 @@ struct CantileverResult {
 };
 
 /// The Timoshenko cantilever (plane stress, L = 48, D = 12, E = 3e7, nu = 0.3, P = 1000) solved
-/// by EFG with the exact displacement imposed on x = 0 and the parabolic traction on x = L.
+/// by EFG with the exact displacement imposed on x = 0 and the parabolic traction on x = L,
+/// stated through the problem layer (efg/problem/elasticity.hpp): the settings' grid cloud,
+/// one background cell per node spacing, boundary pieces of one spacing along y.
 template <class Basis, class Weight = CubicSpline>
 CantileverResult solve_cantilever(const CantileverSettings& s) {
   TimoshenkoCantilever beam;
@@ -162,63 +165,45 @@ CantileverResult solve_cantilever(const CantileverSettings& s) {
   beam.plane_strain = s.plane_strain;
   const double c = s.scale;
   const double L = beam.L * c, D = beam.D * c;
-  // Scaling lengths by c with the traction unchanged scales u by c: stresses stay put.
-  const Eigen::Matrix2Xd nodes = grid_cloud(0, L, -D / 2, D / 2, s.nx, s.ny, s.jitter);
-  const auto mls = make_mls<Basis, Weight>(nodes, s.dmax, s.shape);
-  const Elasticity2D material = s.plane_strain ? Elasticity2D{PlaneStrain{beam.E, beam.nu}}
-                                               : Elasticity2D{PlaneStress{beam.E, beam.nu}};
   const int cx = s.nx - 1, cy = s.ny - 1;
-  AssemblyOptions options;
-  options.threads = s.threads;
-  ElasticityAssembler<MLSApproximant<Basis, Weight>> assembler(mls, material, rectangle_rule(0, L, -D / 2, D / 2, cx, cy, s.gauss),
-                                                      options);
-  const auto end = segment_rule({L, -D / 2}, {L, D / 2}, cy, s.gauss, {1, 0});
-  if (s.consistency > 0) assembler.use_consistent_integration(rectangle_boundary(0, L, -D / 2, D / 2, cx, cy, s.gauss), s.consistency);
-  const SparseMatrix K = assembler.stiffness();
-  const Eigen::VectorXd R = assembler.traction(end, [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
-    return beam.traction(x / c, n);
-  });
-  const auto fixed = segment_rule({0, -D / 2}, {0, D / 2}, cy, s.gauss, {-1, 0});
+  ElasticityProblem p(Domain2D::rectangle({0, -D / 2}, {L, D / 2}),
+                      s.plane_strain ? Elasticity2D{PlaneStrain{beam.E, beam.nu}} : Elasticity2D{PlaneStress{beam.E, beam.nu}});
+  p.nodes = grid_cloud(0, L, -D / 2, D / 2, s.nx, s.ny, s.jitter);
+  // Boundary pieces of one spacing along y; along x too, as long as the cells are square (all
+  // callers so far), which the consistent-integration boundary rule relies on.
+  p.spacing = D / cy;
+  p.support.dmax = s.dmax;
+  p.support.shape = s.shape;
+  p.cells.cells_x = cx;
+  p.cells.cells_y = cy;
+  p.cells.gauss_order = s.gauss;
+  p.boundary_gauss = s.gauss;
+  p.assembly.threads = s.threads;
+  p.penalty = s.penalty;
+  p.consistency = s.consistency;
+  p.essential = s.lagrange ? EssentialMethod::multipliers : EssentialMethod::penalty;
+  // Scaling lengths by c with the traction unchanged scales u by c: stresses stay put.
   auto exact_u = [&](const Eigen::Vector2d& x) -> Eigen::Vector2d { return c * beam.displacement(x / c); };
   auto exact_s = [&](const Eigen::Vector2d& x) -> Eigen::Vector3d { return beam.stress(x / c); };
-  CantileverResult r;
-  r.dofs = assembler.dof_count();
-  r.h = L / cx / c;
-  Eigen::VectorXd U;
-  if (!s.lagrange) {
-    const PenaltyTerms pen = assembler.penalty({DisplacementCondition{fixed.points, fixed.weights, exact_u}}, {}, s.penalty, K);
-    const SparseMatrix A = K + pen.K;
-    if (s.consistency > 0 && s.sparse_lu) {
-      SparseLUSolver lu(A);
-      r.factor = lu.report();
-      if (lu.info() != Eigen::Success) return r;
-      U = lu.solve(R + pen.R);
-    } else if (s.consistency > 0) {  // Petrov-Galerkin: symmetric up to the correction
-      NearSymmetricSolver<> solver(A);
-      r.factor = solver.report();
-      if (solver.info() != Eigen::Success) return r;
-      try {
-        U = solver.solve(R + pen.R);
-      } catch (const Error& e) {  // BiCGSTAB did not converge: reported, not returned
-        r.factor.message = e.what();
-        return r;
-      }
-    } else {
-      SparseSPDSolver solver(A);
-      r.factor = solver.report();
-      if (solver.info() != Eigen::Success) return r;
-      U = solver.solve(R + pen.R);
-    }
+  p.tractions.push_back({boundary_tag::right, [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
+                           return beam.traction(x / c, n);
+                         }});
+  p.displacements.push_back({boundary_tag::left, exact_u});
+  ElasticityModel<Basis, Weight> model(p);
+  ElasticitySolution sol;
+  if (s.consistency > 0 && s.sparse_lu) {
+    SparseLUSolver lu;
+    sol = model.solve_with(lu);
   } else {
-    std::vector<PointDisplacement> at;
-    for (Index I = 0; I < nodes.cols(); ++I)
-      if (nodes(0, I) == 0.0) at.push_back({nodes.col(I), exact_u(nodes.col(I)), ComponentMask::both()});
-    const SaddlePointSolution sol = solve_saddle_point(K, R, collocation_constraints(mls, at));
-    if (sol.info != Eigen::Success) return r;
-    U = sol.U;
+    sol = model.solve();  // Petrov-Galerkin after consistent integration: NearSymmetricSolver
   }
+  CantileverResult r;
+  r.dofs = model.assembler().dof_count();
+  r.h = L / cx / c;
+  r.factor = sol.factor;
+  if (!sol.solved) return r;
   r.solved = true;
-  const ElasticField<MLSApproximant<Basis, Weight>> field(mls, material, U);
+  const ElasticField<MLSApproximant<Basis, Weight>> field(model.approximant(), p.material, sol.U);
   const auto eq = rectangle_rule(0, L, -D / 2, D / 2, cx, cy, 5);
   r.errors = error_norms(field, eq.points, eq.weights, exact_u, exact_s);
   r.tip_deflection = field.displacement({L, 0}).y() / c;
