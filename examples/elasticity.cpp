@@ -1,5 +1,6 @@
 // examples/elasticity: the Timoshenko cantilever (plane stress, L = 48, D = 12, E = 3e7,
-// nu = 0.3, P = 1000) solved by EFG end to end, with nothing but built-in settings:
+// nu = 0.3, P = 1000) solved by EFG end to end, with nothing but built-in settings, stated
+// once through the problem layer (efg/problem/elasticity.hpp), which builds and solves it:
 //
 //   grid nodes -> MLS supports (eq. 14) -> background cells (4 x 4 Gauss) -> K, end traction,
 //   penalty on x = 0 (the exact displacements) -> CHOLMOD -> errors, HDF5 + XDMF, sigma_xx PNG.
@@ -29,18 +30,14 @@
 
 #include <CLI/CLI.hpp>
 
-#include "efg/assembly/elasticity.hpp"
-#include "efg/assembly/nitsche.hpp"
 #include "efg/efg.hpp"
 #include "efg/geometry/domain.hpp"
-#include "efg/geometry/node_generators.hpp"
-#include "efg/integration/boundary.hpp"
 #include "efg/integration/quadtree.hpp"
 #include "efg/io/hdf5.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
+#include "efg/problem/elasticity.hpp"
 #include "efg/solve/cholmod.hpp"
-#include "efg/solve/near_symmetric.hpp"
 #include "efg/vision/image.hpp"
 
 namespace {
@@ -85,101 +82,68 @@ void save_colour_field(const std::string& path, const Eigen::ArrayXXd& field, do
 
 template <class Basis, class Weight>
 int run(const Settings& s) {
-  using MLS = efg::MLSApproximant<Basis, Weight>;
+  using Model = efg::ElasticityModel<Basis, Weight>;
   const efg::TimoshenkoCantilever beam;  // the defaults
-  const efg::Elasticity2D material{efg::PlaneStress{beam.E, beam.nu}};
 
   const auto t0 = Clock::now();
-  const double spacing = s.spacing > 0 ? s.spacing : beam.L / (s.nodes_x - 1);
-  const int cells_x = std::max(1, static_cast<int>(std::lround(beam.L / spacing)));
-  const int cells_y = std::max(1, static_cast<int>(std::lround(beam.D / spacing)));
-  const efg::Domain2D domain = efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2});
-  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
-  efg::SupportRule rule;
-  rule.dmax = s.dmax;
-  rule.neighbours = Basis::size;
-  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
-  efg::BackgroundCellOptions cell_options;
-  cell_options.cells_x = cells_x;
-  cell_options.cells_y = cells_y;
-  cell_options.gauss_order = s.gauss;
-  const efg::QuadraturePoints2D quadrature = efg::domain_quadrature(domain, nodes, cell_options);
-  const double t_setup = seconds_since(t0);
-
-  const auto t1 = Clock::now();
-  efg::AssemblyOptions options;
-  options.threads = s.threads;
-  efg::ElasticityAssembler<MLS> assembler(mls, material, {quadrature.points, quadrature.weights, {}}, options);
-  const int boundary_gauss = std::max(4, s.gauss);
-  if (s.integration == "consistent")
-    assembler.use_consistent_integration(
-        efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {}, boundary_gauss, spacing)), Basis::order);
-  const efg::SparseMatrix K = assembler.stiffness();
-  const auto end = efg::boundary_quadrature(domain, {efg::boundary_tag::right}, boundary_gauss, spacing);
-  const Eigen::VectorXd R = assembler.traction(
-      efg::WeightedPoints2D::from(end), [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return beam.traction(x, n); });
-  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, boundary_gauss, spacing);
-  auto exact = [&](const Eigen::Vector2d& x) { return beam.displacement(x); };
-  efg::PenaltyTerms conditions;
-  if (s.essential == "nitsche") {
-    conditions = efg::nitsche_terms(assembler, {efg::NitscheCondition{efg::WeightedPoints2D::from(fixed), exact}},
-                                    efg::NitscheParameter::relative(s.nitsche), K, s.threads);
-  } else {
-    conditions = assembler.penalty({efg::DisplacementCondition{fixed.points, fixed.weights, exact}}, {},
-                                   efg::Penalty::relative(s.penalty), K);
-  }
-  const efg::SparseMatrix A = K + conditions.K;
-  const double t_assembly = seconds_since(t1);
-
-  const auto t2 = Clock::now();
-  Eigen::VectorXd U;
-  if (assembler.symmetric_stiffness()) {
-    efg::CholmodSolver solver(A);
-    if (solver.info() != Eigen::Success) {
-      std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
-      return 1;
-    }
-    U = solver.solve(R + conditions.R);
-  } else {
-    efg::NearSymmetricSolver<efg::CholmodSolver> solver(A);
-    if (solver.info() != Eigen::Success) {
-      std::fprintf(stderr, "elasticity: %s\n", solver.report().message.c_str());
-      return 1;
-    }
-    U = solver.solve(R + conditions.R);
-  }
-  const double t_solve = seconds_since(t2);
+  efg::ElasticityProblem p(efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2}),
+                           efg::Elasticity2D{efg::PlaneStress{beam.E, beam.nu}});
+  p.spacing = s.spacing > 0 ? s.spacing : beam.L / (s.nodes_x - 1);  // one background cell per spacing
+  p.support.dmax = s.dmax;
+  p.cells.gauss_order = s.gauss;
+  p.boundary_gauss = std::max(4, s.gauss);
+  p.assembly.threads = s.threads;
+  if (s.integration == "consistent") p.consistency = Basis::order;
+  p.tractions.push_back(
+      {efg::boundary_tag::right, [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return beam.traction(x, n); }});
+  p.displacements.push_back({efg::boundary_tag::left, [&](const Eigen::Vector2d& x) { return beam.displacement(x); }});
+  p.essential = s.essential == "nitsche" ? efg::EssentialMethod::nitsche : efg::EssentialMethod::penalty;
+  p.penalty = efg::Penalty::relative(s.penalty);
+  p.nitsche = efg::NitscheParameter::relative(s.nitsche);
+  Model model(p);
+  // CHOLMOD; after consistent integration, BiCGSTAB preconditioned by CHOLMOD's factor of the
+  // symmetric part.
+  const efg::ElasticitySolution solution = model.template solve<efg::CholmodSolver>();
   const double t_total = seconds_since(t0);
+  if (!solution.solved) {
+    std::fprintf(stderr, "elasticity: %s\n", solution.factor.message.c_str());
+    return 1;
+  }
+  const Eigen::VectorXd& U = solution.U;
+  const Eigen::Matrix2Xd& nodes = model.nodes();
+  const efg::Elasticity2D& material = p.material;
 
   // Errors on the same cells with their own, finer rule: MLS shape functions are not
   // polynomials, so a rule as coarse as the stiffness one misjudges the error itself.
   const auto t3 = Clock::now();
-  efg::BackgroundCellOptions error_options = cell_options;
+  efg::BackgroundCellOptions error_options = model.problem().cells;
   error_options.gauss_order = s.error_gauss;
-  const efg::QuadraturePoints2D eq = efg::domain_quadrature(domain, nodes, error_options);
-  const efg::ElasticField<MLS> field(mls, material, U);
+  const efg::QuadraturePoints2D eq = efg::domain_quadrature(p.domain, nodes, error_options);
+  const efg::ElasticField<typename Model::MLS> field(model.approximant(), material, U);
   const efg::ErrorNorms e = efg::error_norms(
       field, eq.points, eq.weights, [&](const Eigen::Vector2d& x) { return beam.displacement(x); },
       [&](const Eigen::Vector2d& x) { return beam.stress(x); }, s.threads);
   const double tip = field.displacement({beam.L, 0}).y();
   const double t_errors = seconds_since(t3);
 
-  const efg::AssemblyReport& report = assembler.report();
+  const efg::AssemblyReport& report = model.assembler().report();
+  const efg::ProblemTimes& times = solution.times;
   char essential[64];
   std::snprintf(essential, sizeof essential, "%s factor %g", s.essential == "nitsche" ? "Nitsche" : "penalty",
                 s.essential == "nitsche" ? s.nitsche : s.penalty);
   std::printf("EFG cantilever: %s basis, %s weight, dmax %g, %td nodes (%d x %d cells, spacing %.4g), %td DOFs, "
               "%td Gauss points (%d x %d per cell, %s integration), %s, %d thread(s)\n",
-              s.basis.c_str(), s.weight.c_str(), s.dmax, nodes.cols(), cells_x, cells_y, spacing, assembler.dof_count(),
-              quadrature.size(), s.gauss, s.gauss, s.integration.c_str(), essential, s.threads);
+              s.basis.c_str(), s.weight.c_str(), s.dmax, nodes.cols(), model.problem().cells.cells_x,
+              model.problem().cells.cells_y, p.spacing, model.assembler().dof_count(),
+              model.assembler().domain().size(), s.gauss, s.gauss, s.integration.c_str(), essential, s.threads);
   std::printf("  relative L2 error     %.3e\n", e.relative_l2());
   std::printf("  relative energy error %.3e\n", e.relative_energy());
   std::printf("  tip deflection        %.5e (exact %.5e, relative error %.2e)\n", tip, beam.tip_deflection(),
               std::abs(tip / beam.tip_deflection() - 1));
   std::printf("  time: setup %.3f s, assembly %.3f s (shape functions %.3f s, accumulation %.3f s), solve %.3f s, "
               "total %.3f s; errors %.3f s\n",
-              t_setup, t_assembly, report.covering_seconds + report.shape_seconds, report.accumulate_seconds, t_solve,
-              t_total, t_errors);
+              times.setup, times.assembly, report.covering_seconds + report.shape_seconds, report.accumulate_seconds,
+              times.solve, t_total, t_errors);
 
   // Raster of the beam for the image and the point fields (pixel centres; row 0 at the top).
   const int width = s.image_width;
@@ -193,7 +157,7 @@ int run(const Settings& s) {
   const std::vector<efg::FieldSample> at_nodes = field.samples(nodes, s.threads);
 
   std::filesystem::create_directories(s.out);
-  efg::io::NodeData data = efg::io::node_data_of(mls.cloud());
+  efg::io::NodeData data = efg::io::node_data_of(model.approximant().cloud());
   const Index n = nodes.cols(), m = raster.cols();
   // The file's sample points: every 4th pixel of the raster in each direction (keeps it small).
   constexpr int stride = 4;
