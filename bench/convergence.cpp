@@ -3,9 +3,11 @@
 //
 // Every run builds what a user would build — nodes, support sizes, background cells, matrices,
 // CHOLMOD factorisation, solve — and is timed stage by stage; the errors are measured afterwards
-// and are not timed. Output: one line per run on stdout, EFG_BENCH_RESULTS_DIR/convergence.csv
-// (one row per run) and convergence.png drawn by bench/plot_convergence.py (Debian's python3 +
-// matplotlib), which also prints the times to reach given errors.
+// and are not timed. The EFG runs are stated through the problem layer (efg/problem/elasticity.hpp),
+// whose per-phase times they report. Output: one line per run on stdout, <out>/convergence.csv
+// (one row per run; --csv names another file) and convergence.png beside it, drawn by
+// bench/plot_convergence.py (Debian's python3 + matplotlib), which also prints the times to
+// reach given errors. <out> (default: the working directory) is created when missing.
 //
 // Timing columns (seconds of wall time):
 //   t_shape     EFG: covering search and shape functions + gradients at the domain points (0 for FEM)
@@ -18,7 +20,7 @@
 // (fork), so memory kept by an earlier run's allocator does not count.
 //
 // Usage: convergence [--quick] [--depth N] [--max-dofs N] [--threads N] [--problems LIST]
-//                    [--no-levers] [--no-plot] [--csv FILE]
+//                    [--no-levers] [--no-plot] [--out DIR] [--csv FILE]
 
 #include <dlfcn.h>
 #include <sys/resource.h>
@@ -30,6 +32,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -40,7 +43,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "efg/assembly/elasticity.hpp"
 #include "efg/efg.hpp"
 #include "efg/fem/elasticity.hpp"
 #include "efg/fem/mesh.hpp"
@@ -49,14 +51,11 @@
 #include "efg/fem/problems.hpp"
 #include "efg/fem/q4.hpp"
 #include "efg/geometry/domain.hpp"
-#include "efg/geometry/node_generators.hpp"
-#include "efg/integration/boundary.hpp"
 #include "efg/integration/quadtree.hpp"
 #include "efg/post/exact_solutions.hpp"
 #include "efg/post/fields.hpp"
+#include "efg/problem/elasticity.hpp"
 #include "efg/solve/cholmod.hpp"
-#include "efg/solve/general.hpp"
-#include "efg/solve/near_symmetric.hpp"
 
 namespace {
 
@@ -199,27 +198,6 @@ Eigen::VectorXd cholmod_solve(const efg::SparseMatrix& A, const Eigen::VectorXd&
 // --lu takes Eigen's SparseLU instead, for comparison.
 bool use_sparse_lu = false;
 
-Eigen::VectorXd petrov_galerkin_solve(const efg::SparseMatrix& A, const Eigen::VectorXd& b, Row& row,
-                                      Ordering ordering) {
-  if (use_sparse_lu) {
-    efg::SparseLUSolver solver;
-    return timed_direct_solve(solver, A, b, row);
-  }
-  auto t0 = Clock::now();
-  efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, cholmod_options(ordering));
-  solver.compute(A);
-  row.t_factor = seconds_since(t0);  // symmetric part: analysis and factorisation
-  EFG_REQUIRE(solver.info() == Eigen::Success, solver.report().message);
-  auto t1 = Clock::now();
-  Eigen::VectorXd x = solver.solve(b);
-  row.t_backsolve = seconds_since(t1);  // BiCGSTAB iterations
-  row.t_solve = row.t_factor + row.t_backsolve;
-  row.nonzeros = A.nonZeros();
-  row.lnz = solver.symmetric_part_solver().factor_nonzeros();
-  row.flops = solver.symmetric_part_solver().factor_flops();
-  return x;
-}
-
 // ---- the two problems -----------------------------------------------------------------------
 
 const efg::TimoshenkoCantilever beam{};  // L = 48, D = 12, E = 3e7, nu = 0.3, P = 1000, plane stress
@@ -260,9 +238,38 @@ std::string format_dmax(double d) {
 /// The nodes' mean spacing sqrt(area / nodes): one measure of h for every method.
 double mean_spacing(double area, Index nodes) { return std::sqrt(area / static_cast<double>(nodes)); }
 
+// The model's solve by CHOLMOD with the configuration's ordering (NearSymmetricSolver on it
+// after consistent integration; SparseLU with --lu); a failure throws, ending the run.
+template <class Model>
+Eigen::VectorXd efg_solve(Model& model, const EfgConfig& c, Row& row) {
+  efg::ElasticitySolution s;
+  if (c.consistency == 0) {
+    efg::CholmodSolver solver(cholmod_options(c.ordering));
+    s = model.solve_with(solver);
+    row.lnz = solver.factor_nonzeros();
+    row.flops = solver.factor_flops();
+  } else if (use_sparse_lu) {
+    efg::SparseLUSolver solver;
+    s = model.solve_with(solver);
+  } else {
+    efg::NearSymmetricSolver<efg::CholmodSolver> solver(efg::NearSymmetricOptions{}, cholmod_options(c.ordering));
+    s = model.solve_with(solver);
+    row.lnz = solver.symmetric_part_solver().factor_nonzeros();
+    row.flops = solver.symmetric_part_solver().factor_flops();
+  }
+  EFG_REQUIRE(s.solved, s.factor.message);
+  // NearSymmetricSolver: factor is the symmetric part's analysis and factorisation, backsolve the
+  // BiCGSTAB iterations.
+  row.t_analyse = s.times.analyse;
+  row.t_factor = s.times.factor;
+  row.t_backsolve = s.times.backsolve;
+  row.t_solve = row.t_analyse + row.t_factor + row.t_backsolve;
+  row.nonzeros = s.nonzeros;
+  return s.U;
+}
+
 template <class Basis, class Weight>
 Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) {
-  using MLS = efg::MLSApproximant<Basis, Weight>;
   const efg::Elasticity2D material =
       problem == "cantilever" ? efg::fem::material_of(beam) : efg::fem::material_of(plate);
   Row row;
@@ -279,79 +286,60 @@ Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) 
   // The quarter arc in chords no longer than a quarter spacing (polygon error well below the
   // discretisation error).
   const int arc_segments = std::max(8, static_cast<int>(std::ceil(std::acos(-1.0) / 2 * plate.a / (0.25 * spacing))));
-  const efg::Domain2D domain = cantilever ? efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2})
-                                          : efg::Domain2D::quarter_plate_with_hole(plate_side, plate.a, arc_segments);
-  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
-  efg::SupportRule rule;
-  rule.dmax = c.dmax;
-  rule.neighbours = Basis::size;
-  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
-  efg::BackgroundCellOptions cells;
+  efg::ElasticityProblem p(cantilever ? efg::Domain2D::rectangle({0, -beam.D / 2}, {beam.L, beam.D / 2})
+                                      : efg::Domain2D::quarter_plate_with_hole(plate_side, plate.a, arc_segments),
+                           material);
+  p.spacing = spacing;  // grid nodes, and boundary pieces of one spacing
+  p.support.dmax = c.dmax;
   const int cells_per_side = std::max(1, k / c.cell_factor);
-  cells.cells_y = cells_per_side;
-  cells.cells_x = cantilever ? 4 * cells_per_side : cells_per_side;
-  cells.gauss_order = c.gauss;
-  cells.boundary_subdivision_levels = 1;  // cut cells are clipped exactly: no need to go deeper
-  cells.cut_cells = efg::CutCellRule::clip;
-  const efg::QuadraturePoints2D quadrature = efg::domain_quadrature(domain, nodes, cells);
-  row.points = quadrature.size();
-
-  efg::AssemblyOptions options;
-  options.threads = threads;
-  efg::ElasticityAssembler<MLS> assembler(mls, material, efg::WeightedPoints2D{quadrature.points, quadrature.weights, {}},
-                                          options);
-  const auto t_assembly = Clock::now();
-  const int boundary_gauss = std::max(4, c.gauss);
-  if (c.consistency > 0)
-    assembler.use_consistent_integration(
-        efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {}, boundary_gauss, spacing)), c.consistency);
-  const efg::SparseMatrix K = assembler.stiffness();
-  auto boundary = [&](int tag) {
-    return efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {tag}, boundary_gauss, spacing));
-  };
-  Eigen::VectorXd R;
-  std::vector<efg::DisplacementCondition> conditions;
+  p.cells.cells_y = cells_per_side;
+  p.cells.cells_x = cantilever ? 4 * cells_per_side : cells_per_side;
+  p.cells.gauss_order = c.gauss;
+  p.cells.boundary_subdivision_levels = 1;  // cut cells are clipped exactly: no need to go deeper
+  p.cells.cut_cells = efg::CutCellRule::clip;
+  p.boundary_gauss = std::max(4, c.gauss);
+  p.consistency = c.consistency;
+  p.assembly.threads = threads;
   if (cantilever) {
-    R = assembler.traction(boundary(efg::boundary_tag::right), [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
-      return beam.traction(x, n);
-    });
-    const auto left = boundary(efg::boundary_tag::left);
-    conditions.push_back({left.points, left.weights, [](const Eigen::Vector2d& x) { return beam.displacement(x); }});
+    p.tractions.push_back(
+        {efg::boundary_tag::right, [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return beam.traction(x, n); }});
+    p.displacements.push_back({efg::boundary_tag::left, [](const Eigen::Vector2d& x) { return beam.displacement(x); }});
   } else {
     auto exact = [](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return plate.traction(x, n); };
-    R = assembler.traction(boundary(efg::boundary_tag::right), exact) +
-        assembler.traction(boundary(efg::boundary_tag::top), exact);
-    const auto left = boundary(efg::boundary_tag::left), bottom = boundary(efg::boundary_tag::bottom);
-    conditions.push_back({left.points, left.weights, efg::zero_displacement(), efg::ComponentMask::only_x()});
-    conditions.push_back({bottom.points, bottom.weights, efg::zero_displacement(), efg::ComponentMask::only_y()});
+    p.tractions.push_back({efg::boundary_tag::right, exact});
+    p.tractions.push_back({efg::boundary_tag::top, exact});
+    p.displacements.push_back({efg::boundary_tag::left, efg::zero_displacement(), efg::ComponentMask::only_x()});
+    p.displacements.push_back({efg::boundary_tag::bottom, efg::zero_displacement(), efg::ComponentMask::only_y()});
   }
-  const efg::PenaltyTerms penalty = assembler.penalty(conditions, {}, efg::Penalty{}, K);
-  const efg::SparseMatrix A = K + penalty.K;
-  const Eigen::VectorXd b = R + penalty.R;
-  const double assembly_seconds = seconds_since(t_assembly);
-  const efg::AssemblyReport& report = assembler.report();
+  efg::ElasticityModel<Basis, Weight> model(std::move(p));
+  row.points = model.assembler().domain().size();
+  Eigen::VectorXd U = efg_solve(model, c, row);
+  const efg::AssemblyReport& report = model.assembler().report();
   // The consistency correction's own gradient pass counts as shape-function time.
   row.t_shape = report.covering_seconds + report.shape_seconds + report.correction_seconds;
-  row.t_assemble = report.pattern_seconds + (assembly_seconds - report.shape_seconds - report.correction_seconds);
-  Eigen::VectorXd U = c.consistency > 0 ? petrov_galerkin_solve(A, b, row, c.ordering) : cholmod_solve(A, b, row, c.ordering);
+  row.t_assemble =
+      report.pattern_seconds + (model.times().assembly - report.shape_seconds - report.correction_seconds);
   row.t_total = seconds_since(t0);
   row.cpu = cpu_seconds() - cpu0;
   row.peak_rss_mb = peak_rss_mb();
 
   // Errors (untimed): 5 x 5 Gauss points per background cell (6 x 6 for the quadratic basis).
-  efg::BackgroundCellOptions error_cells = cells;
+  const efg::ElasticityProblem& stated = model.problem();
+  efg::BackgroundCellOptions error_cells = stated.cells;
   error_cells.gauss_order = std::max(5, c.gauss + 1);
-  const efg::QuadraturePoints2D eq = efg::domain_quadrature(domain, nodes, error_cells);
-  const efg::ElasticField<MLS> field(mls, material, std::move(U));
+  const efg::QuadraturePoints2D eq = efg::domain_quadrature(stated.domain, model.nodes(), error_cells);
+  const efg::ElasticField<typename efg::ElasticityModel<Basis, Weight>::MLS> field(model.approximant(), material,
+                                                                                   std::move(U));
   const efg::ErrorNorms e =
       cantilever
           ? efg::error_norms(field, eq.points, eq.weights, [](const Eigen::Vector2d& x) { return beam.displacement(x); },
                              [](const Eigen::Vector2d& x) { return beam.stress(x); }, threads)
           : efg::error_norms(field, eq.points, eq.weights, [](const Eigen::Vector2d& x) { return plate.displacement(x); },
                              [](const Eigen::Vector2d& x) { return plate.stress(x); }, threads);
-  row.nodes = nodes.cols();
-  row.dofs = 2 * nodes.cols();
-  row.h = mean_spacing(domain.area(), nodes.cols());
+  const Index nodes = model.nodes().cols();
+  row.nodes = nodes;
+  row.dofs = 2 * nodes;
+  row.h = mean_spacing(stated.domain.area(), nodes);
   row.err_l2 = e.relative_l2();
   row.err_energy = e.relative_energy();
   if (cantilever) row.tip = field.displacement({beam.L, 0}).y();
@@ -486,7 +474,8 @@ struct Settings {
   int repeat = 1;                 // runs per ladder point; the fastest is kept
   bool levers = true;
   bool plot = true;
-  std::string csv = std::string(EFG_BENCH_RESULTS_DIR) + "/convergence.csv";
+  std::string out = ".";  // folder of the default CSV (and so of the plot)
+  std::string csv;        // empty: <out>/convergence.csv
 };
 
 class Bench {
@@ -626,7 +615,9 @@ int run_main(int argc, char** argv) {
   bool no_levers = false, no_plot = false;
   app.add_flag("--no-levers", no_levers, "skip the lever study (quadrature order, cell size) on the cantilever");
   app.add_flag("--no-plot", no_plot, "do not run bench/plot_convergence.py at the end");
-  app.add_option("--csv", s.csv, "output CSV file");
+  app.add_option("--out", s.out, "folder for convergence.csv, convergence_detail.csv and the plot (created if missing)")
+      ->capture_default_str();
+  app.add_option("--csv", s.csv, "output CSV file (default <out>/convergence.csv; its folder is created if missing)");
   app.add_flag("--lu", use_sparse_lu, "solve consistent-integration (vci) systems by SparseLU instead of CHOLMOD-preconditioned BiCGSTAB");
   app.add_option("--only", s.only,
                  "run only configurations whose label ('problem method basis weight dmax', e.g. 'cantilever EFG "
@@ -647,6 +638,10 @@ int run_main(int argc, char** argv) {
   s.levers = !no_levers && !s.quick;
   s.plot = !no_plot;
   if (s.quick && s.depth == 0) s.depth = 3;
+  if (s.csv.empty()) s.csv = s.out + "/convergence.csv";
+  // A fresh clone has no results folder: make the one written to.
+  const std::filesystem::path folder = std::filesystem::path(s.csv).parent_path();
+  if (!folder.empty()) std::filesystem::create_directories(folder);
 
   // Only looked up here: the BLAS threads are set in each run's child process (see Bench::isolated).
   const bool blas = dlsym(RTLD_DEFAULT, "openblas_set_num_threads") != nullptr;
@@ -678,7 +673,7 @@ int run_main(int argc, char** argv) {
   }
 
   if (s.plot) {
-    const std::string script = std::string(EFG_BENCH_RESULTS_DIR) + "/../plot_convergence.py";
+    const std::string script = std::string(EFG_BENCH_SOURCE_DIR) + "/plot_convergence.py";
     const std::string png = s.csv.substr(0, s.csv.size() - (s.csv.size() > 4 && s.csv.substr(s.csv.size() - 4) == ".csv" ? 4 : 0)) + ".png";
     const std::string command = "/usr/bin/python3 '" + script + "' '" + s.csv + "' '" + png + "'";
     std::printf("plot: %s\n", command.c_str());
