@@ -30,6 +30,8 @@
 //
 // Template requirements of ElasticityModel<Basis, Weight>: those of MLSApproximant<Basis, Weight>
 // with Basis::dim == 2.
+// solve_with(Solver&): analyze(A) and factorize(A), or compute(A); info(), report(), solve(b);
+// `name` when solves_nonsymmetric<Solver> is false.
 
 #include <chrono>
 #include <memory>
