@@ -28,7 +28,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "efg/assembly/elasticity.hpp"
 #include "efg/dynamics/modal.hpp"
 #include "efg/dynamics/second_order.hpp"
 #include "efg/dynamics/sparse_modes.hpp"
@@ -38,9 +37,7 @@
 #include "efg/estimation/kalman.hpp"
 #include "efg/estimation/smoother.hpp"
 #include "efg/geometry/domain.hpp"
-#include "efg/geometry/node_generators.hpp"
-#include "efg/integration/boundary.hpp"
-#include "efg/integration/quadtree.hpp"
+#include "efg/problem/elasticity.hpp"
 
 namespace {
 
@@ -66,33 +63,21 @@ struct Model {
 
 const efg::RayleighDamping damping{0.005, 0.002};
 
+// The EFG cantilever stated through the problem layer; its model gives M and K (one pass), the
+// clamp's penalty terms and the traction's nodal forces.
 Model build_model(double spacing) {
-  using MLS = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
-  const double L = 4, D = 1;
-  const efg::Domain2D domain = efg::Domain2D::rectangle({0, 0}, {L, D});
-  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
-  efg::SupportRule rule;
-  rule.dmax = 2.0;
-  rule.neighbours = efg::LinearBasis<2>::size;
-  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
-  efg::BackgroundCellOptions cells;
-  cells.cells_x = static_cast<int>(std::lround(L / spacing));
-  cells.cells_y = static_cast<int>(std::lround(D / spacing));
-  cells.gauss_order = 4;
-  const efg::QuadraturePoints2D q = efg::domain_quadrature(domain, nodes, cells);
-  efg::ElasticityAssembler<MLS> assembler(mls, efg::Elasticity2D{efg::PlaneStress{1.0, 0.3}, 1.0},
-                                          {q.points, q.weights, {}});
-  const auto [K, M] = assembler.stiffness_and_mass();
-  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, 4, spacing);
-  const efg::PenaltyTerms clamp = assembler.penalty(
-      {efg::DisplacementCondition{fixed.points, fixed.weights, efg::zero_displacement()}}, {},
-      efg::Penalty::relative(1e3), K);
-  const auto end = efg::boundary_quadrature(domain, {efg::boundary_tag::right}, 4, spacing);
+  efg::ElasticityProblem p(efg::Domain2D::rectangle({0, 0}, {4, 1}), efg::Elasticity2D{efg::PlaneStress{1.0, 0.3}, 1.0});
+  p.spacing = spacing;  // grid nodes, one 4 x 4 Gauss cell per spacing
+  p.displacements.push_back({efg::boundary_tag::left, efg::zero_displacement()});
+  p.penalty = efg::Penalty::relative(1e3);
+  p.tractions.push_back(
+      {efg::boundary_tag::right, [](const Eigen::Vector2d&, const Eigen::Vector2d&) { return Eigen::Vector2d(0, -1e-3); }});
+  efg::ElasticityModel<efg::LinearBasis<2>> model(std::move(p));
+  const efg::SparseMatrix& M = model.mass();  // before stiffness(): K comes from the same pass
   Model m;
-  m.traction_shape = assembler.traction(efg::WeightedPoints2D::from(end),
-                                        [](const Eigen::Vector2d&, const Eigen::Vector2d&) { return Eigen::Vector2d(0, -1e-3); });
-  m.system = efg::make_second_order_system(M, K, clamp.K, damping);
-  m.nodes = nodes.cols();
+  m.traction_shape = model.load();
+  m.system = efg::make_second_order_system(M, model.stiffness(), model.essential_terms().K, damping);
+  m.nodes = model.nodes().cols();
   return m;
 }
 

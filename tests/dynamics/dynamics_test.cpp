@@ -11,7 +11,6 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "efg/assembly/elasticity.hpp"
 #include "efg/dynamics/modal.hpp"
 #include "efg/dynamics/newmark.hpp"
 #include "efg/dynamics/second_order.hpp"
@@ -19,9 +18,7 @@
 #include "efg/dynamics/state_space.hpp"
 #include "efg/efg.hpp"
 #include "efg/geometry/domain.hpp"
-#include "efg/geometry/node_generators.hpp"
-#include "efg/integration/boundary.hpp"
-#include "efg/integration/quadtree.hpp"
+#include "efg/problem/elasticity.hpp"
 #include "support/error_of.hpp"
 
 namespace {
@@ -41,29 +38,19 @@ struct Beam {
   Index nodes = 0;
 };
 
+// Stated through the problem layer; the model's parts give M and K (one pass) and the clamp.
 Beam efg_beam(double L, double D, double spacing, double E = 1.0, double nu = 0.3, double density = 1.0) {
-  using MLS = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;
-  const efg::Domain2D domain = efg::Domain2D::rectangle({0, -D / 2}, {L, D / 2});
-  const Eigen::Matrix2Xd nodes = efg::grid_nodes(domain, spacing);
-  efg::SupportRule rule;
-  rule.dmax = 2.0;
-  rule.neighbours = efg::LinearBasis<2>::size;
-  const MLS mls(efg::make_node_cloud<2>(nodes, rule));
-  efg::BackgroundCellOptions cells;
-  cells.cells_x = static_cast<int>(std::lround(L / spacing));
-  cells.cells_y = static_cast<int>(std::lround(D / spacing));
-  cells.gauss_order = 4;
-  const efg::QuadraturePoints2D q = efg::domain_quadrature(domain, nodes, cells);
-  efg::ElasticityAssembler<MLS> assembler(mls, efg::Elasticity2D{efg::PlaneStress{E, nu}, density},
-                                          {q.points, q.weights, {}});
+  efg::ElasticityProblem p(efg::Domain2D::rectangle({0, -D / 2}, {L, D / 2}),
+                           efg::Elasticity2D{efg::PlaneStress{E, nu}, density});
+  p.spacing = spacing;  // grid nodes, one 4 x 4 Gauss cell per spacing
+  p.displacements.push_back({efg::boundary_tag::left, efg::zero_displacement()});
+  p.penalty = efg::Penalty::relative(1e3);
+  efg::ElasticityModel<efg::LinearBasis<2>> model(std::move(p));
   Beam b;
-  std::tie(b.K, b.M) = assembler.stiffness_and_mass();
-  const auto fixed = efg::boundary_quadrature(domain, {efg::boundary_tag::left}, 4, spacing);
-  b.Kb = assembler
-             .penalty({efg::DisplacementCondition{fixed.points, fixed.weights, efg::zero_displacement()}}, {},
-                      efg::Penalty::relative(1e3), b.K)
-             .K;
-  b.nodes = nodes.cols();
+  b.M = model.mass();  // before stiffness(): K comes from the same pass
+  b.K = model.stiffness();
+  b.Kb = model.essential_terms().K;
+  b.nodes = model.nodes().cols();
   return b;
 }
 
