@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# The main demo on built-in data: MLS fits of a known function on scattered nodes at increasing
-# node counts, printing error against run time. Extra arguments go to the example.
+# The main demo on built-in data: left-ventricle motion over 16 frames of the tagged-MRI phantom
+# at SNR 10 (examples/lv_tracking): tag crossings, the EFG model, Kalman filter + RTS smoother,
+# displacement and strain against the exact ones. Writes its figures and CSV into lv_tracking/;
+# extra arguments go to the example (--help lists them). The MLS demo is examples/mls_fit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh all
 cmake --preset release >/dev/null
-cmake --build --preset release -j "$(nproc)" --target mls_fit
-./build/release/examples/mls_fit "$@"
+cmake --build --preset release -j "$(nproc)" --target lv_tracking
+./build/release/examples/lv_tracking "$@"
