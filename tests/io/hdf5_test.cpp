@@ -1,22 +1,34 @@
 // HDF5 node files: exact round trips, the XDMF beside them (well-formed, referencing the right
 // datasets with the right sizes), and rejection of missing, foreign, empty, truncated and
 // corrupted files, missing datasets and mismatched sizes, each with an efg::Error naming the
-// file and the dataset.
+// file and the dataset. Randomly mutated files (and the mutants in fuzz/ that crashed libhdf5
+// before the reader checked declared sizes) read back consistently or raise efg::Error.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <random>
 #include <string>
 #include <tuple>
+#include <typeinfo>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include "efg/io/hdf5.hpp"
+
+// libhdf5 1.10.8 leaks a 64-byte message (H5D__layout_oh_read) when H5Dopen2 fails on a
+// corrupt layout or fill-value message, which efg cannot check before opening; the mutation
+// tests hit it (tests/io/fuzz/fill_value_libhdf5_leak.h5). Only that path is suppressed.
+// libhdf5 has no frame pointers: the suppression matches only with the slow unwinder.
+extern "C" const char* __lsan_default_suppressions() { return "leak:H5D__layout_oh_read\n"; }
+extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
 
 namespace {
 
@@ -142,6 +154,42 @@ bool well_formed_xml(const std::string& xml, std::string& why) {
   }
   if (!open.empty()) return why = "unclosed <" + open.back() + ">", false;
   return root_seen || (why = "no root element", false);
+}
+
+// What read_node_data promises for data it returns: consistent sizes and finite values.
+void expect_consistent_node_data(const NodeData& data, const std::string& what) {
+  const Eigen::Index n = data.nodes.cols(), dim = data.nodes.rows(), m = data.points.cols();
+  EXPECT_TRUE(n > 0 && (dim == 2 || dim == 3) && data.nodes.allFinite()) << what;
+  if (data.supports.size() > 0) {
+    EXPECT_TRUE(data.supports.cols() == n && data.supports.allFinite() && (data.supports.array() > 0).all()) << what;
+  }
+  for (const auto& [name, values] : data.fields)
+    EXPECT_TRUE(values.cols() == n && values.rows() >= 1 && values.allFinite()) << what << ", field " << name;
+  if (m > 0) {
+    EXPECT_TRUE(data.points.rows() == dim && data.points.allFinite()) << what;
+  }
+  for (const auto& [name, values] : data.point_fields)
+    EXPECT_TRUE(m > 0 && values.cols() == m && values.allFinite()) << what << ", point field " << name;
+}
+
+enum class FuzzOutcome { read, error, other };
+
+// Reads a damaged file: consistent data or an efg::Error naming the file; anything else (or a
+// crash, which ends the test program) fails.
+FuzzOutcome read_damaged(const fs::path& path, const std::string& what, const std::string& expected = "") {
+  try {
+    expect_consistent_node_data(efg::io::read_node_data(path), what);
+    EXPECT_TRUE(expected.empty()) << what << " read without error; expected '" << expected << "'";
+    return FuzzOutcome::read;
+  } catch (const efg::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(path.filename().string()), std::string::npos) << what << ": " << m;
+    EXPECT_NE(m.find(expected), std::string::npos) << what << ": " << m;
+    return FuzzOutcome::error;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << what << ": " << typeid(e).name() << ": " << e.what() << "; expected efg::Error";
+    return FuzzOutcome::other;
+  }
 }
 
 TEST_F(Hdf5Test, NodeDataRoundTripsExactly) {
@@ -402,6 +450,114 @@ TEST_F(Hdf5Test, UnwritableLocationIsNamed) {
   const std::string m = message_of([&] { efg::io::write_node_data(file("no/such/dir/x.h5"), sample_data(4, 2)); });
   EXPECT_NE(m.find("cannot create"), std::string::npos) << m;
   EXPECT_NE(m.find("x.h5"), std::string::npos) << m;
+}
+
+// A reviewer's mutants of a node file made libhdf5 read past its buffers or segfault (a
+// corrupted datatype size or chunk shape) and a declared extent beyond the file made the reader
+// throw std::bad_alloc. Every mutant (1 to 4 bytes overwritten, fixed seed) must now read back
+// consistently or raise efg::Error. Mutants get distinct names, so a file libhdf5 failed to
+// release cannot be mistaken for the next one.
+TEST_F(Hdf5Test, MutatedFilesReadBackOrRaiseErrors) {
+  const fs::path original = file("original.h5");
+  efg::io::write_node_data(original, sample_data(8, 3));
+  const std::string bytes = slurp(original);
+  constexpr int kMutants = 1000;
+  std::mt19937 rng(20261219);  // rng() % n, unlike std::uniform_int_distribution, is the same everywhere
+  int read = 0, errors = 0;
+  for (int i = 0; i < kMutants; ++i) {
+    std::string mutant = bytes;
+    std::string what = "mutant " + std::to_string(i) + " (byte=value:";
+    for (unsigned k = 0, changed = 1 + rng() % 4; k < changed; ++k) {
+      const std::size_t at = rng() % mutant.size();
+      const unsigned value = rng() % 256;
+      mutant[at] = static_cast<char>(value);
+      what += " " + std::to_string(at) + "=" + std::to_string(value);
+    }
+    what += ")";
+    const fs::path path = file("mutant" + std::to_string(i) + ".h5");
+    std::ofstream(path, std::ios::binary) << mutant;
+    const FuzzOutcome outcome = read_damaged(path, what);
+    read += outcome == FuzzOutcome::read;
+    errors += outcome == FuzzOutcome::error;
+    fs::remove(path);
+  }
+  std::cout << "[ fuzz     ] " << kMutants << " mutants of a " << bytes.size() << "-byte file: " << read
+            << " read back, " << errors << " efg::Error\n";
+  EXPECT_GT(errors, kMutants / 20);  // the mutations reach the metadata, not only padding
+  EXPECT_GT(read, 0);
+}
+
+// The mutants saved in tests/io/fuzz/ (see README.md there), each with what its message names.
+TEST_F(Hdf5Test, RecordedFuzzCrashesRaiseErrors) {
+  const fs::path dir = fs::path(__FILE__).parent_path() / "fuzz";
+  const std::map<std::string, std::string> expected{
+      {"datatype_size_heap_overflow.h5", "dataset '/supports' has a float datatype of 38152 bytes"},
+      {"extent_out_of_memory.h5", "dataset '/nodes' declares 8 x 1174405122 elements of 8 bytes but stores 132 bytes"},
+      {"chunk_shape_segv.h5", "dataset '/points' has chunks of rank 2, 5 x 56066 elements of 8 bytes"},
+      {"chunk_shape_heap_overflow.h5", "dataset '/nodes' has chunks of rank 2, 20 x 4 elements of 8 bytes"},
+      {"extent_2p38_bad_alloc.h5", "(1400 bytes), dataset '/nodes' declares 274877906944 x 2 elements"},
+      {"object_header_size_leak.h5", "'/supports': the object header at byte 6064 declares 5374208 bytes"},
+      {"fill_value_libhdf5_leak.h5", "'/points' is not a readable dataset (HDF5: fill size exceeds buffer size)"}};
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec))
+    if (entry.path().extension() == ".h5") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), expected.size()) << dir;
+  for (const fs::path& path : files) {
+    const auto known = expected.find(path.filename().string());
+    EXPECT_NE(read_damaged(path, path.string(), known == expected.end() ? "" : known->second), FuzzOutcome::other);
+  }
+}
+
+// The checks refuse corrupt datatypes, not the other standard ones a file may hold.
+TEST_F(Hdf5Test, IntegerAndSinglePrecisionDatasetsRead) {
+  const fs::path path = file("types.h5");
+  const hid_t f = H5Fcreate(path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t dims[2] = {3, 2};
+  const hid_t space = H5Screate_simple(2, dims, nullptr);
+  const float nodes[6] = {0, 0, 1, 0, 0, 1};
+  const hid_t set = H5Dcreate2(f, "/nodes", H5T_IEEE_F32BE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  EXPECT_GE(H5Dwrite(set, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, nodes), 0);
+  H5Dclose(set);
+  H5Sclose(space);
+  const hsize_t count[1] = {3};
+  const hid_t line = H5Screate_simple(1, count, nullptr);
+  const std::int16_t labels[3] = {-7, 0, 300};
+  const hid_t links = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(links, 1);
+  const hid_t ints = H5Dcreate2(f, "/fields/label", H5T_STD_I16BE, line, links, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t written = H5Dwrite(ints, H5T_NATIVE_INT16, H5S_ALL, H5S_ALL, H5P_DEFAULT, labels);
+  H5Dclose(ints);
+  H5Pclose(links);
+  H5Sclose(line);
+  H5Fclose(f);
+  ASSERT_GE(written, 0);
+  const NodeData back = efg::io::read_node_data(path);
+  EXPECT_EQ(back.nodes, (Eigen::MatrixXd(2, 3) << 0, 1, 0, 0, 0, 1).finished());
+  EXPECT_EQ(back.fields.at("label"), (Eigen::MatrixXd(1, 3) << -7, 0, 300).finished());
+}
+
+// A 1.4 kB file declaring 2^38 x 2 doubles (chunked, never written) made the reader throw
+// std::bad_alloc; the declared size is now compared with the file's.
+TEST_F(Hdf5Test, DeclaredSizeBeyondTheFileIsRefused) {
+  const fs::path path = file("huge.h5");
+  const hid_t f = H5Fcreate(path.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t dims[2] = {hsize_t(1) << 38, 2}, chunk[2] = {1024, 2};
+  const hid_t space = H5Screate_simple(2, dims, nullptr), create = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(create, 2, chunk);
+  H5Pset_fletcher32(create);
+  const hid_t set = H5Dcreate2(f, "/nodes", H5T_IEEE_F64LE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+  H5Dclose(set);
+  H5Pclose(create);
+  H5Sclose(space);
+  H5Fclose(f);
+  ASSERT_GE(set, 0);
+  const std::string m = message_of([&] { efg::io::read_node_data(path); });
+  EXPECT_NE(m.find("huge.h5' (" + std::to_string(fs::file_size(path)) + " bytes), dataset '/nodes' declares " +
+                   "274877906944 x 2 elements of 8 bytes but stores 0 bytes; expected stored data covering"),
+            std::string::npos)
+      << m;
 }
 
 }  // namespace

@@ -15,8 +15,11 @@
 // Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
 // detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
 // missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
-// the file and the dataset. HDF5's own error printing is suspended while efg calls it (and
-// restored afterwards), so errors reach the caller only as efg::Error.
+// the file and the dataset. Before reading, the declared datatype, extent, chunk shape, stored
+// size and object header sizes are checked against the file's size on disk: libhdf5 trusts
+// them and, when they are corrupt, reads past its buffers or the values cannot be allocated.
+// HDF5's own error printing is suspended while efg calls it (and restored afterwards), so
+// errors reach the caller only as efg::Error.
 //
 // This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
 
@@ -24,7 +27,9 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <utility>
@@ -133,6 +138,14 @@ public:
     file.file_ = detail::Handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
     EFG_REQUIRE(file.file_.valid(), "hdf5: cannot open '", path.string(), "': corrupt or truncated file",
                 detail::hdf5_reason());
+    // Every declared size is checked against the bytes really on disk before anything is read.
+    file.file_size_ = static_cast<hsize_t>(std::filesystem::file_size(path, ec));
+    EFG_REQUIRE(!ec, "hdf5: cannot get the size of '", path.string(), "': ", ec.message());
+    // H5Fget_filesize is the larger of the real size and the superblock's end-of-file address.
+    hsize_t declared = 0;
+    EFG_REQUIRE(H5Fget_filesize(file.file_.get(), &declared) >= 0 && declared <= file.file_size_, "hdf5: file '",
+                path.string(), "' declares an end of file at byte ", declared, " but has ", file.file_size_,
+                " bytes; expected a complete file (truncated or corrupt superblock)", detail::hdf5_reason());
     return file;
   }
 
@@ -152,6 +165,7 @@ public:
         H5Eclear2(H5E_DEFAULT);
         return false;
       }
+      if (!writable_) require_header_in_file(prefix);
       start = end + 1;
     }
     return true;
@@ -171,6 +185,9 @@ public:
       const ssize_t size = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, nullptr, 0, H5P_DEFAULT);
       EFG_REQUIRE(size >= 0, "hdf5: file '", path_.string(), "': cannot read member ", k, " of '", group, "'",
                   detail::hdf5_reason());
+      EFG_REQUIRE(static_cast<hsize_t>(size) < size_on_disk(), "hdf5: file '", path_.string(), "': member ", k,
+                  " of '", group, "' has a name of ", size, " bytes in a file of ", size_on_disk(),
+                  " bytes; expected a shorter name (corrupt link)");
       std::string name(static_cast<std::size_t>(size), '\0');
       H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, name.data(), name.size() + 1, H5P_DEFAULT);
       names.push_back(name);
@@ -222,15 +239,19 @@ public:
     const H5T_class_t type_class = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
     EFG_REQUIRE(type_class == H5T_FLOAT || type_class == H5T_INTEGER, "hdf5: file '", path_.string(), "', dataset '",
                 dataset, "': expected a numeric (float or integer) dataset");
+    require_standard_type(type, type_class, dataset);
     const detail::Handle space(H5Dget_space(set.get()), H5Sclose);
-    const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+    const int rank = space.valid() && H5Sget_simple_extent_type(space.get()) == H5S_SIMPLE
+                         ? H5Sget_simple_extent_ndims(space.get())
+                         : -1;
     EFG_REQUIRE(rank == 1 || rank == 2, "hdf5: file '", path_.string(), "', dataset '", dataset, "' has rank ", rank,
                 "; expected 1 (count) or 2 (count x components)");
     hsize_t dims[2] = {0, 1};
     H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-    EFG_REQUIRE(dims[0] > 0 && dims[1] > 0 && dims[0] < (hsize_t(1) << 40) / dims[1], "hdf5: file '", path_.string(),
-                "', dataset '", dataset, "' is ", dims[0], " x ", dims[1], "; expected a non-empty array of sane size");
+    EFG_REQUIRE(dims[0] > 0 && dims[1] > 0, "hdf5: file '", path_.string(), "', dataset '", dataset, "' is ", dims[0],
+                " x ", dims[1], "; expected a non-empty array");
     require_filters_available(set, dataset);
+    require_storage_covers(set, H5Tget_size(type.get()), rank, dims, dataset);
     Eigen::MatrixXd values(static_cast<Index>(dims[1]), static_cast<Index>(dims[0]));
     EFG_REQUIRE(H5Dread(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
                 "hdf5: file '", path_.string(), "': reading dataset '", dataset,
@@ -272,6 +293,127 @@ private:
     }
   }
 
+  // libhdf5 sizes its conversion buffers by the declared element size and bit layout, and a
+  // corrupted one makes it read past them: accept only IEEE binary32/64 and plain integers.
+  void require_standard_type(const detail::Handle& type, H5T_class_t type_class, const std::string& dataset) const {
+    const std::size_t size = H5Tget_size(type.get());
+    bool standard = false;
+    if (type_class == H5T_FLOAT) {
+      for (const hid_t ieee : {H5T_IEEE_F32LE, H5T_IEEE_F32BE, H5T_IEEE_F64LE, H5T_IEEE_F64BE})
+        standard = standard || H5Tequal(type.get(), ieee) > 0;
+    } else {
+      const H5T_order_t order = H5Tget_order(type.get());
+      standard = (size == 1 || size == 2 || size == 4 || size == 8) && H5Tget_precision(type.get()) == 8 * size &&
+                 H5Tget_offset(type.get()) == 0 && (order == H5T_ORDER_LE || order == H5T_ORDER_BE || size == 1) &&
+                 H5Tget_sign(type.get()) != H5T_SGN_ERROR;
+    }
+    H5Eclear2(H5E_DEFAULT);
+    EFG_REQUIRE(standard, "hdf5: file '", path_.string(), "', dataset '", dataset, "' has a ",
+                type_class == H5T_FLOAT ? "float" : "integer", " datatype of ", size, " bytes (precision ",
+                H5Tget_precision(type.get()), ", offset ", H5Tget_offset(type.get()),
+                "); expected IEEE binary32 or binary64, or a 1-, 2-, 4- or 8-byte integer (corrupt datatype)");
+  }
+
+  // A corrupted extent, chunk shape or storage size makes libhdf5 read past its buffers or
+  // makes the values allocation fail, so they are checked against the size of the file.
+  // Fletcher-32 and shuffle keep the size; other filters compress, by at most deflate's 1032:1.
+  void require_storage_covers(const detail::Handle& set, std::size_t element, int rank, const hsize_t dims[2],
+                              const std::string& dataset) const {
+    const hsize_t file_size = size_on_disk();
+    const std::string where =
+        "hdf5: file '" + path_.string() + "' (" + std::to_string(file_size) + " bytes), dataset '" + dataset + "'";
+    const detail::Handle create(H5Dget_create_plist(set.get()), H5Pclose);
+    EFG_REQUIRE(create.valid(), where, ": cannot read its creation properties", detail::hdf5_reason());
+    const H5D_layout_t layout = H5Pget_layout(create.get());
+    EFG_REQUIRE(layout == H5D_CHUNKED || layout == H5D_CONTIGUOUS || layout == H5D_COMPACT, where, " has layout ",
+                static_cast<int>(layout), "; expected chunked, contiguous or compact storage", detail::hdf5_reason());
+    bool compressed = false;
+    const int filters = H5Pget_nfilters(create.get());
+    for (int k = 0; k < filters; ++k) {
+      unsigned flags = 0, config = 0;
+      std::size_t values = 0;
+      const H5Z_filter_t id = H5Pget_filter2(create.get(), static_cast<unsigned>(k), &flags, &values, nullptr, 0,
+                                             nullptr, &config);
+      compressed = compressed || (id != H5Z_FILTER_FLETCHER32 && id != H5Z_FILTER_SHUFFLE);
+    }
+    H5Eclear2(H5E_DEFAULT);
+    const hsize_t stored = H5Dget_storage_size(set.get());
+    H5Eclear2(H5E_DEFAULT);
+    EFG_REQUIRE(stored <= file_size, where, " declares ", stored, " bytes of stored data; expected at most the ",
+                file_size, " bytes of the file (corrupt storage size)");
+    constexpr hsize_t kMaxRatio = 1032;
+    const hsize_t limit = compressed ? std::max<hsize_t>(stored, 1) * kMaxRatio : stored;
+    // count * element <= limit, without overflow: dims[0] <= limit / element / dims[1].
+    const auto fits = [&](const hsize_t shape[2]) { return shape[0] <= limit / element / shape[1]; };
+    EFG_REQUIRE(element > 0 && fits(dims), where, " declares ", dims[0], " x ", dims[1], " elements of ", element,
+                " bytes but stores ", stored, " bytes", compressed ? " compressed" : "",
+                "; expected stored data covering the declared size (corrupt extent, or data never written)");
+    if (layout != H5D_CHUNKED) return;
+    hsize_t chunk[H5S_MAX_RANK] = {};
+    const int chunk_rank = H5Pget_chunk(create.get(), H5S_MAX_RANK, chunk);
+    if (chunk_rank == 1) chunk[1] = 1;
+    const hsize_t shape[2] = {chunk[0], chunk[1]};
+    // A chunk is read whole into one buffer, so it must fit in the file as well.
+    EFG_REQUIRE(chunk_rank == rank && shape[0] > 0 && shape[1] > 0 && fits(shape), where, " has chunks of rank ",
+                chunk_rank, ", ", shape[0], " x ", shape[1], " elements of ", element, " bytes, with ", stored,
+                " bytes stored; expected chunks of rank ", rank, " that the stored data can hold (corrupt chunk shape)",
+                detail::hdf5_reason());
+  }
+
+  // When an object header's declared size runs past the end of the file, libhdf5 1.10 fails
+  // to open the object, leaks it and can no longer close the file; so the size is read first.
+  void require_header_in_file(const std::string& object) const {
+    haddr_t at = HADDR_UNDEF;
+#if H5_VERSION_GE(1, 12, 0)
+    H5L_info2_t info;
+    const bool hard = H5Lget_info2(file_.get(), object.c_str(), &info, H5P_DEFAULT) >= 0 && info.type == H5L_TYPE_HARD;
+    if (hard) std::memcpy(&at, &info.u.token, sizeof at);  // the native token starts with the address
+#else
+    H5L_info_t info;
+    const bool hard = H5Lget_info(file_.get(), object.c_str(), &info, H5P_DEFAULT) >= 0 && info.type == H5L_TYPE_HARD;
+    if (hard) at = info.u.address;
+#endif
+    H5Eclear2(H5E_DEFAULT);
+    if (!hard) return;  // opening it reports the error
+    const std::string where = "hdf5: file '" + path_.string() + "' (" + std::to_string(file_size_) + " bytes), '" +
+                              object + "'";
+    EFG_REQUIRE(at < file_size_, where, " has its object header at byte ", at, "; expected one inside the file");
+    unsigned char prefix[32] = {};
+    std::ifstream in(path_, std::ios::binary);
+    in.seekg(static_cast<std::streamoff>(at));
+    in.read(reinterpret_cast<char*>(prefix), sizeof prefix);
+    const auto got = static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0));
+    // Version 1: the size in 4 bytes at 8, messages from 16. Version 2: "OHDR", 2, flags,
+    // optional times and attribute limits, the size in 1 << (flags & 3) bytes, messages.
+    std::size_t size_at = 0, width = 0, start = 0;
+    if (got >= 16 && prefix[0] == 1) {
+      size_at = 8;
+      width = 4;
+      start = 16;
+    } else if (got >= 6 && std::memcmp(prefix, "OHDR", 4) == 0 && prefix[4] == 2) {
+      const unsigned flags = prefix[5];
+      size_at = 6 + ((flags & 0x20) ? 16 : 0) + ((flags & 0x10) ? 4 : 0);
+      width = std::size_t(1) << (flags & 3);
+      start = size_at + width;
+    }
+    EFG_REQUIRE(width > 0 && got >= size_at + width, where, ": the object header at byte ", at, " has version ",
+                static_cast<unsigned>(prefix[0]), "; expected 1 or 2 (corrupt object header)");
+    std::uint64_t size = 0;
+    for (std::size_t k = 0; k < width; ++k) size |= std::uint64_t(prefix[size_at + k]) << (8 * k);
+    EFG_REQUIRE(size <= file_size_ - at && start <= file_size_ - at - size, where, ": the object header at byte ", at,
+                " declares ", size, " bytes; expected at most the ", file_size_ - at,
+                " bytes left in the file (corrupt object header)");
+  }
+
+  // The size a file being written has once flushed; that of a read-only file when opened.
+  hsize_t size_on_disk() const {
+    if (!writable_) return file_size_;
+    hsize_t size = 0;
+    const bool known = H5Fflush(file_.get(), H5F_SCOPE_LOCAL) >= 0 && H5Fget_filesize(file_.get(), &size) >= 0;
+    EFG_REQUIRE(known, "hdf5: cannot get the size of '", path_.string(), "'", detail::hdf5_reason());
+    return size;
+  }
+
   void check_path(const std::string& dataset) const {
     EFG_REQUIRE(file_.valid(), "hdf5: file '", path_.string(), "' is closed");
     EFG_REQUIRE(dataset.size() > 1 && dataset[0] == '/' && dataset.back() != '/' &&
@@ -281,6 +423,7 @@ private:
 
   std::filesystem::path path_;
   detail::Handle file_;
+  hsize_t file_size_ = 0;  ///< bytes on disk when opened for reading
   bool writable_ = false;
 };
 
