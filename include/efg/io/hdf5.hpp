@@ -135,12 +135,13 @@ public:
     EFG_REQUIRE(is_hdf5 > 0, "hdf5: file '", path.string(), "' is not an HDF5 file (no valid superblock",
                 std::filesystem::file_size(path, ec) == 0 ? "; it is empty" : "", ")", detail::hdf5_reason());
     Hdf5File file(path);
-    file.file_ = detail::Handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-    EFG_REQUIRE(file.file_.valid(), "hdf5: cannot open '", path.string(), "': corrupt or truncated file",
-                detail::hdf5_reason());
     // Every declared size is checked against the bytes really on disk before anything is read.
     file.file_size_ = static_cast<hsize_t>(std::filesystem::file_size(path, ec));
     EFG_REQUIRE(!ec, "hdf5: cannot get the size of '", path.string(), "': ", ec.message());
+    file.require_root_header_in_file();
+    file.file_ = detail::Handle(H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    EFG_REQUIRE(file.file_.valid(), "hdf5: cannot open '", path.string(), "': corrupt or truncated file",
+                detail::hdf5_reason());
     // H5Fget_filesize is the larger of the real size and the superblock's end-of-file address.
     hsize_t declared = 0;
     EFG_REQUIRE(H5Fget_filesize(file.file_.get(), &declared) >= 0 && declared <= file.file_size_, "hdf5: file '",
@@ -374,15 +375,66 @@ private:
     if (hard) at = info.u.address;
 #endif
     H5Eclear2(H5E_DEFAULT);
-    if (!hard) return;  // opening it reports the error
-    const std::string where = "hdf5: file '" + path_.string() + "' (" + std::to_string(file_size_) + " bytes), '" +
-                              object + "'";
-    EFG_REQUIRE(at < file_size_, where, " has its object header at byte ", at, "; expected one inside the file");
-    unsigned char prefix[32] = {};
+    if (hard) require_header_at(at, "'" + object + "'");  // otherwise opening it reports the error
+  }
+
+  // The root group's header, whose address is in the superblock, is read by H5Fopen.
+  void require_root_header_in_file() {
+    unsigned char block[96] = {};
+    const std::size_t got = read_bytes(0, block, sizeof block);
+    if (got < 16 || std::memcmp(block, "\x89HDF\r\n\x1a\n", 8) != 0) return;  // H5Fopen reports it
+    const unsigned version = block[8], offsets = version < 2 ? block[13] : block[9];
+    // Versions 0 and 1: base, free-space, end-of-file and driver addresses, then the root's
+    // symbol table entry (name offset, header address). Versions 2 and 3: base, extension and
+    // end-of-file addresses, then the root's header address.
+    const std::size_t base_at = version == 0 ? 24 : version == 1 ? 28 : 12;
+    const std::size_t root_at = base_at + (version < 2 ? 5 : 3) * std::size_t(offsets);
+    if (version > 3 || offsets != 8 || got < root_at + 8) return;  // unusual; libhdf5 checks it
+    const auto address = [&](std::size_t k) { return little_endian(block + k, 8); };
+    if (address(base_at) != 0) return;
+    plain_sizes_ = block[version < 2 ? 14 : 10] == 8;
+    require_header_at(address(root_at), "the root group");
+  }
+
+  static std::uint64_t little_endian(const unsigned char* bytes, std::size_t count) {
+    std::uint64_t value = 0;
+    for (std::size_t k = 0; k < count; ++k) value |= std::uint64_t(bytes[k]) << (8 * k);
+    return value;
+  }
+
+  // A group's symbol table names a local heap whose declared size libhdf5 allocates at once.
+  void require_heap_in_file(const unsigned char* header, std::size_t size, const std::string& where) const {
+    for (std::size_t k = 16; k + 8 <= size;) {  // version 1 messages: type, size, flags, 3 reserved
+      const std::size_t type = little_endian(header + k, 2), length = little_endian(header + k + 2, 2);
+      if (length > size - k - 8) return;  // libhdf5 reports it
+      if (type == 0x11 && length >= 16) {
+        const std::uint64_t heap = little_endian(header + k + 16, 8);
+        unsigned char block[32] = {};
+        const bool read = heap < file_size_ && read_bytes(heap, block, sizeof block) == sizeof block &&
+                          std::memcmp(block, "HEAP", 4) == 0;
+        if (!read) return;  // libhdf5 reports it
+        const std::uint64_t bytes = little_endian(block + 8, 8), data = little_endian(block + 24, 8);
+        EFG_REQUIRE(bytes <= file_size_ && data <= file_size_ - bytes, where, ": its name heap at byte ", heap,
+                    " declares ", bytes, " bytes at byte ", data, "; expected them inside the file (corrupt heap)");
+        return;
+      }
+      k += 8 + length;
+    }
+  }
+
+  std::size_t read_bytes(std::uint64_t at, unsigned char* out, std::size_t count) const {
     std::ifstream in(path_, std::ios::binary);
     in.seekg(static_cast<std::streamoff>(at));
-    in.read(reinterpret_cast<char*>(prefix), sizeof prefix);
-    const auto got = static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0));
+    in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(count));
+    return static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0));
+  }
+
+  void require_header_at(std::uint64_t at, const std::string& object) const {
+    const std::string where = "hdf5: file '" + path_.string() + "' (" + std::to_string(file_size_) + " bytes), " +
+                              object;
+    EFG_REQUIRE(at < file_size_, where, " has its object header at byte ", at, "; expected one inside the file");
+    unsigned char prefix[32] = {};
+    const std::size_t got = read_bytes(at, prefix, sizeof prefix);
     // Version 1: the size in 4 bytes at 8, messages from 16. Version 2: "OHDR", 2, flags,
     // optional times and attribute limits, the size in 1 << (flags & 3) bytes, messages.
     std::size_t size_at = 0, width = 0, start = 0;
@@ -398,11 +450,13 @@ private:
     }
     EFG_REQUIRE(width > 0 && got >= size_at + width, where, ": the object header at byte ", at, " has version ",
                 static_cast<unsigned>(prefix[0]), "; expected 1 or 2 (corrupt object header)");
-    std::uint64_t size = 0;
-    for (std::size_t k = 0; k < width; ++k) size |= std::uint64_t(prefix[size_at + k]) << (8 * k);
+    const std::uint64_t size = little_endian(prefix + size_at, width);
     EFG_REQUIRE(size <= file_size_ - at && start <= file_size_ - at - size, where, ": the object header at byte ", at,
                 " declares ", size, " bytes; expected at most the ", file_size_ - at,
                 " bytes left in the file (corrupt object header)");
+    if (prefix[0] != 1 || !plain_sizes_) return;
+    std::vector<unsigned char> header(static_cast<std::size_t>(std::min<std::uint64_t>(start + size, 1 << 20)));
+    require_heap_in_file(header.data(), read_bytes(at, header.data(), header.size()), where);
   }
 
   // The size a file being written has once flushed; that of a read-only file when opened.
@@ -424,6 +478,7 @@ private:
   std::filesystem::path path_;
   detail::Handle file_;
   hsize_t file_size_ = 0;  ///< bytes on disk when opened for reading
+  bool plain_sizes_ = false;  ///< superblock with 8-byte addresses and lengths, base address 0
   bool writable_ = false;
 };
 
