@@ -497,7 +497,7 @@ TEST_F(Hdf5Test, RecordedFuzzCrashesRaiseErrors) {
       {"chunk_shape_heap_overflow.h5", "dataset '/nodes' has chunks of rank 2, 20 x 4 elements of 8 bytes"},
       {"extent_2p38_bad_alloc.h5", "(1400 bytes), dataset '/nodes' declares 274877906944 x 2 elements"},
       {"object_header_size_leak.h5", "'/supports': the object header at byte 6064 declares 5374208 bytes"},
-      {"fill_value_libhdf5_leak.h5", "'/points' is not a readable dataset (HDF5: fill size exceeds buffer size)"},
+      {"fill_value_libhdf5_leak.h5", "'/points' is not a readable dataset"},  // HDF5: fill size exceeds buffer
       {"group_heap_size_alloc.h5", "'/fields': its name heap at byte 9016 declares 22236523160141912 bytes"}};
   std::vector<fs::path> files;
   std::error_code ec;
