@@ -84,6 +84,44 @@ TEST(SparseLUSolver, ReportsSingularMatrices) {
   EXPECT_NE(near.report().message.find("singular"), std::string::npos) << near.report().message;
 }
 
+// Singularity is judged relative to each pivot's row and column (issue 8): diag(1e-20, 1, 1e20,
+// 3) and a regular matrix with its rows or its columns scaled by 1e-15 ... 1e15 are regular,
+// while a singular matrix stays singular however it is scaled.
+TEST(SparseLUSolver, SingularityIsRelativeToTheScale) {
+  std::vector<Eigen::Triplet<double>> d{{0, 0, 1e-20}, {1, 1, 1.0}, {2, 2, 1e20}, {3, 3, 3.0}};
+  SparseMatrix D(4, 4);
+  D.setFromTriplets(d.begin(), d.end());
+  efg::SparseLUSolver diagonal(D);
+  ASSERT_EQ(diagonal.info(), Eigen::Success) << diagonal.report().message;
+  const Eigen::Vector4d x(2, -1, 0.5, 7);
+  const Eigen::VectorXd xd = diagonal.solve(Eigen::VectorXd(D * x));
+  EXPECT_LT((xd - x).norm(), 1e-15 * x.norm());
+
+  // Rows scaled by 1e-15 ... 1e15 (equations in mixed units), or columns (unknowns in mixed
+  // units): regular, pivots as for the unscaled matrix, backward-stable solutions (componentwise
+  // accuracy of the unknowns is not to be had when their scales span 1e30).
+  const SparseMatrix A = grid_matrix(6, 0.4, 0.7);
+  Eigen::VectorXd s(A.rows());
+  for (efg::Index i = 0; i < A.rows(); ++i) s[i] = std::pow(10.0, static_cast<double>(i % 7) * 5 - 15);
+  const Eigen::VectorXd y = Eigen::VectorXd::LinSpaced(A.rows(), -2, 5);
+  const SparseMatrix rows = s.asDiagonal() * A, columns = A * s.asDiagonal();
+  efg::SparseLUSolver by_rows(rows), by_columns(columns);
+  ASSERT_EQ(by_rows.info(), Eigen::Success) << by_rows.report().message;
+  ASSERT_EQ(by_columns.info(), Eigen::Success) << by_columns.report().message;
+  EXPECT_GT(by_rows.report().relative_pivot, 1e-3);
+  EXPECT_GT(by_columns.report().relative_pivot, 1e-3);
+  EXPECT_LT((by_rows.solve(Eigen::VectorXd(rows * y)) - y).norm(), 1e-11 * y.norm());
+  const Eigen::VectorXd xc = by_columns.solve(Eigen::VectorXd(columns * y));
+  EXPECT_LT((s.asDiagonal() * (xc - y)).norm(), 1e-12 * (s.asDiagonal() * y).norm());
+
+  std::vector<Eigen::Triplet<double>> t{{0, 0, 1e-20}, {0, 1, 2e-20}, {1, 0, 1e20}, {1, 1, 2e20}, {2, 2, 3.0}};
+  SparseMatrix N(3, 3);
+  N.setFromTriplets(t.begin(), t.end());
+  efg::SparseLUSolver singular(N);
+  EXPECT_EQ(singular.info(), Eigen::NumericalIssue);
+  EXPECT_NE(singular.report().message.find("singular"), std::string::npos) << singular.report().message;
+}
+
 TEST(SparseLUSolver, RejectsBadInput) {
   efg::test::FpeTrapsOff guard;
   EXPECT_NE(error_of([] { efg::SparseLUSolver(SparseMatrix(3, 4)); }).find("3 x 4"), std::string::npos);

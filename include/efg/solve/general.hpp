@@ -8,8 +8,15 @@
 //
 // Singularity: SparseLU stops at an exactly zero pivot. A matrix singular only to working
 // precision (a free rigid-body mode lost in round-off) factors, so the factorisation is also
-// checked through the diagonal of U: a pivot |u_kk| below singular_tolerance * max_k |u_kk|
-// is reported as singular.
+// checked through the diagonal of U: a pivot |u_kk| below singular_tolerance times the smaller
+// of the largest entries of the row and the column it was eliminated from is reported as
+// singular. The scale is each pivot's own, so units do not count: diag(1e-20, 1, 1e20) is
+// regular, as in exact arithmetic, and so is a regular matrix whose rows or whose columns are
+// scaled by anything. (Equilibrating the matrix first was tried and dropped: row scaling
+// followed by column scaling made a column-scaled matrix look singular, pivot 1e-20 of its row
+// and column, and Ruiz's iteration converged to a worse-conditioned scaling of a bidiagonal-
+// dominant one.) A matrix scaled on both sides by independent factors spanning 1e30 can still
+// look singular: equilibrate it yourself.
 
 #include <cmath>
 #include <cstdint>
@@ -28,7 +35,7 @@
 namespace efg {
 
 struct LUSolverOptions {
-  /// |u_kk| / max |u_jj| below this counts as a zero pivot.
+  /// |u_kk| / min(largest of its row, largest of its column) below this counts as a zero pivot.
   double singular_tolerance = 1e-14;
 };
 
@@ -68,7 +75,8 @@ public:
     return *this;
   }
 
-  /// On success, report().relative_pivot is the smallest |u_kk| / max |u_jj| and column its column.
+  /// On success, report().relative_pivot is the smallest pivot against its row's or column's
+  /// scale (see the file comment) and column its input column.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
     check_solvable(b);
@@ -93,21 +101,35 @@ private:
           u[col] = std::abs(it.value());
           break;
         }
-    const double top = u.maxCoeff();
+    // Each pivot against the scale of the row and the column it was eliminated from: the
+    // smaller of the two, so that rows or columns small only by their units are not singular.
+    Eigen::VectorXd row_largest = Eigen::VectorXd::Zero(n), column_largest = Eigen::VectorXd::Zero(n);
+    for (Index j = 0; j < compressed_.outerSize(); ++j)
+      for (SparseMatrix::InnerIterator it(compressed_, j); it; ++it) {
+        row_largest[it.row()] = std::max(row_largest[it.row()], std::abs(it.value()));
+        column_largest[j] = std::max(column_largest[j], std::abs(it.value()));
+      }
+    // Row / column k of the factored matrix P_r A P_c^-1 is input row / column P^-1(k).
+    const Eigen::VectorXi from_row = lu_.rowsPermutation().inverse().eval().indices();
+    const Eigen::VectorXi from_column = lu_.colsPermutation().inverse().eval().indices();
+    Eigen::VectorXd relative(n);
+    for (Index k = 0; k < n; ++k) {
+      const double scale = std::min(row_largest[from_row[k]], column_largest[from_column[k]]);
+      relative[k] = scale > 0 ? u[k] / scale : 0;
+    }
     Index worst = 0;
     for (Index k = 1; k < n; ++k)
-      if (u[k] < u[worst]) worst = k;
+      if (relative[k] < relative[worst]) worst = k;
     report_.status = FactorStatus::success;
-    // Column k of the factored matrix is input column p^-1(k) (SparseLU factors A P_c^-1).
-    report_.column = static_cast<Index>(lu_.colsPermutation().inverse().eval().indices()[worst]);
+    report_.column = static_cast<Index>(from_column[worst]);
     report_.pivot = u[worst];
-    report_.relative_pivot = top > 0 ? u[worst] / top : 0;
+    report_.relative_pivot = relative[worst];
     if (!(report_.relative_pivot >= options_.singular_tolerance)) {
       report_.status = FactorStatus::singular;
       report_.message = detail::concat("SparseLUSolver: the matrix is singular to working precision: pivot ",
-                                       report_.pivot, " is ", report_.relative_pivot, " of the largest (tolerance ",
-                                       options_.singular_tolerance, "); expected a non-singular matrix (rigid-body "
-                                       "modes left free?)");
+                                       report_.pivot, " of column ", report_.column, " is ", report_.relative_pivot,
+                                       " of its row's or column's largest entry (tolerance ", options_.singular_tolerance,
+                                       "); expected a non-singular matrix (rigid-body modes left free?)");
     }
   }
 
