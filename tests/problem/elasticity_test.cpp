@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -186,6 +187,39 @@ TEST(ElasticityProblem, BadInputIsNamed) {
               HasSubstr("consistency = 1 makes K non-symmetric, which SparseSPDSolver does not factor"));
   efg::ElasticityModel<efg::LinearBasis<2>> multipliers(cantilever(EssentialMethod::multipliers));
   EXPECT_THAT(efg::test::error_of([&] { multipliers.solve_with(spd); }), HasSubstr("multipliers"));
+}
+
+// A graded cloud (a 12 x 12 cluster of nodes in one of 5 x 5 coarse cells, 2 x 2 Gauss) is
+// under-integrated around the cluster: K is not positive definite however the body is held.
+// The failure names the node, its support's counts and the remedy (issue 8: it used to blame
+// the essential boundary conditions alone); the remedy, cells split by node count, solves it.
+TEST(ElasticityProblem, UnderIntegrationIsNamedWhereItHappens) {
+  efg::ElasticityProblem p(efg::Domain2D::rectangle({0, 0}, {1, 1}), efg::Elasticity2D{efg::PlaneStress{1.0, 0.3}});
+  std::vector<Eigen::Vector2d> nodes;
+  for (int j = 0; j <= 5; ++j)
+    for (int i = 0; i <= 5; ++i) nodes.emplace_back(i * 0.2, j * 0.2);
+  for (int j = 0; j < 12; ++j)
+    for (int i = 0; i < 12; ++i) nodes.emplace_back(0.81 + i * 0.015, 0.81 + j * 0.015);
+  p.nodes.resize(2, static_cast<efg::Index>(nodes.size()));
+  for (std::size_t i = 0; i < nodes.size(); ++i) p.nodes.col(static_cast<efg::Index>(i)) = nodes[i];
+  p.spacing = 0.2;
+  p.cells.cells_x = p.cells.cells_y = 5;
+  p.cells.gauss_order = 2;
+  p.displacements.push_back({efg::boundary_tag::left, [](const Eigen::Vector2d&) { return Eigen::Vector2d(0, 0); }});
+  p.tractions.push_back({efg::boundary_tag::right, [](const Eigen::Vector2d&, const Eigen::Vector2d&) {
+                           return Eigen::Vector2d(1, 0);
+                         }});
+  const efg::ElasticitySolution coarse = efg::ElasticityModel<efg::LinearBasis<2>>(p).solve();
+  ASSERT_FALSE(coarse.solved);
+  EXPECT_THAT(coarse.factor.message, HasSubstr("under-integrated there"));
+  EXPECT_THAT(coarse.factor.message, HasSubstr("max_nodes_per_cell"));
+  const efg::Index I = coarse.factor.column / 2;
+  EXPECT_GE(I, 36);  // a node of the cluster
+  EXPECT_THAT(coarse.factor.message, HasSubstr("of node " + std::to_string(I) + " at ("));
+
+  p.cells.max_nodes_per_cell = 4;
+  const efg::ElasticitySolution refined = efg::ElasticityModel<efg::LinearBasis<2>>(p).solve();
+  EXPECT_TRUE(refined.solved) << refined.factor.message;
 }
 
 }  // namespace

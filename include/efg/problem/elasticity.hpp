@@ -290,6 +290,8 @@ public:
       times_.factor += seconds_since(t0);
     }
     out.factor = solver.report();
+    if (solver.info() != Eigen::Success && out.factor.column >= 0 && out.factor.column < A.rows())
+      out.factor.message += where_it_failed(out.factor.column);
     if (solver.info() == Eigen::Success) {
       const auto t1 = clock::now();
       try {
@@ -309,6 +311,33 @@ private:
   using clock = std::chrono::steady_clock;
   static double seconds_since(clock::time_point t0) {
     return std::chrono::duration<double>(clock::now() - t0).count();
+  }
+
+  // The node of a failed pivot and how well its support is integrated: with fewer strain
+  // samples (3 per quadrature point) in a support than unknowns of the nodes inside it (2 each),
+  // K has zero-energy modes there that no boundary condition far away removes, e.g. a cluster
+  // of nodes refined inside one coarse background cell.
+  std::string where_it_failed(Index column) const {
+    const Index I = column / 2;
+    const auto& cloud = mls_->cloud();
+    const Eigen::Vector2d xI = cloud.position(I);
+    const Eigen::Vector2d h = cloud.support_sizes().col(I);
+    const auto inside = [&](const Eigen::Vector2d& x) {
+      const Eigen::Vector2d d = (x - xI).cwiseAbs();
+      return cloud.shape() == SupportShape::circular ? d.norm() <= h[0] : (d.array() <= h.array()).all();
+    };
+    Index points = 0, nodes = 0;
+    const Eigen::Matrix2Xd& q = assembler_->domain().points;
+    for (Index k = 0; k < q.cols(); ++k) points += inside(q.col(k));
+    for (Index J = 0; J < cloud.size(); ++J) nodes += inside(cloud.position(J));
+    std::string out = detail::concat("; column ", column, " is u_", column % 2 == 0 ? "x" : "y", " of node ", I,
+                                     " at (", xI.x(), ", ", xI.y(), "), whose support holds ", points,
+                                     " domain quadrature points and ", nodes, " nodes");
+    if (3 * points < 2 * nodes)
+      out += detail::concat(": under-integrated there (", 3 * points, " strain samples for ", 2 * nodes,
+                            " unknowns); expected finer background cells around it (cells, "
+                            "BackgroundCellOptions::max_nodes_per_cell) or a higher gauss_order");
+    return out;
   }
 
   ElasticitySolution solve_saddle_point_system() {
