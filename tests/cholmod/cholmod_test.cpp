@@ -139,6 +139,22 @@ TEST(CholmodSolver, ReportsSingular) {
   EXPECT_TRUE(m.find("singular") != std::string::npos || m.find("not positive definite") != std::string::npos) << m;
 }
 
+// As SparseSPDSolver: only the lower triangle is factored, so a non-symmetric matrix or an SPD
+// matrix stored as its upper triangle is refused (issue 8), and lower-triangle storage passes.
+TEST(CholmodSolver, RefusesNonSymmetricMatrices) {
+  efg::SparseMatrix skewed = laplacian(6);
+  skewed.coeffRef(1, 2) = -0.5;
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(skewed); }).find("not symmetric: entry (1, 2) = -0.5 but (2, 1) = -1"),
+            std::string::npos);
+  const efg::SparseMatrix upper = laplacian(6).triangularView<Eigen::Upper>();
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(upper); }).find("entry (0, 1) = -1 but (1, 0) = 0"), std::string::npos);
+  const efg::SparseMatrix lower = laplacian(6).triangularView<Eigen::Lower>();
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(6, 1, 2);
+  efg::CholmodSolver from_lower(lower);
+  ASSERT_EQ(from_lower.info(), Eigen::Success);
+  EXPECT_LT((from_lower.solve(laplacian(6) * x) - x).norm(), 1e-12);
+}
+
 TEST(CholmodSolver, BadInputNamed) {
   efg::test::FpeTrapsOff guard;
   efg::SparseMatrix A = laplacian(5);
