@@ -214,4 +214,39 @@ TEST(ReproductionOffCentre, LinearFieldOnACloudFarFromTheOrigin) {
   }
 }
 
+// Rectangular supports from make_node_cloud on a 50:1 grid (issue 8): the k nearest neighbours
+// of a node all lie in its own column, so each x-size must come from the column spacing, not
+// from those neighbours; every point between the columns is then covered and a linear field is
+// reproduced. Before the per-axis rule the x-sizes were a few row spacings and points between
+// columns were "covered by 0 nodes".
+TEST(ReproductionAnisotropic, RectangularSupportsOnA50To1Grid) {
+  const int columns = 6, rows = 151;
+  const double hx = 1.0, hy = hx / 50;
+  Eigen::Matrix2Xd pos(2, columns * rows);
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < columns; ++i) pos.col(i + columns * j) = Eigen::Vector2d(i * hx, j * hy);
+  efg::SupportRule rule;
+  rule.neighbours = 3;
+  rule.shape = SupportShape::rectangular;
+  const auto cloud = efg::make_node_cloud<2>(pos, rule);
+  for (Index i = 0; i < cloud.size(); ++i) {
+    ASSERT_GE(cloud.support_sizes()(0, i), rule.dmax * hx * (1 - 1e-12)) << "node " << i;
+    ASSERT_LT(cloud.support_sizes()(1, i), 0.5 * hx) << "node " << i;  // y-sizes stay local
+  }
+  const efg::MLSApproximant<efg::LinearBasis<2>, efg::QuarticSpline> mls(cloud);
+  const Eigen::Vector2d b(0.4, -1.3);
+  Eigen::VectorXd u(cloud.size());
+  for (Index i = 0; i < cloud.size(); ++i) u[i] = 1.5 + b.dot(cloud.position(i));
+  for (double x = 0.25; x < columns - 1; x += 0.5)
+    for (double y = 0.013; y < (rows - 1) * hy; y += 0.37) {
+      const auto sf = mls.evaluate(Eigen::Vector2d(x, y), 1);
+      const Eigen::VectorXd local_u = u(sf.nodes());
+      EXPECT_NEAR(sf.interpolate(u), 1.5 + b.dot(Eigen::Vector2d(x, y)), 1e-12 * sf.values().cwiseAbs().dot(local_u.cwiseAbs()));
+      const Eigen::Vector2d grad = sf.gradients() * local_u;
+      const Eigen::Vector2d grad_scale = sf.gradients().cwiseAbs() * local_u.cwiseAbs();
+      EXPECT_NEAR(grad[0], b[0], 1e-12 * grad_scale[0]);
+      EXPECT_NEAR(grad[1], b[1], 1e-12 * grad_scale[1]);
+    }
+}
+
 }  // namespace

@@ -266,7 +266,8 @@ TEST(NodeCloudCopies, OutliveTheOriginal) {
 template <int Dim>
 void check_support_rule(efg::test::CloudKind kind, int n, Index k, double dmax, std::uint64_t seed) {
   // Eq. 14 by brute force: c_I = distance to the k-th nearest other node (circular), or per axis
-  // the largest offset among those k neighbours (rectangular); d_I = dmax * c_I. Same arithmetic
+  // the largest offset among those k neighbours, the cone spacing on an aligned axis
+  // (rectangular); d_I = dmax * c_I. Same arithmetic
   // up to summation order, so 1e-14 relative.
   const auto pos = efg::test::make_positions<Dim>(kind, n, seed);
   for (SupportShape shape : {SupportShape::circular, SupportShape::rectangular}) {
@@ -291,7 +292,16 @@ void check_support_rule(efg::test::CloudKind kind, int n, Index k, double dmax, 
         for (Index m = 0; m < k; ++m)
           c = c.cwiseMax((pos.col(by_distance[static_cast<std::size_t>(m)].second) - pos.col(i)).cwiseAbs());
         for (int d = 0; d < Dim; ++d) {
-          if (!(c[d] > 1e-3 * ck)) c[d] = ck;  // documented fallback for an aligned axis
+          if (!(c[d] > 1e-3 * ck)) {  // an aligned axis: the spacing to the nearest node in its cone, else ck
+            c[d] = ck;
+            for (const auto& [distance, j] : by_distance) {
+              const efg::test::Point<Dim> offset = (pos.col(j) - pos.col(i)).cwiseAbs();
+              if (offset[d] > 0 && offset[d] >= offset.maxCoeff()) {
+                c[d] = offset[d];
+                break;
+              }
+            }
+          }
           EXPECT_NEAR(cloud.support_sizes()(d, i), dmax * c[d], 1e-14 * dmax * c[d]) << "node " << i << " axis " << d;
         }
       }
