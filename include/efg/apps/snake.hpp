@@ -61,6 +61,7 @@
 #include "efg/approx/periodic.hpp"
 #include "efg/approx/weight.hpp"
 #include "efg/error.hpp"
+#include "efg/integration/gauss.hpp"
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/metrics.hpp"
 
@@ -200,39 +201,14 @@ inline Eigen::Matrix2Xd circle_contour(const Eigen::Vector2d& centre, double rad
               ", expected a finite positive number");
   EFG_REQUIRE(n >= 3, "circle_contour: ", n, " points, expected at least 3");
   Eigen::Matrix2Xd p(2, n);
-  const double pi = 3.14159265358979323846;
   for (Index i = 0; i < n; ++i) {
-    const double a = 2 * pi * static_cast<double>(i) / static_cast<double>(n);
+    const double a = 2 * efg::pi * static_cast<double>(i) / static_cast<double>(n);
     p.col(i) = centre + radius * Eigen::Vector2d(std::cos(a), std::sin(a));
   }
   return p;
 }
 
 namespace detail {
-
-/// Gauss-Legendre points and weights on [-1, 1] (Newton on the Legendre recurrence).
-inline void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
-  x.assign(static_cast<std::size_t>(n), 0.0);
-  w.assign(static_cast<std::size_t>(n), 0.0);
-  const double pi = 3.14159265358979323846;
-  for (int i = 0; i < n; ++i) {
-    double z = std::cos(pi * (i + 0.75) / (n + 0.5)), dp = 1;
-    for (int it = 0; it < 100; ++it) {
-      double p0 = 1, p1 = z;
-      for (int j = 2; j <= n; ++j) {
-        const double p2 = ((2 * j - 1) * z * p1 - (j - 1) * p0) / j;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1);
-      const double dz = p1 / dp;
-      z -= dz;
-      if (std::abs(dz) < 1e-15) break;
-    }
-    x[static_cast<std::size_t>(i)] = -z;
-    w[static_cast<std::size_t>(i)] = 2 / ((1 - z * z) * dp * dp);
-  }
-}
 
 /// A polyline with its cumulative chord length; closed ones include the closing segment.
 struct Polyline {
@@ -705,8 +681,7 @@ private:
   }
 
   void build_quadrature(int order) {
-    std::vector<double> gx, gw;
-    detail::gauss_legendre(options_.gauss_points, gx, gw);
+    const GaussRule1D rule = gauss_legendre(options_.gauss_points);
     quad_ = Quadrature{};
     quad_.order = order;
     Shape sh;
@@ -716,13 +691,13 @@ private:
     const Index n = size();
     for (Index c = 0; c < cells(); ++c) {
       const double a = cell_start(c), b = cell_end(c), half = 0.5 * (b - a), mid = 0.5 * (a + b);
-      for (std::size_t q = 0; q < gx.size(); ++q) {
-        const double s = mid + half * gx[q];
+      for (Index q = 0; q < rule.order(); ++q) {
+        const double s = mid + half * rule.points[q];
         quad_.points.push_back(s);
-        quad_.weights.push_back(half * gw[q]);
+        quad_.weights.push_back(half * rule.weights[q]);
         quad_.cell.push_back(c);
         if (shifted && c > 0) {  // copy the entries of the same Gauss point in interval 0
-          const Index g0 = static_cast<Index>(q);
+          const Index g0 = q;
           for (Index e = quad_.offsets[static_cast<std::size_t>(g0)]; e < quad_.offsets[static_cast<std::size_t>(g0 + 1)];
                ++e) {
             const auto k = static_cast<std::size_t>(e);

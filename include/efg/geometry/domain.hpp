@@ -128,7 +128,7 @@ inline Eigen::Matrix2Xd arc_points(const Eigen::Vector2d& centre, double radius,
 /// angle 0), every segment tagged `tag`.
 inline ClosedPolyline circle_polyline(const Eigen::Vector2d& centre, double radius, int segments, int tag) {
   EFG_REQUIRE(segments >= 3, "circle_polyline: segments = ", segments, ", expected at least 3");
-  const double two_pi = 2 * std::acos(-1.0);
+  const double two_pi = 2 * efg::pi;
   Eigen::Matrix2Xd p = arc_points(centre, radius, 0.0, two_pi, segments);
   return ClosedPolyline(p.leftCols(segments), tag);
 }
@@ -156,7 +156,7 @@ public:
     EFG_REQUIRE(std::abs(r0 - r1) <= 1e-9 * r0, "PolylineBuilder::arc_to: end point at radius ", r1,
                 " but current point at radius ", r0, "; expected both on one circle");
     EFG_REQUIRE(segments >= 1, "PolylineBuilder::arc_to: segments = ", segments, ", expected at least 1");
-    const double two_pi = 2 * std::acos(-1.0);
+    const double two_pi = 2 * efg::pi;
     const double a0 = std::atan2(start.y() - centre.y(), start.x() - centre.x());
     double a1 = std::atan2(end.y() - centre.y(), end.x() - centre.x());
     if (counterclockwise) {

@@ -110,7 +110,7 @@ inline std::vector<bool> near_boundary(const Domain2D& domain, const std::vector
 inline Eigen::Matrix2Xd boundary_nodes(const Domain2D& domain, const SpacingFunction& spacing) {
   EFG_REQUIRE(static_cast<bool>(spacing), "boundary_nodes: empty spacing function");
   std::vector<Eigen::Vector2d> out;
-  const double cos_corner = std::cos(std::acos(-1.0) / 6);  // turns sharper than 30 degrees
+  const double cos_corner = std::cos(efg::pi / 6);  // turns sharper than 30 degrees
   for (const auto& loop : domain.loops()) {
     const Index n = loop.size();
     auto vertex = [&](Index i) -> Eigen::Vector2d { return loop.vertices.col(((i % n) + n) % n); };

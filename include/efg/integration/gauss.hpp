@@ -36,7 +36,6 @@ inline GaussRule1D gauss_legendre(int n) {
   GaussRule1D rule;
   rule.points.resize(n);
   rule.weights.resize(n);
-  const double pi = std::acos(-1.0);
   const int half = (n + 1) / 2;  // roots are symmetric: compute the non-negative ones
   for (int i = 0; i < half; ++i) {
     double x = std::cos(pi * (i + 0.75) / (n + 0.5));

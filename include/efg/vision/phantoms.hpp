@@ -65,8 +65,6 @@ struct UShape {
 
 namespace detail {
 
-constexpr double kPi = 3.14159265358979323846;
-
 inline void require_phantom_size(Index rows, Index cols, const char* who) {
   EFG_REQUIRE(rows > 0 && cols > 0, who, ": image size ", rows, " x ", cols, ", expected positive");
 }
@@ -114,11 +112,11 @@ inline std::size_t samples_for(double length, double spacing) {
 // Ellipse centred at c, semi-axes a (along the rotated x axis) and b, rotated by angle.
 inline Contour ellipse_contour(const Eigen::Vector2d& c, double a, double b, double angle, double spacing) {
   // Uniform in the angle parameter: the largest step between samples is max(a, b) * dtheta.
-  const std::size_t n = samples_for(2 * kPi * std::max(a, b), spacing);
+  const std::size_t n = samples_for(2 * efg::pi * std::max(a, b), spacing);
   Contour out(n);
   const double ca = std::cos(angle), sa = std::sin(angle);
   for (std::size_t k = 0; k < n; ++k) {
-    const double t = 2 * kPi * static_cast<double>(k) / static_cast<double>(n);
+    const double t = 2 * efg::pi * static_cast<double>(k) / static_cast<double>(n);
     const double x = a * std::cos(t), y = b * std::sin(t);
     out[k] = c + Eigen::Vector2d(ca * x - sa * y, sa * x + ca * y);
   }
@@ -143,8 +141,8 @@ inline Contour rounded_polygon(const std::vector<Eigen::Vector2d>& vertices, dou
       const Eigen::Vector2d centre = t1 + rho * normal;
       const double a1 = std::atan2(t1.y() - centre.y(), t1.x() - centre.x());
       double sweep = std::atan2(t2.y() - centre.y(), t2.x() - centre.x()) - a1;
-      while (sweep > kPi) sweep -= 2 * kPi;
-      while (sweep < -kPi) sweep += 2 * kPi;
+      while (sweep > efg::pi) sweep -= 2 * efg::pi;
+      while (sweep < -efg::pi) sweep += 2 * efg::pi;
       const std::size_t steps = std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil(std::abs(sweep) * rho / spacing)));
       for (std::size_t k = 0; k < steps; ++k) {
         const double a = a1 + sweep * static_cast<double>(k) / static_cast<double>(steps);
@@ -167,7 +165,7 @@ public:
 
   std::array<double, 2> operator()(double sigma) {
     const double radius = sigma * std::sqrt(-2.0 * std::log(uniform()));
-    const double angle = 2 * kPi * uniform();
+    const double angle = 2 * efg::pi * uniform();
     return {radius * std::cos(angle), radius * std::sin(angle)};
   }
 
@@ -187,7 +185,7 @@ inline Phantom disk_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
   detail::require_style(style, "disk_phantom");
   detail::require_centre(centre, "disk_phantom");
   EFG_REQUIRE(std::isfinite(radius) && radius > 0, "disk_phantom: radius = ", radius, ", expected > 0");
-  detail::require_contour_length(2 * detail::kPi * radius, style, "disk_phantom");
+  detail::require_contour_length(2 * efg::pi * radius, style, "disk_phantom");
   return detail::render_phantom({detail::ellipse_contour(centre, radius, radius, 0, style.contour_spacing)}, rows,
                                 cols, style);
 }
@@ -201,7 +199,7 @@ inline Phantom ellipse_phantom(Index rows, Index cols, const Eigen::Vector2d& ce
   EFG_REQUIRE(std::isfinite(semi_x) && semi_x > 0 && std::isfinite(semi_y) && semi_y > 0,
               "ellipse_phantom: semi-axes ", semi_x, " and ", semi_y, ", expected both > 0");
   // ellipse_contour samples uniformly in angle on the circle of the larger semi-axis.
-  detail::require_contour_length(2 * detail::kPi * std::max(semi_x, semi_y), style, "ellipse_phantom");
+  detail::require_contour_length(2 * efg::pi * std::max(semi_x, semi_y), style, "ellipse_phantom");
   EFG_REQUIRE(std::isfinite(angle), "ellipse_phantom: angle = ", angle, " is not finite");
   return detail::render_phantom({detail::ellipse_contour(centre, semi_x, semi_y, angle, style.contour_spacing)}, rows,
                                 cols, style);
@@ -249,7 +247,7 @@ inline Phantom ring_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
                   inner_radius < outer_radius,
               "ring_phantom: radii inner = ", inner_radius, ", outer = ", outer_radius,
               ", expected 0 < inner < outer");
-  detail::require_contour_length(2 * detail::kPi * (inner_radius + outer_radius), style, "ring_phantom");
+  detail::require_contour_length(2 * efg::pi * (inner_radius + outer_radius), style, "ring_phantom");
   return detail::render_phantom({detail::ellipse_contour(centre, outer_radius, outer_radius, 0, style.contour_spacing),
                                  detail::ellipse_contour(centre, inner_radius, inner_radius, 0, style.contour_spacing)},
                                 rows, cols, style);

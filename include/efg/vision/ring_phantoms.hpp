@@ -57,9 +57,9 @@ inline Eigen::Vector2d ring_point(const RingShape& s, double t, double wall_fact
 
 inline Contour ring_curve(const RingShape& s, double wall_factor, double spacing) {
   const double reach = std::max(s.inner_x, s.inner_y) + wall_factor * (s.wall * (1 + s.wall_variation));
-  const std::size_t n = 4 * samples_for(2 * kPi * reach, spacing);  // 4x: the parameter is not arc length
+  const std::size_t n = 4 * samples_for(2 * efg::pi * reach, spacing);  // 4x: the parameter is not arc length
   Contour c(n);
-  for (std::size_t k = 0; k < n; ++k) c[k] = ring_point(s, 2 * kPi * static_cast<double>(k) / static_cast<double>(n), wall_factor);
+  for (std::size_t k = 0; k < n; ++k) c[k] = ring_point(s, 2 * efg::pi * static_cast<double>(k) / static_cast<double>(n), wall_factor);
   return c;
 }
 

@@ -100,7 +100,7 @@ struct TagDetectorOptions {
 
 namespace detail {
 
-inline double wrap_phase(double a) { return a - 2 * kPi * std::round(a / (2 * kPi)); }
+inline double wrap_phase(double a) { return a - 2 * efg::pi * std::round(a / (2 * efg::pi)); }
 
 inline bool inside_polygon(const Eigen::Vector2d& p, const Contour& poly) {
   bool inside = false;
@@ -216,7 +216,7 @@ public:
     EFG_REQUIRE(image.allFinite(), "HarmonicPhase: image has non-finite pixels");
     sigma_ = options.window_periods * grid.period_px;
     radius_ = static_cast<Index>(std::ceil(2.5 * sigma_));  // the Gaussian is below 5% of its peak beyond
-    const double k = 2 * detail::kPi / grid.period_px;
+    const double k = 2 * efg::pi / grid.period_px;
     wave_[0] = k * Eigen::Vector2d(std::cos(grid.angle_rad), std::sin(grid.angle_rad));
     wave_[1] = k * Eigen::Vector2d(-std::sin(grid.angle_rad), std::cos(grid.angle_rad));
     // Only pixels wholly inside the wall: a pixel cut by a contour mixes in blood or background,
@@ -367,11 +367,11 @@ public:
           a = std::min(a, phase);
           b = std::max(b, phase);
         }
-      lo[j] = static_cast<int>(std::floor(a / (2 * detail::kPi)));
-      hi[j] = static_cast<int>(std::ceil(b / (2 * detail::kPi)));
+      lo[j] = static_cast<int>(std::floor(a / (2 * efg::pi)));
+      hi[j] = static_cast<int>(std::ceil(b / (2 * efg::pi)));
     }
     const std::array<Eigen::Vector2d, 2> normal{field.waves()[0] / k, field.waves()[1] / k};
-    auto line_distance = [&](std::size_t j, int m) { return (2 * detail::kPi * m - offset[j]) / k; };
+    auto line_distance = [&](std::size_t j, int m) { return (2 * efg::pi * m - offset[j]) / k; };
 
     std::vector<TagCrossing> found;
     for (int m1 = lo[0]; m1 <= hi[0]; ++m1)
@@ -471,7 +471,7 @@ private:
     Eigen::Matrix2d gradient;  // row j = ∇φ_j
   };
 
-  double wave_number() const { return 2 * detail::kPi / grid_.period_px; }
+  double wave_number() const { return 2 * efg::pi / grid_.period_px; }
 
   std::optional<Local> local(const HarmonicPhase& field, const Eigen::Vector2d& x,
                              const HarmonicPhase::Waves& waves) const {

@@ -102,13 +102,13 @@ public:
     validate();
     centre_ = p_.centre ? *p_.centre
                         : Eigen::Vector2d((static_cast<double>(p_.cols) - 1) / 2, (static_cast<double>(p_.rows) - 1) / 2);
-    const double alpha = p_.tag_angle_deg * detail::kPi / 180;
+    const double alpha = p_.tag_angle_deg * efg::pi / 180;
     normal_[0] = {std::cos(alpha), std::sin(alpha)};
     normal_[1] = {-std::sin(alpha), std::cos(alpha)};
     for (int k = 0; k < p_.frames; ++k) {
       const double s = static_cast<double>(k) / p_.frames, es = p_.end_systole_phase;
-      contraction_.push_back(s <= es ? 0.5 * (1 - std::cos(detail::kPi * s / es))
-                                     : 0.5 * (1 + std::cos(detail::kPi * (s - es) / (1 - es))));
+      contraction_.push_back(s <= es ? 0.5 * (1 - std::cos(efg::pi * s / es))
+                                     : 0.5 * (1 + std::cos(efg::pi * (s - es) / (1 - es))));
     }
     check_fits_image();
   }
@@ -124,7 +124,7 @@ public:
   }
 
   /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
-  TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * detail::kPi / 180}; }
+  TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * efg::pi / 180}; }
 
   double endo_radius_px(int frame) const { return endo_radius_mm(require_frame(frame, "endo_radius_px")) / p_.pixel_mm; }
   double epi_radius_px(int frame) const { return epi_radius_mm(require_frame(frame, "epi_radius_px")) / p_.pixel_mm; }
@@ -197,7 +197,7 @@ public:
     require_frame(frame, "clean_image");
     const double r_endo = endo_radius_mm(frame), r_epi = epi_radius_mm(frame);
     const double fade = std::exp(-time_ms(frame) / p_.t1_ms);
-    const double wave = 2 * detail::kPi / p_.tag_period_mm;
+    const double wave = 2 * efg::pi / p_.tag_period_mm;
     const int ss = p_.supersampling;
     const double inv = 1.0 / ss;
     Eigen::ArrayXXd img(p_.rows, p_.cols);
@@ -301,12 +301,12 @@ private:
     return p_.transmural_exponent == 1 ? v : std::pow(v, p_.transmural_exponent);
   }
   double twist(double big_r, int frame) const {
-    const double deg = detail::kPi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
+    const double deg = efg::pi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
     return contraction(frame) * deg *
            (p_.endo_twist_deg + (p_.epi_twist_deg - p_.endo_twist_deg) * twist_weight(u));
   }
   double twist_derivative(double big_r, int frame) const {
-    const double deg = detail::kPi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
+    const double deg = efg::pi / 180, u = (big_r - endo_mm()) / p_.wall_thickness_mm;
     if (u < 0 || u > 1) return 0;
     const double dw = p_.transmural_exponent * std::pow(u, p_.transmural_exponent - 1) / p_.wall_thickness_mm;
     return contraction(frame) * deg * (p_.epi_twist_deg - p_.endo_twist_deg) * dw;
@@ -327,7 +327,7 @@ private:
     EFG_REQUIRE(points >= 8 && points <= 100000, "contour: points = ", points, ", expected 8..100000");
     Contour out(points);
     for (std::size_t i = 0; i < points; ++i) {
-      const double a = 2 * detail::kPi * static_cast<double>(i) / static_cast<double>(points);
+      const double a = 2 * efg::pi * static_cast<double>(i) / static_cast<double>(points);
       out[i] = position(centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(a), std::sin(a)), frame);
     }
     return out;
