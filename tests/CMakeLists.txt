@@ -29,14 +29,31 @@ function(efg_add_test_area area)
   endif()
   target_link_libraries(${target} PRIVATE efg_test_main ${ARGN})
   efg_strict(${target})
+  if(EFG_SANITIZE AND area IN_LIST EFG_SANITIZED_O0_AREAS)
+    target_compile_options(${target} PRIVATE -O0)  # after the build type's -O1: the last -O wins
+  endif()
   gtest_discover_tests(${target} TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 120
                        PROPERTIES ENVIRONMENT "EFG_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data")
 endfunction()
+
+# Areas whose sanitizer build is bound by compiling, not by running: built at -O0 there.
+# approx instantiates its typed tests over every basis x weight x shape; measured under
+# ASan+UBSan on 2 cores, its one translation unit compiles in 224 s at -O0 against 1142 s at -O1
+# (the critical path of CI's build), and its 219 tests then run in 38 s. The other areas run
+# Eigen's sparse kernels long enough that -O0 costs more at run time than it saves (assembly's
+# first 30 tests: 773 s at -O0), so they keep -O1.
+set(EFG_SANITIZED_O0_AREAS approx CACHE STRING "Test areas compiled at -O0 in sanitizer builds")
 
 # area -> optional component it needs ("" for the core)
 set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
                    apps:vision io:hdf5 cholmod:cholmod
                    dynamics:spectra estimation: problem: lv:)
+# tests/threads runs the threaded paths under ThreadSanitizer: a TSan build (preset tsan) builds
+# it alone, and other builds leave it out (its checks of thread-count independence are also in
+# the areas above).
+if(EFG_SANITIZE MATCHES "thread")
+  set(EFG_TEST_AREAS threads:)
+endif()
 if(NOT EFG_UNIT_TESTS)
   set(EFG_TEST_AREAS "")
 endif()
