@@ -57,10 +57,13 @@
 #include "efg/problem/elasticity.hpp"
 #include "efg/solve/cholmod.hpp"
 
+#include "bench_common.hpp"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 using efg::Index;
+using efg::bench::load_average;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -72,12 +75,6 @@ double cpu_seconds() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-std::string load_average() {
-  std::ifstream f("/proc/loadavg");
-  std::string one, five, fifteen;
-  f >> one >> five >> fifteen;
-  return one + " " + five + " " + fifteen;
-}
 
 // ---- peak resident set ----------------------------------------------------------------------
 // Every run happens in its own child process (see Bench::isolated), so the process's peak
@@ -120,8 +117,6 @@ struct Row {
 const char* detail_header =
     "problem,method,basis,weight,dmax,dofs,t_analyse_s,t_factor_s,t_backsolve_s,cpu_s,matrix_nnz,quadrature_points,"
     "factor_nnz,factor_gflop,tip_deflection,load_1min";
-
-std::string load_average();
 
 std::string detail_line(const Row& r) {
   char buf[512];
@@ -673,23 +668,12 @@ int run_main(int argc, char** argv) {
   }
 
   if (s.plot) {
-    const std::string script = std::string(EFG_BENCH_SOURCE_DIR) + "/plot_convergence.py";
     const std::string png = s.csv.substr(0, s.csv.size() - (s.csv.size() > 4 && s.csv.substr(s.csv.size() - 4) == ".csv" ? 4 : 0)) + ".png";
-    const std::string command = "/usr/bin/python3 '" + script + "' '" + s.csv + "' '" + png + "'";
-    std::printf("plot: %s\n", command.c_str());
-    std::fflush(stdout);
-    if (std::system(command.c_str()) != 0) std::printf("plot: the script failed (see above)\n");
+    efg::bench::run_plot("plot_convergence.py", "'" + s.csv + "' '" + png + "'");
   }
   std::printf("load average at the end: %s\n", load_average().c_str());
   if (bench.failures() > 0) std::printf("%d run(s) failed\n", bench.failures());
   return bench.failures() > 0 ? 1 : 0;
 }
 
-int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "convergence: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return efg::bench::guarded_main("convergence", run_main, argc, argv); }

@@ -28,6 +28,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench_common.hpp"
+
 #include "efg/dynamics/modal.hpp"
 #include "efg/dynamics/second_order.hpp"
 #include "efg/dynamics/sparse_modes.hpp"
@@ -42,18 +44,12 @@
 namespace {
 
 using efg::Index;
+using efg::bench::load_average;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
 
 struct Model {
   efg::SecondOrderSystem system;
@@ -312,22 +308,10 @@ int run_main(int argc, char** argv) {
   }
   f.close();
   std::printf("wrote %s; load average at the end: %s\n", csv.c_str(), load_average().c_str());
-  if (!no_plot) {
-    const std::string script = std::string(EFG_BENCH_SOURCE_DIR) + "/plot_dynamics.py";
-    const std::string command = "/usr/bin/python3 '" + script + "' '" + csv + "' '" + out + "'";
-    std::fflush(stdout);
-    if (std::system(command.c_str()) != 0) std::printf("plot: %s failed\n", command.c_str());
-  }
+  if (!no_plot) efg::bench::run_plot("plot_dynamics.py", "'" + csv + "' '" + out + "'");
   return 0;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  try {
-    return run_main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "dynamics: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return efg::bench::guarded_main("dynamics", run_main, argc, argv); }

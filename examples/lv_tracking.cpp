@@ -66,11 +66,6 @@ Eigen::ArrayXXd grey_closing(const Eigen::ArrayXXd& img, Index radius) {
   return filter(filter(img, true), false);
 }
 
-struct FrameErrors {
-  double epe = 0, radial_pp = 0, circumferential_pp = 0, raw_epe = 0;
-  long points = 0;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -84,9 +79,10 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder")->capture_default_str();
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
-  app.add_option("--estimator", estimator, "static | kalman | smoother")
-      ->check(CLI::IsMember({"static", "kalman", "smoother"}))
+  app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")
+      ->check(CLI::IsMember({"static", "kalman", "smoother", "h_infinity"}))
       ->capture_default_str();
+  app.add_option("--gamma", options.h_infinity_gamma, "H-infinity bound (--estimator h_infinity)")->capture_default_str();
   app.add_option("--spacing", options.model.spacing, "node spacing, px")->capture_default_str();
   app.add_option("--modes", options.model.modes, "modes of the reduced model")->capture_default_str();
   app.add_option("--force-noise", options.force_noise, "modal force noise density")->capture_default_str();
@@ -96,9 +92,10 @@ int main(int argc, char** argv) {
   app.add_option("--blur", blur, "Gaussian blur after the closing, px")->capture_default_str();
   app.add_flag("--segment", segment, "segment the ED wall with the elastic annulus (not yet reliable on tagged frames: see docs/lv_tracking.md) instead of taking the phantom's contours");
   CLI11_PARSE(app, argc, argv);
-  options.estimator = estimator == "static"   ? apps::LVEstimator::static_penalty
-                      : estimator == "kalman" ? apps::LVEstimator::kalman
-                                              : apps::LVEstimator::smoother;
+  options.estimator = estimator == "static"       ? apps::LVEstimator::static_penalty
+                      : estimator == "kalman"     ? apps::LVEstimator::kalman
+                      : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
+                                                  : apps::LVEstimator::smoother;
   try {
     std::filesystem::create_directories(out);
     vision::TaggedMriParams params;
@@ -139,33 +136,18 @@ int main(int argc, char** argv) {
     for (Index y = 0; y < size; ++y)
       for (Index x = 0; x < size; ++x)
         if (truth_mask(y, x) && model_mask(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
+    const apps::LVErrorReport errors = apps::lv_errors(phantom, model, r, wall);
     std::ofstream csv(out + "/frames.csv");
     EFG_REQUIRE(csv.good(), "lv_tracking: cannot write '", out, "/frames.csv'");
     csv << "frame,crossings,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
-    FrameErrors total;
     std::size_t crossings = 0;
     for (int k = 1; k < phantom.frames(); ++k) {
-      FrameErrors f;
-      for (const Eigen::Vector2d& X : wall) {
-        const Eigen::Vector2d u = phantom.displacement(X, k);
-        f.epe += (model.displacement(r.displacement[k], X) - u).norm();
-        f.raw_epe += (apps::interpolate_crossings(r.crossings[k], r.reference, X, phantom.tag_grid().period_px) - u).norm();
-        const vision::PolarStrain est = model.polar_strain(r.displacement[k], X), exact = phantom.strain(X, k);
-        f.radial_pp += 100 * std::abs(est.radial - exact.radial);
-        f.circumferential_pp += 100 * std::abs(est.circumferential - exact.circumferential);
-        ++f.points;
-      }
-      crossings += r.crossings[k].size();
-      const double n = static_cast<double>(std::max(f.points, 1L));
-      csv << k << ',' << r.crossings[k].size() << ',' << f.epe / n << ',' << f.radial_pp / n << ','
-          << f.circumferential_pp / n << ',' << f.raw_epe / n << '\n';
-      total.epe += f.epe;
-      total.radial_pp += f.radial_pp;
-      total.circumferential_pp += f.circumferential_pp;
-      total.raw_epe += f.raw_epe;
-      total.points += f.points;
+      const apps::LVErrors& f = errors.frames[static_cast<std::size_t>(k)];
+      crossings += r.crossings[static_cast<std::size_t>(k)].size();
+      csv << k << ',' << r.crossings[static_cast<std::size_t>(k)].size() << ',' << f.epe_px << ',' << f.radial_pp << ','
+          << f.circumferential_pp << ',' << f.raw_epe_px << '\n';
     }
-    const double n = static_cast<double>(std::max(total.points, 1L));
+    const apps::LVErrors& total = errors.mean;
 
     // Fig. 5: frame 0, contours (green), nodes (yellow dots), crossings (red dots).
     std::vector<vision::OverlayCurve> fig5{{ed.endocardium, true, {40, 220, 40}, 1, 0},
@@ -196,9 +178,9 @@ int main(int argc, char** argv) {
                 apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
                 r.times.total);
     std::printf("raw crossings (no model) epe_px=%.3f; radial_err_pp=%.2f circumferential_err_pp=%.2f; dice=%.4f\n",
-                total.raw_epe / n, total.radial_pp / n, total.circumferential_pp / n, dice);
+                total.raw_epe_px, total.radial_pp, total.circumferential_pp, dice);
     std::printf("lv frames=%d nodes=%td crossings=%zu epe_px=%.3f strain_err_pp=%.2f time_s=%.3f\n", phantom.frames(),
-                model.nodes().cols(), crossings, total.epe / n, 0.5 * (total.radial_pp + total.circumferential_pp) / n,
+                model.nodes().cols(), crossings, total.epe_px, 0.5 * (total.radial_pp + total.circumferential_pp),
                 time_s);
   } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';

@@ -4,6 +4,7 @@
 // input. The levels asserted are the measured ones (64 x 64, 16 frames, docs/lv_tracking.md)
 // with a stated margin.
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -56,24 +57,8 @@ struct Errors {
 
 template <class Model>
 Errors errors_of(const Scene& s, const Model& model, const LVTrackingResult& r) {
-  Errors e;
-  long count = 0;
-  const double h = s.phantom.tag_grid().period_px;
-  for (int k = 1; k < s.phantom.frames(); ++k)
-    for (const Eigen::Vector2d& X : s.wall) {
-      const Eigen::Vector2d truth = s.phantom.displacement(X, k);
-      e.epe += (model.displacement(r.displacement[k], X) - truth).norm();
-      e.raw_epe += (efg::apps::interpolate_crossings(r.crossings[k], r.reference, X, h) - truth).norm();
-      const vision::PolarStrain est = model.polar_strain(r.displacement[k], X), exact = s.phantom.strain(X, k);
-      e.radial_pp += 100 * std::abs(est.radial - exact.radial);
-      e.circumferential_pp += 100 * std::abs(est.circumferential - exact.circumferential);
-      ++count;
-    }
-  e.epe /= count;
-  e.raw_epe /= count;
-  e.radial_pp /= count;
-  e.circumferential_pp /= count;
-  return e;
+  const efg::apps::LVErrors m = efg::apps::lv_errors(s.phantom, model, r, s.wall).mean;
+  return {m.epe_px, m.radial_pp, m.circumferential_pp, m.raw_epe_px};
 }
 
 bool all_finite(const LVTrackingResult& r) {
@@ -183,6 +168,33 @@ TEST(LVTracking, ZeroDecibelsFinishesWithAFiniteEstimate) {
   EXPECT_LT(e.epe, 8.0);
 }
 
+// The H-infinity filter on the modal displacements: as gamma -> inf it is the Kalman filter (same
+// errors up to round-off of the information form); at the default bound it stays within a
+// stated margin of the Kalman filter; a bound below what the data allow is an efg::Error
+// naming gamma and the frame, never a NaN estimate. (Measured at SNR 10: Kalman 0.3158 px,
+// gamma = inf 0.3158, gamma = 10 0.3124.)
+TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
+  const Scene& s = snr10();
+  LVModel<> model(s.ed, {});
+  LVTrackingOptions options;
+  options.estimator = LVEstimator::kalman;
+  const Errors kalman = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
+  options.estimator = LVEstimator::h_infinity;
+  options.h_infinity_gamma = std::numeric_limits<double>::infinity();
+  const Errors unbounded = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
+  options.h_infinity_gamma = 10;
+  const LVTrackingResult bounded_run = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(bounded_run));
+  const Errors bounded = errors_of(s, model, bounded_run);
+  std::printf("  epe px: kalman %.4f, h_infinity gamma=inf %.4f, gamma=10 %.4f\n", kalman.epe, unbounded.epe,
+              bounded.epe);
+  EXPECT_NEAR(unbounded.epe, kalman.epe, 1e-4);
+  EXPECT_LT(bounded.epe, kalman.epe + 0.02);  // measured 0.3124 against 0.3158
+  options.h_infinity_gamma = 1e-3;
+  EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
+              testing::AllOf(HasSubstr("gamma = 0.001"), HasSubstr("raise gamma"), HasSubstr("frame")));
+}
+
 TEST(LVTracking, BadInput) {
   const Scene& s = snr10();
   efg::apps::LVModelOptions o;
@@ -209,6 +221,7 @@ TEST(LVTracking, BadInput) {
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.min_confidence = 2; }, s.frames), HasSubstr("min_confidence = 2"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.force_noise = -1; }, s.frames), HasSubstr("force_noise = -1"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.passes = 0; }, s.frames), HasSubstr("passes = 0"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.h_infinity_gamma = -2; }, s.frames), HasSubstr("h_infinity_gamma = -2"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.initial_velocity_sigma = std::nan(""); }, s.frames),
               HasSubstr("initial_velocity_sigma = nan"));
   std::vector<Eigen::ArrayXXd> mixed = {s.frames[0], Eigen::ArrayXXd::Zero(32, 32)};

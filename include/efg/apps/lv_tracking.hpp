@@ -20,7 +20,10 @@
 //              kalman:   the modal state space (exact step of each mode) driven by white modal
 //                        force noise, updated by each frame's crossings (eq. 31);
 //              smoother: the Kalman run followed by the Rauch-Tung-Striebel smoother, so every
-//                        frame uses the whole cycle's crossings.
+//                        frame uses the whole cycle's crossings;
+//              h_infinity: the H-infinity filter (efg/estimation/h_infinity.hpp) on the modal
+//                        displacements with bound h_infinity_gamma: a worst-case bound instead
+//                        of the Gaussian noise model, for crossings whose errors are not white.
 //   contours   frame k's wall (the tracker's window mask) is the ED wall moved by the predicted
 //              displacement (kalman/smoother) or by frame k-1's estimate (static).
 // Displacement and Lagrangian strain E = (F^T F - I) / 2, F = I + grad u, with respect to ED at
@@ -31,13 +34,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <memory>
-#include <string>
 #include <vector>
 
 #include "efg/dynamics/modal.hpp"
 #include "efg/dynamics/second_order.hpp"
+#include "efg/estimation/h_infinity.hpp"
 #include "efg/estimation/kalman.hpp"
 #include "efg/estimation/smoother.hpp"
 #include "efg/problem/elasticity.hpp"
@@ -47,10 +49,16 @@
 
 namespace efg::apps {
 
-enum class LVEstimator { static_penalty, kalman, smoother };
+enum class LVEstimator { static_penalty, kalman, smoother, h_infinity };
 
 inline const char* to_string(LVEstimator e) {
-  return e == LVEstimator::static_penalty ? "static" : e == LVEstimator::kalman ? "kalman" : "smoother";
+  switch (e) {
+    case LVEstimator::static_penalty: return "static";
+    case LVEstimator::kalman: return "kalman";
+    case LVEstimator::smoother: return "smoother";
+    case LVEstimator::h_infinity: return "h_infinity";
+  }
+  return "unknown";
 }
 
 /// The elastic model of the wall; lengths in px, time in frames.
@@ -72,6 +80,9 @@ struct LVTrackingOptions {
   double force_noise = 1000;           ///< spectral density of the white modal force (mass-normalised modes)
   double initial_velocity_sigma = 0.5; ///< px per frame, of every mode at ED
   int passes = 2;                      ///< tracking passes per frame (each with the wall of the last estimate)
+  /// h_infinity: the bound gamma on the worst-case error of the modal displacements (mass-
+  /// normalised, px sqrt(density px^2)); gamma -> infinity is the Kalman filter.
+  double h_infinity_gamma = 10;
   vision::TagDetectorOptions detector;
 };
 
@@ -103,11 +114,10 @@ public:
   const Eigen::Vector2d& centre() const { return centre_; }
   Elastic& elastic() { return *model_; }
 
-  /// M, C, K of eq. 17 (free body: no K^b).
+  /// M, C, K of eq. 17 (free body: no K^b). M first: K comes from the same domain pass.
   SecondOrderSystem system() {
-    const SparseMatrix& K = model_->stiffness();
-    const SparseMatrix M = model_->assembler().mass();
-    return make_second_order_system(M, K, SparseMatrix(), options_.damping);
+    const SparseMatrix& M = model_->mass();
+    return make_second_order_system(M, model_->stiffness(), SparseMatrix(), options_.damping);
   }
 
   /// Two rows (x, y) of shape functions at each point: u(X_i) = D U.
@@ -225,6 +235,8 @@ inline void check_tracking_options(const LVTrackingOptions& o) {
   EFG_REQUIRE(o.passes >= 1 && o.passes <= 10, "track_lv: passes = ", o.passes, "; expected 1..10");
   EFG_REQUIRE(std::isfinite(o.initial_velocity_sigma) && o.initial_velocity_sigma > 0,
               "track_lv: initial_velocity_sigma = ", o.initial_velocity_sigma, "; expected a finite positive value");
+  EFG_REQUIRE(o.h_infinity_gamma > 0, "track_lv: h_infinity_gamma = ", o.h_infinity_gamma,
+              "; expected a positive bound (inf: the Kalman filter)");
 }
 
 inline vision::Contour moved(const vision::Contour& c, const std::vector<Eigen::Vector2d>& u) {
@@ -271,16 +283,24 @@ LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen
   LVTrackingResult result;
   const Index n = model.unknowns();
 
-  // The reduced modal model (not needed by the static estimator).
+  // The reduced modal model; the static estimator needs K alone (no mass matrix, no modes).
   auto t0 = clock::now();
-  SecondOrderSystem system = model.system();
   std::unique_ptr<ModalStateSpace> dynamics;
   if (options.estimator != LVEstimator::static_penalty) {
+    const SecondOrderSystem system = model.system();
     dynamics = std::make_unique<ModalStateSpace>(dense_modes(system, std::min(options.model.modes, n)),
                                                  system.damping, 1.0);
     const Index m = dynamics->mode_count();
     dynamics->set_modal_force_noise(options.force_noise * Eigen::MatrixXd::Identity(m, m));
     result.modes = m;
+  }
+  Eigen::MatrixXd h_infinity_penalty;  // theta L^T L, L = [I 0]: the modal displacements
+  if (options.estimator == LVEstimator::h_infinity) {
+    HInfinityOptions bound;
+    bound.gamma = options.h_infinity_gamma;
+    bound.L = Eigen::MatrixXd::Identity(result.modes, 2 * result.modes);
+    h_infinity_penalty = std::isinf(bound.gamma) ? Eigen::MatrixXd::Zero(2 * result.modes, 2 * result.modes)
+                                                 : bound.penalty(2 * result.modes);
   }
   result.times.model = detail::lv_seconds_since(t0);
 
@@ -335,7 +355,10 @@ LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen
         Measurement modal = z;
         modal.D = dynamics->measurement_of_displacement(z.D);
         try {
-          filtered = kalman_update(state, modal);
+          filtered = options.estimator == LVEstimator::h_infinity
+                         ? h_infinity_update(state, modal, h_infinity_penalty, options.h_infinity_gamma,
+                                             static_cast<Index>(k))
+                         : kalman_update(state, modal);
         } catch (const Error& e) {
           throw Error(efg::detail::concat("efg: track_lv: frame ", k, ": ", e.what()));
         }
@@ -344,7 +367,7 @@ LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen
         // (K + D^T W D) U = D^T W d: the crossings as point penalty constraints.
         const SparseMatrix D = z.D.sparseView();
         const SparseMatrix W = SparseMatrix(z.variance.cwiseInverse().asDiagonal());
-        const SparseMatrix A = system.K + SparseMatrix(D.transpose() * W * D);
+        const SparseMatrix A = model.elastic().stiffness() + SparseMatrix(D.transpose() * W * D);
         solver.compute(A);
         EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: frame ", k, ": K + K^b is singular with ", found.size(),
                     " crossings (", solver.report().message, "); expected crossings that fix the rigid motion");
@@ -387,6 +410,63 @@ inline Eigen::Vector2d interpolate_crossings(const std::vector<vision::TagCrossi
     weights += w;
   }
   return weights > 0 ? Eigen::Vector2d(sum / weights) : Eigen::Vector2d::Zero();
+}
+
+/// Errors of an estimate against ground truth, averaged over material points.
+struct LVErrors {
+  double epe_px = 0;              ///< mean end-point error of the displacement
+  double radial_pp = 0;           ///< mean |E_rr - exact| in percentage points
+  double circumferential_pp = 0;  ///< mean |E_cc - exact|
+  double raw_epe_px = 0;          ///< the same end-point error of interpolate_crossings (no model)
+  long points = 0;
+};
+
+/// The errors of `result` against the phantom's exact motion and strain at the ED material
+/// points `wall` (e.g. the pixel centres of the true ED wall that the model covers): one entry
+/// per frame (frame 0, the reference, is zero) and the mean over frames 1..N-1. The crossing
+/// baseline interpolates with a width of one tag period.
+struct LVErrorReport {
+  std::vector<LVErrors> frames;
+  LVErrors mean;
+};
+
+template <class Model>
+LVErrorReport lv_errors(const vision::TaggedMriPhantom& phantom, const Model& model, const LVTrackingResult& result,
+                        const std::vector<Eigen::Vector2d>& wall) {
+  EFG_REQUIRE(result.displacement.size() == static_cast<std::size_t>(phantom.frames()), "lv_errors: ",
+              result.displacement.size(), " estimated frames; expected the phantom's ", phantom.frames());
+  EFG_REQUIRE(!wall.empty(), "lv_errors: no material points; expected the points to evaluate at");
+  const auto divide_sums = [](LVErrors& e) {
+    const double n = static_cast<double>(e.points);
+    e.epe_px /= n;
+    e.raw_epe_px /= n;
+    e.radial_pp /= n;
+    e.circumferential_pp /= n;
+  };
+  LVErrorReport report;
+  report.frames.resize(result.displacement.size());
+  const double h = phantom.tag_grid().period_px;
+  for (std::size_t k = 1; k < result.displacement.size(); ++k) {
+    LVErrors& f = report.frames[k];
+    for (const Eigen::Vector2d& X : wall) {
+      const Eigen::Vector2d truth = phantom.displacement(X, static_cast<int>(k));
+      f.epe_px += (model.displacement(result.displacement[k], X) - truth).norm();
+      f.raw_epe_px += (interpolate_crossings(result.crossings[k], result.reference, X, h) - truth).norm();
+      const vision::PolarStrain estimate = model.polar_strain(result.displacement[k], X);
+      const vision::PolarStrain exact = phantom.strain(X, static_cast<int>(k));
+      f.radial_pp += 100 * std::abs(estimate.radial - exact.radial);
+      f.circumferential_pp += 100 * std::abs(estimate.circumferential - exact.circumferential);
+      ++f.points;
+    }
+    report.mean.epe_px += f.epe_px;
+    report.mean.raw_epe_px += f.raw_epe_px;
+    report.mean.radial_pp += f.radial_pp;
+    report.mean.circumferential_pp += f.circumferential_pp;
+    report.mean.points += f.points;
+    divide_sums(f);
+  }
+  divide_sums(report.mean);
+  return report;
 }
 
 }  // namespace efg::apps

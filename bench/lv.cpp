@@ -1,0 +1,151 @@
+// bench/lv: error against run time of left-ventricle tracking (apps/lv_tracking.hpp) on the
+// tagged-MRI phantom, over node spacings and estimators, at the SNRs asked for.
+//
+// Per run: 16 frames tracked end to end (model and modes, crossing detection and tracking,
+// estimation, the smoother), the phantom's synthesis excluded; one thread. Errors against the
+// phantom's exact motion at the pixel centres of the true ED wall: mean end-point error (px) and
+// mean radial / circumferential strain errors (percentage points) over frames 1-15. Estimators:
+// static (per-frame penalty solve, no dynamics), kalman, smoother, h_infinity (--gamma), and
+// "crossings" (the raw crossings of the smoother's run interpolated without a model; its time is
+// the detection's).
+// Output: <out>/lv.csv and lv.png (end-point error against seconds, one line per estimator over
+// the spacings, one panel per SNR).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "bench_common.hpp"
+
+#include "efg/apps/lv_tracking.hpp"
+#include "efg/vision/metrics.hpp"
+#include "efg/vision/tagged_mri.hpp"
+
+namespace {
+
+using efg::Index;
+using efg::bench::load_average;
+
+struct Row {
+  double snr = 0, spacing = 0;
+  std::string estimator;
+  Index nodes = 0;
+  std::size_t crossings = 0;
+  double seconds = 0, model_s = 0, detection_s = 0, estimation_s = 0;
+  efg::apps::LVErrors errors;
+};
+
+efg::apps::LVEstimator estimator_of(const std::string& name) {
+  if (name == "static") return efg::apps::LVEstimator::static_penalty;
+  if (name == "kalman") return efg::apps::LVEstimator::kalman;
+  if (name == "smoother") return efg::apps::LVEstimator::smoother;
+  if (name == "h_infinity") return efg::apps::LVEstimator::h_infinity;
+  throw efg::Error("bench/lv: estimator '" + name + "'; expected static, kalman, smoother or h_infinity");
+}
+
+int run_main(int argc, char** argv) {
+  CLI::App app{"Error against run time of LV tracking on the tagged-MRI phantom"};
+  std::string out = ".";
+  int size = 128;
+  std::vector<double> snrs{20, 10, 5};
+  std::vector<double> spacings{1.5, 2, 3, 4};
+  std::vector<std::string> estimators{"static", "kalman", "smoother", "h_infinity"};
+  double gamma = 10;
+  bool no_plot = false;
+  app.add_option("--out", out, "folder for lv.csv and lv.png")->capture_default_str();
+  app.add_option("--size", size, "image side, px")->capture_default_str();
+  app.add_option("--snr", snrs, "SNRs (linear)")->delimiter(',')->capture_default_str();
+  app.add_option("--spacings", spacings, "node spacings, px")->delimiter(',')->capture_default_str();
+  app.add_option("--estimators", estimators, "static,kalman,smoother,h_infinity")->delimiter(',')->capture_default_str();
+  app.add_option("--gamma", gamma, "H-infinity bound")->capture_default_str();
+  app.add_flag("--no-plot", no_plot, "do not draw lv.png");
+  CLI11_PARSE(app, argc, argv);
+  std::filesystem::create_directories(out);
+  std::printf("lv: %dx%d px, load average %s, one thread\n", size, size, load_average().c_str());
+
+  std::vector<Row> rows;
+  const std::size_t total = snrs.size() * spacings.size() * estimators.size();
+  std::size_t done = 0;
+  const auto t_bench = std::chrono::steady_clock::now();
+  for (double snr : snrs) {
+    efg::vision::TaggedMriParams params;
+    params.rows = params.cols = size;
+    params.snr = snr;
+    params.tag_offset_mm = 1.7;
+    const efg::vision::TaggedMriPhantom phantom(params);
+    std::vector<Eigen::ArrayXXd> frames;
+    for (int k = 0; k < phantom.frames(); ++k) frames.push_back(phantom.image(k));
+    const efg::vision::WallContours ed{phantom.endocardium(0), phantom.epicardium(0)};
+    const efg::vision::Mask truth = phantom.mask(0);
+    const efg::vision::Mask covered = efg::vision::rasterize({ed.epicardium, ed.endocardium}, size, size);
+    std::vector<Eigen::Vector2d> wall;
+    for (Index y = 0; y < size; ++y)
+      for (Index x = 0; x < size; ++x)
+        if (truth(y, x) && covered(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
+    for (double spacing : spacings) {
+      for (const std::string& name : estimators) {
+        efg::apps::LVTrackingOptions options;
+        options.model.spacing = spacing;
+        options.estimator = estimator_of(name);
+        options.h_infinity_gamma = gamma;
+        const auto t0 = std::chrono::steady_clock::now();
+        efg::apps::LVModel<> model(ed, options.model);
+        const efg::apps::LVTrackingResult r = efg::apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        Row row{snr, spacing, name, model.nodes().cols(), 0, seconds, r.times.model, r.times.detection,
+                r.times.estimation, efg::apps::lv_errors(phantom, model, r, wall).mean};
+        for (const auto& c : r.crossings) row.crossings += c.size();
+        rows.push_back(row);
+        // The model-free baseline on the crossings the default pipeline (the smoother's walls)
+        // detected: the static estimator's walls lag and detect worse crossings.
+        const bool baseline_run = name == "smoother" || (name == estimators.front() &&
+                                                         std::find(estimators.begin(), estimators.end(), "smoother") ==
+                                                             estimators.end());
+        if (baseline_run) {
+          Row raw = row;
+          raw.estimator = "crossings";
+          raw.seconds = r.times.detection;
+          raw.errors.epe_px = row.errors.raw_epe_px;
+          raw.errors.radial_pp = raw.errors.circumferential_pp = std::nan("");
+          rows.push_back(raw);
+        }
+        ++done;
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_bench).count();
+        std::printf("  %zu of %zu: snr %g spacing %g %s: %td nodes, %.3f s, epe %.3f px (about %.0f s left)\n", done,
+                    total, snr, spacing, name.c_str(), row.nodes, seconds, row.errors.epe_px,
+                    elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+        std::fflush(stdout);
+      }
+    }
+  }
+
+  const std::string csv = out + "/lv.csv";
+  std::ofstream f(csv);
+  EFG_REQUIRE(f.good(), "bench/lv: cannot write '", csv, "'");
+  f << "snr,spacing_px,estimator,nodes,crossings,time_s,model_s,detection_s,estimation_s,epe_px,radial_err_pp,"
+       "circumferential_err_pp\n";
+  for (const Row& r : rows) {
+    f << r.snr << ',' << r.spacing << ',' << r.estimator << ',' << r.nodes << ',' << r.crossings << ',' << r.seconds << ','
+      << r.model_s << ',' << r.detection_s << ',' << r.estimation_s << ',' << r.errors.epe_px << ',' << r.errors.radial_pp
+      << ',' << r.errors.circumferential_pp << '\n';
+    std::printf("lv snr=%g spacing_px=%g estimator=%s nodes=%td time_s=%.3f epe_px=%.3f radial_err_pp=%.2f "
+                "circumferential_err_pp=%.2f\n",
+                r.snr, r.spacing, r.estimator.c_str(), r.nodes, r.seconds, r.errors.epe_px, r.errors.radial_pp,
+                r.errors.circumferential_pp);
+  }
+  f.close();
+  std::printf("wrote %s; load average at the end: %s\n", csv.c_str(), load_average().c_str());
+  if (!no_plot) efg::bench::run_plot("plot_lv.py", "'" + csv + "' '" + out + "'");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return efg::bench::guarded_main("lv", run_main, argc, argv); }
