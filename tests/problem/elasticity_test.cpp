@@ -222,4 +222,20 @@ TEST(ElasticityProblem, UnderIntegrationIsNamedWhereItHappens) {
   EXPECT_TRUE(refined.solved) << refined.factor.message;
 }
 
+// A body with tractions and no displacement condition has three rigid-body modes. Its pivots
+// are round-off of the stiffness's own size, which the factorisation did not flag (SparseSPDSolver
+// reported the free cantilever solved): the layer reports it before factoring.
+TEST(ElasticityProblem, AFreeBodyIsReportedNotSolved) {
+  efg::ElasticityProblem free_body = cantilever(EssentialMethod::penalty);
+  free_body.displacements.clear();
+  efg::ElasticityModel<efg::LinearBasis<2>> model(free_body);
+  const efg::ElasticitySolution s = model.solve();
+  EXPECT_FALSE(s.solved);
+  EXPECT_EQ(s.factor.status, efg::FactorStatus::singular);
+  EXPECT_THAT(s.factor.message, HasSubstr("no displacement conditions"));
+  efg::SparseLUSolver lu;
+  EXPECT_FALSE(model.solve_with(lu).solved);
+  EXPECT_GT(model.stiffness().rows(), 0);  // the parts are still there for a caller's own use
+}
+
 }  // namespace

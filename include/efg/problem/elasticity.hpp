@@ -270,6 +270,13 @@ public:
                   " makes K non-symmetric, which ", Solver::name,
                   " does not factor (use SparseLUSolver or NearSymmetricSolver)");
     ElasticitySolution out;
+    if (p_.displacements.empty()) {  // no factorisation reports this reliably: the rigid-mode
+      out.factor.status = FactorStatus::singular;  // pivots are round-off of the stiffness's size
+      out.factor.message = "ElasticityModel: no displacement conditions, so the body is free to move rigidly (3 "
+                           "rigid-body modes make K singular); expected at least one TagDisplacement";
+      out.times = times_;
+      return out;
+    }
     const SparseMatrix& K = stiffness();
     const Eigen::VectorXd R = load();
     const PenaltyTerms terms = essential_terms();
