@@ -182,12 +182,13 @@ public:
     H5G_info_t info;
     EFG_REQUIRE(H5Gget_info(g.get(), &info) >= 0, "hdf5: file '", path_.string(), "': cannot list group '", group,
                 "'", detail::hdf5_reason());
+    const hsize_t file_size = size_on_disk();  // once: on a writable file it flushes
     for (hsize_t k = 0; k < info.nlinks; ++k) {
       const ssize_t size = H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, nullptr, 0, H5P_DEFAULT);
       EFG_REQUIRE(size >= 0, "hdf5: file '", path_.string(), "': cannot read member ", k, " of '", group, "'",
                   detail::hdf5_reason());
-      EFG_REQUIRE(static_cast<hsize_t>(size) < size_on_disk(), "hdf5: file '", path_.string(), "': member ", k,
-                  " of '", group, "' has a name of ", size, " bytes in a file of ", size_on_disk(),
+      EFG_REQUIRE(static_cast<hsize_t>(size) < file_size, "hdf5: file '", path_.string(), "': member ", k,
+                  " of '", group, "' has a name of ", size, " bytes in a file of ", file_size,
                   " bytes; expected a shorter name (corrupt link)");
       std::string name(static_cast<std::size_t>(size), '\0');
       H5Lget_name_by_idx(g.get(), ".", H5_INDEX_NAME, H5_ITER_INC, k, name.data(), name.size() + 1, H5P_DEFAULT);
