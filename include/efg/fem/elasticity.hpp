@@ -5,7 +5,8 @@
 //   assemble(mesh, material, problem)  the reduced system K u_free = f over the free DOFs:
 //       displacement conditions are imposed exactly by eliminating the prescribed DOFs (their
 //       columns move to the right-hand side), tractions are integrated with Gauss points on the
-//       boundary sides, the body force with the element's stiffness rule.
+//       boundary sides, elastic supports (Robin, t = -k u) likewise into K, the body force with
+//       the element's stiffness rule.
 //   solve(mesh, material, problem)     assemble + factorise + solve; all 2 n_nodes DOFs back,
 //       with the time spent in each stage; solve_with<Solver>(...) picks the solver (e.g.
 //       CholmodSolver of the efg::cholmod component).
@@ -58,9 +59,18 @@ struct TractionCondition {
   Traction value;
 };
 
+/// An elastic support t = -stiffness u on a tagged boundary (a Robin condition): adds
+/// stiffness * int N N^T ds to K. It holds a free body without fixing any point (the boundary
+/// viscosity of the elastic annulus, the penalty matrix of u = 0 in the EFG model).
+struct ElasticSupport {
+  int boundary = 0;
+  double stiffness = 0;
+};
+
 struct ElasticityProblem {
   std::vector<DisplacementCondition> displacements;
   std::vector<TractionCondition> tractions;
+  std::vector<ElasticSupport> supports;
   BodyForce body_force;  ///< force per unit area; empty means none
   int boundary_points = 4; ///< Gauss points per boundary side (exact to degree 7)
 };
@@ -300,6 +310,39 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
             if (row >= 0) system.f[row] += line.weights[q] * length * Ns[a] * t[d];
           }
       }
+    }
+  }
+  // Elastic supports: k sum over Gauss points of N_a N_b |dx/ds| on each side.
+  for (const ElasticSupport& c : problem.supports) {
+    EFG_REQUIRE(std::isfinite(c.stiffness) && c.stiffness >= 0, "fem elastic support on boundary ", c.boundary,
+                ": stiffness = ", c.stiffness, "; expected a finite value >= 0");
+    const auto& sides = mesh.boundary(c.boundary);
+    for (Index k = 0; k < sides.cols(); ++k) {
+      Eigen::Matrix<double, 2, S> X;
+      for (int a = 0; a < S; ++a) X.col(a) = mesh.nodes.col(sides(a, k));
+      Eigen::Matrix<double, S, S> Me = Eigen::Matrix<double, S, S>::Zero();
+      for (Index q = 0; q < line.size(); ++q) {
+        const auto Ns = side_shape<S>(line.points(0, q));
+        Me += (line.weights[q] * (X * side_shape_derivative<S>(line.points(0, q))).norm() * c.stiffness) * Ns * Ns.transpose();
+      }
+      for (int b = 0; b < S; ++b)
+        for (int d = 0; d < 2; ++d) {
+          const Index col = free_index[2 * sides(b, k) + d];
+          const double ub = system.prescribed[2 * sides(b, k) + d];
+          const int* begin = col >= 0 ? K.innerIndexPtr() + K.outerIndexPtr()[col] : nullptr;
+          const int* end = col >= 0 ? K.innerIndexPtr() + K.outerIndexPtr()[col + 1] : nullptr;
+          for (int a = 0; a < S; ++a) {
+            const Index row = free_index[2 * sides(a, k) + d];
+            if (row < 0) continue;
+            if (col < 0) {
+              system.f[row] -= Me(a, b) * ub;
+              continue;
+            }
+            const int* at = std::lower_bound(begin, end, static_cast<int>(row));
+            EFG_ASSERT(at != end && *at == row);
+            K.valuePtr()[at - K.innerIndexPtr()] += Me(a, b);
+          }
+        }
     }
   }
   return system;

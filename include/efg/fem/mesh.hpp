@@ -1,6 +1,7 @@
 #pragma once
 // Meshes for the FEM reference: Mesh<Element> with tagged boundary sides, a validity check, and
-// structured generators for the cantilever rectangle and the quarter plate with a hole.
+// structured generators for the cantilever rectangle, the quarter plate with a hole and rings
+// between two star-shaped curves (the elastic annulus, the LV wall).
 //
 // Element requirements (P1, Q4, P2 in efg/fem/{p1,q4,p2}.hpp provide them):
 //   name, num_nodes, num_vertices, order, is_simplex, num_sides, side_nodes, sides (local node
@@ -12,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <type_traits>
@@ -281,6 +283,99 @@ Mesh<Element> quarter_plate_with_hole_mesh(double side, double radius, Index n_r
   mesh.boundaries[tags.right] = outer.leftCols(half);
   mesh.boundaries[tags.top] = outer.rightCols(outer.cols() - half);
   return mesh;
+}
+
+/// A ring as one mapped grid, periodic around: node (i, j) lies at radial fraction i / n_radial
+/// on the ray from `centre` at angle 2 pi j / n_angular (counter-clockwise from +x), between
+/// radius inner_radius(angle) and outer_radius(angle). n_radial x n_angular cells (P1 / P2: two
+/// triangles each); P2 middle nodes at the midpoints of straight sides. Inner sides get
+/// inner_tag, outer sides outer_tag, both oriented with the body on the left. Requires
+/// 0 < inner_radius < outer_radius at every node angle.
+template <class Element>
+Mesh<Element> ring_mesh(const std::function<double(double)>& inner_radius, const std::function<double(double)>& outer_radius,
+                        const Eigen::Vector2d& centre, Index n_radial, Index n_angular, int inner_tag = boundary_tag::inner,
+                        int outer_tag = boundary_tag::outer) {
+  EFG_REQUIRE(centre.allFinite(), "ring_mesh: centre (", centre.x(), ", ", centre.y(), ") is not finite");
+  EFG_REQUIRE(n_radial >= 1 && n_angular >= 3, "ring_mesh: ", n_radial, " x ", n_angular,
+              " cells (radial x around); expected at least 1 x 3");
+  EFG_REQUIRE(n_radial <= 100000 && n_angular <= 100000, "ring_mesh: ", n_radial, " x ", n_angular,
+              " cells is too many; expected at most 1e5 each way");
+  EFG_REQUIRE(inner_tag != outer_tag, "ring_mesh: inner and outer tags are both ", inner_tag, "; expected distinct tags");
+  const double two_pi = 6.28318530717958647692;
+  const Index angles = Element::order * n_angular;
+  auto angle_of = [&](Index j) { return two_pi * static_cast<double>(j) / static_cast<double>(angles); };
+  std::vector<double> r_in(static_cast<std::size_t>(angles)), r_out(static_cast<std::size_t>(angles));
+  for (Index j = 0; j < angles; j += Element::order) {
+    const double a = inner_radius(angle_of(j)), b = outer_radius(angle_of(j));
+    EFG_REQUIRE(std::isfinite(a) && std::isfinite(b) && a > 0 && b > a, "ring_mesh: at angle ", angle_of(j),
+                " rad the radii are inner ", a, ", outer ", b, "; expected finite 0 < inner < outer");
+    r_in[static_cast<std::size_t>(j)] = a;
+    r_out[static_cast<std::size_t>(j)] = b;
+  }
+  // Two tags for the cut line (angle 0 = 2 pi) while the grid is open; removed below.
+  int cut[2] = {0, 0};
+  for (int c = std::numeric_limits<int>::min(), found = 0; found < 2; ++c)
+    if (c != inner_tag && c != outer_tag) cut[found++] = c;
+  Mesh<Element> mesh = structured_mesh<Element>(
+      n_radial, n_angular,
+      [&](double s, double t) {
+        const Index j = static_cast<Index>(std::lround(t * static_cast<double>(angles))) % angles;
+        const double r = (1 - s) * r_in[static_cast<std::size_t>(j)] + s * r_out[static_cast<std::size_t>(j)];
+        return Eigen::Vector2d(centre + r * Eigen::Vector2d(std::cos(angle_of(j)), std::sin(angle_of(j))));
+      },
+      {inner_tag, outer_tag, cut[0], cut[1]});
+  // Close the grid: the last row of nodes (angle 2 pi) is the first one (angle 0).
+  const Index kept = (Element::order * n_radial + 1) * angles;
+  auto wrap = [kept](Index node) { return node >= kept ? node - kept : node; };
+  mesh.nodes.conservativeResize(2, kept);
+  for (Index k = 0; k < mesh.elements.size(); ++k) mesh.elements(k) = wrap(mesh.elements(k));
+  mesh.boundaries.erase(cut[0]);
+  mesh.boundaries.erase(cut[1]);
+  for (auto& entry : mesh.boundaries)
+    for (Index k = 0; k < entry.second.size(); ++k) entry.second(k) = wrap(entry.second(k));
+  validate(mesh);
+  return mesh;
+}
+
+namespace detail {
+
+// Distance from c along direction d to the one crossing with closed polygon P; throws unless
+// there is exactly one (P star-shaped about c).
+inline double ray_crossing(const Eigen::Matrix2Xd& P, const Eigen::Vector2d& c, const Eigen::Vector2d& d, const char* name) {
+  double distance = -1;
+  int hits = 0;
+  for (Index k = 0, n = P.cols(); k < n; ++k) {
+    const Eigen::Vector2d a = P.col(k), e = P.col((k + 1) % n) - a, w = a - c;
+    const double den = d.x() * e.y() - d.y() * e.x();
+    if (den == 0) continue;  // parallel edge
+    const double t = (w.x() * e.y() - w.y() * e.x()) / den;  // along the ray
+    const double s = (w.x() * d.y() - w.y() * d.x()) / den;  // along the edge, half-open [0, 1)
+    if (t > 0 && s >= 0 && s < 1) {
+      ++hits;
+      distance = t;
+    }
+  }
+  EFG_REQUIRE(hits == 1, "ring_mesh: the ray from the centre (", c.x(), ", ", c.y(), ") along (", d.x(), ", ", d.y(),
+              ") meets the ", name, " polygon ", hits, " times; expected once (a polygon star-shaped about the centre)");
+  return distance;
+}
+
+}  // namespace detail
+
+/// The ring between closed polygons `inner` and `outer` (2 x n vertices, either orientation),
+/// both star-shaped about `centre`: the radii of the overload above are where each ray from
+/// `centre` crosses them. Throws efg::Error when a ray meets a polygon other than once, or
+/// meets the outer one first.
+template <class Element>
+Mesh<Element> ring_mesh(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& outer, const Eigen::Vector2d& centre,
+                        Index n_radial, Index n_angular, int inner_tag = boundary_tag::inner,
+                        int outer_tag = boundary_tag::outer) {
+  EFG_REQUIRE(inner.cols() >= 3 && outer.cols() >= 3 && inner.allFinite() && outer.allFinite(), "ring_mesh: polygons of ",
+              inner.cols(), " and ", outer.cols(), " vertices; expected finite polygons of at least 3 vertices each");
+  auto along = [](double angle) { return Eigen::Vector2d(std::cos(angle), std::sin(angle)); };
+  return ring_mesh<Element>([&](double a) { return detail::ray_crossing(inner, centre, along(a), "inner"); },
+                            [&](double a) { return detail::ray_crossing(outer, centre, along(a), "outer"); }, centre,
+                            n_radial, n_angular, inner_tag, outer_tag);
 }
 
 }  // namespace efg::fem
