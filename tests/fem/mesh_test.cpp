@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "efg/fem/mesh.hpp"
+#include "support/error_of.hpp"
 
 namespace {
 
@@ -98,6 +99,76 @@ TYPED_TEST(MeshOf, PlateWithHoleIsValidAndConvergesToTheTrueArea) {
     for (Index k = 0; k < mesh.boundary(tag::bottom).size(); ++k)
       EXPECT_NEAR(mesh.nodes(1, mesh.boundary(tag::bottom)(k)), 0.0, 1e-14);
   }
+}
+
+TYPED_TEST(MeshOf, RingIsPeriodicValidAndOriented) {
+  using E = TypeParam;
+  // Ellipse-like radii about (5, -3): inner 2 + 0.5 cos 2t, outer 4 + cos t (star-shaped).
+  const Eigen::Vector2d c(5, -3);
+  const Index nr = 3, na = 24;
+  const auto mesh = efg::fem::ring_mesh<E>([](double t) { return 2 + 0.5 * std::cos(2 * t); },
+                                           [](double t) { return 4 + std::cos(t); }, c, nr, na);
+  EXPECT_EQ(mesh.num_nodes(), (E::order * nr + 1) * E::order * na);  // the seam is not doubled
+  EXPECT_EQ(mesh.num_elements(), E::is_simplex ? 2 * nr * na : nr * na);
+  namespace tag = efg::boundary_tag;
+  ASSERT_EQ(mesh.boundaries.size(), 2u);
+  for (int t : {tag::inner, tag::outer}) {
+    const auto& sides = mesh.boundary(t);
+    ASSERT_EQ(sides.cols(), na) << t;
+    for (Index k = 0; k < na; ++k) {
+      // A closed chain: each side starts where the previous one ended.
+      EXPECT_EQ(sides(0, (k + 1) % na), sides(1, k)) << t;
+      // Outward normal (tangent turned clockwise) points away from the centre on the outer
+      // boundary and towards it on the inner one (the body is on the left).
+      const Eigen::Vector2d a = mesh.nodes.col(sides(0, k)), b = mesh.nodes.col(sides(1, k));
+      const Eigen::Vector2d n((b - a).y(), -(b - a).x());
+      EXPECT_EQ(n.dot((a + b) / 2 - c) > 0, t == tag::outer) << t;
+    }
+  }
+  // The area is that of the smooth ring, pi (4^2 + 1/2) - pi (2^2 + 1/8), less what the 24
+  // chords of each boundary cut off (P2 middle nodes sit on the chords too).
+  const double exact = 3.14159265358979323846 * (16.5 - 4.125);
+  EXPECT_NEAR(mesh_area(mesh), exact, 0.5);
+  EXPECT_LT(mesh_area(mesh), exact);
+}
+
+TEST(Mesh, RingFromPolygonsMatchesTheirRadii) {
+  // Circles as 40-gons: ray crossings lie on the polygons, so the boundary nodes do too.
+  const Eigen::Vector2d c(64, 64);
+  auto circle = [&](double r, int n) {
+    Eigen::Matrix2Xd p(2, n);
+    for (int k = 0; k < n; ++k) {
+      const double t = 6.283185307179586 * k / n + 0.01;
+      p.col(k) = c + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+    }
+    return p;
+  };
+  const auto mesh = efg::fem::ring_mesh<P1>(circle(20, 40), circle(35, 40), c, 4, 30);
+  for (Index k = 0; k < mesh.boundary(efg::boundary_tag::inner).size(); ++k) {
+    const double r = (mesh.nodes.col(mesh.boundary(efg::boundary_tag::inner)(k)) - c).norm();
+    EXPECT_GT(r, 20 * std::cos(3.14159265358979 / 40) - 1e-9);
+    EXPECT_LE(r, 20 + 1e-9);
+  }
+  // Clockwise input gives the same mesh.
+  const auto reversed = efg::fem::ring_mesh<P1>(circle(20, 40).rowwise().reverse(), circle(35, 40).rowwise().reverse(), c, 4, 30);
+  EXPECT_NEAR((reversed.nodes - mesh.nodes).norm(), 0.0, 1e-9);
+}
+
+TEST(Mesh, RingBadInputIsNamed) {
+  auto message = [](auto&& make) { return efg::test::error_of(make); };
+  auto one = [](double) { return 1.0; };
+  auto two = [](double) { return 2.0; };
+  EXPECT_NE(message([&] { efg::fem::ring_mesh<P1>(two, one, {0, 0}, 2, 8); }).find("expected finite 0 < inner < outer"),
+            std::string::npos);
+  EXPECT_NE(message([&] { efg::fem::ring_mesh<P1>(one, two, {0, 0}, 2, 2); }).find("2 x 2 cells"), std::string::npos);
+  EXPECT_NE(message([&] { efg::fem::ring_mesh<P1>(one, two, {0, 0}, 2, 8, 7, 7); }).find("tags are both 7"),
+            std::string::npos);
+  // A C-shaped outer polygon about the inner square: rays meet it twice or not at all.
+  Eigen::Matrix2Xd inner(2, 4), c_shape(2, 8);
+  inner << -1, 1, 1, -1, -1, -1, 1, 1;
+  c_shape << -4, 4, 4, -2, -2, 4, 4, -4, -4, -4, -3, -3, 3, 3, 4, 4;
+  EXPECT_NE(message([&] { efg::fem::ring_mesh<P1>(inner, c_shape, {0, 0}, 2, 16); }).find("meets the outer polygon"),
+            std::string::npos);
 }
 
 TEST(Mesh, DegenerateAndInvertedElementsAreNamed) {

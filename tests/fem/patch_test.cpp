@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -127,6 +128,33 @@ TEST(PatchTest, P2ReproducesQuadraticFieldsWithBodyForce) {
   double worst = 0;
   for (Index i = 0; i < mesh.num_nodes(); ++i) worst = std::max(worst, (solution.u.segment<2>(2 * i) - u(mesh.nodes.col(i))).norm());
   EXPECT_LT(worst, 1e-14);  // |u| ~ 1e-2
+}
+
+TEST(ElasticSupport, ConstantTractionOnSupportedBoundariesGivesTheTranslation) {
+  // Traction t0 and support stiffness k on both boundaries of a free ring: the translation
+  // u = t0 / k makes K u = 0 and k M u = F exactly, so it is the solution (any mesh, any element).
+  const auto mesh = efg::fem::ring_mesh<P1>([](double t) { return 2 + 0.3 * std::sin(3 * t); },
+                                            [](double) { return 5.0; }, {1, 2}, 3, 20);
+  const Eigen::Vector2d t0(0.7, -0.2);
+  const double k = 3.5;
+  efg::fem::ElasticityProblem problem;
+  for (int tag : {efg::boundary_tag::inner, efg::boundary_tag::outer}) {
+    problem.tractions.push_back({tag, [t0](const Eigen::Vector2d&, const Eigen::Vector2d&) { return t0; }});
+    problem.supports.push_back({tag, k});
+  }
+  const auto solution = efg::fem::solve(mesh, efg::Elasticity2D(efg::PlaneStress{10.0, 0.3}), problem);
+  for (Index I = 0; I < mesh.num_nodes(); ++I)
+    EXPECT_NEAR((solution.u.segment<2>(2 * I) - t0 / k).norm(), 0.0, 1e-12) << I;
+  // Without the supports the free ring is singular, and a negative stiffness is refused.
+  problem.supports.clear();
+  EXPECT_THROW(efg::fem::solve(mesh, efg::Elasticity2D(efg::PlaneStress{10.0, 0.3}), problem), efg::Error);
+  problem.supports.push_back({efg::boundary_tag::outer, -1.0});
+  try {
+    efg::fem::assemble(mesh, efg::Elasticity2D(efg::PlaneStress{10.0, 0.3}), problem);
+    ADD_FAILURE() << "no error";
+  } catch (const efg::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stiffness = -1"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
