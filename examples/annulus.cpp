@@ -1,6 +1,6 @@
 // The elastic annulus (efg/apps/annulus.hpp) on a ring phantom: with no arguments a 128 x 128
 // circular ring (inner radius 26 px, wall 12 px) at 5 dB, initial contours 15 % inside / outside
-// the true ones. Writes <out>.png (image, initial contours red, final ones green with their
+// the true ones; --method fem runs the P1 baseline. Writes <out>.png (image, initial contours red, final ones green with their
 // particles as dots) and <out>.csv (boundary, x, y of the final particles); the last line printed is
 //   annulus method=efg nodes=... iterations=... dice=... mcd_inner_px=... mcd_outer_px=... hausdorff_px=... time_s=...
 #include <cmath>
@@ -40,7 +40,9 @@ int main(int argc, char** argv) {
   Eigen::Index size = 128;
   apps::AnnulusOptions options;
   apps::AnnulusForceOptions forces;
-  app.add_option("--method", method, "efg (the FEM baseline is not built yet)")->check(CLI::IsMember({"efg"}));
+  app.add_option("--method", method, "efg, or fem (the P1 baseline on the initial mesh, never remeshed)")
+      ->check(CLI::IsMember({"efg", "fem"}))
+      ->capture_default_str();
   app.add_option("--out", out, "output prefix")->capture_default_str();
   app.add_option("--snr", snr, "SNR of the added noise, dB (inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
   app.add_option("--tolerance", options.tolerance, "convergence tolerance, px")->capture_default_str();
   app.add_option("--max-iterations", options.max_iterations, "iteration limit")->capture_default_str();
   app.add_flag("!--no-refine", options.refine, "keep the initial cloud (no node refinement)");
+  app.add_option("--rebuild-after", options.rebuild_after, "node movement (in spacings) that triggers a new K (0: every step)")
+      ->capture_default_str();
   app.add_option("--sigma", forces.sigma, "edge-map smoothing, px")->capture_default_str();
   app.add_option("--mu", forces.gvf.mu, "GVF regularisation")->capture_default_str();
   app.add_option("--saturation", forces.saturation, "force saturation")->capture_default_str();
@@ -69,7 +73,8 @@ int main(int argc, char** argv) {
     const std::vector<vision::Contour> truth = vision::ring_contours(shape);
     const vision::Contour inner = scaled(truth[0], shape.centre, inner_scale, {offset_x, 0});
     const vision::Contour outer = scaled(truth[1], shape.centre, outer_scale, {offset_x, 0});
-    const apps::AnnulusResult r = apps::segment_annulus(image, inner, outer, options, forces);
+    const apps::AnnulusResult r = method == "fem" ? apps::segment_annulus_fem(image, inner, outer, options, forces)
+                                                  : apps::segment_annulus(image, inner, outer, options, forces);
     const apps::AnnulusMetrics m = apps::annulus_metrics(r, truth[0], truth[1], ph.mask);
 
     std::vector<vision::OverlayCurve> curves{{inner, true, vision::Rgb{255, 40, 40}, 1, 0},
@@ -82,9 +87,9 @@ int main(int argc, char** argv) {
     csv << "boundary,x,y\n";
     for (const auto& p : r.inner) csv << "inner," << p.x() << ',' << p.y() << '\n';
     for (const auto& p : r.outer) csv << "outer," << p.x() << ',' << p.y() << '\n';
-    std::printf("stop=%s refinements=%d last_movement_px=%.3g times_s: forces %.3f setup %.3f assembly %.3f solve %.3f "
+    std::printf("stop=%s refinements=%d rebuilds=%d last_movement_px=%.3g times_s: forces %.3f setup %.3f assembly %.3f solve %.3f "
                 "update %.3f\n",
-                apps::to_string(r.stop), r.refinements, r.movement, r.times.forces, r.times.setup, r.times.assembly,
+                apps::to_string(r.stop), r.refinements, r.rebuilds, r.movement, r.times.forces, r.times.setup, r.times.assembly,
                 r.times.solve, r.times.update);
     std::printf("annulus method=%s nodes=%td iterations=%d dice=%.4f mcd_inner_px=%.3f mcd_outer_px=%.3f "
                 "hausdorff_px=%.3f time_s=%.3f\n",

@@ -1,6 +1,7 @@
 // The elastic annulus (efg/apps/annulus.hpp) on the ring phantoms of issue 9 (efg/vision/
 // ring_phantoms.hpp): accuracy at 5 dB, thin and elliptic walls, large initialisation with
-// refinement, 0 dB, and bad input.
+// refinement, 0 dB, the lazy rebuild against rebuilding every step, the FEM baseline, and bad
+// input.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -29,8 +30,11 @@ struct Segmentation {
 
 // Phantom of `shape` at `snr_db`, initial contours the true ones scaled about the centre by
 // `scale` and shifted by `offset`, segmented from the image.
+enum class Method { efg, fem };
+
 Segmentation segment(const vision::RingShape& shape, double snr_db, double inner_scale, double outer_scale,
-            const Eigen::Vector2d& offset = {0, 0}, const AnnulusOptions& options = {}, Index size = 128) {
+                     const Eigen::Vector2d& offset = {0, 0}, const AnnulusOptions& options = {}, Index size = 128,
+                     Method method = Method::efg) {
   const vision::Phantom ph = vision::ring_shape_phantom(size, size, shape);
   const Eigen::ArrayXXd image = std::isfinite(snr_db) ? vision::add_gaussian_noise(ph.image, snr_db, 11) : ph.image;
   const std::vector<vision::Contour> truth = vision::ring_contours(shape);
@@ -40,11 +44,14 @@ Segmentation segment(const vision::RingShape& shape, double snr_db, double inner
     return out;
   };
   Segmentation r;
-  r.result = apps::segment_annulus(image, initial(truth[0], inner_scale), initial(truth[1], outer_scale), options);
+  const vision::Contour inner = initial(truth[0], inner_scale), outer = initial(truth[1], outer_scale);
+  r.result = method == Method::fem ? apps::segment_annulus_fem(image, inner, outer, options)
+                                   : apps::segment_annulus(image, inner, outer, options);
   r.metrics = apps::annulus_metrics(r.result, truth[0], truth[1], ph.mask);
-  std::printf("  stop=%s iterations=%d refinements=%d nodes=%td dice=%.4f mcd_in=%.3f mcd_out=%.3f haus_in=%.3f "
+  std::printf("  %s stop=%s iterations=%d rebuilds=%d refinements=%d nodes=%td dice=%.4f mcd_in=%.3f mcd_out=%.3f haus_in=%.3f "
               "haus_out=%.3f time_s=%.3f\n",
-              apps::to_string(r.result.stop), r.result.iterations, r.result.refinements, r.result.nodes.cols(),
+              method == Method::fem ? "fem" : "efg", apps::to_string(r.result.stop), r.result.iterations,
+              r.result.rebuilds, r.result.refinements, r.result.nodes.cols(),
               r.metrics.dice, r.metrics.mcd_inner, r.metrics.mcd_outer, r.metrics.hausdorff_inner,
               r.metrics.hausdorff_outer, r.result.times.total);
   return r;
@@ -66,8 +73,8 @@ vision::RingShape circular(double wall = 12) {
   return s;
 }
 
-TEST(Annulus, CircularRingAt5dBMeetsTheIssueTargets) {
-  const Segmentation r = segment(circular(), 5, 0.85, 1.15);
+// The issue's targets for the circular ring at 5 dB.
+void expect_issue_targets(const Segmentation& r) {
   EXPECT_EQ(r.result.stop, AnnulusStop::converged);
   EXPECT_GE(r.metrics.dice, 0.95);
   EXPECT_LE(r.metrics.mcd_inner, 0.5);
@@ -75,6 +82,8 @@ TEST(Annulus, CircularRingAt5dBMeetsTheIssueTargets) {
   EXPECT_LE(r.metrics.hausdorff(), 2.0);
   expect_no_crossing(r.result);
 }
+
+TEST(Annulus, CircularRingAt5dBMeetsTheIssueTargets) { expect_issue_targets(segment(circular(), 5, 0.85, 1.15)); }
 
 TEST(Annulus, ThinWallEachBoundaryOnItsOwnEdge) {
   // 3 px wall: both initial contours start outside the wall's own side by 4 px.
@@ -133,6 +142,58 @@ TEST(Annulus, ResultMaskIsTheWallBetweenTheContours) {
   EXPECT_FALSE(m(64, 64));              // the cavity
   EXPECT_TRUE(m(64, 64 + 26 + 6));      // mid-wall
   EXPECT_FALSE(m(64, 64 + 26 + 12 + 6));  // outside
+}
+
+TEST(Annulus, LazyRebuildAgreesWithRebuildingEveryStep) {
+  // rebuild_after = 0 is the plain updated-Lagrangian iteration (a new K every step); the
+  // default re-factorises only after a node moved half a spacing. Measured: 25 rebuilds against
+  // 6, the boundaries within 0.01 px of each other on average.
+  AnnulusOptions every;
+  every.rebuild_after = 0;
+  const Segmentation plain = segment(circular(), 5, 0.85, 1.15, {0, 0}, every);
+  const Segmentation lazy = segment(circular(), 5, 0.85, 1.15);
+  EXPECT_EQ(plain.result.rebuilds, plain.result.iterations);
+  EXPECT_LT(2 * lazy.result.rebuilds, lazy.result.iterations);
+  EXPECT_EQ(lazy.result.stop, AnnulusStop::converged);
+  EXPECT_LE(vision::mean_contour_distance(lazy.result.inner, plain.result.inner), 0.1);
+  EXPECT_LE(vision::mean_contour_distance(lazy.result.outer, plain.result.outer), 0.1);
+  EXPECT_GE(lazy.metrics.dice, 0.95);
+}
+
+TEST(Annulus, OverlargeStepEndsTheRunInsteadOfThrowing) {
+  // kappa = 20: a boundary may jump 20 px per step, so the inner one leaves the outer one whole
+  // within a few steps; the run stops (crossing) with the last valid ring, no efg::Error.
+  AnnulusOptions o;
+  o.kappa = 20;
+  o.max_iterations = 60;
+  const Segmentation r = segment(circular(), 5, 0.85, 1.15, {0, 0}, o);
+  EXPECT_EQ(r.result.stop, AnnulusStop::crossing);
+  expect_no_crossing(r.result);
+}
+
+TEST(AnnulusFem, CircularRingAt5dBMeetsTheSameTargets) {
+  // The P1 baseline on the initial mesh (measured: Dice 0.992, 0.11 / 0.16 px, 22 iterations).
+  expect_issue_targets(segment(circular(), 5, 0.85, 1.15, {0, 0}, {}, 128, Method::fem));
+}
+
+TEST(AnnulusFem, LargeInitialisationWithoutRemeshing) {
+  // The issue's 1.6x start: radial compression of the mesh to 1 / 1.6 keeps its triangles
+  // valid, and FEM is not worse here (measured Dice 0.991 against EFG's 0.991).
+  const Segmentation r = segment(circular(), 5, 1.6, 1.6, {0, 0}, {}, 128, Method::fem);
+  EXPECT_EQ(r.result.stop, AnnulusStop::converged);
+  EXPECT_GE(r.metrics.dice, 0.93);
+  expect_no_crossing(r.result);
+}
+
+TEST(AnnulusFem, InvertingStepEndsTheRun) {
+  // kappa = 5: the first steps fold the inner triangles (measured: inverted at step 4); the
+  // last valid mesh is returned, every triangle positive.
+  AnnulusOptions o;
+  o.kappa = 5;
+  const Segmentation r = segment(circular(), 5, 0.85, 1.15, {0, 0}, o, 128, Method::fem);
+  EXPECT_EQ(r.result.stop, AnnulusStop::inverted);
+  EXPECT_LT(r.result.iterations, 20);
+  expect_no_crossing(r.result);
 }
 
 TEST(RingPhantoms, ShapesHaveTheirExactWalls) {
@@ -207,6 +268,19 @@ TEST_F(AnnulusBadInput, ForceFieldSmallerThanTheImage) {
   EXPECT_THAT(error(circle(10), circle(70)), HasSubstr("lies outside the force field"));
 }
 
+TEST_F(AnnulusBadInput, FemBaselineChecksTheSameAndNeedsStarShapes) {
+  auto fem_error = [&](const vision::Contour& inner, const vision::Contour& outer) {
+    return efg::test::error_of([&] { apps::segment_annulus_fem(field, inner, outer); });
+  };
+  EXPECT_THAT(fem_error(circle(20, 64, true), circle(30)), HasSubstr("segment_annulus_fem: contours of mixed orientation"));
+  EXPECT_THAT(fem_error(circle(30), circle(20)), HasSubstr("inner contour lies outside the outer one"));
+  // An overhang: vertex 1 of a 64-gon pulled back to -20 degrees at half the radius, so rays
+  // between -20 and 0 degrees from the centre meet the outer polygon three times.
+  vision::Contour notched = circle(40);
+  notched[1] = Eigen::Vector2d(64 + 20 * std::cos(-0.349), 64 + 20 * std::sin(-0.349));
+  EXPECT_THAT(fem_error(circle(5), notched), HasSubstr("meets the outer polygon 3 times"));
+}
+
 TEST_F(AnnulusBadInput, Options) {
   AnnulusOptions o;
   o.E = -1;
@@ -220,6 +294,9 @@ TEST_F(AnnulusBadInput, Options) {
   o = {};
   o.tolerance = std::nan("");
   EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("tolerance = nan"));
+  o = {};
+  o.rebuild_after = -1;
+  EXPECT_THAT(error(circle(10), circle(30), o), HasSubstr("rebuild_after = -1"));
   vision::Contour two{{10, 10}, {20, 20}};
   EXPECT_THAT(error(two, circle(30)), HasSubstr("inner contour has 2 points"));
 }

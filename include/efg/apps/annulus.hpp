@@ -10,10 +10,14 @@
 //     (K(x^k) + gamma M_G(x^k)) dU = F(x^k),   F_I = int_G phi_I kappa f(x) dG,
 // K the stiffness of the current cloud, M_G = int_G phi phi^T dG the boundary viscosity (the
 // penalty matrix of a zero displacement, so a free body is regular), f the image force of each
-// boundary (eta is folded into kappa). The boundary particles and (without refinement) the
-// nodes move by the MLS displacement u(x) = sum phi_J(x) dU_J; the shape functions are rebuilt
-// on the moved cloud at every step. A boundary alone would move by at most kappa / gamma px per
-// step. Stops when no particle moves more than `tolerance` px normal to its contour.
+// boundary (eta is folded into kappa). The boundary particles and the nodes move by the MLS
+// displacement u(x) = sum phi_J(x) dU_J. K + gamma M_G is assembled and factorised again, and
+// the shape functions rebuilt, once a node has moved more than rebuild_after * spacing since
+// the last rebuild (or was refined); between rebuilds a step is a re-sampling of F where the
+// boundary now lies and one back-substitution. K only shapes the path: a converged state has
+// F(x) = gamma M_G dU -> 0 whichever K was used. A boundary alone would move by at most
+// kappa / gamma px per step. Stops when no particle moves more than `tolerance` px normal to its
+// contour.
 //
 // Inner and outer boundary told apart by edge polarity. Between the two edges of a ring the GVF
 // of the edge map points both ways, so a shared field would let a boundary settle on the other
@@ -32,13 +36,18 @@
 // interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
 // iteration carries no state from step to step except the geometry, so nothing else needs
 // transferring. refine = false keeps the initial nodes and particles (moved by u).
+//
+// FEM baseline. segment_annulus_fem runs the same model on a P1 mesh of the initial ring
+// (fem::ring_mesh), nodes moved by u and never remeshed: the seed's Fig. 4 comparison.
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "efg/apps/snake.hpp"
+#include "efg/fem/elasticity.hpp"
 #include "efg/post/fields.hpp"
 #include "efg/problem/elasticity.hpp"
 #include "efg/vision/gvf.hpp"
@@ -69,14 +78,25 @@ struct AnnulusOptions {
   int gauss_order = 2;       ///< Gauss points per cell and direction
   bool refine = true;        ///< re-space particles and re-seed nodes when the spacing indicator says so
   double refine_below = 0.6, refine_above = 1.5;  ///< the indicator's band, in units of `spacing`
+  /// K + gamma M_G (and the shape functions) are rebuilt on the moved cloud once a node has moved
+  /// more than rebuild_after * spacing since the last rebuild, or after a refinement; in between,
+  /// a step reuses the factorisation and only re-samples the forces where the boundary now lies.
+  /// 0: rebuild every step (the plain updated-Lagrangian iteration).
+  double rebuild_after = 0.5;
   int max_iterations = 400;
   double tolerance = 0.02;   ///< converged when no particle moves more than this (px) normal to its contour
   Index image_rows = 0, image_cols = 0;  ///< the image the contours refer to (0: the force field's size)
 };
 
-enum class AnnulusStop { converged, max_iterations, crossing };
+enum class AnnulusStop { converged, max_iterations, crossing, inverted };  ///< inverted: an element (FEM only)
 inline const char* to_string(AnnulusStop s) {
-  return s == AnnulusStop::converged ? "converged" : s == AnnulusStop::max_iterations ? "max_iterations" : "crossing";
+  switch (s) {
+    case AnnulusStop::converged: return "converged";
+    case AnnulusStop::max_iterations: return "max_iterations";
+    case AnnulusStop::crossing: return "crossing";
+    case AnnulusStop::inverted: return "inverted";
+  }
+  return "unknown";
 }
 
 /// Wall time per phase, seconds.
@@ -94,6 +114,7 @@ struct AnnulusResult {
   Eigen::Matrix2Xd nodes;        ///< the final node cloud
   int iterations = 0;
   int refinements = 0;           ///< how often the cloud was re-seeded
+  int rebuilds = 0;              ///< how often K was assembled and factorised (the first step included)
   AnnulusStop stop = AnnulusStop::max_iterations;
   double movement = 0;           ///< largest normal particle movement of the last step, px
   AnnulusTimes times;
@@ -202,6 +223,14 @@ inline bool inside_polygon(const Eigen::Vector2d& x, const vision::Contour& c) {
   return inside;
 }
 
+// Whether a step left the ring invalid: the boundaries cross each other or themselves, or the
+// inner one has jumped out of the outer one whole.
+inline bool any_crossing(const vision::Contour (&c)[2]) {
+  std::size_t i = 0, j = 0;
+  return first_crossing(c[0], c[1], false, i, j) || first_crossing(c[0], c[0], true, i, j) ||
+         first_crossing(c[1], c[1], true, i, j) || !inside_polygon(c[0].front(), c[1]);
+}
+
 inline void check_contour(const vision::Contour& c, const char* name, const Eigen::Vector2d& extent) {
   EFG_REQUIRE(c.size() >= 3, "segment_annulus: ", name, " contour has ", c.size(), " points, expected at least 3");
   for (std::size_t i = 0; i < c.size(); ++i) {
@@ -255,11 +284,43 @@ inline void check_options(const AnnulusOptions& o) {
   EFG_REQUIRE(o.gauss_order >= 1 && o.gauss_order <= 16, "segment_annulus: gauss_order = ", o.gauss_order, ", expected 1..16");
   EFG_REQUIRE(o.refine_below > 0 && o.refine_below < 1 && o.refine_above > 1 && std::isfinite(o.refine_above),
               "segment_annulus: refinement band [", o.refine_below, ", ", o.refine_above, "], expected 0 < below < 1 < above");
+  EFG_REQUIRE(std::isfinite(o.rebuild_after) && o.rebuild_after >= 0, "segment_annulus: rebuild_after = ",
+              o.rebuild_after, ", expected a finite value >= 0");
   EFG_REQUIRE(o.max_iterations >= 1, "segment_annulus: max_iterations = ", o.max_iterations, ", expected >= 1");
   EFG_REQUIRE(std::isfinite(o.tolerance) && o.tolerance > 0, "segment_annulus: tolerance = ", o.tolerance,
               ", expected a finite value > 0");
   EFG_REQUIRE(o.image_rows >= 0 && o.image_cols >= 0, "segment_annulus: image size ", o.image_rows, " x ", o.image_cols,
               ", expected >= 0");
+}
+
+// The checks both discretisations make; returns the force field's extent (cols - 1, rows - 1).
+inline Eigen::Vector2d check_input(const AnnulusForces& forces, const vision::Contour& inner, const vision::Contour& outer,
+                                   const AnnulusOptions& options, const char* who) {
+  check_options(options);
+  for (const vision::VectorField* f : {&forces.inner, &forces.outer})
+    EFG_REQUIRE(f->u.size() > 0 && f->u.rows() == f->v.rows() && f->u.cols() == f->v.cols(),
+                who, ": force components ", f->u.rows(), " x ", f->u.cols(), " and ", f->v.rows(), " x ",
+                f->v.cols(), ", expected two non-empty arrays of the same size");
+  EFG_REQUIRE(forces.inner.rows() == forces.outer.rows() && forces.inner.cols() == forces.outer.cols(),
+              who, ": inner force field ", forces.inner.rows(), " x ", forces.inner.cols(),
+              " and outer one ", forces.outer.rows(), " x ", forces.outer.cols(), " differ in size");
+  const Index rows = forces.inner.rows(), cols = forces.inner.cols();
+  EFG_REQUIRE(options.image_rows <= rows && options.image_cols <= cols, who, ": force field ", rows, " x ",
+              cols, " is smaller than the image ", options.image_rows, " x ", options.image_cols);
+  const Eigen::Vector2d extent(static_cast<double>(cols - 1), static_cast<double>(rows - 1));
+  check_contour(inner, "inner", extent);
+  check_contour(outer, "outer", extent);
+  const double area_inner = signed_area(inner), area_outer = signed_area(outer);
+  EFG_REQUIRE(area_inner != 0 && area_outer != 0 && (area_inner > 0) == (area_outer > 0),
+              who, ": contours of mixed orientation (signed areas inner ", area_inner, ", outer ", area_outer,
+              "), expected both counter-clockwise or both clockwise");
+  std::size_t si = 0, so = 0;
+  EFG_REQUIRE(!first_crossing(inner, outer, false, si, so), who, ": the inner contour (segment ", si,
+              ") crosses the outer one (segment ", so, ")");
+  EFG_REQUIRE(inside_polygon(inner.front(), outer) && std::abs(area_inner) < std::abs(area_outer),
+              who, ": the inner contour lies outside the outer one (inner point 0 at (", inner.front().x(), ", ",
+              inner.front().y(), "))");
+  return extent;
 }
 
 }  // namespace detail
@@ -274,31 +335,8 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-  detail::check_options(options);
+  const Eigen::Vector2d extent = detail::check_input(forces, inner, outer, options, "segment_annulus");
   const vision::VectorField* fields[2] = {&forces.inner, &forces.outer};
-  for (const vision::VectorField* f : fields)
-    EFG_REQUIRE(f->u.size() > 0 && f->u.rows() == f->v.rows() && f->u.cols() == f->v.cols(),
-                "segment_annulus: force components ", f->u.rows(), " x ", f->u.cols(), " and ", f->v.rows(), " x ",
-                f->v.cols(), ", expected two non-empty arrays of the same size");
-  EFG_REQUIRE(forces.inner.rows() == forces.outer.rows() && forces.inner.cols() == forces.outer.cols(),
-              "segment_annulus: inner force field ", forces.inner.rows(), " x ", forces.inner.cols(),
-              " and outer one ", forces.outer.rows(), " x ", forces.outer.cols(), " differ in size");
-  const Index rows = forces.inner.rows(), cols = forces.inner.cols();
-  EFG_REQUIRE(options.image_rows <= rows && options.image_cols <= cols, "segment_annulus: force field ", rows, " x ",
-              cols, " is smaller than the image ", options.image_rows, " x ", options.image_cols);
-  const Eigen::Vector2d extent(static_cast<double>(cols - 1), static_cast<double>(rows - 1));
-  detail::check_contour(inner, "inner", extent);
-  detail::check_contour(outer, "outer", extent);
-  const double area_inner = detail::signed_area(inner), area_outer = detail::signed_area(outer);
-  EFG_REQUIRE(area_inner != 0 && area_outer != 0 && (area_inner > 0) == (area_outer > 0),
-              "segment_annulus: contours of mixed orientation (signed areas inner ", area_inner, ", outer ", area_outer,
-              "), expected both counter-clockwise or both clockwise");
-  std::size_t si = 0, so = 0;
-  EFG_REQUIRE(!detail::first_crossing(inner, outer, false, si, so), "segment_annulus: the inner contour (segment ", si,
-              ") crosses the outer one (segment ", so, ")");
-  EFG_REQUIRE(detail::inside_polygon(inner.front(), outer) && std::abs(area_inner) < std::abs(area_outer),
-              "segment_annulus: the inner contour lies outside the outer one (inner point 0 at (", inner.front().x(), ", ",
-              inner.front().y(), "))");
 
   AnnulusResult result;
   vision::Contour particles[2] = {detail::respace(inner, options.spacing), detail::respace(outer, options.spacing)};
@@ -325,43 +363,96 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
   Eigen::Matrix2Xd nodes = seed_nodes(ring());
   auto clamp = [&](Eigen::Vector2d p) { return Eigen::Vector2d(p.cwiseMax(0.0).cwiseMin(extent)); };
 
+  // The reference state of the last rebuild: its model and factorisation, the shape functions
+  // at its nodes and boundary Gauss points, and the nodal displacement U accumulated since.
+  using Model = ElasticityModel<Basis, Weight>;
+  using Table = typename Model::MLS::Table;
+  const int tags[2] = {boundary_tag::inner, boundary_tag::outer};
+  std::unique_ptr<Model> model;
+  SparseSPDSolver solver;
+  Eigen::Matrix2Xd reference_nodes;
+  Table at_nodes, at_boundary[2];
+  WeightedPoints2D boundary[2];
+  Eigen::VectorXd U;
+  auto displaced = [&](const Table& t, Index p) {
+    Eigen::Vector2d u = Eigen::Vector2d::Zero();
+    for (Index e = t.begin(p); e < t.end(p); ++e) u += t.value(e) * U.template segment<2>(2 * t.node(e));
+    return u;
+  };
+  bool rebuild = true;
+
   for (result.iterations = 0; result.iterations < options.max_iterations;) {
     auto t0 = clock::now();
-    ElasticityProblem problem(ring(), material);
-    problem.spacing = options.spacing;
-    problem.nodes = nodes;
-    problem.support.dmax = options.dmax;
-    problem.cells.gauss_order = options.gauss_order;
-    problem.boundary_gauss = 2;
-    problem.essential = EssentialMethod::penalty;
-    problem.penalty = Penalty::absolute(options.gamma);
-    const int tags[2] = {boundary_tag::inner, boundary_tag::outer};
-    for (int b = 0; b < 2; ++b) {
-      const vision::VectorField* field = fields[b];
-      problem.tractions.push_back({tags[b], [field, &options](const Eigen::Vector2d& x, const Eigen::Vector2d&) {
-                                     return Eigen::Vector2d(options.kappa * vision::sample(*field, x));
-                                   }});
-      problem.displacements.push_back({tags[b], zero_displacement()});
+    Eigen::VectorXd dU;
+    if (rebuild) {
+      ElasticityProblem problem(ring(), material);
+      problem.spacing = options.spacing;
+      problem.nodes = nodes;
+      problem.support.dmax = options.dmax;
+      problem.cells.gauss_order = options.gauss_order;
+      problem.boundary_gauss = 2;
+      problem.essential = EssentialMethod::penalty;
+      problem.penalty = Penalty::absolute(options.gamma);
+      for (int b = 0; b < 2; ++b) {
+        const vision::VectorField* field = fields[b];
+        problem.tractions.push_back({tags[b], [field, &options](const Eigen::Vector2d& x, const Eigen::Vector2d&) {
+                                       return Eigen::Vector2d(options.kappa * vision::sample(*field, x));
+                                     }});
+        problem.displacements.push_back({tags[b], zero_displacement()});
+      }
+      model = std::make_unique<Model>(std::move(problem));
+      const ElasticitySolution step = model->solve_with(solver);
+      EFG_REQUIRE(step.solved, "segment_annulus: iteration ", result.iterations, ": the step's system is singular (",
+                  step.factor.message, ")");
+      result.times.setup += model->times().setup;
+      result.times.assembly += model->times().assembly;
+      result.times.solve += model->times().solve;
+      t0 = clock::now();
+      reference_nodes = nodes;
+      at_nodes = model->approximant().evaluate_batch(nodes, 0);
+      for (int b = 0; b < 2; ++b) {
+        boundary[b] = model->boundary_points(tags[b]);
+        at_boundary[b] = model->approximant().evaluate_batch(boundary[b].points, 0);
+      }
+      U = step.U;
+      ++result.rebuilds;
+      rebuild = false;
+      result.times.setup += since(t0);
+    } else {
+      // F(x^k) at the boundary Gauss points carried to their current place; the same
+      // factorised K + gamma M_G of the reference cloud.
+      Eigen::VectorXd F = Eigen::VectorXd::Zero(U.size());
+      for (int b = 0; b < 2; ++b)
+        for (Index q = 0; q < boundary[b].points.cols(); ++q) {
+          const Eigen::Vector2d x = clamp(boundary[b].points.col(q) + displaced(at_boundary[b], q));
+          const Eigen::Vector2d f = boundary[b].weights[q] * options.kappa * vision::sample(*fields[b], x);
+          for (Index e = at_boundary[b].begin(q); e < at_boundary[b].end(q); ++e)
+            F.template segment<2>(2 * at_boundary[b].node(e)) += at_boundary[b].value(e) * f;
+        }
+      const auto t1 = clock::now();
+      result.times.assembly += std::chrono::duration<double>(t1 - t0).count();
+      U += solver.solve(F);
+      t0 = clock::now();
+      result.times.solve += std::chrono::duration<double>(t0 - t1).count();
     }
-    ElasticityModel<Basis, Weight> model(std::move(problem));
-    const ElasticitySolution step = model.solve();
-    EFG_REQUIRE(step.solved, "segment_annulus: iteration ", result.iterations, ": the step's system is singular (",
-                step.factor.message, ")");
-    result.times.setup += model.times().setup;
-    result.times.assembly += model.times().assembly;
-    result.times.solve += model.times().solve;
-    t0 = clock::now();
 
-    const ElasticField<typename ElasticityModel<Basis, Weight>::MLS> field(model.approximant(), material, step.U);
     vision::Contour moved[2];
-    for (int b = 0; b < 2; ++b) {
-      moved[b] = particles[b];
-      for (auto& p : moved[b]) p = clamp(p + field.displacement(p));
+    Eigen::Matrix2Xd moved_nodes(2, reference_nodes.cols());
+    double largest = 0;  // displacement since the rebuild
+    for (Index I = 0; I < reference_nodes.cols(); ++I) {
+      const Eigen::Vector2d u = displaced(at_nodes, I);
+      largest = std::max(largest, u.norm());
+      moved_nodes.col(I) = clamp(reference_nodes.col(I) + u);
+    }
+    {  // the boundary nodes are the particles
+      Index I = 0;
+      for (int b = 0; b < 2; ++b) {
+        moved[b] = particles[b];
+        for (auto& p : moved[b]) p = moved_nodes.col(I++);
+      }
     }
     ++result.iterations;
-    std::size_t i = 0, j = 0;
-    if (detail::first_crossing(moved[0], moved[1], false, i, j) || detail::first_crossing(moved[0], moved[0], true, i, j) ||
-        detail::first_crossing(moved[1], moved[1], true, i, j)) {
+    if (detail::any_crossing(moved)) {
       result.stop = AnnulusStop::crossing;
       result.times.update += since(t0);
       break;
@@ -370,13 +461,8 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
     const Index boundary_count = static_cast<Index>(particles[0].size() + particles[1].size());
     particles[0] = std::move(moved[0]);
     particles[1] = std::move(moved[1]);
-    // The boundary nodes are the particles; the interior ones move by u.
-    {
-      Index I = 0;
-      for (const auto& c : particles)
-        for (const auto& p : c) nodes.col(I++) = p;
-      for (; I < nodes.cols(); ++I) nodes.col(I) = clamp(nodes.col(I) + field.displacement(nodes.col(I)));
-    }
+    nodes = moved_nodes;
+    rebuild = largest > options.rebuild_after * options.spacing;
     if (options.refine) {
       const double low = options.refine_below * options.spacing, high = options.refine_above * options.spacing;
       bool reseed = false;
@@ -391,6 +477,7 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
       if (reseed) {
         nodes = seed_nodes(body);
         ++result.refinements;
+        rebuild = true;
       }
     }  // without refinement: the first cloud, moved (interior nodes that left the body still cover it)
     result.times.update += since(t0);
@@ -413,23 +500,185 @@ AnnulusResult segment_annulus(const vision::VectorField& force, const vision::Co
   return segment_annulus<Basis, Weight>(AnnulusForces{force, force}, inner, outer, options);
 }
 
-/// From the image: polarity-split GVF forces about the inner contour's centroid, then the model.
-template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
-AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contour& inner, const vision::Contour& outer,
-                              const AnnulusOptions& options = {}, const AnnulusForceOptions& force_options = {}) {
-  EFG_REQUIRE(!inner.empty(), "segment_annulus: inner contour has 0 points, expected at least 3");
+namespace detail {
+
+// The image overloads: forces from `image`, the image size as default, `run` on the forces.
+template <class Run>
+AnnulusResult from_image(const Eigen::ArrayXXd& image, const vision::Contour& inner, const AnnulusOptions& options,
+                         const AnnulusForceOptions& force_options, const char* who, Run run) {
+  EFG_REQUIRE(!inner.empty(), who, ": inner contour has 0 points, expected at least 3");
   const auto t0 = std::chrono::steady_clock::now();
-  const AnnulusForces forces = annulus_forces(image, detail::centroid(inner), force_options);
+  const AnnulusForces forces = annulus_forces(image, centroid(inner), force_options);
   const double forces_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   AnnulusOptions o = options;
   if (o.image_rows == 0 && o.image_cols == 0) {
     o.image_rows = image.rows();
     o.image_cols = image.cols();
   }
-  AnnulusResult r = segment_annulus<Basis, Weight>(forces, inner, outer, o);
+  AnnulusResult r = run(forces, o);
   r.times.forces = forces_s;
   r.times.total += forces_s;
   return r;
+}
+
+}  // namespace detail
+
+/// From the image: polarity-split GVF forces about the inner contour's centroid, then the model.
+template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
+AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contour& inner, const vision::Contour& outer,
+                              const AnnulusOptions& options = {}, const AnnulusForceOptions& force_options = {}) {
+  return detail::from_image(image, inner, options, force_options, "segment_annulus",
+                            [&](const AnnulusForces& forces, const AnnulusOptions& o) {
+                              return segment_annulus<Basis, Weight>(forces, inner, outer, o);
+                            });
+}
+
+/// The FEM baseline (the seed's Fig. 4 comparison): the same forces, material, viscosity, step
+/// and stop rule on a P1 mesh of the initial ring, whose nodes move by u and which is never
+/// remeshed (options.refine and dmax do not apply). The mesh is fem::ring_mesh about the inner
+/// contour's centroid (both contours must be star-shaped about it) with n_angular = outer
+/// perimeter / spacing and n_radial = mean wall thickness / spacing; K + gamma M_G is
+/// re-assembled on the moved mesh under the same rebuild rule. A step that would invert an
+/// element ends the run (stop = inverted, the last valid state returned). result.nodes are the
+/// mesh nodes; result.inner / outer its boundary nodes.
+inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const vision::Contour& inner,
+                                         const vision::Contour& outer, const AnnulusOptions& options = {}) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  const Eigen::Vector2d extent = detail::check_input(forces, inner, outer, options, "segment_annulus_fem");
+  const vision::VectorField* fields[2] = {&forces.inner, &forces.outer};
+  auto clamp = [&](Eigen::Vector2d p) { return Eigen::Vector2d(p.cwiseMax(0.0).cwiseMin(extent)); };
+  AnnulusResult result;
+
+  auto t0 = clock::now();
+  const detail::Polyline inner_line(to_matrix(inner), true), outer_line(to_matrix(outer), true);
+  const double wall = std::abs(std::abs(detail::signed_area(outer)) - std::abs(detail::signed_area(inner))) /
+                      ((inner_line.length() + outer_line.length()) / 2);
+  const Index n_angular = std::max<Index>(8, std::lround(outer_line.length() / options.spacing));
+  const Index n_radial = std::max<Index>(1, std::lround(wall / options.spacing));
+  fem::Mesh<fem::P1> mesh =
+      fem::ring_mesh<fem::P1>(to_matrix(inner), to_matrix(outer), detail::centroid(inner), n_radial, n_angular);
+  const int tags[2] = {boundary_tag::inner, boundary_tag::outer};
+  // Boundary chains in the input's orientation (the mesh's inner sides run clockwise, the outer
+  // ones counter-clockwise: body on the left).
+  std::vector<Index> chain[2];
+  const bool counter_clockwise = detail::signed_area(inner) > 0;
+  for (int b = 0; b < 2; ++b) {
+    const auto& sides = mesh.boundary(tags[b]);
+    for (Index k = 0; k < sides.cols(); ++k) chain[b].push_back(sides(0, k));
+    if ((b == 1) != counter_clockwise) std::reverse(chain[b].begin(), chain[b].end());
+  }
+  auto contour_of = [&](const Eigen::Matrix2Xd& x, int b) {
+    vision::Contour c;
+    for (Index I : chain[b]) c.emplace_back(x.col(I));
+    return c;
+  };
+  const Elasticity2D material{PlaneStress{options.E, options.nu}};
+  const fem::QuadratureRule line = fem::line_rule(2);
+  result.times.setup += since(t0);
+
+  SparseSPDSolver solver;
+  Eigen::Matrix2Xd reference;  // the mesh nodes at the last rebuild
+  Eigen::VectorXd U;           // displacement since then, 2 per node
+  bool rebuild = true;
+  for (result.iterations = 0; result.iterations < options.max_iterations;) {
+    t0 = clock::now();
+    if (rebuild) {
+      fem::ElasticityProblem problem;
+      problem.boundary_points = 2;
+      for (int b = 0; b < 2; ++b) {
+        const vision::VectorField* field = fields[b];
+        problem.tractions.push_back({tags[b], [field, &options](const Eigen::Vector2d& x, const Eigen::Vector2d&) {
+                                       return Eigen::Vector2d(options.kappa * vision::sample(*field, x));
+                                     }});
+        problem.supports.push_back({tags[b], options.gamma});
+      }
+      const fem::FemSystem system = fem::assemble(mesh, material, problem);  // no DOF prescribed: rows = DOFs
+      const auto t1 = clock::now();
+      result.times.assembly += std::chrono::duration<double>(t1 - t0).count();
+      solver.compute(system.K);
+      EFG_REQUIRE(solver.info() == Eigen::Success, "segment_annulus_fem: iteration ", result.iterations,
+                  ": the step's system is not SPD (", solver.report().message, ")");
+      U = solver.solve(system.f);
+      reference = mesh.nodes;
+      ++result.rebuilds;
+      rebuild = false;
+      t0 = clock::now();
+      result.times.solve += std::chrono::duration<double>(t0 - t1).count();
+    } else {  // F where the boundary now lies, on the reference sides; the same factorisation
+      Eigen::VectorXd F = Eigen::VectorXd::Zero(U.size());
+      for (int b = 0; b < 2; ++b) {
+        const auto& sides = mesh.boundary(tags[b]);
+        for (Index k = 0; k < sides.cols(); ++k) {
+          const Index A = sides(0, k), B = sides(1, k);
+          const double length = (reference.col(B) - reference.col(A)).norm() / 2;  // ds / dxi
+          for (Index q = 0; q < line.size(); ++q) {
+            const double na = (1 - line.points(0, q)) / 2, nb = 1 - na;
+            const Eigen::Vector2d x = clamp(na * mesh.nodes.col(A) + nb * mesh.nodes.col(B));
+            const Eigen::Vector2d f = line.weights[q] * length * options.kappa * vision::sample(*fields[b], x);
+            F.segment<2>(2 * A) += na * f;
+            F.segment<2>(2 * B) += nb * f;
+          }
+        }
+      }
+      const auto t1 = clock::now();
+      result.times.assembly += std::chrono::duration<double>(t1 - t0).count();
+      U += solver.solve(F);
+      t0 = clock::now();
+      result.times.solve += std::chrono::duration<double>(t0 - t1).count();
+    }
+
+    Eigen::Matrix2Xd moved(2, reference.cols());
+    double largest = 0;
+    for (Index I = 0; I < moved.cols(); ++I) {
+      largest = std::max(largest, U.segment<2>(2 * I).norm());
+      moved.col(I) = clamp(reference.col(I) + U.segment<2>(2 * I));
+    }
+    ++result.iterations;
+    bool inverted = false;
+    for (Index e = 0; e < mesh.num_elements() && !inverted; ++e) {
+      const Eigen::Vector2d a = moved.col(mesh.elements(0, e)), b = moved.col(mesh.elements(1, e)),
+                            c = moved.col(mesh.elements(2, e));
+      inverted = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() <= 0;
+    }
+    const vision::Contour before[2] = {contour_of(mesh.nodes, 0), contour_of(mesh.nodes, 1)};
+    const vision::Contour after[2] = {contour_of(moved, 0), contour_of(moved, 1)};
+    if (inverted || detail::any_crossing(after)) {
+      result.stop = inverted ? AnnulusStop::inverted : AnnulusStop::crossing;
+      result.times.update += since(t0);
+      break;
+    }
+    result.movement = std::max(detail::normal_movement(before[0], after[0]), detail::normal_movement(before[1], after[1]));
+    mesh.nodes = moved;
+    rebuild = largest > options.rebuild_after * options.spacing;
+    result.times.update += since(t0);
+    if (result.movement <= options.tolerance) {
+      result.stop = AnnulusStop::converged;
+      break;
+    }
+  }
+  result.inner = contour_of(mesh.nodes, 0);
+  result.outer = contour_of(mesh.nodes, 1);
+  result.nodes = mesh.nodes;
+  result.times.total = since(t_start);
+  return result;
+}
+
+/// The FEM baseline with one field driving both boundaries.
+inline AnnulusResult segment_annulus_fem(const vision::VectorField& force, const vision::Contour& inner,
+                                         const vision::Contour& outer, const AnnulusOptions& options = {}) {
+  return segment_annulus_fem(AnnulusForces{force, force}, inner, outer, options);
+}
+
+/// The FEM baseline from the image: the same polarity-split forces as segment_annulus(image, ...).
+inline AnnulusResult segment_annulus_fem(const Eigen::ArrayXXd& image, const vision::Contour& inner,
+                                         const vision::Contour& outer, const AnnulusOptions& options = {},
+                                         const AnnulusForceOptions& force_options = {}) {
+  return detail::from_image(image, inner, options, force_options, "segment_annulus_fem",
+                            [&](const AnnulusForces& forces, const AnnulusOptions& o) {
+                              return segment_annulus_fem(forces, inner, outer, o);
+                            });
 }
 
 }  // namespace efg::apps
