@@ -9,24 +9,15 @@ OUT_DIR/dynamics_scaling.png (seconds of set-up + filter + smoother against the 
 states, one line per path).
 Needs matplotlib (Debian: python3-matplotlib); no display is used (Agg backend).
 """
-import csv
-import sys
 from collections import defaultdict
 
-try:
-    import matplotlib
+from plot_common import pyplot, rows_and_out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError:
-    sys.exit("plot_dynamics.py: matplotlib is missing; install python3-matplotlib")
+plt = pyplot("plot_dynamics.py")
 
 
 def main():
-    if len(sys.argv) != 3:
-        sys.exit(__doc__)
-    rows = list(csv.DictReader(open(sys.argv[1], newline="")))
-    out = sys.argv[2]
+    rows, out = rows_and_out(__doc__)
     largest = max(int(r["nodes"]) for r in rows)
 
     fig, ax = plt.subplots(figsize=(7, 5))

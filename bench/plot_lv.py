@@ -7,41 +7,19 @@ Writes OUT_DIR/lv.png: one panel per SNR, one line per estimator through the nod
 (labelled), mean end-point error (px) against seconds for 16 frames.
 Needs matplotlib (Debian: python3-matplotlib); no display is used (Agg backend).
 """
-import csv
-import sys
-from collections import defaultdict
+from plot_common import pyplot, rows_and_out, spacing_lines
 
-try:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError:
-    sys.exit("plot_lv.py: matplotlib is missing; install python3-matplotlib")
+plt = pyplot("plot_lv.py")
 
 
 def main():
-    if len(sys.argv) != 3:
-        sys.exit(__doc__)
-    rows = list(csv.DictReader(open(sys.argv[1], newline="")))
-    out = sys.argv[2]
+    rows, out = rows_and_out(__doc__)
     snrs = sorted({float(r["snr"]) for r in rows}, reverse=True)
     fig, axes = plt.subplots(1, len(snrs), figsize=(5 * len(snrs), 4.5), squeeze=False, sharey=True)
     styles = {"static": "o-", "kalman": "s-", "smoother": "D-", "h_infinity": "^--", "crossings": "x:"}
     for ax, snr in zip(axes[0], snrs):
-        lines = defaultdict(list)
-        for r in rows:
-            if float(r["snr"]) == snr:
-                lines[r["estimator"]].append(r)
-        for estimator, rs in sorted(lines.items()):
-            rs.sort(key=lambda r: float(r["spacing_px"]))
-            t = [float(r["time_s"]) for r in rs]
-            e = [float(r["epe_px"]) for r in rs]
-            ax.loglog(t, e, styles.get(estimator, "o-"), label=estimator)
-            if estimator == "smoother":
-                for r in rs:
-                    ax.annotate(f"h={float(r['spacing_px']):g} px", (float(r["time_s"]), float(r["epe_px"])),
-                                fontsize=7, xytext=(3, 3), textcoords="offset points")
+        panel = [r for r in rows if float(r["snr"]) == snr]
+        spacing_lines(ax, panel, "estimator", "time_s", "epe_px", styles, annotated=("smoother",))
         ax.set_title(f"SNR {snr:g}")
         ax.set_xlabel("seconds for 16 frames, one thread (synthesis excluded)")
         ax.grid(True, which="both", alpha=0.3)
