@@ -13,6 +13,7 @@
 #include "efg/geometry/node_generators.hpp"
 #include "efg/integration/boundary.hpp"
 #include "efg/integration/quadtree.hpp"
+#include "efg/problem/elasticity.hpp"
 
 namespace {
 
@@ -31,31 +32,28 @@ KirschResult<Basis> solve_kirsch(double h_min, double h_max) {
   const efg::Domain2D domain = efg::Domain2D::quarter_plate_with_hole(5.0, plate.a, 96);
   const Eigen::Matrix2Xd nodes = efg::graded_nodes(
       domain, h_min, h_max, [&](const Eigen::Vector2d& x) { return std::max(0.0, x.norm() - plate.a); }, 3.0, 11);
-  const auto mls = efg::test::make_mls<Basis>(nodes, 2.0);
-  using MLS = std::decay_t<decltype(mls)>;
   const efg::Elasticity2D material{efg::PlaneStress{plate.E, plate.nu}};
+  // The problem layer with this test's own rules: clipped cut cells refined to 2 nodes per cell,
+  // tractions in pieces of h_max, the symmetry conditions in pieces of h_min (= spacing).
   efg::BackgroundCellOptions cells;
   cells.gauss_order = 4;
   cells.max_nodes_per_cell = 2;
   cells.cut_cells = efg::CutCellRule::clip;
-  efg::AssemblyOptions options;
-  options.threads = 2;
-  efg::ElasticityAssembler<MLS> assembler(
-      mls, material, efg::WeightedPoints2D::from(efg::domain_quadrature(domain, nodes, cells)), options);
-  const efg::SparseMatrix K = assembler.stiffness();
-  auto traction = [&](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return plate.traction(x, n); };
-  const Eigen::VectorXd R =
-      assembler.traction(efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {tag::right, tag::top}, 4, h_max)),
-                         traction);
-  const auto left = efg::boundary_quadrature(domain, {tag::left}, 4, h_min);
-  const auto bottom = efg::boundary_quadrature(domain, {tag::bottom}, 4, h_min);
-  const auto pen = assembler.penalty(
-      {efg::DisplacementCondition{left.points, left.weights, efg::zero_displacement(), efg::ComponentMask::only_x()},
-       efg::DisplacementCondition{bottom.points, bottom.weights, efg::zero_displacement(), efg::ComponentMask::only_y()}},
-      {}, efg::Penalty{}, K);
-  efg::SparseSPDSolver solver(efg::SparseMatrix(K + pen.K));
-  EXPECT_EQ(solver.info(), Eigen::Success) << solver.report().message;
-  const efg::ElasticField<MLS> field(mls, material, solver.solve(R + pen.R));
+  efg::ElasticityProblem problem(domain, material);
+  problem.nodes = nodes;
+  problem.spacing = h_min;
+  problem.support.dmax = 2.0;
+  problem.domain_points = efg::WeightedPoints2D::from(efg::domain_quadrature(domain, nodes, cells));
+  problem.assembly.threads = 2;
+  auto traction = [plate](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return plate.traction(x, n); };
+  for (int t : {tag::right, tag::top})
+    problem.tractions.push_back({t, traction, efg::WeightedPoints2D::from(efg::boundary_quadrature(domain, {t}, 4, h_max))});
+  problem.displacements.push_back({tag::left, efg::zero_displacement(), efg::ComponentMask::only_x()});
+  problem.displacements.push_back({tag::bottom, efg::zero_displacement(), efg::ComponentMask::only_y()});
+  efg::ElasticityModel<Basis> model(std::move(problem));
+  const efg::ElasticitySolution solution = model.solve();
+  EXPECT_TRUE(solution.solved) << solution.factor.message;
+  const efg::ElasticField<typename efg::ElasticityModel<Basis>::MLS> field(model.approximant(), material, solution.U);
   KirschResult<Basis> r;
   r.nodes = nodes.cols();
   r.sigma_top = field.stress({0.0, plate.a})[0];
