@@ -143,30 +143,41 @@ TEST(Nitsche, SymmetricDeterministicAndPositiveDefinite) {
 
 
 /// The Timoshenko cantilever (as efg::test::solve_cantilever: plane stress, L = 48, D = 12,
-/// 4x4 Gauss on cells of one spacing, dmax 2, linear basis) with one stiffness shared by the
-/// penalty and Nitsche solutions.
+/// 4x4 Gauss on cells of one spacing, dmax 2, linear basis), stated with the problem layer and
+/// its rules passed in; one stiffness shared by the penalty and Nitsche solutions, whose
+/// parameters the tests sweep (so the essential terms come from the model's assembler).
 template <class Basis>
 struct BeamOf {
-  using MLS = efg::MLSApproximant<Basis, efg::CubicSpline>;
+  using Model = efg::ElasticityModel<Basis>;
+  using MLS = typename Model::MLS;
   efg::TimoshenkoCantilever beam;
-  Eigen::Matrix2Xd nodes;
-  MLS mls;
   efg::Elasticity2D material{efg::PlaneStress{3e7, 0.3}};
-  efg::ElasticityAssembler<MLS> assembler;
-  efg::SparseMatrix K;
-  Eigen::VectorXd R;
   efg::WeightedPoints2D fixed;
   efg::WeightedPoints2D error_rule;
+  Model model;
+  const MLS& mls;
+  efg::ElasticityAssembler<MLS>& assembler;
+  efg::SparseMatrix K;
+  Eigen::VectorXd R;
 
   BeamOf(int nx, int ny, double jitter = 0, double dmax = 2.0)
-      : nodes(efg::test::grid_cloud(0, 48, -6, 6, nx, ny, jitter)),
-        mls(efg::test::make_mls<Basis>(nodes, dmax)),
-        assembler(mls, material, efg::test::rectangle_rule(0, 48, -6, 6, nx - 1, ny - 1, 4)),
-        K(assembler.stiffness()),
-        fixed(efg::test::segment_rule({0, -6}, {0, 6}, ny - 1, 4, {-1, 0})),
-        error_rule(efg::test::rectangle_rule(0, 48, -6, 6, nx - 1, ny - 1, 5)) {
-    R = assembler.traction(efg::test::segment_rule({48, -6}, {48, 6}, ny - 1, 4, {1, 0}),
-                           [&](const Vec2& x, const Vec2& n) { return beam.traction(x, n); });
+      : fixed(efg::test::segment_rule({0, -6}, {0, 6}, ny - 1, 4, {-1, 0})),
+        error_rule(efg::test::rectangle_rule(0, 48, -6, 6, nx - 1, ny - 1, 5)),
+        model(statement(nx, ny, jitter, dmax)),
+        mls(model.approximant()),
+        assembler(model.assembler()),
+        K(model.stiffness()),
+        R(model.load()) {}
+  efg::ElasticityProblem statement(int nx, int ny, double jitter, double dmax) const {
+    efg::ElasticityProblem p(efg::Domain2D::rectangle({0, -6}, {48, 6}), material);
+    p.nodes = efg::test::grid_cloud(0, 48, -6, 6, nx, ny, jitter);
+    p.spacing = 48.0 / (nx - 1);
+    p.support.dmax = dmax;
+    p.domain_points = efg::test::rectangle_rule(0, 48, -6, 6, nx - 1, ny - 1, 4);
+    p.tractions.push_back({efg::boundary_tag::right, [b = beam](const Vec2& x, const Vec2& n) { return b.traction(x, n); },
+                           efg::test::segment_rule({48, -6}, {48, 6}, ny - 1, 4, {1, 0})});
+    p.displacements.push_back({efg::boundary_tag::left, exact(), efg::ComponentMask::both(), fixed});
+    return p;
   }
   efg::PrescribedValue exact() const {
     return [b = beam](const Vec2& x) { return b.displacement(x); };
