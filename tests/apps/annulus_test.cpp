@@ -144,6 +144,22 @@ TEST(Annulus, ResultMaskIsTheWallBetweenTheContours) {
   EXPECT_FALSE(m(64, 64 + 26 + 12 + 6));  // outside
 }
 
+TEST(Annulus, RefinementRemovesNodesWhereTheWallIsCompressed) {
+  // Initial wall 27 px (inner x0.85, outer x1.3) closing to the true 12 px: the radial pairs
+  // compress to ~0.45 of their seeded distance, which the interior indicator sees (the boundary
+  // gaps stay in the band). Measured: 5 refinements, 336 nodes at the end against 769 for the
+  // first cloud moved without refinement; both meet the targets.
+  const Segmentation refined = segment(circular(), 5, 0.85, 1.3);
+  AnnulusOptions fixed_cloud;
+  fixed_cloud.refine = false;
+  const Segmentation moved = segment(circular(), 5, 0.85, 1.3, {0, 0}, fixed_cloud);
+  EXPECT_GT(refined.result.refinements, 0);
+  EXPECT_EQ(moved.result.refinements, 0);
+  EXPECT_LT(refined.result.nodes.cols(), moved.result.nodes.cols() * 2 / 3);
+  expect_issue_targets(refined);
+  expect_issue_targets(moved);
+}
+
 TEST(Annulus, LazyRebuildAgreesWithRebuildingEveryStep) {
   // rebuild_after = 0 is the plain updated-Lagrangian iteration (a new K every step); the
   // default re-factorises only after a node moved half a spacing. Measured: 25 rebuilds against

@@ -31,9 +31,11 @@
 // ring is star-shaped about c (true of the left ventricle).
 //
 // Node refinement. In the deformed configuration the particle spacing along each contour is
-// compared with the target spacing h; when any gap leaves [refine_below h, refine_above h], or a
-// node has left the body, the particles of that contour are re-spaced by arc length and the
-// interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
+// compared with the target spacing h, and the distance of every pair of nodes that were
+// neighbours (< 1.5 h) when the cloud was seeded with its distance then; when any gap leaves
+// [refine_below h, refine_above h], any pair is stretched or compressed out of
+// [refine_below, refine_above], or a node has left the body, the particles are re-spaced by arc
+// length and the interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
 // iteration carries no state from step to step except the geometry, so nothing else needs
 // transferring. refine = false keeps the initial nodes and particles (moved by u).
 //
@@ -44,6 +46,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "efg/apps/snake.hpp"
@@ -361,6 +364,25 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
     return out;
   };
   Eigen::Matrix2Xd nodes = seed_nodes(ring());
+  // The interior indicator: pairs of nodes that were neighbours (closer than 1.5 spacing) when
+  // the cloud was seeded, with their distance then; a pair stretched or compressed out of the
+  // band means the local spacing has left it.
+  std::vector<std::pair<Index, Index>> pairs;
+  std::vector<double> seeded_distance;
+  auto record_neighbours = [&] {
+    pairs.clear();
+    seeded_distance.clear();
+    const double reach = 1.5 * options.spacing;
+    for (Index I = 0; I < nodes.cols(); ++I)
+      for (Index J = I + 1; J < nodes.cols(); ++J) {
+        const double d = (nodes.col(I) - nodes.col(J)).norm();
+        if (d < reach && d > 0) {
+          pairs.emplace_back(I, J);
+          seeded_distance.push_back(d);
+        }
+      }
+  };
+  if (options.refine) record_neighbours();
   auto clamp = [&](Eigen::Vector2d p) { return Eigen::Vector2d(p.cwiseMax(0.0).cwiseMin(extent)); };
 
   // The reference state of the last rebuild: its model and factorisation, the shape functions
@@ -474,8 +496,13 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
       const Domain2D body = ring();
       for (Index I = boundary_count; I < nodes.cols() && !reseed; ++I)
         reseed = body.locate(nodes.col(I)) != PointLocation::inside;
+      for (std::size_t k = 0; k < pairs.size() && !reseed; ++k) {
+        const double stretch = (nodes.col(pairs[k].first) - nodes.col(pairs[k].second)).norm() / seeded_distance[k];
+        reseed = stretch < options.refine_below || stretch > options.refine_above;
+      }
       if (reseed) {
         nodes = seed_nodes(body);
+        record_neighbours();
         ++result.refinements;
         rebuild = true;
       }
