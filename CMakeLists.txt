@@ -16,7 +16,7 @@ option(EFG_BUILD_BENCH "Build the efg benchmarks" ${EFG_TOP_LEVEL})
 # CI only checks that the examples and benchmarks compile; at -O0 that costs a fraction of -O3.
 option(EFG_OPTIMIZE_PROGRAMS "Compile examples and benchmarks with the build type's optimisation (OFF: -O0)" ON)
 option(EFG_WERROR "Treat warnings as errors in efg's own targets" ${EFG_TOP_LEVEL})
-option(EFG_INSTALL "Generate efg's install rules" ON)
+option(EFG_INSTALL "Generate efg's install rules (default: on only as the top-level project)" ${EFG_TOP_LEVEL})
 set(EFG_SANITIZE "" CACHE STRING "Sanitizers for efg's own targets, e.g. address,undefined")
 
 # ---- core: header-only, Eigen + nanoflann ------------------------------------------------
@@ -63,6 +63,10 @@ if(EFG_INSTALL)
   write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/efgConfigVersion.cmake"
                                    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/efgConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/efgConfigVersion.cmake"
-                cmake/FindCHOLMOD.cmake cmake/FindHDF5C.cmake DESTINATION "${EFG_CMAKE_DIR}")
+                cmake/FindEfgCHOLMOD.cmake cmake/FindEfgHDF5.cmake cmake/efgProbeComponents.cmake
+          DESTINATION "${EFG_CMAKE_DIR}")
+  # pkg-config for the core (header-only: include paths and Eigen; the components need CMake).
+  configure_file(cmake/efg.pc.in "${CMAKE_CURRENT_BINARY_DIR}/efg.pc" @ONLY)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/efg.pc" DESTINATION "${CMAKE_INSTALL_DATADIR}/pkgconfig")
   install(FILES LICENSE DESTINATION "${CMAKE_INSTALL_DATADIR}/doc/efg")
 endif()

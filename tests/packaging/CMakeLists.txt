@@ -25,15 +25,12 @@ if(EFG_PACKAGING_TESTS)
   set(_consumer_args -DEFG_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DEFG_BUILD_DIR=${PROJECT_BINARY_DIR}
                      -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
                      "-DCOMPONENTS=${EFG_COMPONENTS}")
-  add_test(NAME packaging.find_package
-           COMMAND ${CMAKE_COMMAND} ${_consumer_args} -DMODE=find_package
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/find_package -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
-  add_test(NAME packaging.add_subdirectory
-           COMMAND ${CMAKE_COMMAND} ${_consumer_args} -DMODE=add_subdirectory
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/add_subdirectory -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
-  add_test(NAME packaging.unknown_component_rejected
-           COMMAND ${CMAKE_COMMAND} ${_consumer_args} -DMODE=unknown_component
-                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/unknown_component -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
-  set_tests_properties(packaging.find_package packaging.add_subdirectory packaging.unknown_component_rejected
-                       PROPERTIES TIMEOUT 600 RESOURCE_LOCK efg_install)
+  set(_packaging_tests "")
+  foreach(mode find_package add_subdirectory unknown_component optional_missing required_missing with_missing pkg_config)
+    add_test(NAME packaging.${mode}
+             COMMAND ${CMAKE_COMMAND} ${_consumer_args} -DMODE=${mode} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/${mode}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_consumer.cmake)
+    list(APPEND _packaging_tests packaging.${mode})
+  endforeach()
+  set_tests_properties(${_packaging_tests} PROPERTIES TIMEOUT 600 RESOURCE_LOCK efg_install)
 endif()
