@@ -11,10 +11,11 @@
 //
 // It prints the relative L2 and energy-norm errors against the exact solution, the tip
 // deflection against the exact -8.900e-3, and where the time went. Files written to --out:
-//   cantilever.h5 / cantilever.xmf   nodes, support radii, nodal parameters, displacement and
-//                                    stress at the nodes, and a raster of sample points with
-//                                    displacement, stress and the exact sigma_xx (ParaView opens
-//                                    the .xmf with the Xdmf3 reader)
+//   cantilever.h5                    nodes, support radii, nodal parameters, displacement and
+//                                    stress (sigma_xx, sigma_yy, sigma_xy) at the nodes, and a
+//                                    raster of sample points with displacement, stress and the
+//                                    exact sigma_xx; the run's statement as attributes
+//   cantilever.xmf, cantilever_points.xmf   their XDMF grids (ParaView's Xdmf3 reader, meshio)
 //   sigma_xx.png                     the sigma_xx field over the beam, colour-mapped (blue
 //                                    compression, red tension, symmetric range), x to the right
 //
@@ -188,17 +189,22 @@ int run(const Settings& s) {
   }
   data.fields["parameters"] = parameters;
   data.fields["displacement"] = u_nodes;
-  data.fields["stress"] = s_nodes;
+  const std::vector<std::string> voigt{"sigma_xx", "sigma_yy", "sigma_xy"};  // named scalars every reader shows
+  efg::io::add_components(data.fields, s_nodes, voigt);
   data.points = points;
   data.point_fields["displacement"] = u_points;
-  data.point_fields["stress"] = s_points;
-  data.point_fields["exact_stress_xx"] = exact_sxx;
+  efg::io::add_components(data.point_fields, s_points, voigt);
+  data.point_fields["exact_sigma_xx"] = exact_sxx;
+  data.attributes["problem"] = "Timoshenko cantilever, L = 48, D = 12, P = 1000, plane stress E = 3e7, nu = 0.3";
+  data.attributes["discretisation"] = essential + std::string(", ") + std::to_string(model.nodes().cols()) + " nodes";
+  // No units: the beam is stated in consistent units of the user's choice.
   const std::filesystem::path h5 = std::filesystem::path(s.out) / "cantilever.h5";
   efg::io::write_node_data(h5, data);
   const std::string png = (std::filesystem::path(s.out) / "sigma_xx.png").string();
   save_colour_field(png, sxx, smax);
-  std::printf("  wrote %s, %s and %s (sigma_xx from %.4g to %.4g, colour range +-%.4g)\n", h5.string().c_str(),
-              efg::io::xdmf_path_for(h5).string().c_str(), png.c_str(), sxx.minCoeff(), sxx.maxCoeff(), smax);
+  std::printf("  wrote %s, %s, %s and %s (sigma_xx from %.4g to %.4g, colour range +-%.4g)\n", h5.string().c_str(),
+              efg::io::xdmf_path_for(h5).string().c_str(), efg::io::xdmf_points_path_for(h5).string().c_str(), png.c_str(),
+              sxx.minCoeff(), sxx.maxCoeff(), smax);
   return 0;
 }
 

@@ -72,4 +72,17 @@ foreach(entry IN LISTS EFG_TEST_AREAS)
   efg_add_test_area(${area} ${libs})
 endforeach()
 
+# What efg writes opens in the tools people use: meshio and h5py read back a node file and a time
+# series (a small writer, then tests/io/meshio_round_trip.py in a venv made once in the build).
+if(TARGET io_tests)
+  add_executable(io_write_samples io/write_samples.cpp)
+  target_link_libraries(io_write_samples PRIVATE efg_hdf5)
+  efg_strict(io_write_samples)
+  add_test(NAME io.meshio_round_trip
+           COMMAND ${CMAKE_COMMAND} -DWRITER=$<TARGET_FILE:io_write_samples>
+                   -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/io/meshio_round_trip.py
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/meshio -P ${CMAKE_CURRENT_SOURCE_DIR}/io/meshio_round_trip.cmake)
+  set_tests_properties(io.meshio_round_trip PROPERTIES TIMEOUT 600)
+endif()
+
 add_subdirectory(packaging)

@@ -230,18 +230,24 @@ TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
   data.fields["a<b&c"] = random_matrix(1, 37, 7);  // a name that must be escaped in XML
   data.fields["five"] = random_matrix(5, 37, 8);    // no XDMF shape of its own: Matrix
   efg::io::write_node_data(file("cloud.h5"), data);
-  const std::string xml = slurp(file("cloud.xmf"));
+  const std::string xml = slurp(file("cloud.xmf")), points_xml = slurp(file("cloud_points.xmf"));
   std::string why;
   EXPECT_TRUE(well_formed_xml(xml, why)) << why << "\n" << xml;
+  EXPECT_TRUE(well_formed_xml(points_xml, why)) << why << "\n" << points_xml;
   // The checker itself rejects broken XML.
   EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a><b></a></b>", why));
   EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a x=1/>", why));
   EXPECT_FALSE(well_formed_xml("<?xml version=\"1.0\"?>\n<a>x & y</a>", why));
 
   const auto has = [&](const std::string& s) { return xml.find(s) != std::string::npos; };
+  const auto points_has = [&](const std::string& s) { return points_xml.find(s) != std::string::npos; };
   EXPECT_TRUE(has("<Xdmf Version=\"3.0\">"));
-  EXPECT_TRUE(has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"37\" NodesPerElement=\"1\"/>"));
-  EXPECT_TRUE(has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"11\" NodesPerElement=\"1\"/>"));
+  // One grid per file (meshio reads exactly one), with explicit integer connectivity.
+  EXPECT_TRUE(has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"37\" NodesPerElement=\"1\">"));
+  EXPECT_TRUE(points_has("<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"11\" NodesPerElement=\"1\">"));
+  EXPECT_FALSE(has("Name=\"points\""));
+  EXPECT_TRUE(has("Dimensions=\"37\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">cloud.h5:/topology/nodes<"));
+  EXPECT_TRUE(points_has("Dimensions=\"11\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">cloud.h5:/topology/points<"));
   EXPECT_TRUE(has("<Geometry GeometryType=\"XY\">"));
   const std::string item = "NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">cloud.h5:";
   EXPECT_TRUE(has("Dimensions=\"37 2\" " + item + "/nodes<"));
@@ -250,10 +256,10 @@ TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
   EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/von_mises<"));
   EXPECT_TRUE(has("Dimensions=\"37\" " + item + "/fields/a&lt;b&amp;c<"));
   EXPECT_TRUE(has("Dimensions=\"37 5\" " + item + "/fields/five<"));
-  EXPECT_TRUE(has("Dimensions=\"11 2\" " + item + "/points<"));
-  EXPECT_TRUE(has("Dimensions=\"11 3\" " + item + "/point_fields/stress<"));
+  EXPECT_TRUE(points_has("Dimensions=\"11 2\" " + item + "/points<"));
+  EXPECT_TRUE(points_has("Dimensions=\"11 3\" " + item + "/point_fields/stress<"));
   EXPECT_TRUE(has("<Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"));
-  EXPECT_TRUE(has("<Attribute Name=\"stress\" AttributeType=\"Vector\" Center=\"Node\">"));
+  EXPECT_TRUE(points_has("<Attribute Name=\"stress\" AttributeType=\"Vector\" Center=\"Node\">"));
   EXPECT_TRUE(has("<Attribute Name=\"five\" AttributeType=\"Matrix\" Center=\"Node\">"));
   EXPECT_TRUE(has("<Attribute Name=\"von_mises\" AttributeType=\"Scalar\" Center=\"Node\">"));
   EXPECT_TRUE(has("<Attribute Name=\"a&lt;b&amp;c\" AttributeType=\"Scalar\" Center=\"Node\">"));
@@ -261,11 +267,113 @@ TEST_F(Hdf5Test, XdmfIsWellFormedAndReferencesTheDatasets) {
   const Hdf5File h5 = Hdf5File::open(file("cloud.h5"));
   for (const auto& [dataset, rows, cols] : std::vector<std::tuple<std::string, long, long>>{
            {"/nodes", 37, 2}, {"/supports", 37, 1}, {"/fields/displacement", 37, 2}, {"/fields/a<b&c", 37, 1},
-           {"/points", 11, 2}, {"/point_fields/stress", 11, 3}}) {
+           {"/points", 11, 2}, {"/point_fields/stress", 11, 3}, {"/topology/nodes", 37, 1}, {"/topology/points", 11, 1}}) {
     const Eigen::MatrixXd values = h5.read(dataset);
     EXPECT_EQ(values.cols(), rows) << dataset;
     EXPECT_EQ(values.rows(), cols) << dataset;
   }
+}
+
+// A string attribute read with the HDF5 C API (efg writes attributes; reading them is h5py's job).
+std::string string_attribute(const fs::path& path, const std::string& object, const std::string& name) {
+  const hid_t f = H5Fopen(path.string().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return "<no file>";
+  std::string value = "<missing>";
+  if (H5Aexists_by_name(f, object.c_str(), name.c_str(), H5P_DEFAULT) > 0) {
+    const hid_t a = H5Aopen_by_name(f, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t t = H5Aget_type(a);
+    std::string buffer(H5Tget_size(t), '\0');
+    H5Aread(a, t, buffer.data());
+    value = buffer.substr(0, buffer.find('\0'));
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  H5Fclose(f);
+  return value;
+}
+
+TEST_F(Hdf5Test, AttributesNameTheVersionTheRunAndTheUnits) {
+  NodeData data = sample_data(6, 2);
+  data.attributes["problem"] = "cantilever, L = 48";
+  data.units["nodes"] = "mm";
+  data.units["displacement"] = "mm";
+  efg::io::write_node_data(file("attributes.h5"), data);
+  EXPECT_EQ(string_attribute(file("attributes.h5"), "/", "efg_version"), EFG_VERSION_STRING);
+  EXPECT_EQ(string_attribute(file("attributes.h5"), "/", "problem"), "cantilever, L = 48");
+  EXPECT_EQ(string_attribute(file("attributes.h5"), "/nodes", "units"), "mm");
+  EXPECT_EQ(string_attribute(file("attributes.h5"), "/fields/displacement", "units"), "mm");
+  EXPECT_EQ(string_attribute(file("attributes.h5"), "/fields/von_mises", "units"), "<missing>");
+  EXPECT_EQ(efg::io::read_node_data(file("attributes.h5")).nodes, data.nodes);  // attributes do not disturb reading
+  Hdf5File h5 = Hdf5File::create(file("attr_bad.h5"));
+  EXPECT_NE(message_of([&] { h5.set_attribute("/nothing", "units", "mm"); }).find("no object '/nothing'"),
+            std::string::npos);
+  EXPECT_NE(message_of([&] { h5.set_attribute("/", "a/b", "x"); }).find("attribute name 'a/b'"), std::string::npos);
+  EXPECT_NE(message_of([&] { h5.set_attribute("/", "x", std::nan("")); }).find("expected a finite value"),
+            std::string::npos);
+}
+
+TEST_F(Hdf5Test, ComponentsOfATensorBecomeNamedScalars) {
+  std::map<std::string, Eigen::MatrixXd> fields;
+  const Eigen::MatrixXd stress = random_matrix(3, 5, 3);
+  efg::io::add_components(fields, stress, {"sigma_xx", "sigma_yy", "sigma_xy"});
+  ASSERT_EQ(fields.size(), 3u);
+  EXPECT_EQ(fields.at("sigma_yy"), stress.row(1));
+  EXPECT_NE(message_of([&] { efg::io::add_components(fields, stress, {"a", "b"}); }).find("2 names for 3 components"),
+            std::string::npos);
+}
+
+TEST_F(Hdf5Test, TimeSeriesIsATemporalCollection) {
+  efg::io::TimeSeries series;
+  series.name = "lv";
+  series.units["points"] = "px";
+  for (int k = 0; k < 3; ++k) {
+    series.times.push_back(0.5 * k);
+    series.points.push_back(random_matrix(2, 7, 10 + k));
+    series.fields.push_back({{"displacement", random_matrix(2, 7, 20 + k)}, {"e_rr", random_matrix(1, 7, 30 + k)}});
+  }
+  efg::io::write_time_series(file("series.h5"), series);
+  const std::string xml = slurp(file("series.xmf"));
+  std::string why;
+  EXPECT_TRUE(well_formed_xml(xml, why)) << why << "\n" << xml;
+  const auto count = [&](const std::string& s) {
+    std::size_t n = 0;
+    for (std::size_t at = xml.find(s); at != std::string::npos; at = xml.find(s, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("<Grid Name=\"lv\" GridType=\"Collection\" CollectionType=\"Temporal\">"), 1u);
+  EXPECT_EQ(count("GridType=\"Uniform\""), 3u);
+  EXPECT_EQ(count("<Time Value=\"0.5\"/>"), 1u);
+  EXPECT_EQ(count("series.h5:/steps/2/points<"), 1u);  // each frame has its own (moved) points
+  EXPECT_EQ(count("series.h5:/steps/1/fields/e_rr<"), 1u);
+  EXPECT_EQ(count("series.h5:/topology/points<"), 3u);
+  const Hdf5File h5 = Hdf5File::open(file("series.h5"));
+  EXPECT_EQ(h5.read("/times"), Eigen::MatrixXd(Eigen::RowVector3d(0, 0.5, 1)));
+  EXPECT_EQ(h5.read("/steps/1/points"), series.points[1]);
+  EXPECT_EQ(h5.read("/steps/2/fields/displacement"), series.fields[2].at("displacement"));
+  EXPECT_EQ(string_attribute(file("series.h5"), "/steps/0/points", "units"), "px");
+
+  // Fixed points: one set serves every frame.
+  efg::io::TimeSeries fixed = series;
+  fixed.points.resize(1);
+  efg::io::write_time_series(file("fixed.h5"), fixed);
+  EXPECT_EQ(slurp(file("fixed.xmf")).find("/steps/1/points"), std::string::npos);
+
+  auto error = [&](efg::io::TimeSeries s) { return message_of([&] { efg::io::write_time_series(file("bad.h5"), s); }); };
+  efg::io::TimeSeries bad = series;
+  bad.times[2] = 0.25;
+  EXPECT_NE(error(bad).find("time 0.25 after 0.5; expected increasing times"), std::string::npos) << error(bad);
+  bad = series;
+  bad.points[1] = random_matrix(2, 6, 1);
+  EXPECT_NE(error(bad).find("frame 1 has 6 points of dimension 2; expected 7"), std::string::npos) << error(bad);
+  bad = series;
+  bad.points.push_back(bad.points[0]);
+  EXPECT_NE(error(bad).find("4 point sets for 3 frames"), std::string::npos);
+  bad = series;
+  bad.fields[0]["e_rr"] = random_matrix(1, 5, 1);
+  EXPECT_NE(error(bad).find("frame 0, field 'e_rr' has 5 entries; expected 7"), std::string::npos);
+  EXPECT_NE(error(efg::io::TimeSeries{}).find("no frames"), std::string::npos);
+  EXPECT_NE(message_of([&] { efg::io::write_time_series(file("x.xmf"), series); }).find("is also the name of its XDMF"),
+            std::string::npos);
 }
 
 TEST_F(Hdf5Test, LowLevelFileApi) {
@@ -491,14 +599,17 @@ TEST_F(Hdf5Test, MutatedFilesReadBackOrRaiseErrors) {
 TEST_F(Hdf5Test, RecordedFuzzCrashesRaiseErrors) {
   const fs::path dir = fs::path(__FILE__).parent_path() / "fuzz";
   const std::map<std::string, std::string> expected{
-      {"datatype_size_heap_overflow.h5", "dataset '/supports' has a float datatype of 38152 bytes"},
+      {"datatype_size_heap_overflow.h5", "'/supports': its float datatype declares elements of 38152 bytes"},
       {"extent_out_of_memory.h5", "dataset '/nodes' declares 8 x 1174405122 elements of 8 bytes but stores 132 bytes"},
       {"chunk_shape_segv.h5", "dataset '/points' has chunks of rank 2, 5 x 56066 elements of 8 bytes"},
       {"chunk_shape_heap_overflow.h5", "dataset '/nodes' has chunks of rank 2, 20 x 4 elements of 8 bytes"},
       {"extent_2p38_bad_alloc.h5", "(1400 bytes), dataset '/nodes' declares 274877906944 x 2 elements"},
       {"object_header_size_leak.h5", "'/supports': the object header at byte 6064 declares 5374208 bytes"},
       {"fill_value_libhdf5_leak.h5", "'/points' is not a readable dataset"},  // HDF5: fill size exceeds buffer
-      {"group_heap_size_alloc.h5", "'/fields': its name heap at byte 9016 declares 22236523160141912 bytes"}};
+      {"group_heap_size_alloc.h5", "'/fields': its name heap at byte 9016 declares 22236523160141912 bytes"},
+      {"root_continuation_size_alloc.h5", "the root group: a continuation of its object header at byte 800 declares"},
+      {"root_heap_in_continuation_alloc.h5", "the root group: its name heap at byte 680 declares 45317471250415792 bytes"},
+      {"filter_id_nbit_segv.h5", "dataset '/nodes' is stored with HDF5 filter 5 (fletcher32) and 0 parameters"}};
   std::vector<fs::path> files;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec))

@@ -7,8 +7,14 @@
 //   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
 //   /points                m x dim     sample points, e.g. Gauss points (optional)
 //   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
-// write_node_data(path, data) writes it and an XDMF file beside it (same name, extension .xmf)
-// with one Polyvertex grid for the nodes and one for the points, so ParaView opens the pair.
+//   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
+// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
+// parameters, say); datasets carry "units" where NodeData::units names them.
+// write_node_data(path, data) writes it and, beside it, one XDMF file per grid (one grid per
+// file is what meshio reads): <name>.xmf for the nodes, <name>_points.xmf for the points.
+// write_time_series(path, series) writes frames of one point set (moving, with fields per
+// frame) and a temporal XDMF collection, which ParaView plays as an animation:
+//   /times  steps;  /topology/points  n;  /steps/<k>/points  n x dim;  /steps/<k>/fields/<name>
 // In memory every array is Eigen column-per-entity (components x count), like
 // NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
 //
@@ -26,6 +32,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -200,34 +207,34 @@ public:
   /// Writes `values` (components x count) as the dataset `dataset` (count, or count x
   /// components), creating the parent groups.
   void write(const std::string& dataset, const Eigen::MatrixXd& values) {
-    detail::QuietHdf5 quiet;
-    check_path(dataset);
-    EFG_REQUIRE(writable_, "hdf5: file '", path_.string(), "' is open read-only; cannot write '", dataset, "'");
     EFG_REQUIRE(values.allFinite(), "hdf5: file '", path_.string(), "', dataset '", dataset,
                 "': values must be finite");
-    EFG_REQUIRE(!contains(dataset), "hdf5: file '", path_.string(), "' already has '", dataset, "'");
-    const hsize_t count = static_cast<hsize_t>(values.cols()), components = static_cast<hsize_t>(values.rows());
-    EFG_REQUIRE(count > 0 && components > 0, "hdf5: file '", path_.string(), "', dataset '", dataset, "' would be ",
-                values.cols(), " x ", values.rows(), "; expected a non-empty array");
-    const int rank = components == 1 ? 1 : 2;
-    const hsize_t dims[2] = {count, components};
-    // Chunks of at most ~1 MiB; the checksum filter needs chunked storage.
-    const hsize_t chunk_rows = std::max<hsize_t>(1, std::min<hsize_t>(count, (1u << 17) / components));
-    const hsize_t chunk[2] = {chunk_rows, components};
-    const detail::Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
-    const detail::Handle create(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-    const detail::Handle links(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
-    const bool ok = space.valid() && create.valid() && links.valid() && H5Pset_chunk(create.get(), rank, chunk) >= 0 &&
-                    H5Pset_fletcher32(create.get()) >= 0 && H5Pset_create_intermediate_group(links.get(), 1) >= 0;
-    EFG_REQUIRE(ok, "hdf5: file '", path_.string(), "', dataset '", dataset, "': cannot set up the dataset",
+    create_dataset(dataset, values.cols(), values.rows(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
+  }
+
+  /// Writes `values` as a rank-1 dataset of 64-bit integers (e.g. the Polyvertex connectivity
+  /// that XDMF readers such as meshio need).
+  void write_integers(const std::string& dataset, const std::vector<std::int64_t>& values) {
+    create_dataset(dataset, static_cast<Index>(values.size()), 1, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+  }
+
+  /// Attaches the string attribute `name` = `value` to `object` ("/" for the file, or a
+  /// dataset path), replacing one of the same name.
+  void set_attribute(const std::string& object, const std::string& name, const std::string& value) {
+    const detail::Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+    const bool ok = type.valid() && H5Tset_size(type.get(), std::max<std::size_t>(1, value.size())) >= 0 &&
+                    H5Tset_strpad(type.get(), H5T_STR_NULLPAD) >= 0;
+    EFG_REQUIRE(ok, "hdf5: file '", path_.string(), "': cannot make the string type of attribute '", name, "'",
                 detail::hdf5_reason());
-    const detail::Handle set(
-        H5Dcreate2(file_.get(), dataset.c_str(), H5T_IEEE_F64LE, space.get(), links.get(), create.get(), H5P_DEFAULT),
-        H5Dclose);
-    EFG_REQUIRE(set.valid(), "hdf5: file '", path_.string(), "': cannot create dataset '", dataset, "'",
-                detail::hdf5_reason());
-    EFG_REQUIRE(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0,
-                "hdf5: file '", path_.string(), "': writing dataset '", dataset, "' failed", detail::hdf5_reason());
+    const std::string padded = value.empty() ? std::string(1, '\0') : value;
+    write_attribute(object, name, type.get(), type.get(), padded.data());
+  }
+
+  /// Attaches the number attribute `name` = `value` to `object`.
+  void set_attribute(const std::string& object, const std::string& name, double value) {
+    EFG_REQUIRE(std::isfinite(value), "hdf5: file '", path_.string(), "': attribute '", name, "' of '", object,
+                "' = ", value, "; expected a finite value");
+    write_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
   }
 
   /// Reads a rank-1 (count) or rank-2 (count x components) numeric dataset as components x count.
@@ -275,6 +282,57 @@ public:
 private:
   explicit Hdf5File(std::filesystem::path path) : path_(std::move(path)) {}
 
+  // A chunked, checksummed dataset of count x components elements of `file_type`, written from
+  // `data` (count-major, `memory_type`), its parent groups created.
+  void create_dataset(const std::string& dataset, Index count_, Index components_, hid_t file_type, hid_t memory_type,
+                      const void* data) {
+    detail::QuietHdf5 quiet;
+    check_path(dataset);
+    EFG_REQUIRE(writable_, "hdf5: file '", path_.string(), "' is open read-only; cannot write '", dataset, "'");
+    EFG_REQUIRE(!contains(dataset), "hdf5: file '", path_.string(), "' already has '", dataset, "'");
+    EFG_REQUIRE(count_ > 0 && components_ > 0, "hdf5: file '", path_.string(), "', dataset '", dataset,
+                "' would be ", count_, " x ", components_, "; expected a non-empty array");
+    const hsize_t count = static_cast<hsize_t>(count_), components = static_cast<hsize_t>(components_);
+    const int rank = components == 1 ? 1 : 2;
+    const hsize_t dims[2] = {count, components};
+    // Chunks of at most ~1 MiB; the checksum filter needs chunked storage.
+    const hsize_t chunk_rows = std::max<hsize_t>(1, std::min<hsize_t>(count, (1u << 17) / components));
+    const hsize_t chunk[2] = {chunk_rows, components};
+    const detail::Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+    const detail::Handle create(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    const detail::Handle links(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    const bool ok = space.valid() && create.valid() && links.valid() && H5Pset_chunk(create.get(), rank, chunk) >= 0 &&
+                    H5Pset_fletcher32(create.get()) >= 0 && H5Pset_create_intermediate_group(links.get(), 1) >= 0;
+    EFG_REQUIRE(ok, "hdf5: file '", path_.string(), "', dataset '", dataset, "': cannot set up the dataset",
+                detail::hdf5_reason());
+    const detail::Handle set(
+        H5Dcreate2(file_.get(), dataset.c_str(), file_type, space.get(), links.get(), create.get(), H5P_DEFAULT),
+        H5Dclose);
+    EFG_REQUIRE(set.valid(), "hdf5: file '", path_.string(), "': cannot create dataset '", dataset, "'",
+                detail::hdf5_reason());
+    EFG_REQUIRE(H5Dwrite(set.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0, "hdf5: file '",
+                path_.string(), "': writing dataset '", dataset, "' failed", detail::hdf5_reason());
+  }
+
+  void write_attribute(const std::string& object, const std::string& name, hid_t file_type, hid_t memory_type,
+                       const void* value) {
+    detail::QuietHdf5 quiet;
+    EFG_REQUIRE(writable_, "hdf5: file '", path_.string(), "' is open read-only; cannot set attribute '", name, "'");
+    EFG_REQUIRE(detail::valid_name(name), "hdf5: file '", path_.string(), "': attribute name '", name,
+                "'; expected a non-empty name without '/'");
+    EFG_REQUIRE(object == "/" || contains(object), "hdf5: file '", path_.string(), "': no object '", object,
+                "' to attach attribute '", name, "' to");
+    if (H5Aexists_by_name(file_.get(), object.c_str(), name.c_str(), H5P_DEFAULT) > 0)
+      H5Adelete_by_name(file_.get(), object.c_str(), name.c_str(), H5P_DEFAULT);
+    const detail::Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    const detail::Handle attribute(
+        H5Acreate_by_name(file_.get(), object.c_str(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                          H5P_DEFAULT),
+        H5Aclose);
+    EFG_REQUIRE(attribute.valid() && H5Awrite(attribute.get(), memory_type, value) >= 0, "hdf5: file '",
+                path_.string(), "': cannot write attribute '", name, "' of '", object, "'", detail::hdf5_reason());
+  }
+
   // A dataset compressed by a filter this library lacks (a plugin such as LZF) fails to read
   // as corrupt data would; name the filter instead.
   void require_filters_available(const detail::Handle& set, const std::string& dataset) const {
@@ -292,6 +350,18 @@ private:
                   id, name[0] ? " (" + std::string(name) + ")" : std::string(),
                   ", which this HDF5 library cannot decode; expected a file without it or the filter's plugin "
                   "installed (HDF5_PLUGIN_PATH)");
+      // libhdf5's own filters read their parameters unchecked: nbit and scale-offset with too few
+      // of them dereference a null pointer (a corrupted filter id turned fletcher32 into nbit),
+      // so those two, which pack integers and are not written for doubles, are refused, and
+      // deflate and szip need their parameters.
+      const bool parameters_ok = id == H5Z_FILTER_NBIT || id == H5Z_FILTER_SCALEOFFSET ? false
+                                 : id == H5Z_FILTER_DEFLATE                            ? values >= 1
+                                 : id == H5Z_FILTER_SZIP                               ? values >= 4
+                                                                                       : true;
+      EFG_REQUIRE(parameters_ok, "hdf5: file '", path_.string(), "', dataset '", dataset, "' is stored with HDF5 filter ",
+                  id, name[0] ? " (" + std::string(name) + ")" : std::string(), " and ", values,
+                  " parameters; expected fletcher32, shuffle, deflate (1 parameter) or szip (4), as floating-point "
+                  "datasets are written (corrupt filter pipeline?)");
     }
   }
 
@@ -403,24 +473,66 @@ private:
     return value;
   }
 
-  // A group's symbol table names a local heap whose declared size libhdf5 allocates at once.
-  void require_heap_in_file(const unsigned char* header, std::size_t size, const std::string& where) const {
-    for (std::size_t k = 16; k + 8 <= size;) {  // version 1 messages: type, size, flags, 3 reserved
-      const std::size_t type = little_endian(header + k, 2), length = little_endian(header + k + 2, 2);
+  // Version-1 header messages (type 2, size 2, flags 1, reserved 3, body) in `bytes` from
+  // `first`: a symbol table's name heap and every continuation block must lie inside the file;
+  // continuation blocks are scanned in turn, `depth` deep (libhdf5 allocates a continuation's
+  // declared length before reading it, and a group's heap size).
+  void require_messages_in_file(const unsigned char* bytes, std::size_t size, std::size_t first,
+                                const std::string& where, int depth) const {
+    for (std::size_t k = first; k + 8 <= size;) {
+      const std::size_t type = little_endian(bytes + k, 2), length = little_endian(bytes + k + 2, 2);
       if (length > size - k - 8) return;  // libhdf5 reports it
+      const unsigned char* body = bytes + k + 8;
       if (type == 0x11 && length >= 16) {
-        const std::uint64_t heap = little_endian(header + k + 16, 8);
+        const std::uint64_t heap = little_endian(body + 8, 8);
         unsigned char block[32] = {};
         const bool read = heap < file_size_ && read_bytes(heap, block, sizeof block) == sizeof block &&
                           std::memcmp(block, "HEAP", 4) == 0;
-        if (!read) return;  // libhdf5 reports it
-        const std::uint64_t bytes = little_endian(block + 8, 8), data = little_endian(block + 24, 8);
-        EFG_REQUIRE(bytes <= file_size_ && data <= file_size_ - bytes, where, ": its name heap at byte ", heap,
-                    " declares ", bytes, " bytes at byte ", data, "; expected them inside the file (corrupt heap)");
-        return;
+        if (read) {
+          const std::uint64_t heap_bytes = little_endian(block + 8, 8), data = little_endian(block + 24, 8);
+          EFG_REQUIRE(heap_bytes <= file_size_ && data <= file_size_ - heap_bytes, where, ": its name heap at byte ", heap,
+                      " declares ", heap_bytes, " bytes at byte ", data, "; expected them inside the file (corrupt heap)");
+        }
+      } else if (type == 0x03 && length >= 8 && (body[0] & 0x0f) <= 1) {
+        // An integer or floating-point datatype: libhdf5 sizes the dataset's chunks by the
+        // element size when opening it, and on a corrupt one fails there but leaks the
+        // half-opened dataset; refuse it first.
+        const std::uint64_t element = little_endian(body + 4, 4);
+        EFG_REQUIRE(element >= 1 && element <= 16, where, ": its ", (body[0] & 0x0f) == 0 ? "integer" : "float",
+                    " datatype declares elements of ", element, " bytes; expected 1 to 16 (corrupt datatype)");
+      } else if (type == 0x08 && length >= 11 && body[0] == 3 && body[1] == 2) {
+        // A chunked layout (version 3): rank + 1, the B-tree address, then the chunk's extent
+        // and element size in 4 bytes each. libhdf5 refuses a chunk of 4 GiB or more or an
+        // empty one but leaks its half-opened dataset doing so; refuse it first.
+        const std::size_t dims = body[2];
+        bool ok = dims >= 2 && dims <= 33 && length >= 11 + 4 * dims;
+        std::uint64_t bytes_per_chunk = 1;
+        for (std::size_t d = 0; ok && d < dims; ++d) {
+          const std::uint64_t extent = little_endian(body + 11 + 4 * d, 4);
+          ok = extent >= 1 && extent < (std::uint64_t(1) << 32) / bytes_per_chunk;
+          bytes_per_chunk *= extent;
+        }
+        EFG_REQUIRE(ok, where, ": its chunked layout declares ", dims, " chunk dimensions",
+                    dims >= 2 && length >= 11 + 4 * dims ? " of " + chunk_dimensions(body + 11, dims) : std::string(),
+                    "; expected a non-empty chunk under 4 GiB (corrupt layout)");
+      } else if (type == 0x10 && length >= 16) {
+        const std::uint64_t at = little_endian(body, 8), chunk_bytes = little_endian(body + 8, 8);
+        EFG_REQUIRE(at < file_size_ && chunk_bytes <= file_size_ - at, where,
+                    ": a continuation of its object header at byte ", at, " declares ", chunk_bytes,
+                    " bytes; expected them inside the file (corrupt object header)");
+        if (depth > 0) {
+          std::vector<unsigned char> chunk(static_cast<std::size_t>(std::min<std::uint64_t>(chunk_bytes, 1 << 20)));
+          require_messages_in_file(chunk.data(), read_bytes(at, chunk.data(), chunk.size()), 0, where, depth - 1);
+        }
       }
       k += 8 + length;
     }
+  }
+
+  static std::string chunk_dimensions(const unsigned char* at, std::size_t dims) {
+    std::string text;
+    for (std::size_t d = 0; d < dims; ++d) text += (d ? " x " : "") + std::to_string(little_endian(at + 4 * d, 4));
+    return text;
   }
 
   std::size_t read_bytes(std::uint64_t at, unsigned char* out, std::size_t count) const {
@@ -457,7 +569,7 @@ private:
                 " bytes left in the file (corrupt object header)");
     if (prefix[0] != 1 || !plain_sizes_) return;
     std::vector<unsigned char> header(static_cast<std::size_t>(std::min<std::uint64_t>(start + size, 1 << 20)));
-    require_heap_in_file(header.data(), read_bytes(at, header.data(), header.size()), where);
+    require_messages_in_file(header.data(), read_bytes(at, header.data(), header.size()), 16, where, 8);
   }
 
   // The size a file being written has once flushed; that of a read-only file when opened.
@@ -490,7 +602,20 @@ struct NodeData {
   std::map<std::string, Eigen::MatrixXd> fields;       ///< components x n each
   Eigen::MatrixXd points;                              ///< dim x m; 0 x 0 when absent
   std::map<std::string, Eigen::MatrixXd> point_fields; ///< components x m each
+  /// String attributes of the file (written, not read back: h5py and h5dump show them).
+  std::map<std::string, std::string> attributes;
+  /// "units" of the datasets: keys "nodes", "points", or a field name (nodal and point field).
+  std::map<std::string, std::string> units;
 };
+
+/// Adds one scalar field per row of `values` (components x n) to `fields`, named by `names`
+/// (e.g. sigma_xx, sigma_yy, sigma_xy for a 2D Voigt stress), so every reader shows each by name.
+inline void add_components(std::map<std::string, Eigen::MatrixXd>& fields, const Eigen::MatrixXd& values,
+                           const std::vector<std::string>& names) {
+  EFG_REQUIRE(static_cast<Index>(names.size()) == values.rows(), "add_components: ", names.size(), " names for ",
+              values.rows(), " components; expected one name per component");
+  for (std::size_t c = 0; c < names.size(); ++c) fields[names[c]] = values.row(static_cast<Index>(c));
+}
 
 /// NodeData with the positions and support radii of a node cloud (anything with size(),
 /// position(i) and support_radius(i), such as efg::NodeCloud<Dim>).
@@ -508,10 +633,17 @@ NodeData node_data_of(const Cloud& cloud) {
   return data;
 }
 
-/// The XDMF file written beside an HDF5 file: same name, extension .xmf.
+/// The XDMF file of the nodes written beside an HDF5 file: same name, extension .xmf.
 inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_extension(".xmf");
+  return p;
+}
+
+/// The XDMF file of the sample points: <name>_points.xmf.
+inline std::filesystem::path xdmf_points_path_for(const std::filesystem::path& h5_path) {
+  std::filesystem::path p = h5_path;
+  p.replace_filename(h5_path.stem().string() + "_points.xmf");
   return p;
 }
 
@@ -552,38 +684,132 @@ inline void check_node_data(const NodeData& data, const std::string& where) {
 
 }  // namespace detail
 
-/// Writes `data` to `h5_path` and its XDMF description to xdmf_path_for(h5_path); refuses an
-/// `h5_path` ending in .xmf, whose description would overwrite the data.
-inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
-  EFG_REQUIRE(xdmf_path_for(h5_path) != h5_path, "write_node_data: '", h5_path.string(),
+namespace detail {
+
+inline std::vector<std::int64_t> vertex_ids(Index n) {
+  std::vector<std::int64_t> ids(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) ids[static_cast<std::size_t>(i)] = i;
+  return ids;
+}
+
+// The file's own attributes (efg_version, created_by) and the caller's.
+inline void write_file_attributes(Hdf5File& file, const std::map<std::string, std::string>& attributes) {
+  file.set_attribute("/", "efg_version", EFG_VERSION_STRING);
+  file.set_attribute("/", "created_by", "efg " EFG_VERSION_STRING ", the element-free Galerkin library");
+  for (const auto& [name, value] : attributes) file.set_attribute("/", name, value);
+}
+
+inline void refuse_xdmf_name(const std::filesystem::path& h5_path, const char* who) {
+  EFG_REQUIRE(xdmf_path_for(h5_path) != h5_path, who, ": '", h5_path.string(),
               "' is also the name of its XDMF description (extension .xmf), which would overwrite the data; "
               "expected an HDF5 file name such as '", std::filesystem::path(h5_path).replace_extension(".h5").string(),
               "'");
+}
+
+}  // namespace detail
+
+/// Writes `data` to `h5_path` and its XDMF descriptions (xdmf_path_for, xdmf_points_path_for);
+/// refuses an `h5_path` ending in .xmf, whose description would overwrite the data.
+inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
+  detail::refuse_xdmf_name(h5_path, "write_node_data");
   detail::check_node_data(data, "write_node_data for '" + h5_path.string() + "'");
   Hdf5File file = Hdf5File::create(h5_path);
+  detail::write_file_attributes(file, data.attributes);
+  auto units = [&](const std::string& key, const std::string& dataset) {
+    const auto it = data.units.find(key);
+    if (it != data.units.end()) file.set_attribute(dataset, "units", it->second);
+  };
   file.write("/nodes", data.nodes);
+  units("nodes", "/nodes");
   const Index n = data.nodes.cols(), m = data.points.cols(), dim = data.nodes.rows();
-  XdmfPointGrid node_grid{"nodes", {"/nodes", n, dim}, {}};
+  file.write_integers("/topology/nodes", detail::vertex_ids(n));
+  XdmfPointGrid node_grid{"nodes", {"/nodes", n, dim}, {"/topology/nodes", n, 1, true}, {}};
   if (data.supports.size() > 0) {
     file.write("/supports", data.supports);
+    units("nodes", "/supports");
     node_grid.attributes.push_back({"support", {"/supports", n, data.supports.rows()}});
   }
   for (const auto& [name, values] : data.fields) {
     file.write("/fields/" + name, values);
+    units(name, "/fields/" + name);
     node_grid.attributes.push_back({name, {"/fields/" + name, n, values.rows()}});
   }
-  std::vector<XdmfPointGrid> grids{node_grid};
+  XdmfPointGrid point_grid{"points", {"/points", m, dim}, {"/topology/points", m, 1, true}, {}};
   if (m > 0) {
     file.write("/points", data.points);
-    XdmfPointGrid point_grid{"points", {"/points", m, dim}, {}};
+    units("points", "/points");
+    file.write_integers("/topology/points", detail::vertex_ids(m));
     for (const auto& [name, values] : data.point_fields) {
       file.write("/point_fields/" + name, values);
+      units(name, "/point_fields/" + name);
       point_grid.attributes.push_back({name, {"/point_fields/" + name, m, values.rows()}});
     }
-    grids.push_back(point_grid);
   }
   file.close();
-  write_xdmf(xdmf_path_for(h5_path), h5_path.filename().string(), grids);
+  const std::string h5_name = h5_path.filename().string();
+  write_xdmf(xdmf_path_for(h5_path), xdmf_document(h5_name, node_grid));
+  if (m > 0) write_xdmf(xdmf_points_path_for(h5_path), xdmf_document(h5_name, point_grid));
+}
+
+/// Frames of one point set: its positions and fields at increasing times (see the layout at
+/// the top). A single entry in `points` serves every frame (fixed points).
+struct TimeSeries {
+  std::string name = "frames";
+  std::vector<double> times;
+  std::vector<Eigen::MatrixXd> points;                          ///< dim x n per frame, or one for all
+  std::vector<std::map<std::string, Eigen::MatrixXd>> fields;   ///< per frame: components x n each
+  std::map<std::string, std::string> attributes;                ///< of the file
+  std::map<std::string, std::string> units;                     ///< "points" or a field name
+};
+
+/// Writes `series` to `h5_path` and its temporal XDMF collection to xdmf_path_for(h5_path).
+inline void write_time_series(const std::filesystem::path& h5_path, const TimeSeries& series) {
+  detail::refuse_xdmf_name(h5_path, "write_time_series");
+  const std::string where = "write_time_series for '" + h5_path.string() + "'";
+  const std::size_t steps = series.times.size();
+  EFG_REQUIRE(steps > 0, where, ": no frames");
+  EFG_REQUIRE(series.points.size() == 1 || series.points.size() == steps, where, ": ", series.points.size(),
+              " point sets for ", steps, " frames; expected 1 or ", steps);
+  EFG_REQUIRE(series.fields.empty() || series.fields.size() == steps, where, ": fields for ", series.fields.size(),
+              " frames; expected none or ", steps);
+  const Index n = series.points.front().cols(), dim = series.points.front().rows();
+  for (std::size_t k = 0; k < series.points.size(); ++k)
+    EFG_REQUIRE(series.points[k].cols() == n && series.points[k].rows() == dim && n > 0 && (dim == 2 || dim == 3),
+                where, ": frame ", k, " has ", series.points[k].cols(), " points of dimension ", series.points[k].rows(),
+                "; expected ", n, " of dimension ", dim, " (2 or 3), as frame 0");
+  for (std::size_t k = 0; k < series.fields.size(); ++k)
+    for (const auto& [name, values] : series.fields[k]) {
+      EFG_REQUIRE(detail::valid_name(name), where, ": field name '", name, "' must be non-empty without '/'");
+      EFG_REQUIRE(values.cols() == n && values.rows() >= 1, where, ": frame ", k, ", field '", name, "' has ",
+                  values.cols(), " entries; expected ", n, " (one per point)");
+    }
+  Hdf5File file = Hdf5File::create(h5_path);
+  detail::write_file_attributes(file, series.attributes);
+  auto units = [&](const std::string& key, const std::string& dataset) {
+    const auto it = series.units.find(key);
+    if (it != series.units.end()) file.set_attribute(dataset, "units", it->second);
+  };
+  file.write("/times", Eigen::Map<const Eigen::RowVectorXd>(series.times.data(), static_cast<Index>(steps)));
+  file.write_integers("/topology/points", detail::vertex_ids(n));
+  std::vector<XdmfTimeStep> xdmf_steps;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const std::string step = "/steps/" + std::to_string(k);
+    const std::string points = series.points.size() == 1 ? "/steps/0/points" : step + "/points";
+    if (k == 0 || series.points.size() > 1) {
+      file.write(points, series.points[series.points.size() == 1 ? 0 : k]);
+      units("points", points);
+    }
+    XdmfTimeStep s{series.times[k], {series.name + "_" + std::to_string(k), {points, n, dim}, {"/topology/points", n, 1, true}, {}}};
+    if (!series.fields.empty())
+      for (const auto& [name, values] : series.fields[k]) {
+        file.write(step + "/fields/" + name, values);
+        units(name, step + "/fields/" + name);
+        s.grid.attributes.push_back({name, {step + "/fields/" + name, n, values.rows()}});
+      }
+    xdmf_steps.push_back(std::move(s));
+  }
+  file.close();
+  write_xdmf(xdmf_path_for(h5_path), xdmf_time_series(h5_path.filename().string(), series.name, xdmf_steps));
 }
 
 /// Reads a node file written by write_node_data (or any file with the same layout).
