@@ -7,6 +7,9 @@
 //                         the exact displacements imposed on x = 0.
 //   KirschPlate           an infinite plate with a circular hole of radius a centred at the
 //                         origin under uniaxial tension sigma along x at infinity.
+//   LameRing              a thick ring a <= |x - c| <= b whose inner surface is moved radially
+//                         by delta (u_r(a) = delta), the outer surface traction-free (Lamé):
+//                         u_r = A r + B / r, eps_rr = A - B / r^2, eps_tt = A + B / r^2.
 //
 // Stresses are Voigt vectors (sigma_xx, sigma_yy, sigma_xy); points are (x, y). Plane strain is
 // the plane-stress formula with E' = E / (1 - nu^2) and nu' = nu / (1 - nu). Parameters are
@@ -144,6 +147,95 @@ struct KirschPlate {
     // than a / 2 is surely a mistake.
     EFG_REQUIRE(p.norm() >= a / 2, "KirschPlate: point (", p.x(), ", ", p.y(), ") at r = ", p.norm(),
                 " lies inside the hole of radius a = ", a, "; expected r >= a (r >= a / 2 is tolerated)");
+  }
+};
+
+struct LameRing {
+  double a = 30;                          ///< inner radius
+  double b = 60;                          ///< outer radius
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();  ///< centre
+  double E = 1e3;                         ///< Young's modulus
+  double nu = 0.3;                        ///< Poisson's ratio
+  double delta = -1;                      ///< prescribed radial displacement of the inner surface
+  bool plane_strain = false;
+
+  /// Young's modulus and Poisson's ratio of the plane-stress formulas (converted for plane strain).
+  double effective_E() const { return plane_strain ? E / (1 - nu * nu) : E; }
+  double effective_nu() const { return plane_strain ? nu / (1 - nu) : nu; }
+
+  /// B of u_r = A r + B / r: sigma_rr(b) = 0 gives (1 + nu') A = (1 - nu') B / b^2, u_r(a) = delta the rest.
+  double coefficient_B() const {
+    check_parameters();
+    const double ne = effective_nu();
+    return delta / ((1 - ne) * a / ((1 + ne) * b * b) + 1 / a);
+  }
+  double coefficient_A() const {
+    const double ne = effective_nu();
+    return coefficient_B() * (1 - ne) / ((1 + ne) * b * b);
+  }
+
+  /// Radial displacement u_r at radius r.
+  double radial_displacement(double r) const { return coefficient_A() * r + coefficient_B() / r; }
+  /// Radial strain eps_rr and hoop strain eps_tt at x.
+  double radial_strain(const Eigen::Vector2d& x) const {
+    const double r = radius(x);
+    return coefficient_A() - coefficient_B() / (r * r);
+  }
+  double hoop_strain(const Eigen::Vector2d& x) const {
+    const double r = radius(x);
+    return coefficient_A() + coefficient_B() / (r * r);
+  }
+  /// sigma_rr and sigma_tt at x.
+  Eigen::Vector2d polar_stress(const Eigen::Vector2d& x) const {
+    const double err = radial_strain(x), ett = hoop_strain(x);
+    const double ne = effective_nu(), k = effective_E() / (1 - ne * ne);
+    return {k * (err + ne * ett), k * (ett + ne * err)};
+  }
+
+  Eigen::Vector2d displacement(const Eigen::Vector2d& x) const {
+    const double r = radius(x);
+    return radial_displacement(r) * (x - c) / r;
+  }
+  /// (eps_xx, eps_yy, engineering gamma_xy).
+  Eigen::Vector3d strain(const Eigen::Vector2d& x) const {
+    const double r = radius(x), cs = (x.x() - c.x()) / r, sn = (x.y() - c.y()) / r;
+    const double err = radial_strain(x), ett = hoop_strain(x);
+    return {err * cs * cs + ett * sn * sn, err * sn * sn + ett * cs * cs, 2 * (err - ett) * sn * cs};
+  }
+  /// (sigma_xx, sigma_yy, sigma_xy).
+  Eigen::Vector3d stress(const Eigen::Vector2d& x) const {
+    const double r = radius(x), cs = (x.x() - c.x()) / r, sn = (x.y() - c.y()) / r;
+    const Eigen::Vector2d s = polar_stress(x);
+    return {s(0) * cs * cs + s(1) * sn * sn, s(0) * sn * sn + s(1) * cs * cs, (s(0) - s(1)) * sn * cs};
+  }
+  /// sigma n on a boundary with the given outward unit normal.
+  Eigen::Vector2d traction(const Eigen::Vector2d& x, const Eigen::Vector2d& normal) const {
+    detail::require_unit_normal("LameRing::traction", normal);
+    return detail::voigt_traction(stress(x), normal);
+  }
+
+  void check_parameters() const {
+    EFG_REQUIRE(std::isfinite(a) && std::isfinite(b) && a > 0 && b > a, "LameRing: radii a = ", a, ", b = ", b,
+                ", expected finite values with 0 < a < b");
+    EFG_REQUIRE(c.allFinite(), "LameRing: centre (", c.x(), ", ", c.y(), ") is not finite");
+    EFG_REQUIRE(std::isfinite(delta) && std::abs(delta) < a, "LameRing: inner displacement delta = ", delta,
+                ", expected a finite value with |delta| < a = ", a);
+    detail::require_isotropic_parameters("LameRing", E, nu, plane_strain);
+  }
+  void check(const Eigen::Vector2d& x) const {
+    check_parameters();
+    detail::require_finite_point("LameRing", x);
+    // As for KirschPlate, the formulas continue analytically beyond the ring, which a polygonal
+    // or moved boundary cuts slightly; a point far outside [a, b] is surely a mistake.
+    const double r = (x - c).norm();
+    EFG_REQUIRE(r >= a / 2 && r <= 2 * b, "LameRing: point (", x.x(), ", ", x.y(), ") at r = ", r,
+                " from the centre; expected a <= r <= b (a / 2 <= r <= 2 b is tolerated) with a = ", a, ", b = ", b);
+  }
+
+private:
+  double radius(const Eigen::Vector2d& x) const {
+    check(x);
+    return (x - c).norm();
   }
 };
 

@@ -1,0 +1,354 @@
+#pragma once
+// The Fig. 1 experiment of Liu & Shi (ICCV 2003) in a form with an exact answer: a thick ring
+// a_0 <= |x - c| <= b_0 whose inner radius is driven down by `compression` a_0 in `increments`
+// equal steps, the outer surface free. Each increment is a small-strain linear problem on the
+// current body, inner radial displacement delta = -compression a_0 / increments; its exact
+// solution is LameRing of the current radii. The body is then moved by the computed
+// displacement, and the next increment is solved on the moved body.
+//
+// Methods:
+//   efg_refined  EFG (problem layer, Nitsche) on the current ring, the nodes re-seeded at the
+//                target spacing every increment (grid_nodes of the current domain): the cloud
+//                keeps its spacing as the ring shrinks.
+//   efg_moved    EFG on the first cloud, its nodes moved by u^h every increment (no refinement).
+//   fem_initial  P1 FEM on the ring_mesh of the initial ring, its nodes moved by u_h every
+//                increment (no remeshing).
+// The boundaries of the EFG bodies are polygons (`boundary_vertices` per circle at the start)
+// whose vertices are moved by u^h; the FEM body is its mesh.
+//
+// Error of an increment: the radial strain eps_rr = n^T eps n (n = (x - c) / |x - c|) against
+// LameRing(a, b, delta) where a and b are the mean radii of the body's current inner and outer
+// boundary points (so each method is compared with the Lamé solution of the body as it is). It
+// is sampled on the same kind of polar Gauss rule for every method: in r, 3-point Gauss on
+// intervals about one spacing long between a and b; in theta, equally spaced points about half
+// a spacing apart at the outer radius; weights r dr dtheta. Reported: the relative L2 error
+// sqrt(int (e_h - e)^2 / int e^2) and the largest |e_h - e| over the points. FEM is evaluated by
+// locating the triangle holding each point (the nearest one for a point just outside the
+// polygonal body).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "efg/fem/elasticity.hpp"
+#include "efg/fem/mesh.hpp"
+#include "efg/fem/p1.hpp"
+#include "efg/fem/problems.hpp"
+#include "efg/integration/gauss.hpp"
+#include "efg/post/exact_solutions.hpp"
+#include "efg/post/fields.hpp"
+#include "efg/problem/elasticity.hpp"
+
+namespace efg::apps {
+
+enum class RingMethod { efg_refined, efg_moved, fem_initial };
+inline const char* to_string(RingMethod m) {
+  return m == RingMethod::efg_refined ? "efg_refined" : m == RingMethod::efg_moved ? "efg_moved" : "fem_initial";
+}
+
+struct RingCompressionOptions {
+  double a = 30, b = 60;              ///< initial inner and outer radii
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double E = 1e3, nu = 0.3;
+  bool plane_strain = true;
+  double compression = 0.5;           ///< the inner radius ends at (1 - compression) a
+  int increments = 10;
+  double spacing = 3;                 ///< EFG node spacing; FEM element size at the start
+  CutCellRule cut_cells = CutCellRule::clip;        ///< EFG background cells the boundary cuts
+  /// EFG inner displacement. Nitsche by default: with the problem layer's default penalty the
+  /// eps_rr error at increment 1 (spacing 3) is 7.3 % against 1.3 % by Nitsche, the difference
+  /// lying along the inner boundary.
+  EssentialMethod essential = EssentialMethod::nitsche;
+  int boundary_vertices = 0;          ///< per circle of the EFG polygons (0: 2 pi a_0 / (spacing / 2), at least 32)
+  int map_radial = 16, map_angular = 120;  ///< the strain-map grid of the last increment (0: none)
+};
+
+/// One increment of one method: the body it was solved on and the error there.
+struct RingIncrement {
+  int increment = 0;     ///< 1 .. increments
+  double a = 0, b = 0;   ///< mean inner and outer radii of the body solved on
+  Index nodes = 0;
+  double rel_l2_err_rr = 0, max_err_rr = 0;
+  double max_abs_rr = 0; ///< max |eps_rr| of the Lamé solution over the points (the scale of max_err_rr)
+  double seconds = 0;    ///< set-up, assembly and solve of the increment (not the error measurement)
+};
+
+/// eps_rr on the map grid of the last increment: point (i_r, i_t) of the body solved on.
+struct RingMapSample {
+  int ir = 0, it = 0;
+  Eigen::Vector2d x;
+  double exact = 0, computed = 0;
+};
+
+struct RingCompressionResult {
+  RingMethod method = RingMethod::efg_refined;
+  std::vector<RingIncrement> increments;
+  std::vector<RingMapSample> map;
+};
+
+/// The radii a_k, b_k (k = 0 .. increments) of the exact sequence: each increment moves the
+/// inner radius by delta and the outer by the Lamé u_r(b) of the current ring.
+inline std::vector<Eigen::Vector2d> lame_radii(const RingCompressionOptions& o) {
+  std::vector<Eigen::Vector2d> radii{{o.a, o.b}};
+  const double delta = -o.compression * o.a / o.increments;
+  for (int k = 0; k < o.increments; ++k) {
+    LameRing ring{radii.back().x(), radii.back().y(), o.centre, o.E, o.nu, delta, o.plane_strain};
+    radii.emplace_back(radii.back().x() + delta, radii.back().y() + ring.radial_displacement(ring.b));
+  }
+  return radii;
+}
+
+namespace detail {
+
+inline void check_ring_options(const RingCompressionOptions& o) {
+  EFG_REQUIRE(std::isfinite(o.a) && std::isfinite(o.b) && o.a > 0 && o.b > o.a, "compress_ring: radii a = ", o.a,
+              ", b = ", o.b, ", expected finite values with 0 < a < b");
+  EFG_REQUIRE(std::isfinite(o.compression) && o.compression > 0 && o.compression < 0.9,
+              "compress_ring: compression = ", o.compression, ", expected 0 < compression < 0.9");
+  EFG_REQUIRE(o.increments >= 1 && o.increments <= 1000, "compress_ring: increments = ", o.increments,
+              ", expected 1 .. 1000");
+  EFG_REQUIRE(std::isfinite(o.spacing) && o.spacing > 0 && o.spacing < o.b - o.a, "compress_ring: spacing = ",
+              o.spacing, ", expected 0 < spacing < b - a = ", o.b - o.a);
+  EFG_REQUIRE(o.boundary_vertices == 0 || o.boundary_vertices >= 8, "compress_ring: boundary_vertices = ",
+              o.boundary_vertices, ", expected 0 (automatic) or >= 8");
+  EFG_REQUIRE(o.map_radial >= 0 && o.map_angular >= 0 && (o.map_radial == 0) == (o.map_angular == 0),
+              "compress_ring: map grid ", o.map_radial, " x ", o.map_angular, ", expected both 0 or both > 0");
+}
+
+inline Eigen::Matrix2Xd circle_points(const Eigen::Vector2d& c, double r, Index n) {
+  Eigen::Matrix2Xd p(2, n);
+  for (Index k = 0; k < n; ++k) {
+    const double t = 2 * pi * static_cast<double>(k) / static_cast<double>(n);
+    p.col(k) = c + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+  }
+  return p;
+}
+
+inline double mean_radius(const Eigen::Matrix2Xd& p, const Eigen::Vector2d& c) {
+  return (p.colwise() - c).colwise().norm().mean();
+}
+
+inline double radial_component(const Eigen::Vector3d& eps, const Eigen::Vector2d& x, const Eigen::Vector2d& c) {
+  const Eigen::Vector2d n = (x - c).normalized();
+  return eps(0) * n.x() * n.x() + eps(1) * n.y() * n.y() + eps(2) * n.x() * n.y();
+}
+
+/// The polar Gauss rule of the file comment on a <= r <= b.
+struct PolarRule {
+  Eigen::Matrix2Xd points;
+  Eigen::VectorXd weights;
+};
+inline PolarRule polar_rule(const Eigen::Vector2d& c, double a, double b, double spacing) {
+  const int nr = std::max(4, static_cast<int>(std::lround((b - a) / spacing)));
+  const int nt = std::max(16, static_cast<int>(std::lround(2 * pi * b / (spacing / 2))));
+  const GaussRule1D g = gauss_legendre(3);
+  PolarRule rule;
+  rule.points.resize(2, 3 * nr * nt);
+  rule.weights.resize(3 * nr * nt);
+  Index q = 0;
+  const double dr = (b - a) / nr, dt = 2 * pi / nt;
+  for (int i = 0; i < nr; ++i)
+    for (Index g_i = 0; g_i < g.points.size(); ++g_i) {
+      const double r = a + dr * (i + 0.5 * (g.points[g_i] + 1));
+      for (int j = 0; j < nt; ++j) {
+        const double t = dt * (j + 0.5);
+        rule.points.col(q) = c + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+        rule.weights(q++) = 0.5 * g.weights[g_i] * dr * dt * r;
+      }
+    }
+  return rule;
+}
+
+/// The map grid: map_radial x map_angular points, radii at cell centres between a and b.
+inline Eigen::Matrix2Xd map_points(const RingCompressionOptions& o, double a, double b) {
+  Eigen::Matrix2Xd p(2, o.map_radial * o.map_angular);
+  for (int i = 0; i < o.map_radial; ++i)
+    for (int j = 0; j < o.map_angular; ++j) {
+      const double r = a + (b - a) * (i + 0.5) / o.map_radial, t = 2 * pi * j / o.map_angular;
+      p.col(i * o.map_angular + j) = o.centre + r * Eigen::Vector2d(std::cos(t), std::sin(t));
+    }
+  return p;
+}
+
+/// eps (Voigt) of the P1 solution at each point: the triangle holding it, or the one nearest
+/// to holding it (largest smallest barycentric coordinate) for a point just outside.
+inline std::vector<Eigen::Vector3d> fem_strains_at(const fem::Mesh<fem::P1>& mesh, const Eigen::VectorXd& u,
+                                                   const Eigen::Matrix2Xd& points) {
+  const Index ne = mesh.num_elements();
+  std::vector<Eigen::Matrix2d> inverse(static_cast<std::size_t>(ne));
+  std::vector<Eigen::Vector3d> strain(static_cast<std::size_t>(ne));
+  for (Index e = 0; e < ne; ++e) {
+    const auto X = mesh.element_nodes(e);
+    Eigen::Matrix2d J;
+    J << X.col(1) - X.col(0), X.col(2) - X.col(0);
+    inverse[static_cast<std::size_t>(e)] = J.inverse();
+    strain[static_cast<std::size_t>(e)] = fem::strain_at(mesh, u, e, Eigen::Vector2d(1.0 / 3, 1.0 / 3));
+  }
+  std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(points.cols()));
+  for (Index p = 0; p < points.cols(); ++p) {
+    double best = -std::numeric_limits<double>::infinity();
+    Index at = 0;
+    for (Index e = 0; e < ne && best < 0; ++e) {
+      const Eigen::Vector2d xi = inverse[static_cast<std::size_t>(e)] * (points.col(p) - mesh.nodes.col(mesh.elements(0, e)));
+      const double smallest = std::min({xi.x(), xi.y(), 1 - xi.x() - xi.y()});
+      if (smallest > best) {
+        best = smallest;
+        at = e;
+      }
+    }
+    out[static_cast<std::size_t>(p)] = strain[static_cast<std::size_t>(at)];
+  }
+  return out;
+}
+
+// Errors of eps_rr at the polar rule of the body (a, b) against LameRing(a, b, delta).
+inline void measure_increment(RingIncrement& row, const LameRing& ring, const PolarRule& rule,
+                              const std::function<Eigen::Vector3d(Index)>& strain_of) {
+  double err2 = 0, ref2 = 0;
+  for (Index q = 0; q < rule.points.cols(); ++q) {
+    const Eigen::Vector2d x = rule.points.col(q);
+    const double exact = ring.radial_strain(x);
+    const double e = radial_component(strain_of(q), x, ring.c) - exact;
+    err2 += rule.weights(q) * e * e;
+    ref2 += rule.weights(q) * exact * exact;
+    row.max_err_rr = std::max(row.max_err_rr, std::abs(e));
+    row.max_abs_rr = std::max(row.max_abs_rr, std::abs(exact));
+  }
+  row.rel_l2_err_rr = std::sqrt(err2 / ref2);
+}
+
+inline void record_map(RingCompressionResult& out, const RingCompressionOptions& o, const LameRing& ring,
+                       const Eigen::Matrix2Xd& points, const std::function<Eigen::Vector3d(Index)>& strain_of) {
+  for (Index p = 0; p < points.cols(); ++p) {
+    const Eigen::Vector2d x = points.col(p);
+    out.map.push_back({static_cast<int>(p / o.map_angular), static_cast<int>(p % o.map_angular), x,
+                       ring.radial_strain(x), radial_component(strain_of(p), x, ring.c)});
+  }
+}
+
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o) {
+  RingCompressionResult out;
+  out.method = RingMethod::fem_initial;
+  const double delta = -o.compression * o.a / o.increments;
+  const auto n_radial = std::max<Index>(1, std::lround((o.b - o.a) / o.spacing));
+  const auto n_angular = std::max<Index>(8, std::lround(2 * pi * (o.a + o.b) / 2 / o.spacing));
+  fem::Mesh<fem::P1> mesh = fem::ring_mesh<fem::P1>([&](double) { return o.a; }, [&](double) { return o.b; }, o.centre,
+                                                    n_radial, n_angular);
+  // Boundary nodes of each tag, for the mean radii.
+  auto boundary_nodes_of = [&](int tag) {
+    std::vector<Index> ids;
+    const auto& sides = mesh.boundary(tag);
+    for (Index s = 0; s < sides.cols(); ++s) ids.push_back(sides(0, s));
+    return ids;
+  };
+  const std::vector<Index> inner_ids = boundary_nodes_of(boundary_tag::inner), outer_ids = boundary_nodes_of(boundary_tag::outer);
+  auto mean_radius_of = [&](const std::vector<Index>& ids) {
+    double s = 0;
+    for (Index I : ids) s += (mesh.nodes.col(I) - o.centre).norm();
+    return s / static_cast<double>(ids.size());
+  };
+  for (int k = 1; k <= o.increments; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RingIncrement row;
+    row.increment = k;
+    row.a = mean_radius_of(inner_ids);
+    row.b = mean_radius_of(outer_ids);
+    row.nodes = mesh.num_nodes();
+    const LameRing ring{row.a, row.b, o.centre, o.E, o.nu, delta, o.plane_strain};
+    fem::ElasticityProblem problem;
+    const Eigen::Vector2d c = o.centre;
+    problem.displacements.push_back(
+        {boundary_tag::inner, [c, delta](const Eigen::Vector2d& x) -> Eigen::Vector2d { return delta * (x - c).normalized(); }});
+    const fem::FemSolution s = fem::solve(mesh, fem::material_of(ring), problem);
+    row.seconds = seconds_since(t0);
+    const PolarRule rule = polar_rule(o.centre, row.a, row.b, o.spacing);
+    const std::vector<Eigen::Vector3d> strains = fem_strains_at(mesh, s.u, rule.points);
+    measure_increment(row, ring, rule, [&](Index q) { return strains[static_cast<std::size_t>(q)]; });
+    if (k == o.increments && o.map_radial > 0) {
+      const Eigen::Matrix2Xd points = map_points(o, row.a, row.b);
+      const std::vector<Eigen::Vector3d> at = fem_strains_at(mesh, s.u, points);
+      record_map(out, o, ring, points, [&](Index p) { return at[static_cast<std::size_t>(p)]; });
+    }
+    out.increments.push_back(row);
+    mesh.nodes += Eigen::Map<const Eigen::Matrix2Xd>(s.u.data(), 2, mesh.num_nodes());
+  }
+  return out;
+}
+
+inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, bool refine) {
+  RingCompressionResult out;
+  out.method = refine ? RingMethod::efg_refined : RingMethod::efg_moved;
+  const double delta = -o.compression * o.a / o.increments;
+  const Index vertices =
+      o.boundary_vertices > 0 ? o.boundary_vertices : std::max<Index>(32, std::lround(2 * pi * o.a / (o.spacing / 2)));
+  Eigen::Matrix2Xd inner = circle_points(o.centre, o.a, vertices), outer = circle_points(o.centre, o.b, vertices);
+  Eigen::Matrix2Xd nodes;  // the moved cloud (refine = false)
+  const Elasticity2D material =
+      o.plane_strain ? Elasticity2D(PlaneStrain{o.E, o.nu}) : Elasticity2D(PlaneStress{o.E, o.nu});
+  for (int k = 1; k <= o.increments; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RingIncrement row;
+    row.increment = k;
+    row.a = mean_radius(inner, o.centre);
+    row.b = mean_radius(outer, o.centre);
+    const LameRing ring{row.a, row.b, o.centre, o.E, o.nu, delta, o.plane_strain};
+    ElasticityProblem p(Domain2D(ClosedPolyline(outer, boundary_tag::outer), {ClosedPolyline(inner, boundary_tag::inner)}),
+                        material);
+    p.spacing = o.spacing;
+    p.cells.cut_cells = o.cut_cells;
+    p.essential = o.essential;
+    if (!refine && nodes.cols() > 0) p.nodes = nodes;
+    const Eigen::Vector2d c = o.centre;
+    p.displacements.push_back(
+        {boundary_tag::inner, [c, delta](const Eigen::Vector2d& x) -> Eigen::Vector2d { return delta * (x - c).normalized(); }});
+    ElasticityModel<LinearBasis<2>> model(std::move(p));
+    const ElasticitySolution s = model.solve();
+    EFG_REQUIRE(s.solved, "compress_ring (", to_string(out.method), ", increment ", k, "): ", s.factor.message);
+    row.seconds = seconds_since(t0);
+    row.nodes = model.nodes().cols();
+    const ElasticField<ElasticityModel<LinearBasis<2>>::MLS> field(model.approximant(), material, s.U);
+    const PolarRule rule = polar_rule(o.centre, row.a, row.b, o.spacing);
+    const std::vector<FieldSample> samples = field.samples(rule.points);
+    measure_increment(row, ring, rule, [&](Index q) { return samples[static_cast<std::size_t>(q)].strain; });
+    if (k == o.increments && o.map_radial > 0) {
+      const Eigen::Matrix2Xd points = map_points(o, row.a, row.b);
+      const std::vector<FieldSample> at = field.samples(points);
+      record_map(out, o, ring, points, [&](Index q) { return at[static_cast<std::size_t>(q)].strain; });
+    }
+    out.increments.push_back(row);
+    auto move = [&](Eigen::Matrix2Xd& x) {
+      const std::vector<FieldSample> u = field.samples(x);
+      for (Index i = 0; i < x.cols(); ++i) x.col(i) += u[static_cast<std::size_t>(i)].displacement;
+    };
+    move(inner);
+    move(outer);
+    if (!refine) {
+      nodes = model.nodes();
+      move(nodes);
+    }
+  }
+  return out;
+}
+
+}  // namespace detail
+
+/// Runs the experiment of the file comment with one method. Throws efg::Error for bad options
+/// or a failed solve.
+inline RingCompressionResult compress_ring(RingMethod method, const RingCompressionOptions& options) {
+  detail::check_ring_options(options);
+  if (method == RingMethod::fem_initial) return detail::compress_ring_fem(options);
+  return detail::compress_ring_efg(options, method == RingMethod::efg_refined);
+}
+
+}  // namespace efg::apps
