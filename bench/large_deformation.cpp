@@ -3,7 +3,8 @@
 // in --increments small-strain increments, each compared with the Lamé solution of the body as
 // it is. Methods: EFG with the nodes re-seeded at the spacing every increment (efg_refined), EFG
 // on the first cloud moved by the increments (efg_moved), P1 FEM on the initial mesh moved by
-// the increments (fem_initial); plus the radii of the exact sequence (lame).
+// the increments (fem_initial), P1 FEM remeshed at the spacing every increment (fem_remeshed);
+// plus the radii of the exact sequence (lame).
 // Output: <out>/large_deformation.csv (increment, method, a_k, b_k, nodes, rel_l2_err_rr,
 // max_err_rr, max_abs_rr, time_s), <out>/large_deformation_map.csv (eps_rr of the last increment,
 // exact and computed, per method) and, through plot_large_deformation.py,
@@ -57,7 +58,8 @@ int run_main(int argc, char** argv) {
     f << k << ",lame," << radii[static_cast<std::size_t>(k - 1)].x() << ',' << radii[static_cast<std::size_t>(k - 1)].y()
       << ",0,0,0,0,0\n";
   for (efg::apps::RingMethod method :
-       {efg::apps::RingMethod::efg_refined, efg::apps::RingMethod::efg_moved, efg::apps::RingMethod::fem_initial}) {
+       {efg::apps::RingMethod::efg_refined, efg::apps::RingMethod::efg_moved, efg::apps::RingMethod::fem_initial,
+        efg::apps::RingMethod::fem_remeshed}) {
     const efg::apps::RingCompressionResult r = efg::apps::compress_ring(method, o);
     const char* name = efg::apps::to_string(method);
     for (const efg::apps::RingIncrement& i : r.increments) {

@@ -24,8 +24,9 @@ LABELS = {
     "efg_refined": "EFG, nodes re-seeded each increment",
     "efg_moved": "EFG, first cloud moved",
     "fem_initial": "P1 FEM, initial mesh moved",
+    "fem_remeshed": "P1 FEM, remeshed each increment",
 }
-STYLES = {"efg_refined": "o-", "efg_moved": "s--", "fem_initial": "^-"}
+STYLES = {"efg_refined": "o-", "efg_moved": "s--", "fem_initial": "^-", "fem_remeshed": "v--"}
 
 
 def error_plot(rows, out):

@@ -13,6 +13,10 @@
 //   efg_moved    EFG on the first cloud, its nodes moved by u^h every increment (no refinement).
 //   fem_initial  P1 FEM on the ring_mesh of the initial ring, its nodes moved by u_h every
 //                increment (no remeshing).
+//   fem_remeshed P1 FEM remeshed every increment: a new ring_mesh at the spacing between the
+//                moved boundaries of the previous mesh (r(theta) interpolated linearly in theta
+//                between its boundary nodes); the FEM counterpart of efg_refined, to tell
+//                refinement from the method.
 // The boundaries of the EFG bodies are polygons (`boundary_vertices` per circle at the start)
 // whose vertices are moved by u^h; the FEM body is its mesh.
 //
@@ -32,6 +36,7 @@
 #include <functional>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -48,9 +53,15 @@
 
 namespace efg::apps {
 
-enum class RingMethod { efg_refined, efg_moved, fem_initial };
+enum class RingMethod { efg_refined, efg_moved, fem_initial, fem_remeshed };
 inline const char* to_string(RingMethod m) {
-  return m == RingMethod::efg_refined ? "efg_refined" : m == RingMethod::efg_moved ? "efg_moved" : "fem_initial";
+  switch (m) {
+    case RingMethod::efg_refined: return "efg_refined";
+    case RingMethod::efg_moved: return "efg_moved";
+    case RingMethod::fem_initial: return "fem_initial";
+    case RingMethod::fem_remeshed: return "fem_remeshed";
+  }
+  return "?";
 }
 
 struct RingCompressionOptions {
@@ -237,33 +248,69 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o) {
+// The nodes of the sides tagged `tag`, in order around the loop (a closed polygon).
+inline Eigen::Matrix2Xd boundary_loop(const fem::Mesh<fem::P1>& mesh, int tag) {
+  const auto& sides = mesh.boundary(tag);
+  std::vector<Index> next(static_cast<std::size_t>(mesh.num_nodes()), -1);
+  for (Index s = 0; s < sides.cols(); ++s) next[static_cast<std::size_t>(sides(0, s))] = sides(1, s);
+  Eigen::Matrix2Xd loop(2, sides.cols());
+  Index node = sides(0, 0);
+  for (Index k = 0; k < sides.cols(); ++k, node = next[static_cast<std::size_t>(node)]) {
+    EFG_ASSERT(node >= 0);
+    loop.col(k) = mesh.nodes.col(node);
+  }
+  return loop;
+}
+
+// r(theta) through the points of a loop star-shaped about c, linear in theta between them: on a
+// near-circle it keeps the arcs, where the chords of the polygon (ring_mesh's polygon overload)
+// would cut into the body at every remeshing.
+inline std::function<double(double)> polar_interpolant(const Eigen::Matrix2Xd& loop, const Eigen::Vector2d& c) {
+  std::vector<std::pair<double, double>> polar;
+  for (Index k = 0; k < loop.cols(); ++k) {
+    const Eigen::Vector2d d = loop.col(k) - c;
+    const double t = std::atan2(d.y(), d.x());
+    polar.emplace_back(t < 0 ? t + 2 * pi : t, d.norm());
+  }
+  std::sort(polar.begin(), polar.end());
+  return [polar](double t) {
+    t = std::fmod(t, 2 * pi);
+    if (t < 0) t += 2 * pi;
+    const auto after = std::lower_bound(polar.begin(), polar.end(), std::make_pair(t, -1.0));
+    const auto& hi = after == polar.end() ? polar.front() : *after;
+    const auto& lo = after == polar.begin() ? polar.back() : *(after - 1);
+    double t_lo = lo.first, t_hi = hi.first;
+    if (t_lo > t) t_lo -= 2 * pi;  // wrapped around 0
+    if (t_hi < t) t_hi += 2 * pi;
+    const double s = t_hi > t_lo ? (t - t_lo) / (t_hi - t_lo) : 0.0;
+    return (1 - s) * lo.second + s * hi.second;
+  };
+}
+
+// A ring mesh of about the spacing on mean radii a < b: n_radial x n_angular cells.
+inline Eigen::Matrix<Index, 2, 1> ring_cells(const RingCompressionOptions& o, double a, double b) {
+  return {std::max<Index>(1, std::lround((b - a) / o.spacing)), std::max<Index>(8, std::lround(pi * (a + b) / o.spacing))};
+}
+
+inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, bool remesh) {
   RingCompressionResult out;
-  out.method = RingMethod::fem_initial;
+  out.method = remesh ? RingMethod::fem_remeshed : RingMethod::fem_initial;
   const double delta = -o.compression * o.a / o.increments;
-  const auto n_radial = std::max<Index>(1, std::lround((o.b - o.a) / o.spacing));
-  const auto n_angular = std::max<Index>(8, std::lround(2 * pi * (o.a + o.b) / 2 / o.spacing));
+  const Eigen::Matrix<Index, 2, 1> cells = ring_cells(o, o.a, o.b);
   fem::Mesh<fem::P1> mesh = fem::ring_mesh<fem::P1>([&](double) { return o.a; }, [&](double) { return o.b; }, o.centre,
-                                                    n_radial, n_angular);
-  // Boundary nodes of each tag, for the mean radii.
-  auto boundary_nodes_of = [&](int tag) {
-    std::vector<Index> ids;
-    const auto& sides = mesh.boundary(tag);
-    for (Index s = 0; s < sides.cols(); ++s) ids.push_back(sides(0, s));
-    return ids;
-  };
-  const std::vector<Index> inner_ids = boundary_nodes_of(boundary_tag::inner), outer_ids = boundary_nodes_of(boundary_tag::outer);
-  auto mean_radius_of = [&](const std::vector<Index>& ids) {
-    double s = 0;
-    for (Index I : ids) s += (mesh.nodes.col(I) - o.centre).norm();
-    return s / static_cast<double>(ids.size());
-  };
+                                                    cells(0), cells(1));
   for (int k = 1; k <= o.increments; ++k) {
     const auto t0 = std::chrono::steady_clock::now();
+    if (remesh && k > 1) {
+      const Eigen::Matrix2Xd inner = boundary_loop(mesh, boundary_tag::inner), outer = boundary_loop(mesh, boundary_tag::outer);
+      const Eigen::Matrix<Index, 2, 1> now = ring_cells(o, mean_radius(inner, o.centre), mean_radius(outer, o.centre));
+      mesh = fem::ring_mesh<fem::P1>(polar_interpolant(inner, o.centre), polar_interpolant(outer, o.centre), o.centre,
+                                     now(0), now(1));
+    }
     RingIncrement row;
     row.increment = k;
-    row.a = mean_radius_of(inner_ids);
-    row.b = mean_radius_of(outer_ids);
+    row.a = mean_radius(boundary_loop(mesh, boundary_tag::inner), o.centre);
+    row.b = mean_radius(boundary_loop(mesh, boundary_tag::outer), o.centre);
     row.nodes = mesh.num_nodes();
     const LameRing ring{row.a, row.b, o.centre, o.E, o.nu, delta, o.plane_strain};
     fem::ElasticityProblem problem;
@@ -347,7 +394,8 @@ inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, 
 /// or a failed solve.
 inline RingCompressionResult compress_ring(RingMethod method, const RingCompressionOptions& options) {
   detail::check_ring_options(options);
-  if (method == RingMethod::fem_initial) return detail::compress_ring_fem(options);
+  if (method == RingMethod::fem_initial || method == RingMethod::fem_remeshed)
+    return detail::compress_ring_fem(options, method == RingMethod::fem_remeshed);
   return detail::compress_ring_efg(options, method == RingMethod::efg_refined);
 }
 
