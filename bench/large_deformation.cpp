@@ -8,7 +8,8 @@
 // Output: <out>/large_deformation.csv (increment, method, a_k, b_k, nodes, rel_l2_err_rr,
 // max_err_rr, max_abs_rr, time_s), <out>/large_deformation_map.csv (eps_rr of the last increment,
 // exact and computed, per method) and, through plot_large_deformation.py,
-// large_deformation.png and large_deformation_map.png.
+// large_deformation.png and large_deformation_map.png. --squeeze: the harder case of
+// ring_compression.hpp (the body squeezed into an oval; no map).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -36,6 +37,8 @@ int run_main(int argc, char** argv) {
   app.add_option("--compression", o.compression, "fraction of the inner radius removed")->capture_default_str();
   app.add_option("--increments", o.increments, "number of equal increments")->capture_default_str();
   app.add_option("--spacing", o.spacing, "EFG node spacing and initial FEM element size")->capture_default_str();
+  app.add_option("--squeeze", o.squeeze, "harder case: total pure strain added to the increments (0: none)")
+      ->capture_default_str();
   app.add_option("--nu", o.nu, "Poisson's ratio (plane strain)")->capture_default_str();
   bool drop = false, penalty = false;
   app.add_flag("--drop-outside-points", drop, "EFG cut cells: drop the points outside (default: clip the cells)");
@@ -45,8 +48,8 @@ int run_main(int argc, char** argv) {
   if (drop) o.cut_cells = efg::CutCellRule::drop_outside_points;
   if (penalty) o.essential = efg::EssentialMethod::penalty;
   std::filesystem::create_directories(out);
-  std::printf("large_deformation: ring %g..%g, %g %% in %d increments, spacing %g, load average %s, one thread\n", o.a,
-              o.b, 100 * o.compression, o.increments, o.spacing, load_average().c_str());
+  std::printf("large_deformation: ring %g..%g, %g %% in %d increments, squeeze %g, spacing %g, load average %s, one thread\n",
+              o.a, o.b, 100 * o.compression, o.increments, o.squeeze, o.spacing, load_average().c_str());
 
   const std::string csv = out + "/large_deformation.csv", map_csv = out + "/large_deformation_map.csv";
   std::ofstream f(csv), m(map_csv);

@@ -92,9 +92,11 @@ def main():
     for r in csv.DictReader(open(sys.argv[2], newline="")):
         samples[r["method"]].append({"ir": int(r["ir"]), "it": int(r["it"]), "x": float(r["x"]), "y": float(r["y"]),
                                      "exact": float(r["eps_rr_exact"]), "computed": float(r["eps_rr"])})
-    if samples:
+    wrote = out + "/large_deformation.png"
+    if samples:  # none for the squeezed ring
         map_plot(samples, out)
-    print("plot_large_deformation.py: wrote", out + "/large_deformation.png and large_deformation_map.png")
+        wrote += " and large_deformation_map.png"
+    print("plot_large_deformation.py: wrote", wrote)
 
 
 if __name__ == "__main__":

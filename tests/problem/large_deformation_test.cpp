@@ -1,7 +1,8 @@
 // The Fig. 1 experiment (apps/ring_compression.hpp, issue 9): the LameRing exact solution checked
 // directly (the inner displacement, the free outer surface, equilibrium, strain and stress of
 // its displacement), the compressed ring at a coarse spacing with EFG re-seeded each increment
-// against FEM on the initial mesh, and bad input.
+// against FEM on the initial mesh (and remeshed), the harder case squeezed into an oval, and bad
+// input.
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -122,6 +123,22 @@ TEST(LargeDeformation, EFGWithRefinementKeepsTheRadialStrainAccurate) {
   EXPECT_LT(remeshed.increments.back().rel_l2_err_rr, fem_last.rel_l2_err_rr);
 }
 
+// The harder case: the ring also squeezed into an oval (a pure strain of 20 % in all), the
+// manufactured field imposed on the inner boundary and its traction on the outer one.
+TEST(LargeDeformation, SqueezedIntoAnOval) {
+  efg::apps::RingCompressionOptions o = coarse();
+  o.squeeze = 0.2;
+  const auto efg_run = efg::apps::compress_ring(efg::apps::RingMethod::efg_refined, o);
+  const auto fem_run = efg::apps::compress_ring(efg::apps::RingMethod::fem_initial, o);
+  const efg::apps::RingIncrement& e = efg_run.increments.back();
+  const efg::apps::RingIncrement& f = fem_run.increments.back();
+  std::printf("  squeezed, increment 3: EFG re-seeded %.4f, FEM on the initial mesh %.4f\n", e.rel_l2_err_rr, f.rel_l2_err_rr);
+  EXPECT_TRUE(efg_run.map.empty() && fem_run.map.empty());  // no map for the oval
+  // Measured (Release): EFG 5.81 %, FEM 16.6 %.
+  EXPECT_LT(e.rel_l2_err_rr, 0.09);
+  EXPECT_LT(e.rel_l2_err_rr, 0.5 * f.rel_l2_err_rr);
+}
+
 TEST(LargeDeformation, BadOptionsAreReported) {
   auto message = [](auto change) {
     efg::apps::RingCompressionOptions o = coarse();
@@ -133,6 +150,7 @@ TEST(LargeDeformation, BadOptionsAreReported) {
   EXPECT_THAT(message([](auto& o) { o.increments = 0; }), HasSubstr("increments = 0"));
   EXPECT_THAT(message([](auto& o) { o.spacing = 40; }), HasSubstr("spacing = 40"));
   EXPECT_THAT(message([](auto& o) { o.map_radial = 4; }), HasSubstr("map grid 4 x 0"));
+  EXPECT_THAT(message([](auto& o) { o.squeeze = -0.1; }), HasSubstr("squeeze = -0.1"));
 }
 
 }  // namespace large_deformation_test

@@ -29,6 +29,14 @@
 // sqrt(int (e_h - e)^2 / int e^2) and the largest |e_h - e| over the points. FEM is evaluated by
 // locating the triangle holding each point (the nearest one for a point just outside the
 // polygonal body).
+//
+// The harder case (squeeze > 0): the exact field of an increment is the Lamé field of the exact
+// sequence of radii (lame_radii) plus a uniform pure strain s (x - c_x, -(y - c_y)), s = -squeeze / increments; both solve
+// Navier's equations without body force on any body, so imposing this field on the inner
+// boundary and its traction on the outer one makes it the exact solution on the current
+// (no longer circular) body. The body becomes an oval, the initial mesh and the moved cloud are
+// sheared with it. Its error is sampled on each method's own rule (EFG: the model's domain
+// quadrature; FEM: 3 points per triangle), the polar rule no longer fitting the body; no map.
 
 #include <algorithm>
 #include <chrono>
@@ -78,7 +86,10 @@ struct RingCompressionOptions {
   /// lying along the inner boundary.
   EssentialMethod essential = EssentialMethod::nitsche;
   int boundary_vertices = 0;          ///< per circle of the EFG polygons (0: 2 pi a_0 / (spacing / 2), at least 32)
-  int map_radial = 16, map_angular = 120;  ///< the strain-map grid of the last increment (0: none)
+  int map_radial = 16, map_angular = 120;  ///< the strain-map grid of the last increment (0: none; none with squeeze)
+  /// The harder case: > 0 adds to every increment the uniform pure strain s (x - c_x, -(y - c_y)),
+  /// s = -squeeze / increments, so the ring is squeezed into an oval (see the file comment).
+  double squeeze = 0;
 };
 
 /// One increment of one method: the body it was solved on and the error there.
@@ -129,6 +140,8 @@ inline void check_ring_options(const RingCompressionOptions& o) {
               o.spacing, ", expected 0 < spacing < b - a = ", o.b - o.a);
   EFG_REQUIRE(o.boundary_vertices == 0 || o.boundary_vertices >= 8, "compress_ring: boundary_vertices = ",
               o.boundary_vertices, ", expected 0 (automatic) or >= 8");
+  EFG_REQUIRE(std::isfinite(o.squeeze) && o.squeeze >= 0 && o.squeeze < 0.5, "compress_ring: squeeze = ", o.squeeze,
+              ", expected 0 <= squeeze < 0.5");
   EFG_REQUIRE(o.map_radial >= 0 && o.map_angular >= 0 && (o.map_radial == 0) == (o.map_angular == 0),
               "compress_ring: map grid ", o.map_radial, " x ", o.map_angular, ", expected both 0 or both > 0");
 }
@@ -151,16 +164,50 @@ inline double radial_component(const Eigen::Vector3d& eps, const Eigen::Vector2d
   return eps(0) * n.x() * n.x() + eps(1) * n.y() * n.y() + eps(2) * n.x() * n.y();
 }
 
-/// The polar Gauss rule of the file comment on a <= r <= b.
-struct PolarRule {
+/// The exact solution of one increment (file comment): LameRing plus the pure strain s.
+struct IncrementExact {
+  LameRing ring;
+  double s = 0;
+  Eigen::Matrix3d D;
+
+  Eigen::Vector2d displacement(const Eigen::Vector2d& x) const {
+    return ring.displacement(x) + s * Eigen::Vector2d(x.x() - ring.c.x(), ring.c.y() - x.y());
+  }
+  Eigen::Vector3d strain(const Eigen::Vector2d& x) const { return ring.strain(x) + Eigen::Vector3d(s, -s, 0); }
+  double radial_strain(const Eigen::Vector2d& x) const { return radial_component(strain(x), x, ring.c); }
+  Eigen::Vector2d traction(const Eigen::Vector2d& x, const Eigen::Vector2d& n) const {
+    return efg::detail::voigt_traction(D * strain(x), n);
+  }
+  /// The inner boundary's displacement: delta n (the stated problem) without squeeze, else the field.
+  Eigen::Vector2d inner_value(const Eigen::Vector2d& x) const {
+    return s == 0 ? Eigen::Vector2d(ring.delta * (x - ring.c).normalized()) : displacement(x);
+  }
+};
+
+// Of increment k on a body of mean radii a, b; with squeeze, the Lamé part is that of the exact
+// sequence of radii (lame_radii), the same for every method: any constants give an exact field,
+// and mean radii of points depend on how the points are spread round an oval.
+inline IncrementExact increment_exact(const RingCompressionOptions& o, int k, double a, double b) {
+  if (o.squeeze > 0) {
+    const Eigen::Vector2d r = lame_radii(o)[static_cast<std::size_t>(k - 1)];
+    a = r.x();
+    b = r.y();
+  }
+  const LameRing ring{a, b, o.centre, o.E, o.nu, -o.compression * o.a / o.increments, o.plane_strain};
+  return {ring, -o.squeeze / o.increments, fem::material_of(ring).D()};
+}
+
+/// Weighted sample points of the error.
+struct SampleRule {
   Eigen::Matrix2Xd points;
   Eigen::VectorXd weights;
 };
-inline PolarRule polar_rule(const Eigen::Vector2d& c, double a, double b, double spacing) {
+/// The polar Gauss rule of the file comment on a <= r <= b.
+inline SampleRule polar_rule(const Eigen::Vector2d& c, double a, double b, double spacing) {
   const int nr = std::max(4, static_cast<int>(std::lround((b - a) / spacing)));
   const int nt = std::max(16, static_cast<int>(std::lround(2 * pi * b / (spacing / 2))));
   const GaussRule1D g = gauss_legendre(3);
-  PolarRule rule;
+  SampleRule rule;
   rule.points.resize(2, 3 * nr * nt);
   rule.weights.resize(3 * nr * nt);
   Index q = 0;
@@ -186,6 +233,22 @@ inline Eigen::Matrix2Xd map_points(const RingCompressionOptions& o, double a, do
       p.col(i * o.map_angular + j) = o.centre + r * Eigen::Vector2d(std::cos(t), std::sin(t));
     }
   return p;
+}
+
+/// 3 points per triangle (the midpoints' rule, exact for quadratics), weights area / 3.
+inline SampleRule triangle_rule(const fem::Mesh<fem::P1>& mesh) {
+  SampleRule rule;
+  rule.points.resize(2, 3 * mesh.num_elements());
+  rule.weights.resize(3 * mesh.num_elements());
+  for (Index e = 0; e < mesh.num_elements(); ++e) {
+    const auto X = mesh.element_nodes(e);
+    const double area = 0.5 * std::abs((X(0, 1) - X(0, 0)) * (X(1, 2) - X(1, 0)) - (X(0, 2) - X(0, 0)) * (X(1, 1) - X(1, 0)));
+    for (int k = 0; k < 3; ++k) {
+      rule.points.col(3 * e + k) = 0.5 * (X.col(k) + X.col((k + 1) % 3));
+      rule.weights(3 * e + k) = area / 3;
+    }
+  }
+  return rule;
 }
 
 /// eps (Voigt) of the P1 solution at each point: the triangle holding it, or the one nearest
@@ -220,13 +283,13 @@ inline std::vector<Eigen::Vector3d> fem_strains_at(const fem::Mesh<fem::P1>& mes
 }
 
 // Errors of eps_rr at the polar rule of the body (a, b) against LameRing(a, b, delta).
-inline void measure_increment(RingIncrement& row, const LameRing& ring, const PolarRule& rule,
+inline void measure_increment(RingIncrement& row, const IncrementExact& ring, const SampleRule& rule,
                               const std::function<Eigen::Vector3d(Index)>& strain_of) {
   double err2 = 0, ref2 = 0;
   for (Index q = 0; q < rule.points.cols(); ++q) {
     const Eigen::Vector2d x = rule.points.col(q);
     const double exact = ring.radial_strain(x);
-    const double e = radial_component(strain_of(q), x, ring.c) - exact;
+    const double e = radial_component(strain_of(q), x, ring.ring.c) - exact;
     err2 += rule.weights(q) * e * e;
     ref2 += rule.weights(q) * exact * exact;
     row.max_err_rr = std::max(row.max_err_rr, std::abs(e));
@@ -235,12 +298,12 @@ inline void measure_increment(RingIncrement& row, const LameRing& ring, const Po
   row.rel_l2_err_rr = std::sqrt(err2 / ref2);
 }
 
-inline void record_map(RingCompressionResult& out, const RingCompressionOptions& o, const LameRing& ring,
+inline void record_map(RingCompressionResult& out, const RingCompressionOptions& o, const IncrementExact& ring,
                        const Eigen::Matrix2Xd& points, const std::function<Eigen::Vector3d(Index)>& strain_of) {
   for (Index p = 0; p < points.cols(); ++p) {
     const Eigen::Vector2d x = points.col(p);
     out.map.push_back({static_cast<int>(p / o.map_angular), static_cast<int>(p % o.map_angular), x,
-                       ring.radial_strain(x), radial_component(strain_of(p), x, ring.c)});
+                       ring.radial_strain(x), radial_component(strain_of(p), x, ring.ring.c)});
   }
 }
 
@@ -295,7 +358,6 @@ inline Eigen::Matrix<Index, 2, 1> ring_cells(const RingCompressionOptions& o, do
 inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, bool remesh) {
   RingCompressionResult out;
   out.method = remesh ? RingMethod::fem_remeshed : RingMethod::fem_initial;
-  const double delta = -o.compression * o.a / o.increments;
   const Eigen::Matrix<Index, 2, 1> cells = ring_cells(o, o.a, o.b);
   fem::Mesh<fem::P1> mesh = fem::ring_mesh<fem::P1>([&](double) { return o.a; }, [&](double) { return o.b; }, o.centre,
                                                     cells(0), cells(1));
@@ -312,20 +374,21 @@ inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, 
     row.a = mean_radius(boundary_loop(mesh, boundary_tag::inner), o.centre);
     row.b = mean_radius(boundary_loop(mesh, boundary_tag::outer), o.centre);
     row.nodes = mesh.num_nodes();
-    const LameRing ring{row.a, row.b, o.centre, o.E, o.nu, delta, o.plane_strain};
+    const IncrementExact exact = increment_exact(o, k, row.a, row.b);
     fem::ElasticityProblem problem;
-    const Eigen::Vector2d c = o.centre;
-    problem.displacements.push_back(
-        {boundary_tag::inner, [c, delta](const Eigen::Vector2d& x) -> Eigen::Vector2d { return delta * (x - c).normalized(); }});
-    const fem::FemSolution s = fem::solve(mesh, fem::material_of(ring), problem);
+    problem.displacements.push_back({boundary_tag::inner, [exact](const Eigen::Vector2d& x) { return exact.inner_value(x); }});
+    if (o.squeeze > 0) problem.tractions.push_back({boundary_tag::outer, [exact](const Eigen::Vector2d& x, const Eigen::Vector2d& n) {
+                                                      return exact.traction(x, n);
+                                                    }});
+    const fem::FemSolution s = fem::solve(mesh, fem::material_of(exact.ring), problem);
     row.seconds = seconds_since(t0);
-    const PolarRule rule = polar_rule(o.centre, row.a, row.b, o.spacing);
+    const SampleRule rule = o.squeeze > 0 ? triangle_rule(mesh) : polar_rule(o.centre, row.a, row.b, o.spacing);
     const std::vector<Eigen::Vector3d> strains = fem_strains_at(mesh, s.u, rule.points);
-    measure_increment(row, ring, rule, [&](Index q) { return strains[static_cast<std::size_t>(q)]; });
-    if (k == o.increments && o.map_radial > 0) {
+    measure_increment(row, exact, rule, [&](Index q) { return strains[static_cast<std::size_t>(q)]; });
+    if (k == o.increments && o.map_radial > 0 && o.squeeze == 0) {
       const Eigen::Matrix2Xd points = map_points(o, row.a, row.b);
       const std::vector<Eigen::Vector3d> at = fem_strains_at(mesh, s.u, points);
-      record_map(out, o, ring, points, [&](Index p) { return at[static_cast<std::size_t>(p)]; });
+      record_map(out, o, exact, points, [&](Index p) { return at[static_cast<std::size_t>(p)]; });
     }
     out.increments.push_back(row);
     mesh.nodes += Eigen::Map<const Eigen::Matrix2Xd>(s.u.data(), 2, mesh.num_nodes());
@@ -336,7 +399,6 @@ inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, 
 inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, bool refine) {
   RingCompressionResult out;
   out.method = refine ? RingMethod::efg_refined : RingMethod::efg_moved;
-  const double delta = -o.compression * o.a / o.increments;
   const Index vertices =
       o.boundary_vertices > 0 ? o.boundary_vertices : std::max<Index>(32, std::lround(2 * pi * o.a / (o.spacing / 2)));
   Eigen::Matrix2Xd inner = circle_points(o.centre, o.a, vertices), outer = circle_points(o.centre, o.b, vertices);
@@ -349,29 +411,31 @@ inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, 
     row.increment = k;
     row.a = mean_radius(inner, o.centre);
     row.b = mean_radius(outer, o.centre);
-    const LameRing ring{row.a, row.b, o.centre, o.E, o.nu, delta, o.plane_strain};
+    const IncrementExact exact = increment_exact(o, k, row.a, row.b);
     ElasticityProblem p(Domain2D(ClosedPolyline(outer, boundary_tag::outer), {ClosedPolyline(inner, boundary_tag::inner)}),
                         material);
     p.spacing = o.spacing;
     p.cells.cut_cells = o.cut_cells;
     p.essential = o.essential;
     if (!refine && nodes.cols() > 0) p.nodes = nodes;
-    const Eigen::Vector2d c = o.centre;
-    p.displacements.push_back(
-        {boundary_tag::inner, [c, delta](const Eigen::Vector2d& x) -> Eigen::Vector2d { return delta * (x - c).normalized(); }});
+    p.displacements.push_back({boundary_tag::inner, [exact](const Eigen::Vector2d& x) { return exact.inner_value(x); }});
+    if (o.squeeze > 0)
+      p.tractions.push_back(
+          {boundary_tag::outer, [exact](const Eigen::Vector2d& x, const Eigen::Vector2d& n) { return exact.traction(x, n); }});
     ElasticityModel<LinearBasis<2>> model(std::move(p));
     const ElasticitySolution s = model.solve();
     EFG_REQUIRE(s.solved, "compress_ring (", to_string(out.method), ", increment ", k, "): ", s.factor.message);
     row.seconds = seconds_since(t0);
     row.nodes = model.nodes().cols();
     const ElasticField<ElasticityModel<LinearBasis<2>>::MLS> field(model.approximant(), material, s.U);
-    const PolarRule rule = polar_rule(o.centre, row.a, row.b, o.spacing);
+    const SampleRule rule = o.squeeze > 0 ? SampleRule{model.assembler().domain().points, model.assembler().domain().weights}
+                                          : polar_rule(o.centre, row.a, row.b, o.spacing);
     const std::vector<FieldSample> samples = field.samples(rule.points);
-    measure_increment(row, ring, rule, [&](Index q) { return samples[static_cast<std::size_t>(q)].strain; });
-    if (k == o.increments && o.map_radial > 0) {
+    measure_increment(row, exact, rule, [&](Index q) { return samples[static_cast<std::size_t>(q)].strain; });
+    if (k == o.increments && o.map_radial > 0 && o.squeeze == 0) {
       const Eigen::Matrix2Xd points = map_points(o, row.a, row.b);
       const std::vector<FieldSample> at = field.samples(points);
-      record_map(out, o, ring, points, [&](Index q) { return at[static_cast<std::size_t>(q)].strain; });
+      record_map(out, o, exact, points, [&](Index q) { return at[static_cast<std::size_t>(q)].strain; });
     }
     out.increments.push_back(row);
     auto move = [&](Eigen::Matrix2Xd& x) {
