@@ -134,7 +134,7 @@ TEST(LargeDeformation, SqueezedIntoAnOval) {
   const efg::apps::RingIncrement& f = fem_run.increments.back();
   std::printf("  squeezed, increment 3: EFG re-seeded %.4f, FEM on the initial mesh %.4f\n", e.rel_l2_err_rr, f.rel_l2_err_rr);
   EXPECT_TRUE(efg_run.map.empty() && fem_run.map.empty());  // no map for the oval
-  // Measured (Release): EFG 5.81 %, FEM 16.6 %.
+  // Measured (Release): EFG 5.81 %, FEM 16.0 %.
   EXPECT_LT(e.rel_l2_err_rr, 0.09);
   EXPECT_LT(e.rel_l2_err_rr, 0.5 * f.rel_l2_err_rr);
 }

@@ -31,12 +31,12 @@
 // polygonal body).
 //
 // The harder case (squeeze > 0): the exact field of an increment is the Lamé field of the exact
-// sequence of radii (lame_radii) plus a uniform pure strain s (x - c_x, -(y - c_y)), s = -squeeze / increments; both solve
-// Navier's equations without body force on any body, so imposing this field on the inner
-// boundary and its traction on the outer one makes it the exact solution on the current
-// (no longer circular) body. The body becomes an oval, the initial mesh and the moved cloud are
+// sequence of radii (lame_radii) plus a uniform pure strain s (x - c_x, -(y - c_y)),
+// s = -squeeze / increments; both solve Navier's equations without body force on any body, so
+// imposing this field on the inner boundary and its traction on the outer one makes it the
+// exact solution on the current (no longer circular) body. The body becomes an oval, the initial mesh and the moved cloud are
 // sheared with it. Its error is sampled on each method's own rule (EFG: the model's domain
-// quadrature; FEM: 3 points per triangle), the polar rule no longer fitting the body; no map.
+// quadrature; FEM: 3 interior points per triangle), the polar rule no longer fitting the body; no map.
 
 #include <algorithm>
 #include <chrono>
@@ -235,7 +235,8 @@ inline Eigen::Matrix2Xd map_points(const RingCompressionOptions& o, double a, do
   return p;
 }
 
-/// 3 points per triangle (the midpoints' rule, exact for quadratics), weights area / 3.
+/// 3 interior points per triangle (barycentric (2/3, 1/6, 1/6) and its permutations, exact for
+/// quadratics), weights area / 3; point q lies in element q / 3.
 inline SampleRule triangle_rule(const fem::Mesh<fem::P1>& mesh) {
   SampleRule rule;
   rule.points.resize(2, 3 * mesh.num_elements());
@@ -244,7 +245,7 @@ inline SampleRule triangle_rule(const fem::Mesh<fem::P1>& mesh) {
     const auto X = mesh.element_nodes(e);
     const double area = 0.5 * std::abs((X(0, 1) - X(0, 0)) * (X(1, 2) - X(1, 0)) - (X(0, 2) - X(0, 0)) * (X(1, 1) - X(1, 0)));
     for (int k = 0; k < 3; ++k) {
-      rule.points.col(3 * e + k) = 0.5 * (X.col(k) + X.col((k + 1) % 3));
+      rule.points.col(3 * e + k) = (4 * X.col(k) + X.col((k + 1) % 3) + X.col((k + 2) % 3)) / 6;
       rule.weights(3 * e + k) = area / 3;
     }
   }
@@ -383,7 +384,11 @@ inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, 
     const fem::FemSolution s = fem::solve(mesh, fem::material_of(exact.ring), problem);
     row.seconds = seconds_since(t0);
     const SampleRule rule = o.squeeze > 0 ? triangle_rule(mesh) : polar_rule(o.centre, row.a, row.b, o.spacing);
-    const std::vector<Eigen::Vector3d> strains = fem_strains_at(mesh, s.u, rule.points);
+    std::vector<Eigen::Vector3d> strains;  // at the points: of their own element, or located
+    if (o.squeeze > 0)
+      for (Index q = 0; q < rule.points.cols(); ++q) strains.push_back(fem::strain_at(mesh, s.u, q / 3, Eigen::Vector2d(1.0 / 3, 1.0 / 3)));
+    else
+      strains = fem_strains_at(mesh, s.u, rule.points);
     measure_increment(row, exact, rule, [&](Index q) { return strains[static_cast<std::size_t>(q)]; });
     if (k == o.increments && o.map_radial > 0 && o.squeeze == 0) {
       const Eigen::Matrix2Xd points = map_points(o, row.a, row.b);
