@@ -43,6 +43,7 @@ int run_main(int argc, char** argv) {
   bool drop = false, penalty = false;
   app.add_flag("--drop-outside-points", drop, "EFG cut cells: drop the points outside (default: clip the cells)");
   app.add_flag("--penalty", penalty, "EFG inner displacement by penalty (default: Nitsche)");
+  app.add_option("--penalty-factor", o.penalty_factor, "relative penalty factor with --penalty")->capture_default_str();
   app.add_flag("--no-plot", no_plot, "do not draw the PNGs");
   CLI11_PARSE(app, argc, argv);
   if (drop) o.cut_cells = efg::CutCellRule::drop_outside_points;

@@ -85,6 +85,7 @@ struct RingCompressionOptions {
   /// eps_rr error at increment 1 (spacing 3) is 7.3 % against 1.3 % by Nitsche, the difference
   /// lying along the inner boundary.
   EssentialMethod essential = EssentialMethod::nitsche;
+  double penalty_factor = default_penalty_factor;  ///< Penalty::relative factor (essential = penalty)
   int boundary_vertices = 0;          ///< per circle of the EFG polygons (0: 2 pi a_0 / (spacing / 2), at least 32)
   int map_radial = 16, map_angular = 120;  ///< the strain-map grid of the last increment (0: none; none with squeeze)
   /// The harder case: > 0 adds to every increment the uniform pure strain s (x - c_x, -(y - c_y)),
@@ -422,6 +423,7 @@ inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, 
     p.spacing = o.spacing;
     p.cells.cut_cells = o.cut_cells;
     p.essential = o.essential;
+    p.penalty = Penalty::relative(o.penalty_factor);
     if (!refine && nodes.cols() > 0) p.nodes = nodes;
     p.displacements.push_back({boundary_tag::inner, [exact](const Eigen::Vector2d& x) { return exact.inner_value(x); }});
     if (o.squeeze > 0)
