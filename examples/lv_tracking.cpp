@@ -7,6 +7,9 @@
 //   fig6_displacement_KK.png   displacement from frame KK to KK+1 (arrows x 4) for KK = 1, 5, 9, 13
 //   fig6_radial_strain_KK.png  E_rr w.r.t. end diastole at frames 1, 5, 9, 13 (one colour scale)
 //   frames.csv                 per frame: crossings, end-point error, strain errors, raw-crossing error
+//   lv_series.h5, lv_series.xmf   (with the hdf5 component) the nodes moved to every frame with
+//                              their displacement and E_rr, E_cc, E_rc w.r.t. end diastole: a
+//                              temporal XDMF collection that ParaView plays and meshio reads
 // The last line printed is
 //   lv frames=16 nodes=... crossings=... epe_px=... strain_err_pp=... time_s=...
 // (strain_err_pp: mean of the radial and circumferential errors, each also printed).
@@ -26,6 +29,9 @@
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/image.hpp"
 #include "efg/vision/tagged_mri.hpp"
+#ifdef EFG_EXAMPLE_HAVE_HDF5
+#include "efg/io/hdf5.hpp"
+#endif
 
 namespace {
 
@@ -65,6 +71,36 @@ Eigen::ArrayXXd grey_closing(const Eigen::ArrayXXd& img, Index radius) {
   };
   return filter(filter(img, true), false);
 }
+
+#ifdef EFG_EXAMPLE_HAVE_HDF5
+// Frame k of the series: the model's nodes at X + u_k(X), u_k and the polar Green strain there.
+template <class Model>
+void write_series(const std::string& path, const Model& model, const apps::LVTrackingResult& r, double snr) {
+  efg::io::TimeSeries series;
+  series.name = "lv";
+  series.attributes["phantom"] = "tagged-MRI phantom, 16 frames, SNR " + std::to_string(snr);
+  series.attributes["frame_time"] = "one cardiac cycle in 16 frames; time = frame index";
+  series.units["points"] = series.units["displacement"] = "px";
+  for (const char* e : {"E_rr", "E_cc", "E_rc"}) series.units[e] = "1 (Green-Lagrange strain w.r.t. end diastole)";
+  const Index n = model.nodes().cols();
+  for (std::size_t k = 0; k < r.displacement.size(); ++k) {
+    Eigen::MatrixXd x(2, n), u(2, n), err(1, n), ecc(1, n), erc(1, n);
+    for (Index i = 0; i < n; ++i) {
+      const Eigen::Vector2d X = model.nodes().col(i);
+      u.col(i) = model.displacement(r.displacement[k], X);
+      x.col(i) = X + u.col(i);
+      const vision::PolarStrain e = model.polar_strain(r.displacement[k], X);
+      err(0, i) = e.radial;
+      ecc(0, i) = e.circumferential;
+      erc(0, i) = e.shear;
+    }
+    series.times.push_back(static_cast<double>(k));
+    series.points.push_back(x);
+    series.fields.push_back({{"displacement", u}, {"E_rr", err}, {"E_cc", ecc}, {"E_rc", erc}});
+  }
+  efg::io::write_time_series(path, series);
+}
+#endif
 
 }  // namespace
 
@@ -174,6 +210,9 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
       vision::save_colour_map(out + name, radial, truth_mask && model_mask, -0.1, 0.6, {}, 4);
     }
+#ifdef EFG_EXAMPLE_HAVE_HDF5
+    write_series(out + "/lv_series.h5", model, r, snr);
+#endif
     std::printf("estimator %s, %td modes; times_s: model %.3f detection %.3f estimation %.3f (tracking total %.3f)\n",
                 apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
                 r.times.total);
