@@ -7,6 +7,7 @@
 
 #include "efg/fem/mesh.hpp"
 #include "support/error_of.hpp"
+#include "support/mesh_area.hpp"
 
 namespace {
 
@@ -14,18 +15,7 @@ using efg::Index;
 using efg::fem::P1;
 using efg::fem::P2;
 using efg::fem::Q4;
-
-template <class Element>
-double mesh_area(const efg::fem::Mesh<Element>& mesh) {
-  const auto rule = Element::accurate_rule(3);
-  double area = 0;
-  for (Index e = 0; e < mesh.num_elements(); ++e) {
-    const auto X = mesh.element_nodes(e);
-    for (Index q = 0; q < rule.size(); ++q)
-      area += rule.weights[q] * (X * Element::shape_gradients(rule.points.col(q)).transpose()).determinant();
-  }
-  return area;
-}
+using efg::test::mesh_area;
 
 template <class Element>
 std::string message_of_validate(const efg::fem::Mesh<Element>& mesh) {
@@ -152,6 +142,24 @@ TEST(Mesh, RingFromPolygonsMatchesTheirRadii) {
   // Clockwise input gives the same mesh.
   const auto reversed = efg::fem::ring_mesh<P1>(circle(20, 40).rowwise().reverse(), circle(35, 40).rowwise().reverse(), c, 4, 30);
   EXPECT_NEAR((reversed.nodes - mesh.nodes).norm(), 0.0, 1e-9);
+}
+
+// Cells about `spacing` across: circles of radius 20 and 30 (as 200-gons) at 2 px give
+// 2 pi 30 / 2 = 94 cells around and 10 / 2 = 5 across the wall.
+TEST(Mesh, RingCellsFollowTheSpacing) {
+  auto circle = [](double r) {
+    Eigen::Matrix2Xd p(2, 200);
+    for (int k = 0; k < 200; ++k) p.col(k) = r * Eigen::Vector2d(std::cos(0.0314159265358979 * k), std::sin(0.0314159265358979 * k));
+    return p;
+  };
+  const auto [n_radial, n_angular] = efg::fem::ring_cells(circle(20), circle(30), 2.0);
+  EXPECT_EQ(n_radial, 5);
+  EXPECT_EQ(n_angular, 94);
+  const auto coarse = efg::fem::ring_cells(circle(20), circle(30), 100.0);
+  EXPECT_EQ(coarse.first, 1) << "at least one cell across";
+  EXPECT_EQ(coarse.second, 8) << "at least 8 around";
+  EXPECT_NE(efg::test::error_of([&] { efg::fem::ring_cells(circle(20), circle(30), 0.0); }).find("spacing = 0"),
+            std::string::npos);
 }
 
 TEST(Mesh, RingBadInputIsNamed) {

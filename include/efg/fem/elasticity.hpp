@@ -10,6 +10,7 @@
 //   solve(mesh, material, problem)     assemble + factorise + solve; all 2 n_nodes DOFs back,
 //       with the time spent in each stage; solve_with<Solver>(...) picks the solver (e.g.
 //       CholmodSolver of the efg::cholmod component).
+//   mass_matrix(mesh, density)         the consistent mass matrix over all 2 n_nodes DOFs.
 //   error_norms(mesh, material, u, exact, n)   L2 and energy norms of u_h - u and of u, with an
 //       n-point-per-direction rule on each element (exact to degree 2n - 2).
 //
@@ -165,6 +166,45 @@ void node_adjacency(const Mesh<Element>& mesh, std::vector<Index>& offsets, std:
   }
 }
 
+/// The stored pattern (all values 0) of a matrix over the free DOFs: the column of free DOF
+/// (node i, component c) holds the free DOFs of i's neighbours, rows sorted. free_index maps
+/// each DOF 2 * node + c to its row, or -1.
+template <class Element>
+SparseMatrix dof_pattern(const Mesh<Element>& mesh, const std::vector<Index>& free_index, Index n_free, const char* who) {
+  std::vector<Index> offsets, neighbours;
+  node_adjacency(mesh, offsets, neighbours);
+  std::vector<int> outer(static_cast<std::size_t>(n_free) + 1, 0);
+  std::vector<int> inner;
+  inner.reserve(static_cast<std::size_t>(2 * neighbours.size()));
+  for (Index node = 0, column = 0; node < mesh.num_nodes(); ++node)
+    for (int c = 0; c < 2; ++c) {
+      if (free_index[2 * node + c] < 0) continue;
+      for (Index k = offsets[node]; k < offsets[node + 1]; ++k)
+        for (int r = 0; r < 2; ++r) {
+          const Index row = free_index[2 * neighbours[k] + r];
+          if (row >= 0) inner.push_back(static_cast<int>(row));
+        }
+      outer[++column] = static_cast<int>(inner.size());
+    }
+  EFG_REQUIRE(inner.size() < static_cast<std::size_t>(std::numeric_limits<int>::max()), who, ": ", inner.size(),
+              " stored entries exceed the 32-bit index range of SparseMatrix");
+  SparseMatrix A(n_free, n_free);
+  A.resizeNonZeros(static_cast<Index>(inner.size()));
+  std::copy(outer.begin(), outer.end(), A.outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), A.innerIndexPtr());
+  std::fill(A.valuePtr(), A.valuePtr() + A.nonZeros(), 0.0);
+  return A;
+}
+
+/// A(row, col) += value for an entry of dof_pattern's pattern.
+inline void add_to_pattern(SparseMatrix& A, Index row, Index col, double value) {
+  const int* begin = A.innerIndexPtr() + A.outerIndexPtr()[col];
+  const int* end = A.innerIndexPtr() + A.outerIndexPtr()[col + 1];
+  const int* at = std::lower_bound(begin, end, static_cast<int>(row));
+  EFG_ASSERT(at != end && *at == row);
+  A.valuePtr()[at - A.innerIndexPtr()] += value;
+}
+
 inline void require_finite_value(const Eigen::Vector2d& v, const char* what, const char* where, int tag,
                                  const Eigen::Vector2d& x) {
   EFG_REQUIRE(v.allFinite(), "fem ", what, " on ", where, tag, " at (", x.x(), ", ", x.y(), ") is (", v.x(), ", ",
@@ -209,30 +249,8 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
   EFG_REQUIRE(n_free > 0, "fem assemble: every DOF is prescribed; expected at least one free DOF");
   const auto& free_index = system.free_index;
 
-  // Sparsity: column of free DOF (node i, component c) holds the free DOFs of i's neighbours.
-  std::vector<Index> offsets, neighbours;
-  detail::node_adjacency(mesh, offsets, neighbours);
   SparseMatrix& K = system.K;
-  K.resize(n_free, n_free);
-  std::vector<int> outer(n_free + 1, 0);
-  std::vector<int> inner;
-  inner.reserve(static_cast<std::size_t>(2 * neighbours.size()));
-  for (Index node = 0, column = 0; node < mesh.num_nodes(); ++node)
-    for (int c = 0; c < 2; ++c) {
-      if (free_index[2 * node + c] < 0) continue;
-      for (Index k = offsets[node]; k < offsets[node + 1]; ++k)
-        for (int r = 0; r < 2; ++r) {
-          const Index row = free_index[2 * neighbours[k] + r];
-          if (row >= 0) inner.push_back(static_cast<int>(row));
-        }
-      outer[++column] = static_cast<int>(inner.size());
-    }
-  EFG_REQUIRE(inner.size() < static_cast<std::size_t>(std::numeric_limits<int>::max()), "fem assemble: ",
-              inner.size(), " stored entries exceed the 32-bit index range of SparseMatrix");
-  K.resizeNonZeros(static_cast<Index>(inner.size()));
-  std::copy(outer.begin(), outer.end(), K.outerIndexPtr());
-  std::copy(inner.begin(), inner.end(), K.innerIndexPtr());
-  std::fill(K.valuePtr(), K.valuePtr() + K.nonZeros(), 0.0);
+  K = detail::dof_pattern(mesh, free_index, n_free, "fem assemble");
   system.f = Eigen::VectorXd::Zero(n_free);
 
   const detail::PreparedRule affine_rule = detail::prepare<Element>(Element::stiffness_rule(true));
@@ -271,14 +289,9 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
           }
         continue;
       }
-      const int* begin = K.innerIndexPtr() + K.outerIndexPtr()[col];
-      const int* end = K.innerIndexPtr() + K.outerIndexPtr()[col + 1];
       for (int i = 0; i < ND; ++i) {
         const Index row = free_index[dofs[i]];
-        if (row < 0) continue;
-        const int* at = std::lower_bound(begin, end, static_cast<int>(row));
-        EFG_ASSERT(at != end && *at == row);
-        K.valuePtr()[at - K.innerIndexPtr()] += Ke(i, j);
+        if (row >= 0) detail::add_to_pattern(K, row, col, Ke(i, j));
       }
       system.f[col] += fe[j];
     }
@@ -329,18 +342,13 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
         for (int d = 0; d < 2; ++d) {
           const Index col = free_index[2 * sides(b, k) + d];
           const double ub = system.prescribed[2 * sides(b, k) + d];
-          const int* begin = col >= 0 ? K.innerIndexPtr() + K.outerIndexPtr()[col] : nullptr;
-          const int* end = col >= 0 ? K.innerIndexPtr() + K.outerIndexPtr()[col + 1] : nullptr;
           for (int a = 0; a < S; ++a) {
             const Index row = free_index[2 * sides(a, k) + d];
             if (row < 0) continue;
-            if (col < 0) {
+            if (col < 0)
               system.f[row] -= Me(a, b) * ub;
-              continue;
-            }
-            const int* at = std::lower_bound(begin, end, static_cast<int>(row));
-            EFG_ASSERT(at != end && *at == row);
-            K.valuePtr()[at - K.innerIndexPtr()] += Me(a, b);
+            else
+              detail::add_to_pattern(K, row, col, Me(a, b));
           }
         }
     }
@@ -381,6 +389,38 @@ template <class Element>
 FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
                   SPDSolverOptions options = {}) {
   return solve_with<SparseSPDSolver>(mesh, material, problem, options);
+}
+
+/// The consistent mass matrix int density N_a N_b dA of both components (2 n x 2 n over all
+/// DOFs, DOF 2 * node + component, the numbering of assemble with no displacement condition),
+/// integrated exactly on affine elements (Element::accurate_rule(order + 2): degree 2 order + 2
+/// on triangles); the entries of each component sum to density x the mesh's area.
+template <class Element>
+SparseMatrix mass_matrix(const Mesh<Element>& mesh, double density) {
+  constexpr int N = Element::num_nodes;
+  validate(mesh);
+  EFG_REQUIRE(std::isfinite(density) && density > 0, "fem mass_matrix: density = ", density,
+              "; expected a finite positive density");
+  const Index n_dofs = mesh.num_dofs();
+  std::vector<Index> every(static_cast<std::size_t>(n_dofs));
+  for (Index g = 0; g < n_dofs; ++g) every[static_cast<std::size_t>(g)] = g;
+  SparseMatrix M = detail::dof_pattern(mesh, every, n_dofs, "fem mass_matrix");
+  const detail::PreparedRule rule = detail::prepare<Element>(Element::accurate_rule(Element::order + 2));
+  Eigen::Matrix<double, N, N> Me;
+  for (Index e = 0; e < mesh.num_elements(); ++e) {
+    const auto X = mesh.element_nodes(e);
+    Me.setZero();
+    for (Index q = 0; q < rule.rule.size(); ++q) {
+      const double det = (X * rule.gradients[q].transpose()).determinant();
+      const Eigen::Matrix<double, N, 1> Nq = rule.values[q];
+      Me.noalias() += (density * rule.rule.weights[q] * det) * Nq * Nq.transpose();
+    }
+    for (int b = 0; b < N; ++b)
+      for (int a = 0; a < N; ++a)
+        for (int c = 0; c < 2; ++c)
+          detail::add_to_pattern(M, 2 * mesh.elements(a, e) + c, 2 * mesh.elements(b, e) + c, Me(a, b));
+  }
+  return M;
 }
 
 namespace detail {

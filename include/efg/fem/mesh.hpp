@@ -378,4 +378,27 @@ Mesh<Element> ring_mesh(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& o
                             n_radial, n_angular, inner_tag, outer_tag);
 }
 
+/// Cell counts (n_radial, n_angular) for ring_mesh between closed polygons `inner` and `outer`
+/// with cells about `spacing` across: n_angular = outer perimeter / spacing (at least 8),
+/// n_radial = mean wall thickness / spacing (at least 1), the thickness being the area between
+/// the polygons over their mean perimeter.
+inline std::pair<Index, Index> ring_cells(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& outer, double spacing) {
+  EFG_REQUIRE(std::isfinite(spacing) && spacing > 0, "ring_cells: spacing = ", spacing, "; expected a positive length");
+  EFG_REQUIRE(inner.cols() >= 3 && outer.cols() >= 3 && inner.allFinite() && outer.allFinite(), "ring_cells: polygons of ",
+              inner.cols(), " and ", outer.cols(), " vertices; expected finite polygons of at least 3 vertices each");
+  auto perimeter_and_area = [](const Eigen::Matrix2Xd& P) {
+    double length = 0, twice_area = 0;
+    for (Index k = 0, n = P.cols(); k < n; ++k) {
+      const Eigen::Vector2d a = P.col(k), b = P.col((k + 1) % n);
+      length += (b - a).norm();
+      twice_area += a.x() * b.y() - b.x() * a.y();
+    }
+    return std::pair<double, double>(length, std::abs(twice_area) / 2);
+  };
+  const auto [inner_length, inner_area] = perimeter_and_area(inner);
+  const auto [outer_length, outer_area] = perimeter_and_area(outer);
+  const double wall = std::abs(outer_area - inner_area) / ((inner_length + outer_length) / 2);
+  return {std::max<Index>(1, std::lround(wall / spacing)), std::max<Index>(8, std::lround(outer_length / spacing))};
+}
+
 }  // namespace efg::fem
