@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -19,6 +20,7 @@ namespace {
 
 using efg::Index;
 using efg::apps::LVEstimator;
+using efg::apps::LVFemModel;
 using efg::apps::LVModel;
 using efg::apps::LVTrackingOptions;
 using efg::apps::LVTrackingResult;
@@ -193,6 +195,54 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
   options.h_infinity_gamma = 1e-3;
   EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
               testing::AllOf(HasSubstr("gamma = 0.001"), HasSubstr("raise gamma"), HasSubstr("frame")));
+}
+
+// The FEM baseline (P1 ring mesh, same material, modes, measurements and smoother) on the SNR 10
+// scene: its node count is comparable to the EFG model's at the same spacing (measured 375
+// against 322 at 2 px), and its errors are at the measured level with the margins of the EFG
+// test (smoother 0.311 px, E_rr 5.30 pp, E_cc 1.26 pp; static penalty 0.603 px).
+TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
+  const Scene& s = snr10();
+  LVFemModel fem(s.ed, {});
+  const LVModel<> efg_model(s.ed, {});
+  const double ratio = static_cast<double>(fem.nodes().cols()) / static_cast<double>(efg_model.nodes().cols());
+  EXPECT_GT(ratio, 0.5);
+  EXPECT_LT(ratio, 2.0);
+  LVTrackingOptions options;
+  const LVTrackingResult r = efg::apps::track_lv(fem, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_EQ(r.displacement.size(), 16u);
+  ASSERT_TRUE(all_finite(r));
+  EXPECT_EQ(r.modes, 20);
+  const Errors e = errors_of(s, fem, r);
+  options.estimator = LVEstimator::static_penalty;
+  const LVTrackingResult penalty_run = efg::apps::track_lv(fem, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(penalty_run));
+  const Errors penalty = errors_of(s, fem, penalty_run);
+  std::printf("  fem: %td nodes (efg %td); smoother epe %.4f px, E_rr %.2f pp, E_cc %.2f pp, raw %.4f; static %.4f\n",
+              fem.nodes().cols(), efg_model.nodes().cols(), e.epe, e.radial_pp, e.circumferential_pp, e.raw_epe,
+              penalty.epe);
+  EXPECT_LT(e.epe, 0.36);  // measured 0.311 (EFG 0.314)
+  EXPECT_LT(e.circumferential_pp, 1.5);  // 1.26 (EFG 1.12)
+  EXPECT_LT(e.radial_pp, 6.0);  // 5.30 (EFG 5.27)
+  EXPECT_LT(penalty.epe, 0.70);  // 0.603 (EFG 0.659)
+}
+
+TEST(LVTracking, FemBaselineBadInput) {
+  const Scene& s = snr10();
+  efg::apps::LVModelOptions o;
+  o.spacing = 0.1;
+  EXPECT_THAT(error_of([&] { LVFemModel m(s.ed, o); }), HasSubstr("LVFemModel: spacing = 0.1"));
+  EXPECT_THAT(error_of([&] { LVFemModel m(vision::WallContours{{}, s.ed.epicardium}, {}); }), HasSubstr("endocardium"));
+  const LVFemModel model(s.ed, {});
+  const Eigen::VectorXd U = Eigen::VectorXd::Zero(model.unknowns());
+  EXPECT_THAT(error_of([&] { model.displacement(U, {1000, 1000}); }),
+              testing::AllOf(HasSubstr("LVFemModel::displacement: X = (1000, 1000) is not in the model's mesh"),
+                             HasSubstr("none within 1"), HasSubstr("expected a point of the end-diastolic wall")));
+  EXPECT_THAT(error_of([&] { model.displacement_rows({model.nodes().col(0), model.centre()}); }),
+              HasSubstr("displacement_rows: X = (" + std::to_string(static_cast<int>(model.centre().x()))));
+  EXPECT_THAT(error_of([&] { model.strain(Eigen::VectorXd::Zero(5), model.nodes().col(0)); }),
+              HasSubstr("5 nodal parameters; expected " + std::to_string(model.unknowns())));
+  EXPECT_THAT(error_of([&] { model.polar_strain(U, model.centre()); }), HasSubstr("is the centre"));
 }
 
 TEST(LVTracking, BadInput) {

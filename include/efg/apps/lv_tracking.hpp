@@ -29,7 +29,26 @@
 // Displacement and Lagrangian strain E = (F^T F - I) / 2, F = I + grad u, with respect to ED at
 // any point follow from the nodal parameters (displacement, strain, polar_strain).
 //
-// Template requirements of LVModel<Basis, Weight>: those of ElasticityModel<Basis, Weight>.
+//
+// Two models of the same wall go through the same pipeline:
+//   LVModel<Basis, Weight>  EFG: MLS shape functions on nodes at `spacing` in the wall (the
+//                           seed's model). Template requirements: those of
+//                           ElasticityModel<Basis, Weight>.
+//   LVFemModel              the FEM baseline of issue 11: a P1 ring mesh of the same wall
+//                           (fem::ring_mesh about the endocardium's centroid, cells about
+//                           `spacing` across), the same material, consistent M, K, damping, modes,
+//                           measurements and estimators; u and grad u from the P1 element holding X.
+//
+// Model requirements (of track_lv, lv_measurement and lv_errors; both models meet them):
+//   Index unknowns() const                 the size of U (2 per node, DOF 2 node + component)
+//   SecondOrderSystem system()             M, C, K of eq. 17 (kalman, smoother, h_infinity)
+//   const SparseMatrix& stiffness()        K alone, unknowns() square (static)
+//   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& X) const
+//                                          D with u(X_i) = (D U)[2i, 2i + 1]
+//   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
+//   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
+//                                          (lv_errors)
+// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
 
 #include <algorithm>
 #include <chrono>
@@ -42,6 +61,8 @@
 #include "efg/estimation/h_infinity.hpp"
 #include "efg/estimation/kalman.hpp"
 #include "efg/estimation/smoother.hpp"
+#include "efg/fem/elasticity.hpp"
+#include "efg/fem/locate.hpp"
 #include "efg/problem/elasticity.hpp"
 #include "efg/solve/linear.hpp"
 #include "efg/vision/tag_detection.hpp"
@@ -86,6 +107,45 @@ struct LVTrackingOptions {
   vision::TagDetectorOptions detector;
 };
 
+namespace detail {
+
+inline void check_model_options(const LVModelOptions& o, const char* who) {
+  EFG_REQUIRE(std::isfinite(o.spacing) && o.spacing >= 0.5 && o.spacing <= 50, who, ": spacing = ", o.spacing,
+              " px; expected 0.5..50");
+  EFG_REQUIRE(std::isfinite(o.E) && o.E > 0, who, ": E = ", o.E, "; expected a finite positive modulus");
+  EFG_REQUIRE(std::isfinite(o.nu) && o.nu >= 0 && o.nu < 0.5, who, ": nu = ", o.nu, "; expected 0 <= nu < 0.5");
+  EFG_REQUIRE(std::isfinite(o.density) && o.density > 0, who, ": density = ", o.density, "; expected > 0");
+  EFG_REQUIRE(o.modes >= 1, who, ": modes = ", o.modes, "; expected at least 1");
+  o.damping.check();
+}
+
+/// The mean of the contour's vertices: the pole of the radial / circumferential directions.
+inline Eigen::Vector2d vertex_mean(const vision::Contour& c) {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& p : c) centre += p;
+  return centre / static_cast<double>(c.size());
+}
+
+/// The Green-Lagrange strain E = (F^T F - I) / 2, F = I + grad u (grad(i, j) = d u_i / d X_j).
+inline Eigen::Matrix2d green_lagrange(const Eigen::Matrix2d& grad) {
+  const Eigen::Matrix2d F = Eigen::Matrix2d::Identity() + grad;
+  return 0.5 * (F.transpose() * F - Eigen::Matrix2d::Identity());
+}
+
+/// E_rr, E_cc, E_rc of the strain E at X in the polar basis about `centre`.
+inline vision::PolarStrain polar_components(const Eigen::Matrix2d& E, const Eigen::Vector2d& X,
+                                            const Eigen::Vector2d& centre) {
+  const Eigen::Vector2d er = (X - centre).normalized(), ec(-er.y(), er.x());
+  return {er.dot(E * er), ec.dot(E * ec), er.dot(E * ec)};
+}
+
+inline void require_off_centre(const Eigen::Vector2d& X, const Eigen::Vector2d& centre, const char* who) {
+  EFG_REQUIRE((X - centre).norm() > 0, who, ": X = (", X.x(), ", ", X.y(),
+              ") is the centre; expected a point in the wall");
+}
+
+}  // namespace detail
+
 /// The EFG model of the ED wall and the maps from nodal parameters to fields.
 template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
 class LVModel {
@@ -94,7 +154,7 @@ public:
   using MLS = typename Elastic::MLS;
 
   LVModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
-    check(options);
+    detail::check_model_options(options, "LVModel");
     vision::detail::require_wall(ed_wall, "LVModel");
     const Domain2D domain(ClosedPolyline(decimated(ed_wall.epicardium, options.spacing), boundary_tag::outer),
                           {ClosedPolyline(decimated(ed_wall.endocardium, options.spacing), boundary_tag::inner)});
@@ -102,9 +162,7 @@ public:
     problem.spacing = options.spacing;
     problem.support.dmax = options.dmax;
     model_ = std::make_unique<Elastic>(std::move(problem));
-    centre_ = Eigen::Vector2d::Zero();
-    for (const auto& p : ed_wall.endocardium) centre_ += p;
-    centre_ /= static_cast<double>(ed_wall.endocardium.size());
+    centre_ = detail::vertex_mean(ed_wall.endocardium);
   }
 
   const MLS& approximant() const { return model_->approximant(); }
@@ -119,6 +177,8 @@ public:
     const SparseMatrix& M = model_->mass();
     return make_second_order_system(M, model_->stiffness(), SparseMatrix(), options_.damping);
   }
+  /// K alone (the static estimator), assembled on first use.
+  const SparseMatrix& stiffness() { return model_->stiffness(); }
 
   /// Two rows (x, y) of shape functions at each point: u(X_i) = D U.
   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& points) const {
@@ -149,29 +209,16 @@ public:
     const auto s = evaluate(X, 1, "LVModel::strain");
     Eigen::Matrix2d grad = Eigen::Matrix2d::Zero();  // grad(i, j) = d u_i / d X_j
     for (Index k = 0; k < s.size(); ++k) grad += U.segment<2>(2 * s.node(k)) * s.gradients().col(k).transpose();
-    const Eigen::Matrix2d F = Eigen::Matrix2d::Identity() + grad;
-    return 0.5 * (F.transpose() * F - Eigen::Matrix2d::Identity());
+    return detail::green_lagrange(grad);
   }
 
   /// E_rr, E_cc, E_rc in the polar basis about centre() at X.
   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
-    const Eigen::Vector2d r = X - centre_;
-    EFG_REQUIRE(r.norm() > 0, "LVModel::polar_strain: X = (", X.x(), ", ", X.y(), ") is the centre; expected a point in the wall");
-    const Eigen::Matrix2d E = strain(U, X);
-    const Eigen::Vector2d er = r.normalized(), ec(-er.y(), er.x());
-    return {er.dot(E * er), ec.dot(E * ec), er.dot(E * ec)};
+    detail::require_off_centre(X, centre_, "LVModel::polar_strain");
+    return detail::polar_components(strain(U, X), X, centre_);
   }
 
 private:
-  static void check(const LVModelOptions& o) {
-    EFG_REQUIRE(std::isfinite(o.spacing) && o.spacing >= 0.5 && o.spacing <= 50, "LVModel: spacing = ", o.spacing,
-                " px; expected 0.5..50");
-    EFG_REQUIRE(std::isfinite(o.E) && o.E > 0, "LVModel: E = ", o.E, "; expected a finite positive modulus");
-    EFG_REQUIRE(std::isfinite(o.nu) && o.nu >= 0 && o.nu < 0.5, "LVModel: nu = ", o.nu, "; expected 0 <= nu < 0.5");
-    EFG_REQUIRE(std::isfinite(o.density) && o.density > 0, "LVModel: density = ", o.density, "; expected > 0");
-    EFG_REQUIRE(o.modes >= 1, "LVModel: modes = ", o.modes, "; expected at least 1");
-    o.damping.check();
-  }
 
   // The contour's vertices thinned to about `spacing` apart: the domain polygon needs no more.
   static Eigen::Matrix2Xd decimated(const vision::Contour& c, double spacing) {
@@ -198,6 +245,113 @@ private:
 
   LVModelOptions options_;
   std::unique_ptr<Elastic> model_;
+  Eigen::Vector2d centre_;
+};
+
+/// The FEM baseline (issue 11): a P1 mesh of the same ED wall with the same material, M, K and
+/// damping, so track_lv's measurements, modes and estimators are those of LVModel and only the
+/// shape functions differ. The mesh is fem::ring_mesh<P1> between the ED endo- and epicardium
+/// (star-shaped about the endocardium's vertex mean, centre()) with n_angular = epicardial
+/// perimeter / spacing and n_radial = mean wall thickness / spacing (cells about `spacing`
+/// across, node counts comparable to LVModel's at the same spacing; dmax does not apply). The
+/// mesh's sides are chords of the contours, so a point of the contours or of the wall's pixels
+/// can lie just outside it: points within spacing / 2 of an element take that element's linear
+/// field extended; further out is an efg::Error naming the point.
+class LVFemModel {
+public:
+  LVFemModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
+    detail::check_model_options(options, "LVFemModel");
+    vision::detail::require_wall(ed_wall, "LVFemModel");
+    centre_ = detail::vertex_mean(ed_wall.endocardium);
+    const Eigen::Matrix2Xd inner = to_matrix(ed_wall.endocardium), outer = to_matrix(ed_wall.epicardium);
+    const auto [n_radial, n_angular] = fem::ring_cells(inner, outer, options.spacing);
+    mesh_ = fem::ring_mesh<fem::P1>(inner, outer, centre_, n_radial, n_angular);
+    locator_ = std::make_unique<fem::ElementLocator<fem::P1>>(mesh_);
+    const Elasticity2D material{PlaneStrain{options.E, options.nu}, options.density};
+    K_ = fem::assemble(mesh_, material, fem::ElasticityProblem{}).K;  // no DOF prescribed: all 2 n
+  }
+
+  const fem::Mesh<fem::P1>& mesh() const { return mesh_; }
+  const Eigen::Matrix2Xd& nodes() const { return mesh_.nodes; }
+  Index unknowns() const { return mesh_.num_dofs(); }
+  const Eigen::Vector2d& centre() const { return centre_; }
+  /// Points this far outside the mesh (px) still take the nearest element's field.
+  double tolerance() const { return 0.5 * options_.spacing; }
+
+  /// M (consistent P1), C, K of eq. 17 (free body: no K^b).
+  SecondOrderSystem system() const {
+    return make_second_order_system(fem::mass_matrix(mesh_, options_.density), K_, SparseMatrix(), options_.damping);
+  }
+  const SparseMatrix& stiffness() const { return K_; }
+
+  /// Two rows (x, y) of the P1 shape functions at each point: u(X_i) = D U.
+  SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& points) const {
+    std::vector<Eigen::Triplet<double>> t;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const fem::ElementPoint p = locate(points[i], "LVFemModel::displacement_rows");
+      const fem::P1::Values N = fem::P1::shape(p.xi);
+      for (int a = 0; a < fem::P1::num_nodes; ++a)
+        for (int c = 0; c < 2; ++c)
+          t.emplace_back(static_cast<Index>(2 * i) + c, 2 * mesh_.elements(a, p.element) + c, N[a]);
+    }
+    SparseMatrix D(static_cast<Index>(2 * points.size()), unknowns());
+    D.setFromTriplets(t.begin(), t.end());
+    return D;
+  }
+
+  Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    check_parameters(U, "LVFemModel::displacement");
+    const fem::ElementPoint p = locate(X, "LVFemModel::displacement");
+    return element_values(U, p.element) * fem::P1::shape(p.xi);
+  }
+
+  /// Lagrangian (Green) strain with respect to ED at X, from the gradient of the P1 element
+  /// holding X (constant per element).
+  Eigen::Matrix2d strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    check_parameters(U, "LVFemModel::strain");
+    const fem::ElementPoint p = locate(X, "LVFemModel::strain");
+    const auto geometry =
+        fem::detail::map_gradients<fem::P1>(mesh_.element_nodes(p.element), fem::P1::shape_gradients(p.xi));
+    return detail::green_lagrange(element_values(U, p.element) * geometry.gradients.transpose());
+  }
+
+  /// E_rr, E_cc, E_rc in the polar basis about centre() at X.
+  vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
+    detail::require_off_centre(X, centre_, "LVFemModel::polar_strain");
+    return detail::polar_components(strain(U, X), X, centre_);
+  }
+
+private:
+  static Eigen::Matrix2Xd to_matrix(const vision::Contour& c) {
+    Eigen::Matrix2Xd m(2, static_cast<Index>(c.size()));
+    for (std::size_t k = 0; k < c.size(); ++k) m.col(static_cast<Index>(k)) = c[k];
+    return m;
+  }
+
+  fem::ElementPoint locate(const Eigen::Vector2d& X, const char* who) const {
+    try {
+      return locator_->locate(X, tolerance());
+    } catch (const Error& e) {
+      throw Error(efg::detail::concat("efg: ", who, ": X = (", X.x(), ", ", X.y(), ") is not in the model's mesh (",
+                                      e.what(), "); expected a point of the end-diastolic wall"));
+    }
+  }
+
+  // The nodal displacements of element e, one column per node.
+  Eigen::Matrix<double, 2, 3> element_values(const Eigen::VectorXd& U, Index e) const {
+    Eigen::Matrix<double, 2, 3> u;
+    for (int a = 0; a < 3; ++a) u.col(a) = U.segment<2>(2 * mesh_.elements(a, e));
+    return u;
+  }
+
+  void check_parameters(const Eigen::VectorXd& U, const char* who) const {
+    EFG_REQUIRE(U.size() == unknowns(), who, ": ", U.size(), " nodal parameters; expected ", unknowns());
+  }
+
+  LVModelOptions options_;
+  fem::Mesh<fem::P1> mesh_;
+  std::unique_ptr<fem::ElementLocator<fem::P1>> locator_;
+  SparseMatrix K_;
   Eigen::Vector2d centre_;
 };
 
@@ -270,10 +424,11 @@ Measurement lv_measurement(const Model& model, const std::vector<vision::TagCros
   return z;
 }
 
-/// Motion of the wall over `frames` (frame 0 = ED, whose contours are `ed_wall`); see the file
-/// comment. The model is built here; pass one to reuse it across runs.
-template <class Basis, class Weight>
-LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen::ArrayXXd>& frames,
+/// Motion of the wall over `frames` (frame 0 = ED, whose contours are `ed_wall`) with `model`
+/// (LVModel, LVFemModel: see the Model requirements in the file comment), built from the same
+/// ED wall; one model serves several runs.
+template <class Model>
+LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& frames,
                           const vision::WallContours& ed_wall, const vision::TagGrid& grid,
                           const LVTrackingOptions& options = {}) {
   using clock = std::chrono::steady_clock;
@@ -367,7 +522,7 @@ LVTrackingResult track_lv(LVModel<Basis, Weight>& model, const std::vector<Eigen
         // (K + D^T W D) U = D^T W d: the crossings as point penalty constraints.
         const SparseMatrix D = z.D.sparseView();
         const SparseMatrix W = SparseMatrix(z.variance.cwiseInverse().asDiagonal());
-        const SparseMatrix A = model.elastic().stiffness() + SparseMatrix(D.transpose() * W * D);
+        const SparseMatrix A = model.stiffness() + SparseMatrix(D.transpose() * W * D);
         solver.compute(A);
         EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: frame ", k, ": K + K^b is singular with ", found.size(),
                     " crossings (", solver.report().message, "); expected crossings that fix the rigid motion");
