@@ -7,9 +7,10 @@
 // mean radial / circumferential strain errors (percentage points) over frames 1-15. Estimators:
 // static (per-frame penalty solve, no dynamics), kalman, smoother, h_infinity (--gamma), and
 // "crossings" (the raw crossings of the smoother's run interpolated without a model; its time is
-// the detection's).
-// Output: <out>/lv.csv and lv.png (end-point error against seconds, one line per estimator over
-// the spacings, one panel per SNR).
+// the detection's). Models (--models): efg (LVModel, the seed's) and fem (LVFemModel, the P1
+// baseline of issue 11 on the same wall at the same spacing), each with every estimator.
+// Output: <out>/lv.csv (a row per SNR, spacing, model, estimator) and lv.png (end-point error
+// against seconds, one line per model and estimator over the spacings, one panel per SNR).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -35,11 +36,12 @@ using efg::bench::load_average;
 
 struct Row {
   double snr = 0, spacing = 0;
-  std::string estimator;
+  std::string model, estimator;
   Index nodes = 0;
   std::size_t crossings = 0;
   double seconds = 0, model_s = 0, detection_s = 0, estimation_s = 0;
   efg::apps::LVErrors errors;
+  std::string failure;  ///< the efg::Error of a run that stopped (its errors are NaN), commas as ';'
 };
 
 efg::apps::LVEstimator estimator_of(const std::string& name) {
@@ -57,6 +59,7 @@ int run_main(int argc, char** argv) {
   std::vector<double> snrs{20, 10, 5};
   std::vector<double> spacings{1.5, 2, 3, 4};
   std::vector<std::string> estimators{"static", "kalman", "smoother", "h_infinity"};
+  std::vector<std::string> models{"efg", "fem"};
   double gamma = 10;
   bool no_plot = false;
   app.add_option("--out", out, "folder for lv.csv and lv.png")->capture_default_str();
@@ -64,6 +67,10 @@ int run_main(int argc, char** argv) {
   app.add_option("--snr", snrs, "SNRs (linear)")->delimiter(',')->capture_default_str();
   app.add_option("--spacings", spacings, "node spacings, px")->delimiter(',')->capture_default_str();
   app.add_option("--estimators", estimators, "static,kalman,smoother,h_infinity")->delimiter(',')->capture_default_str();
+  app.add_option("--models", models, "efg,fem")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"efg", "fem"}))
+      ->capture_default_str();
   app.add_option("--gamma", gamma, "H-infinity bound")->capture_default_str();
   app.add_flag("--no-plot", no_plot, "do not draw lv.png");
   CLI11_PARSE(app, argc, argv);
@@ -71,7 +78,7 @@ int run_main(int argc, char** argv) {
   std::printf("lv: %dx%d px, load average %s, one thread\n", size, size, load_average().c_str());
 
   std::vector<Row> rows;
-  const std::size_t total = snrs.size() * spacings.size() * estimators.size();
+  const std::size_t total = snrs.size() * spacings.size() * models.size() * estimators.size();
   std::size_t done = 0;
   const auto t_bench = std::chrono::steady_clock::now();
   for (double snr : snrs) {
@@ -89,58 +96,77 @@ int run_main(int argc, char** argv) {
     for (Index y = 0; y < size; ++y)
       for (Index x = 0; x < size; ++x)
         if (truth(y, x) && covered(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
-    for (double spacing : spacings) {
-      for (const std::string& name : estimators) {
-        efg::apps::LVTrackingOptions options;
-        options.model.spacing = spacing;
-        options.estimator = estimator_of(name);
-        options.h_infinity_gamma = gamma;
-        const auto t0 = std::chrono::steady_clock::now();
-        efg::apps::LVModel<> model(ed, options.model);
-        const efg::apps::LVTrackingResult r = efg::apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        Row row{snr, spacing, name, model.nodes().cols(), 0, seconds, r.times.model, r.times.detection,
-                r.times.estimation, efg::apps::lv_errors(phantom, model, r, wall).mean};
-        for (const auto& c : r.crossings) row.crossings += c.size();
-        rows.push_back(row);
-        // The model-free baseline on the crossings the default pipeline (the smoother's walls)
-        // detected: the static estimator's walls lag and detect worse crossings.
-        const bool baseline_run = name == "smoother" || (name == estimators.front() &&
-                                                         std::find(estimators.begin(), estimators.end(), "smoother") ==
-                                                             estimators.end());
-        if (baseline_run) {
-          Row raw = row;
-          raw.estimator = "crossings";
-          raw.seconds = r.times.detection;
-          raw.errors.epe_px = row.errors.raw_epe_px;
-          raw.errors.radial_pp = raw.errors.circumferential_pp = std::nan("");
-          rows.push_back(raw);
+    // One run: the model built and the 16 frames tracked, both timed.
+    auto run = [&](auto make_model, const std::string& model_name, const std::string& name, double spacing) {
+      efg::apps::LVTrackingOptions options;
+      options.model.spacing = spacing;
+      options.estimator = estimator_of(name);
+      options.h_infinity_gamma = gamma;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto model = make_model(options.model);
+      const efg::apps::LVTrackingResult r = efg::apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      Row row{snr, spacing, model_name, name, model.nodes().cols(), 0, seconds, r.times.model, r.times.detection,
+              r.times.estimation, efg::apps::lv_errors(phantom, model, r, wall).mean, ""};
+      for (const auto& c : r.crossings) row.crossings += c.size();
+      return row;
+    };
+    for (double spacing : spacings)
+      for (const std::string& model_name : models)
+        for (const std::string& name : estimators) {
+          Row row;
+          try {
+            row = model_name == "fem"
+                      ? run([&](const efg::apps::LVModelOptions& o) { return efg::apps::LVFemModel(ed, o); }, model_name,
+                            name, spacing)
+                      : run([&](const efg::apps::LVModelOptions& o) { return efg::apps::LVModel<>(ed, o); }, model_name,
+                            name, spacing);
+          } catch (const efg::Error& e) {  // e.g. an H-infinity bound infeasible for this model: recorded, not fatal
+            row = Row{snr, spacing, model_name, name, 0, 0, std::nan(""), std::nan(""), std::nan(""), std::nan(""), {}, e.what()};
+            row.errors.epe_px = row.errors.raw_epe_px = row.errors.radial_pp = row.errors.circumferential_pp = std::nan("");
+            std::replace(row.failure.begin(), row.failure.end(), ',', ';');
+            std::printf("  failed: %s\n", e.what());
+          }
+          rows.push_back(row);
+          // The model-free baseline on the crossings the default pipeline (the smoother's walls)
+          // detected: the static estimator's walls lag and detect worse crossings.
+          const bool baseline_run = name == "smoother" || (name == estimators.front() &&
+                                                           std::find(estimators.begin(), estimators.end(), "smoother") ==
+                                                               estimators.end());
+          if (baseline_run) {
+            Row raw = row;
+            raw.estimator = "crossings";
+            raw.seconds = row.detection_s;
+            raw.errors.epe_px = row.errors.raw_epe_px;
+            raw.errors.radial_pp = raw.errors.circumferential_pp = std::nan("");
+            rows.push_back(raw);
+          }
+          ++done;
+          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_bench).count();
+          std::printf("  %zu of %zu: snr %g spacing %g %s %s: %td nodes, %.3f s, epe %.3f px (about %.0f s left)\n", done,
+                      total, snr, spacing, model_name.c_str(), name.c_str(), row.nodes, row.seconds, row.errors.epe_px,
+                      elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+          std::fflush(stdout);
         }
-        ++done;
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_bench).count();
-        std::printf("  %zu of %zu: snr %g spacing %g %s: %td nodes, %.3f s, epe %.3f px (about %.0f s left)\n", done,
-                    total, snr, spacing, name.c_str(), row.nodes, seconds, row.errors.epe_px,
-                    elapsed / static_cast<double>(done) * static_cast<double>(total - done));
-        std::fflush(stdout);
-      }
-    }
   }
 
   const std::string csv = out + "/lv.csv";
   std::ofstream f(csv);
   EFG_REQUIRE(f.good(), "bench/lv: cannot write '", csv, "'");
-  f << "snr,spacing_px,estimator,nodes,crossings,time_s,model_s,detection_s,estimation_s,epe_px,radial_err_pp,"
-       "circumferential_err_pp\n";
+  f << "snr,spacing_px,model,estimator,nodes,crossings,time_s,model_s,detection_s,estimation_s,epe_px,radial_err_pp,"
+       "circumferential_err_pp,failure\n";
   for (const Row& r : rows) {
-    f << r.snr << ',' << r.spacing << ',' << r.estimator << ',' << r.nodes << ',' << r.crossings << ',' << r.seconds << ','
+    f << r.snr << ',' << r.spacing << ',' << r.model << ',' << r.estimator << ',' << r.nodes << ',' << r.crossings << ',' << r.seconds << ','
       << r.model_s << ',' << r.detection_s << ',' << r.estimation_s << ',' << r.errors.epe_px << ',' << r.errors.radial_pp
-      << ',' << r.errors.circumferential_pp << '\n';
-    std::printf("lv snr=%g spacing_px=%g estimator=%s nodes=%td time_s=%.3f epe_px=%.3f radial_err_pp=%.2f "
+      << ',' << r.errors.circumferential_pp << ',' << r.failure << '\n';
+    std::printf("lv snr=%g spacing_px=%g model=%s estimator=%s nodes=%td time_s=%.3f epe_px=%.3f radial_err_pp=%.2f "
                 "circumferential_err_pp=%.2f\n",
-                r.snr, r.spacing, r.estimator.c_str(), r.nodes, r.seconds, r.errors.epe_px, r.errors.radial_pp,
+                r.snr, r.spacing, r.model.c_str(), r.estimator.c_str(), r.nodes, r.seconds, r.errors.epe_px, r.errors.radial_pp,
                 r.errors.circumferential_pp);
   }
   f.close();
+  const auto failed = std::count_if(rows.begin(), rows.end(), [](const Row& r) { return !r.failure.empty(); });
+  if (failed > 0) std::printf("%td runs stopped with an efg::Error (column failure; their errors are NaN)\n", failed);
   std::printf("wrote %s; load average at the end: %s\n", csv.c_str(), load_average().c_str());
   if (!no_plot) efg::bench::run_plot("plot_lv.py", "'" + csv + "' '" + out + "'");
   return 0;

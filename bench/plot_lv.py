@@ -3,8 +3,9 @@
 
     python3 bench/plot_lv.py LV_CSV OUT_DIR
 
-Writes OUT_DIR/lv.png: one panel per SNR, one line per estimator through the node spacings
-(labelled), mean end-point error (px) against seconds for 16 frames.
+Writes OUT_DIR/lv.png: one panel per SNR, one line per model (efg solid, fem dashed: the P1
+baseline) and estimator through the node spacings (labelled), mean end-point error (px) against
+seconds for 16 frames. A CSV without a model column is read as all efg.
 Needs matplotlib (Debian: python3-matplotlib); no display is used (Agg backend).
 """
 from plot_common import pyplot, rows_and_out, spacing_lines
@@ -16,10 +17,16 @@ def main():
     rows, out = rows_and_out(__doc__)
     snrs = sorted({float(r["snr"]) for r in rows}, reverse=True)
     fig, axes = plt.subplots(1, len(snrs), figsize=(5 * len(snrs), 4.5), squeeze=False, sharey=True)
-    styles = {"static": "o-", "kalman": "s-", "smoother": "D-", "h_infinity": "^--", "crossings": "x:"}
+    markers = {"static": "o", "kalman": "s", "smoother": "D", "h_infinity": "^", "crossings": "x"}
+    lines = {"efg": "-", "fem": "--"}
+    for r in rows:
+        r["line"] = f'{r.get("model", "efg")} {r["estimator"]}'
+    styles = {f"{m} {e}": marker + (":" if e == "crossings" else line)
+              for m, line in lines.items() for e, marker in markers.items()}
+    styles["fem crossings"] = "+:"
     for ax, snr in zip(axes[0], snrs):
         panel = [r for r in rows if float(r["snr"]) == snr]
-        spacing_lines(ax, panel, "estimator", "time_s", "epe_px", styles, annotated=("smoother",))
+        spacing_lines(ax, panel, "line", "time_s", "epe_px", styles, annotated=("efg smoother", "fem smoother"))
         ax.set_title(f"SNR {snr:g}")
         ax.set_xlabel("seconds for 16 frames, one thread (synthesis excluded)")
         ax.grid(True, which="both", alpha=0.3)

@@ -2,7 +2,8 @@
 // with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10 and its exact
 // end-diastolic contours (--segment: the elastic annulus on the tag-suppressed frame 0 instead,
 // which does not yet find the endocardium there); tag crossings tracked; the EFG model, its modal state space and the Kalman filter + RTS smoother estimate the
-// motion; errors against the phantom's exact displacement and strain. Writes into --out:
+// motion (--model fem: the P1 FEM baseline LVFemModel on the same wall instead of the EFG model);
+// errors against the phantom's exact displacement and strain. Writes into --out:
 //   fig5_frame0.png            frame 0 with the segmented contours, the nodes and the crossings
 //   fig6_displacement_KK.png   displacement from frame KK to KK+1 (arrows x 4) for KK = 1, 5, 9, 13
 //   fig6_radial_strain_KK.png  E_rr w.r.t. end diastole at frames 1, 5, 9, 13 (one colour scale)
@@ -70,7 +71,7 @@ Eigen::ArrayXXd grey_closing(const Eigen::ArrayXXd& img, Index radius) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Left-ventricle motion from a tagged-MRI phantom (Liu & Shi, section 3.2)"};
-  std::string out = "lv_tracking", estimator = "smoother";
+  std::string out = "lv_tracking", estimator = "smoother", model_name = "efg";
   double snr = 10;
   Index size = 128;
   bool segment = false;
@@ -81,6 +82,9 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")
       ->check(CLI::IsMember({"static", "kalman", "smoother", "h_infinity"}))
+      ->capture_default_str();
+  app.add_option("--model", model_name, "efg (the EFG model) | fem (the P1 baseline on the same wall)")
+      ->check(CLI::IsMember({"efg", "fem"}))
       ->capture_default_str();
   app.add_option("--gamma", options.h_infinity_gamma, "H-infinity bound (--estimator h_infinity)")->capture_default_str();
   app.add_option("--spacing", options.model.spacing, "node spacing, px")->capture_default_str();
@@ -125,63 +129,72 @@ int main(int argc, char** argv) {
       std::printf("segmentation: %s after %d iterations, dice %.4f\n", apps::to_string(seg.stop), seg.iterations, dice);
     }
 
-    apps::LVModel<> model(ed, options.model);
-    const apps::LVTrackingResult r = apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
-    const double time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    // Tracking, errors and figures: the same code for either model.
+    auto track = [&](auto& model) {
+      const apps::LVTrackingResult r = apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
+      const double time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
-    // Errors at the ED pixel centres of the true wall that the model covers.
-    const vision::Mask truth_mask = phantom.mask(0);
-    const vision::Mask model_mask = vision::rasterize({ed.epicardium, ed.endocardium}, size, size);
-    std::vector<Eigen::Vector2d> wall;
-    for (Index y = 0; y < size; ++y)
-      for (Index x = 0; x < size; ++x)
-        if (truth_mask(y, x) && model_mask(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
-    const apps::LVErrorReport errors = apps::lv_errors(phantom, model, r, wall);
-    std::ofstream csv(out + "/frames.csv");
-    EFG_REQUIRE(csv.good(), "lv_tracking: cannot write '", out, "/frames.csv'");
-    csv << "frame,crossings,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
-    std::size_t crossings = 0;
-    for (int k = 1; k < phantom.frames(); ++k) {
-      const apps::LVErrors& f = errors.frames[static_cast<std::size_t>(k)];
-      crossings += r.crossings[static_cast<std::size_t>(k)].size();
-      csv << k << ',' << r.crossings[static_cast<std::size_t>(k)].size() << ',' << f.epe_px << ',' << f.radial_pp << ','
-          << f.circumferential_pp << ',' << f.raw_epe_px << '\n';
-    }
-    const apps::LVErrors& total = errors.mean;
-
-    // Fig. 5: frame 0, contours (green), nodes (yellow dots), crossings (red dots).
-    std::vector<vision::OverlayCurve> fig5{{ed.endocardium, true, {40, 220, 40}, 1, 0},
-                                           {ed.epicardium, true, {40, 220, 40}, 1, 0}};
-    for (Index i = 0; i < model.nodes().cols(); ++i) fig5.push_back({{model.nodes().col(i)}, false, {250, 220, 0}, 1, 1});
-    for (const auto& c : r.crossings[0]) fig5.push_back({{c.position}, false, {255, 40, 40}, 1, 2});
-    vision::save_overlay(out + "/fig5_frame0.png", frames[0].cwiseMax(0.0).cwiseMin(1.0), fig5, 4);
-    // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps.
-    for (int k : {1, 5, 9, 13}) {
-      std::vector<vision::OverlayCurve> arrows;
-      const Eigen::VectorXd step = r.displacement[static_cast<std::size_t>(k + 1)] - r.displacement[static_cast<std::size_t>(k)];
-      for (Index i = 0; i < model.nodes().cols(); ++i) {
-        const Eigen::Vector2d X = model.nodes().col(i);
-        const Eigen::Vector2d at = X + model.displacement(r.displacement[static_cast<std::size_t>(k)], X);
-        arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0});
+      // Errors at the ED pixel centres of the true wall that the model covers.
+      const vision::Mask truth_mask = phantom.mask(0);
+      const vision::Mask model_mask = vision::rasterize({ed.epicardium, ed.endocardium}, size, size);
+      std::vector<Eigen::Vector2d> wall;
+      for (Index y = 0; y < size; ++y)
+        for (Index x = 0; x < size; ++x)
+          if (truth_mask(y, x) && model_mask(y, x)) wall.emplace_back(static_cast<double>(x), static_cast<double>(y));
+      const apps::LVErrorReport errors = apps::lv_errors(phantom, model, r, wall);
+      std::ofstream csv(out + "/frames.csv");
+      EFG_REQUIRE(csv.good(), "lv_tracking: cannot write '", out, "/frames.csv'");
+      csv << "frame,crossings,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
+      std::size_t crossings = 0;
+      for (int k = 1; k < phantom.frames(); ++k) {
+        const apps::LVErrors& f = errors.frames[static_cast<std::size_t>(k)];
+        crossings += r.crossings[static_cast<std::size_t>(k)].size();
+        csv << k << ',' << r.crossings[static_cast<std::size_t>(k)].size() << ',' << f.epe_px << ',' << f.radial_pp << ','
+            << f.circumferential_pp << ',' << f.raw_epe_px << '\n';
       }
-      char name[64];
-      std::snprintf(name, sizeof name, "/fig6_displacement_%02d.png", k);
-      vision::save_overlay(out + name, frames[static_cast<std::size_t>(k)].cwiseMax(0.0).cwiseMin(1.0), arrows, 4);
-      Eigen::ArrayXXd radial = Eigen::ArrayXXd::Constant(size, size, std::nan(""));
-      for (const Eigen::Vector2d& X : wall)
-        radial(static_cast<Index>(X.y()), static_cast<Index>(X.x())) =
-            model.polar_strain(r.displacement[static_cast<std::size_t>(k)], X).radial;
-      std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
-      vision::save_colour_map(out + name, radial, truth_mask && model_mask, -0.1, 0.6, {}, 4);
+      const apps::LVErrors& total = errors.mean;
+
+      // Fig. 5: frame 0, contours (green), nodes (yellow dots), crossings (red dots).
+      std::vector<vision::OverlayCurve> fig5{{ed.endocardium, true, {40, 220, 40}, 1, 0},
+                                             {ed.epicardium, true, {40, 220, 40}, 1, 0}};
+      for (Index i = 0; i < model.nodes().cols(); ++i) fig5.push_back({{model.nodes().col(i)}, false, {250, 220, 0}, 1, 1});
+      for (const auto& c : r.crossings[0]) fig5.push_back({{c.position}, false, {255, 40, 40}, 1, 2});
+      vision::save_overlay(out + "/fig5_frame0.png", frames[0].cwiseMax(0.0).cwiseMin(1.0), fig5, 4);
+      // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps.
+      for (int k : {1, 5, 9, 13}) {
+        std::vector<vision::OverlayCurve> arrows;
+        const Eigen::VectorXd step = r.displacement[static_cast<std::size_t>(k + 1)] - r.displacement[static_cast<std::size_t>(k)];
+        for (Index i = 0; i < model.nodes().cols(); ++i) {
+          const Eigen::Vector2d X = model.nodes().col(i);
+          const Eigen::Vector2d at = X + model.displacement(r.displacement[static_cast<std::size_t>(k)], X);
+          arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0});
+        }
+        char name[64];
+        std::snprintf(name, sizeof name, "/fig6_displacement_%02d.png", k);
+        vision::save_overlay(out + name, frames[static_cast<std::size_t>(k)].cwiseMax(0.0).cwiseMin(1.0), arrows, 4);
+        Eigen::ArrayXXd radial = Eigen::ArrayXXd::Constant(size, size, std::nan(""));
+        for (const Eigen::Vector2d& X : wall)
+          radial(static_cast<Index>(X.y()), static_cast<Index>(X.x())) =
+              model.polar_strain(r.displacement[static_cast<std::size_t>(k)], X).radial;
+        std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
+        vision::save_colour_map(out + name, radial, truth_mask && model_mask, -0.1, 0.6, {}, 4);
+      }
+      std::printf("model %s, estimator %s, %td modes; times_s: model %.3f detection %.3f estimation %.3f (tracking total %.3f)\n",
+                  model_name.c_str(), apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
+                  r.times.total);
+      std::printf("raw crossings (no model) epe_px=%.3f; radial_err_pp=%.2f circumferential_err_pp=%.2f; dice=%.4f\n",
+                  total.raw_epe_px, total.radial_pp, total.circumferential_pp, dice);
+      std::printf("lv frames=%d nodes=%td crossings=%zu epe_px=%.3f strain_err_pp=%.2f time_s=%.3f\n", phantom.frames(),
+                  model.nodes().cols(), crossings, total.epe_px, 0.5 * (total.radial_pp + total.circumferential_pp),
+                  time_s);
+    };
+    if (model_name == "fem") {
+      apps::LVFemModel model(ed, options.model);
+      track(model);
+    } else {
+      apps::LVModel<> model(ed, options.model);
+      track(model);
     }
-    std::printf("estimator %s, %td modes; times_s: model %.3f detection %.3f estimation %.3f (tracking total %.3f)\n",
-                apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
-                r.times.total);
-    std::printf("raw crossings (no model) epe_px=%.3f; radial_err_pp=%.2f circumferential_err_pp=%.2f; dice=%.4f\n",
-                total.raw_epe_px, total.radial_pp, total.circumferential_pp, dice);
-    std::printf("lv frames=%d nodes=%td crossings=%zu epe_px=%.3f strain_err_pp=%.2f time_s=%.3f\n", phantom.frames(),
-                model.nodes().cols(), crossings, total.epe_px, 0.5 * (total.radial_pp + total.circumferential_pp),
-                time_s);
   } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';
     return 1;
