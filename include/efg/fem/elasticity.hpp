@@ -106,7 +106,10 @@ ElementGeometry<Element> map_gradients(const Eigen::Matrix<double, 2, Element::n
   ElementGeometry<Element> g;
   const Eigen::Matrix2d J = X * reference.transpose();  // J(i, j) = dx_i / dxi_j
   g.det = J.determinant();
-  g.gradients = J.inverse().transpose() * reference;
+  // Through a named 2 x 2 matrix: GCC 12's -Wmaybe-uninitialized flags the aliasing temporary
+  // of `J.inverse().transpose() * reference` inside Eigen at -O1 (the sanitizer build).
+  const Eigen::Matrix2d inverse_transpose = J.inverse().transpose();
+  g.gradients.noalias() = inverse_transpose * reference;
   return g;
 }
 
