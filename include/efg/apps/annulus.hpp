@@ -552,11 +552,7 @@ inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const visi
   AnnulusResult result;
 
   auto t0 = clock::now();
-  const detail::Polyline inner_line(to_matrix(inner), true), outer_line(to_matrix(outer), true);
-  const double wall = std::abs(std::abs(detail::signed_area(outer)) - std::abs(detail::signed_area(inner))) /
-                      ((inner_line.length() + outer_line.length()) / 2);
-  const Index n_angular = std::max<Index>(8, std::lround(outer_line.length() / options.spacing));
-  const Index n_radial = std::max<Index>(1, std::lround(wall / options.spacing));
+  const auto [n_radial, n_angular] = fem::ring_cells(to_matrix(inner), to_matrix(outer), options.spacing);
   fem::Mesh<fem::P1> mesh =
       fem::ring_mesh<fem::P1>(to_matrix(inner), to_matrix(outer), detail::centroid(inner), n_radial, n_angular);
   const int tags[2] = {boundary_tag::inner, boundary_tag::outer};
