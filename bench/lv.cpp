@@ -9,8 +9,10 @@
 // "crossings" (the raw crossings of the smoother's run interpolated without a model; its time is
 // the detection's). Models (--models): efg (LVModel, the seed's) and fem (LVFemModel, the P1
 // baseline of issue 11 on the same wall at the same spacing), each with every estimator.
-// Output: <out>/lv.csv (a row per SNR, spacing, model, estimator) and lv.png (end-point error
-// against seconds, one line per model and estimator over the spacings, one panel per SNR).
+// Output: <out>/lv.csv (a row per SNR, spacing, model, estimator; a run that stopped with an
+// efg::Error, e.g. an infeasible H-infinity bound, has NaN errors and the message in `failure`)
+// and lv.png (end-point error against seconds, one line per model and estimator over the
+// spacings, one panel per SNR).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
