@@ -35,7 +35,7 @@
 //                           seed's model). Template requirements: those of
 //                           ElasticityModel<Basis, Weight>.
 //   LVFemModel              the FEM baseline of issue 11: a P1 ring mesh of the same wall
-//                           (fem::ring_mesh about the endocardium's centroid, cells about
+//                           (fem::ring_mesh about the endocardium's vertex mean, cells about
 //                           `spacing` across), the same material, consistent M, K, damping, modes,
 //                           measurements and estimators; u and grad u from the P1 element holding X.
 //
