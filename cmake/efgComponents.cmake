@@ -42,3 +42,19 @@ macro(efg_define_components)
   endforeach()
   message(STATUS "efg components: ${EFG_COMPONENTS}")
 endmacro()
+
+# efg_component_libraries(<out> <what> [component...]): <out> = the targets efg_<component> of
+# the components a program of efg's needs, or "SKIP" (with a message naming <what> and the
+# missing component) when one of them is not built.
+function(efg_component_libraries out what)
+  set(libs "")
+  foreach(component IN LISTS ARGN)
+    if(NOT TARGET efg_${component})
+      message(STATUS "efg: skipping ${what} (component ${component} not built)")
+      set(${out} SKIP PARENT_SCOPE)
+      return()
+    endif()
+    list(APPEND libs efg_${component})
+  endforeach()
+  set(${out} "${libs}" PARENT_SCOPE)
+endfunction()
