@@ -1,10 +1,12 @@
 // The elastic annulus (efg/apps/annulus.hpp) on a ring phantom: with no arguments a 128 x 128
 // circular ring (inner radius 26 px, wall 12 px) at 5 dB, initial contours 15 % inside / outside
-// the true ones; --method fem runs the P1 baseline. Writes <out>.png (image, initial contours red, final ones green with their
-// particles as dots) and <out>.csv (boundary, x, y of the final particles); the last line printed is
+// the true ones; --method fem runs the P1 baseline. Writes into --out (default: the working
+// directory) annulus.png (image, initial contours red, final ones green with their particles as
+// dots) and annulus.csv (boundary, x, y of the final particles); the last line printed is
 //   annulus method=efg nodes=... iterations=... dice=... mcd_inner_px=... mcd_outer_px=... hausdorff_px=... time_s=...
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -31,7 +33,7 @@ vision::Contour scaled(const vision::Contour& c, const Eigen::Vector2d& centre, 
 
 int main(int argc, char** argv) {
   CLI::App app{"Elastic annulus segmentation of a ring phantom (Liu & Shi, eq. 29)"};
-  std::string method = "efg", out = "annulus";
+  std::string method = "efg", out = ".";
   double snr = 5, inner_scale = 0.85, outer_scale = 1.15, offset_x = 0;
   vision::RingShape shape;
   shape.centre = {64, 64};
@@ -43,7 +45,7 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "efg, or fem (the P1 baseline on the initial mesh, never remeshed)")
       ->check(CLI::IsMember({"efg", "fem"}))
       ->capture_default_str();
-  app.add_option("--out", out, "output prefix")->capture_default_str();
+  app.add_option("--out", out, "folder for annulus.png and annulus.csv (created if missing)")->capture_default_str();
   app.add_option("--snr", snr, "SNR of the added noise, dB (inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--inner-x", shape.inner_x, "inner semi-axis along x, px")->capture_default_str();
@@ -81,9 +83,11 @@ int main(int argc, char** argv) {
                                              {outer, true, vision::Rgb{255, 40, 40}, 1, 0},
                                              {r.inner, true, vision::Rgb{40, 220, 40}, 1, 3},
                                              {r.outer, true, vision::Rgb{40, 220, 40}, 1, 3}};
-    vision::save_overlay(out + ".png", image.cwiseMax(0.0).cwiseMin(1.0), curves, 4);
-    std::ofstream csv(out + ".csv");
-    EFG_REQUIRE(csv.good(), "annulus: cannot write '", out, ".csv'");
+    std::filesystem::create_directories(out);
+    const std::string prefix = (std::filesystem::path(out) / "annulus").string();
+    vision::save_overlay(prefix + ".png", image.cwiseMax(0.0).cwiseMin(1.0), curves, 4);
+    std::ofstream csv(prefix + ".csv");
+    EFG_REQUIRE(csv.good(), "annulus: cannot write '", prefix, ".csv'");
     csv << "boundary,x,y\n";
     for (const auto& p : r.inner) csv << "inner," << p.x() << ',' << p.y() << '\n';
     for (const auto& p : r.outer) csv << "outer," << p.x() << ',' << p.y() << '\n';

@@ -61,7 +61,7 @@ struct Settings {
   int gauss = 4;
   int error_gauss = 8;   // Gauss points per cell and direction for the error norms
   int threads = 2;
-  std::string out = "elasticity_out";
+  std::string out = ".";
   int image_width = 960;
 };
 
@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", s.threads, "threads for assembly and post-processing")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
-  app.add_option("--out", s.out, "output directory")->capture_default_str();
+  app.add_option("--out", s.out, "folder for cantilever.h5, its XDMF files and sigma_xx.png (created if missing)")->capture_default_str();
   app.add_option("--image-width", s.image_width, "width of the sigma_xx image in pixels")
       ->check(CLI::Range(16, 8192))
       ->capture_default_str();

@@ -107,13 +107,13 @@ void write_series(const std::string& path, const Model& model, const apps::LVTra
 
 int main(int argc, char** argv) {
   CLI::App app{"Left-ventricle motion from a tagged-MRI phantom (Liu & Shi, section 3.2)"};
-  std::string out = "lv_tracking", estimator = "smoother", model_name = "efg";
+  std::string out = ".", estimator = "smoother", model_name = "efg";
   double snr = 10;
   Index size = 128;
   bool segment = false;
   double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
   apps::LVTrackingOptions options;
-  app.add_option("--out", out, "output folder")->capture_default_str();
+  app.add_option("--out", out, "folder for the figures, frames.csv and the series (created if missing)")->capture_default_str();
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")

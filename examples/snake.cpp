@@ -5,13 +5,14 @@
 // contour distance. With --image it runs on a file (PNG, JPEG, PGM, TIFF). The external force
 // is the gradient vector flow of the edge map |grad(G_sigma * I)|^2. The initial contour is a
 // circle (--circle cx,cy,r; default: centred, radius 0.45 of the smaller side) or a CSV file of
-// x,y points (--init). Writes <output>.png (image with the initial contour in red, the final
-// one in green and its particles in yellow) and <output>.csv (the final contour, x,y per line). The last line of the
-// output sums the run up, e.g.
+// x,y points (--init). Writes into --out (default: the working directory) snake.png (image with
+// the initial contour in red, the final one in green and its particles in yellow) and snake.csv
+// (the final contour, x,y per line). The last line printed sums the run up, e.g.
 //   snake method=efg particles=64 iterations=120 dice=0.97 hausdorff_px=1.8 mean_dist_px=0.6 time_s=0.03
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -65,7 +66,7 @@ void write_points(const std::string& path, const Eigen::Matrix2Xd& points) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string image_path, init_path, phantom = "u", method = "efg", ends = "closed", output = "snake";
+  std::string image_path, init_path, phantom = "u", method = "efg", ends = "closed", out = ".";
   std::vector<double> circle;
   int size = 128, scale = 3;
   double snr_db = 5, sigma = 2, mu = 0.2;
@@ -100,7 +101,7 @@ int main(int argc, char** argv) {
   app.add_option("--dmax", efg_options.dmax, "EFG support scaling (eq. 14)")->capture_default_str();
   app.add_option("--sigma", sigma, "edge map blur, px")->capture_default_str();
   app.add_option("--mu", mu, "GVF regularisation")->capture_default_str();
-  app.add_option("--output", output, "output prefix: <output>.png and <output>.csv")->capture_default_str();
+  app.add_option("--out", out, "folder for snake.png and snake.csv (created if missing)")->capture_default_str();
   app.add_option("--scale", scale, "overlay magnification")->check(CLI::Range(1, 16))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
@@ -142,6 +143,8 @@ int main(int argc, char** argv) {
                                          : apps::fd_snake(initial, force, force.domain(), options);
 
     const bool closed = options.ends == apps::ContourEnds::closed;
+    std::filesystem::create_directories(out);
+    const std::string output = (std::filesystem::path(out) / "snake").string();
     vision::save_overlay(output + ".png", image.cwiseMax(0.0).cwiseMin(1.0),
                          std::vector<vision::OverlayCurve>{
                              {apps::to_contour(initial), closed, vision::Rgb{255, 40, 40}, 1, 0},
