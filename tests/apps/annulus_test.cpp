@@ -163,7 +163,7 @@ TEST(Annulus, RefinementRemovesNodesWhereTheWallIsCompressed) {
 TEST(Annulus, LazyRebuildAgreesWithRebuildingEveryStep) {
   // rebuild_after = 0 is the plain updated-Lagrangian iteration (a new K every step); the
   // default re-factorises only after a node moved half a spacing. Measured: 25 rebuilds against
-  // 6, the boundaries within 0.01 px of each other on average.
+  // 7, the boundaries within 0.01 px of each other on average.
   AnnulusOptions every;
   every.rebuild_after = 0;
   const Segmentation plain = segment(circular(), 5, 0.85, 1.15, {0, 0}, every);
