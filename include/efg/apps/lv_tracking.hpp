@@ -256,10 +256,14 @@ private:
 /// across, node counts comparable to LVModel's at the same spacing; dmax does not apply). The
 /// mesh's sides are chords of the contours, so a point of the contours or of the wall's pixels
 /// can lie just outside it: points within spacing / 2 of an element take that element's linear
-/// field extended; further out is an efg::Error naming the point.
-class LVFemModel {
+/// field extended; further out is an efg::Error naming the point. Use the alias LVFemModel (a
+/// template only to defer instantiation: EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+class BasicLVFemModel {
+  EFG_DEFERRED_DOUBLE(Number);
+
 public:
-  LVFemModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
+  BasicLVFemModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
     detail::check_model_options(options, "LVFemModel");
     vision::detail::require_wall(ed_wall, "LVFemModel");
     centre_ = detail::vertex_mean(ed_wall.endocardium);
@@ -354,6 +358,9 @@ private:
   SparseMatrix K_;
   Eigen::Vector2d centre_;
 };
+
+/// The P1 FEM baseline (see BasicLVFemModel).
+using LVFemModel = BasicLVFemModel<>;
 
 /// Wall time per phase, seconds (image synthesis is the caller's).
 struct LVTimes {

@@ -733,7 +733,11 @@ private:
 namespace detail {
 
 /// (K + γ M) U = rhs, optionally with v(0) = a, v(L) = b imposed exactly (Lagrange multipliers
-/// eliminated through the Schur complement C A^-1 C^T).
+/// eliminated through the Schur complement C A^-1 C^T). `Factorisation` is a sparse Eigen
+/// factorisation of A (a template also so that including this header instantiates none).
+// Banded (open) or banded plus a corner (closed): natural ordering has little fill and saves
+// the AMD analysis on every rebuild.
+template <class Factorisation = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>>>
 class SnakeSystem {
 public:
   using Sparse = Eigen::SparseMatrix<double>;
@@ -769,9 +773,7 @@ public:
   }
 
 private:
-  // Banded (open) or banded plus a corner (closed): natural ordering has little fill and
-  // saves the AMD analysis on every rebuild.
-  Eigen::SimplicialLDLT<Sparse, Eigen::Lower, Eigen::NaturalOrdering<int>> solver_;
+  Factorisation solver_;
   bool constrained_ = false;
   Eigen::Matrix<double, 2, Eigen::Dynamic> C_;
   Eigen::Matrix2d E_;
@@ -855,7 +857,7 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
   std::optional<Contour> contour;
   Eigen::MatrixX2d U;
   Eigen::VectorXd m;
-  detail::SnakeSystem system;
+  detail::SnakeSystem<> system;
   auto rebuild = [&](Eigen::VectorXd params, const detail::Polyline& shape) {
     contour.emplace(std::move(params), shape.length(), closed, order, efg_options);
     U = contour->fit([&](double s) { return shape.at(s); });
@@ -956,7 +958,7 @@ SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const 
   const Index max_particles = detail::particle_limit(options, domain, n);
 
   Eigen::MatrixX2d x;  // n x 2
-  detail::SnakeSystem system;
+  detail::SnakeSystem<> system;
   double h = 1;
   auto rebuild = [&](const detail::Polyline& shape, Index count) {
     const double L = shape.length();

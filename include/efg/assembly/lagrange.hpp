@@ -101,9 +101,10 @@ inline SparseMatrix saddle_point_matrix(const SparseMatrix& K, const SparseMatri
   return A;
 }
 
-/// Solves [K G^T; G 0] [U; lambda] = [R; g] with SparseLU.
-inline SaddlePointSolution solve_saddle_point(const SparseMatrix& K, const Eigen::VectorXd& R,
-                                              const MultiplierConstraints& c) {
+/// Solves [K G^T; G 0] [U; lambda] = [R; g] with SparseLU under `Ordering` (a template so that
+/// including this header does not instantiate SparseLU).
+template <class Ordering = Eigen::COLAMDOrdering<int>>
+SaddlePointSolution solve_saddle_point(const SparseMatrix& K, const Eigen::VectorXd& R, const MultiplierConstraints& c) {
   EFG_REQUIRE(R.size() == K.rows(), "solve_saddle_point: R has ", R.size(), " rows; expected ", K.rows());
   EFG_REQUIRE(c.G.rows() == c.g.size(), "solve_saddle_point: G has ", c.G.rows(), " rows but g has ", c.g.size(),
               " entries");
@@ -111,7 +112,7 @@ inline SaddlePointSolution solve_saddle_point(const SparseMatrix& K, const Eigen
   EFG_REQUIRE(R.allFinite() && c.g.allFinite(), "solve_saddle_point: non-finite right-hand side");
   SparseMatrix A = saddle_point_matrix(K, c.G);
   A.makeCompressed();
-  Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>> lu;
+  Eigen::SparseLU<SparseMatrix, Ordering> lu;
   lu.analyzePattern(A);
   lu.factorize(A);
   SaddlePointSolution out;

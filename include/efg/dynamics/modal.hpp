@@ -66,13 +66,15 @@ inline void clamp_rigid_modes(Eigen::VectorXd& omega2, double scale, const char*
 
 /// All modes (or the `count` lowest) of a system by a dense generalized eigen-decomposition:
 /// O(n^3), for small models. The large-model path is lowest_modes (efg/dynamics/sparse_modes.hpp).
-inline Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
+/// `EigenSolver` is Eigen's generalized symmetric eigensolver (a template parameter also so that
+/// including this header instantiates none).
+template <class EigenSolver = Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd>>
+Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
   system.check("dense_modes");
   const Index n = system.size();
   EFG_REQUIRE(count == -1 || (count >= 1 && count <= n), "dense_modes: count = ", count, "; expected 1..", n,
               " or -1 for all");
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(Eigen::MatrixXd(system.K), Eigen::MatrixXd(system.M),
-                                                               Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
+  EigenSolver eig(Eigen::MatrixXd(system.K), Eigen::MatrixXd(system.M), Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
   EFG_REQUIRE(eig.info() == Eigen::Success, "dense_modes: the generalized eigenproblem failed; expected M symmetric "
               "positive definite");
   const Index m = count == -1 ? n : count;
@@ -173,11 +175,15 @@ inline OscillatorStep exact_oscillator_step(double omega2, double damping, doubl
 
 /// The exact discrete system of a set of modes, state x = [q; q'] (2m entries), input the
 /// physical force f (n entries, projected as Phi^T f). Models the LinearGaussianModel concept
-/// of efg/estimation/kalman.hpp; every operation is O(m) per state vector.
-class ModalStateSpace {
+/// of efg/estimation/kalman.hpp; every operation is O(m) per state vector. Use the alias
+/// ModalStateSpace (a template only to defer instantiation: EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+class BasicModalStateSpace {
+  EFG_DEFERRED_DOUBLE(Number);
+
 public:
   /// `modes` of a Rayleigh-damped system (modal damping c_i = damping.modal(omega_i^2)).
-  ModalStateSpace(Modes modes, RayleighDamping damping, double dt) : modes_(std::move(modes)), damping_(damping), dt_(dt) {
+  BasicModalStateSpace(Modes modes, RayleighDamping damping, double dt) : modes_(std::move(modes)), damping_(damping), dt_(dt) {
     damping_.check();
     EFG_REQUIRE(std::isfinite(dt) && dt > 0, "ModalStateSpace: dt = ", dt, "; expected a finite positive step");
     const Index m = modes_.count();
@@ -187,10 +193,10 @@ public:
   }
 
   /// The modal state space of a system (all its modes when count = -1, dense decomposition).
-  static ModalStateSpace of(const SecondOrderSystem& system, double dt, Index count = -1) {
+  static BasicModalStateSpace of(const SecondOrderSystem& system, double dt, Index count = -1) {
     EFG_REQUIRE(system.rayleigh, "ModalStateSpace::of: the system's damping is not Rayleigh (C = lambda_1 M + "
                 "lambda_2 (K + K^b)); build it with make_second_order_system or use the dense path");
-    return ModalStateSpace(dense_modes(system, count), system.damping, dt);
+    return BasicModalStateSpace(dense_modes(system, count), system.damping, dt);
   }
 
   Index mode_count() const { return modes_.count(); }
@@ -279,7 +285,7 @@ public:
     Eigen::MatrixXd Q = (V * rule.weights.asDiagonal() * V.transpose()).cwiseProduct(Sblock);
     double tau = h;
     for (int j = 0; j < k; ++j) {
-      const ModalStateSpace at_tau(modes_.omega_squared, damping_, tau);
+      const BasicModalStateSpace at_tau(modes_.omega_squared, damping_, tau);
       Q += at_tau.apply_transition(Eigen::MatrixXd(at_tau.apply_transition(Q).transpose()));
       Q = 0.5 * (Q + Q.transpose()).eval();
       tau *= 2;
@@ -315,7 +321,8 @@ public:
 
 private:
   /// The transition over another step (the noise doubling); shapes are not copied.
-  ModalStateSpace(const Eigen::VectorXd& omega_squared, RayleighDamping damping, double dt) : damping_(damping), dt_(dt) {
+  BasicModalStateSpace(const Eigen::VectorXd& omega_squared, RayleighDamping damping, double dt)
+      : damping_(damping), dt_(dt) {
     modes_.omega_squared = omega_squared;
     fill_steps();
   }
@@ -351,5 +358,8 @@ private:
   Eigen::VectorXd a00_, a01_, a10_, a11_, b0_, b1_;
   Eigen::MatrixXd Q_;
 };
+
+/// The modal state space (see BasicModalStateSpace).
+using ModalStateSpace = BasicModalStateSpace<>;
 
 }  // namespace efg

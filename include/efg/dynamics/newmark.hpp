@@ -33,9 +33,12 @@ struct NewmarkOptions {
   }
 };
 
-class NewmarkIntegrator {
+/// Newmark time stepping of a SecondOrderSystem; `Solver` (an efg direct solver: compute, info,
+/// report, solve) factors the effective stiffness and M. Use the alias NewmarkIntegrator.
+template <class Solver = SparseSPDSolver>
+class BasicNewmarkIntegrator {
 public:
-  NewmarkIntegrator(const SecondOrderSystem& system, double dt, NewmarkOptions options = {})
+  BasicNewmarkIntegrator(const SecondOrderSystem& system, double dt, NewmarkOptions options = {})
       : system_(system), dt_(dt), options_(options) {
     options_.check();
     EFG_REQUIRE(std::isfinite(dt) && dt > 0, "NewmarkIntegrator: dt = ", dt, "; expected a finite positive step");
@@ -51,7 +54,7 @@ public:
   /// Sets U, U' at t = 0 and solves M U'' = f - C U' - K U for the initial acceleration.
   void initialize(const Eigen::VectorXd& U, const Eigen::VectorXd& V, const Eigen::VectorXd& f) {
     check_vector(U, "U"), check_vector(V, "V"), check_vector(f, "f");
-    SparseSPDSolver mass(system_.M);
+    Solver mass(system_.M);
     EFG_REQUIRE(mass.info() == Eigen::Success, "NewmarkIntegrator::initialize: M cannot be factored (",
                 mass.report().message, ")");
     U_ = U, V_ = V;
@@ -92,10 +95,13 @@ private:
   SecondOrderSystem system_;
   double dt_;
   NewmarkOptions options_;
-  SparseSPDSolver effective_;
+  Solver effective_;
   Eigen::VectorXd U_, V_, A_;
   double time_ = 0;
   bool initialized_ = false;
 };
+
+/// Newmark with the sparse LDL^T solver.
+using NewmarkIntegrator = BasicNewmarkIntegrator<>;
 
 }  // namespace efg

@@ -43,7 +43,9 @@ struct LowestModesOptions {
 
 namespace detail {
 
-/// Spectra's shift-invert operator y = (K - sigma M)^-1 x, through SparseSPDSolver.
+/// Spectra's shift-invert operator y = (K - sigma M)^-1 x, through `Solver` (an efg direct
+/// solver: compute, info, report, solve).
+template <class Solver = SparseSPDSolver>
 class ShiftInvertOperator {
 public:
   using Scalar = double;
@@ -65,13 +67,16 @@ public:
 private:
   const SparseMatrix& K_;
   const SparseMatrix& M_;
-  SparseSPDSolver solver_;
+  Solver solver_;
 };
 
 }  // namespace detail
 
-/// The `count` lowest modes (ascending omega^2), M-orthonormal.
-inline Modes lowest_modes(const SecondOrderSystem& system, Index count, LowestModesOptions options = {}) {
+/// The `count` lowest modes (ascending omega^2), M-orthonormal; (K - sigma M) is factored by
+/// `Solver` (a template parameter also so that including this header instantiates neither it
+/// nor Spectra's solver).
+template <class Solver = SparseSPDSolver>
+Modes lowest_modes(const SecondOrderSystem& system, Index count, LowestModesOptions options = {}) {
   options.check();
   system.check("lowest_modes");
   const Index n = system.size();
@@ -81,12 +86,12 @@ inline Modes lowest_modes(const SecondOrderSystem& system, Index count, LowestMo
   EFG_REQUIRE(scale_K > 0 && scale_M > 0, "lowest_modes: max diag(K) = ", scale_K, ", max diag(M) = ", scale_M,
               "; expected both positive");
   const double sigma = -options.shift * scale_K / scale_M;
-  detail::ShiftInvertOperator op(system.K, system.M);
+  using Operator = detail::ShiftInvertOperator<Solver>;
+  Operator op(system.K, system.M);
   Spectra::SparseSymMatProd<double> mass_product(system.M);
   const Index basis = std::min(n, std::max(2 * count + 1, count + options.basis_extra));
-  Spectra::SymGEigsShiftSolver<detail::ShiftInvertOperator, Spectra::SparseSymMatProd<double>,
-                               Spectra::GEigsMode::ShiftInvert>
-      eigs(op, mass_product, count, basis, sigma);
+  Spectra::SymGEigsShiftSolver<Operator, Spectra::SparseSymMatProd<double>, Spectra::GEigsMode::ShiftInvert> eigs(
+      op, mass_product, count, basis, sigma);
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance, Spectra::SortRule::SmallestAlge);
   EFG_REQUIRE(eigs.info() == Spectra::CompInfo::Successful, "lowest_modes: Lanczos did not converge for ", count,

@@ -56,14 +56,15 @@ struct DenseStateSpaceOptions {
   Index max_states = 6000;
 };
 
-/// Eqs. 33-34 with M^-1 applied through M's sparse LDL^T factor.
-inline ContinuousStateSpace continuous_state_space(const SecondOrderSystem& system, DenseStateSpaceOptions options = {}) {
+/// Eqs. 33-34 with M^-1 applied through M's factor by `MassSolver` (sparse LDL^T by default).
+template <class MassSolver = SparseSPDSolver>
+ContinuousStateSpace continuous_state_space(const SecondOrderSystem& system, DenseStateSpaceOptions options = {}) {
   system.check("continuous_state_space");
   const Index n = system.size();
   EFG_REQUIRE(2 * n <= options.max_states, "continuous_state_space: ", 2 * n, " states exceed max_states = ",
               options.max_states, " of the dense path (", 2 * n, "^2 doubles per matrix); use the modal path "
               "(efg/dynamics/modal.hpp) or raise max_states");
-  SparseSPDSolver mass(system.M);
+  MassSolver mass(system.M);
   EFG_REQUIRE(mass.info() == Eigen::Success, "continuous_state_space: the mass matrix cannot be factored (",
               mass.report().message, "); expected M symmetric positive definite");
   ContinuousStateSpace cs;
@@ -120,7 +121,8 @@ namespace detail {
 /// e^Z after a diagonal similarity balancing (Parlett-Reinsch, powers of 2, so exact): the
 /// velocity block of a stiff model is omega^2 times its displacement block, and Pade with
 /// scaling and squaring loses about log10(omega^2) digits on the unbalanced matrix.
-inline Eigen::MatrixXd balanced_exp(Eigen::MatrixXd Z) {
+template <class Matrix>
+Matrix balanced_exp(Matrix Z) {
   const Index n = Z.rows();
   Eigen::VectorXd scale = Eigen::VectorXd::Ones(n);
   for (bool converged = false; !converged;) {
@@ -140,14 +142,17 @@ inline Eigen::MatrixXd balanced_exp(Eigen::MatrixXd Z) {
       }
     }
   }
-  Eigen::MatrixXd E = Z.exp();
+  Matrix E = Z.exp();
   return scale.asDiagonal() * E * scale.cwiseInverse().asDiagonal();
 }
 
 }  // namespace detail
 
-/// A and B of eq. 30 from one exponential of the augmented matrix. Q is left empty.
-inline DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt) {
+/// A and B of eq. 30 from one exponential of the augmented matrix. Q is left empty. (A template
+/// only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+template <typename Number = double>
+DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt) {
+  EFG_DEFERRED_DOUBLE(Number);
   detail::check_step(dt, "discretize");
   const Index n = cs.A.rows(), m = cs.B.cols();
   EFG_REQUIRE(cs.A.cols() == n && cs.B.rows() == n && n > 0, "discretize: A is ", cs.A.rows(), " x ", cs.A.cols(),
@@ -181,7 +186,10 @@ inline int halvings_to_unit_norm(double norm_times_dt) {
 }  // namespace detail
 
 /// Q_d = int_0^dt e^{A s} Q_c e^{A^T s} ds by Van Loan's method (with doubling at stiff steps).
-inline Eigen::MatrixXd discrete_process_noise(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Qc, double dt) {
+/// (A template only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+template <typename Number = double>
+Eigen::MatrixXd discrete_process_noise(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Qc, double dt) {
+  EFG_DEFERRED_DOUBLE(Number);
   detail::check_step(dt, "discrete_process_noise");
   const Index n = A.rows();
   EFG_REQUIRE(A.cols() == n && n > 0 && Qc.rows() == n && Qc.cols() == n, "discrete_process_noise: A is ", A.rows(),
@@ -211,9 +219,10 @@ inline Eigen::MatrixXd discrete_process_noise(const Eigen::MatrixXd& A, const Ei
 }
 
 /// A, B and Q of eq. 30 for a white force noise of spectral density S_force (n x n).
-inline DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt, const Eigen::MatrixXd& S_force) {
-  DiscreteStateSpace d = discretize(cs, dt);
-  d.Q = discrete_process_noise(cs.A, cs.force_noise(S_force), dt);
+template <typename Number = double>
+DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt, const Eigen::MatrixXd& S_force) {
+  DiscreteStateSpace d = discretize<Number>(cs, dt);
+  d.Q = discrete_process_noise<Number>(cs.A, cs.force_noise(S_force), dt);
   return d;
 }
 

@@ -27,8 +27,10 @@ struct HInfinityOptions {
   Eigen::MatrixXd L;          ///< q x n, what is estimated (empty: the whole state)
   Eigen::MatrixXd weight;     ///< q x q error weight S (empty: identity)
 
-  /// theta L^T S L for n states.
+  /// theta L^T S L for n states. (A template only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+  template <typename Number = double>
   Eigen::MatrixXd penalty(Index n) const {
+    EFG_DEFERRED_DOUBLE(Number);
     EFG_REQUIRE(std::isfinite(gamma) && gamma > 0, "HInfinityOptions: gamma = ", gamma,
                 "; expected a finite positive bound");
     const Eigen::MatrixXd Lm = L.size() == 0 ? Eigen::MatrixXd::Identity(n, n) : L;
@@ -43,19 +45,22 @@ struct HInfinityOptions {
 };
 
 /// The H-infinity measurement update at `step` (named in errors); `penalty` = theta L^T S L.
-inline GaussianEstimate h_infinity_update(GaussianEstimate prior, const Measurement& z, const Eigen::MatrixXd& penalty,
-                                          double gamma, Index step) {
+/// (A template only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+template <typename Number = double>
+GaussianEstimate h_infinity_update(GaussianEstimate prior, const Measurement& z, const Eigen::MatrixXd& penalty,
+                                   double gamma, Index step) {
+  EFG_DEFERRED_DOUBLE(Number);
   const Index n = prior.mean.size();
   detail::check_estimate(prior, n, "h_infinity_update");
   z.check(n, "h_infinity_update");
-  Eigen::MatrixXd Y = detail::spd_inverse(prior.covariance, "h_infinity_update", "the prior covariance") - penalty;
+  Eigen::MatrixXd Y = detail::spd_inverse<>(prior.covariance, "h_infinity_update", "the prior covariance") - penalty;
   Eigen::MatrixXd Rinv_D;
   if (z.rows() > 0) {
     Rinv_D = z.diagonal() ? Eigen::MatrixXd(z.variance.cwiseInverse().asDiagonal() * z.D)
                           : Eigen::MatrixXd(z.covariance.llt().solve(z.D));
     Y.noalias() += z.D.transpose() * Rinv_D;
   }
-  const detail::ScaledLDLT factor(Y);
+  const detail::ScaledLDLT<> factor(Y);
   EFG_REQUIRE(factor.positive_definite(), "h_infinity_update: step ", step, ": the bound gamma = ", gamma,
               " is infeasible (P^-1 - gamma^-2 L^T S L + D^T R^-1 D is not positive definite, smallest scaled pivot ",
               factor.smallest_pivot(), "); raise gamma");

@@ -85,7 +85,9 @@ inline void symmetrize(Eigen::MatrixXd& P) { P = 0.5 * (P + P.transpose()).eval(
 /// LDL^T (with pivoting) of the Jacobi-scaled diag(A)^-1/2 A diag(A)^-1/2 of a symmetric A:
 /// covariances of models with stiff modes span 20+ orders of magnitude on their diagonal,
 /// which the scaling removes. Pivots at or below `relative_tolerance` times the largest count
-/// as zero.
+/// as zero. `Factorisation` is Eigen's pivoted LDLT of a dense matrix (a template parameter
+/// also so that including this header instantiates none).
+template <class Factorisation = Eigen::LDLT<Eigen::MatrixXd>>
 class ScaledLDLT {
 public:
   explicit ScaledLDLT(const Eigen::MatrixXd& A, double relative_tolerance = 1e-13) {
@@ -118,20 +120,22 @@ public:
 
 private:
   Eigen::VectorXd scale_;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  Factorisation ldlt_;
   double threshold_ = 0, smallest_pivot_ = 0;
   Index rank_ = 0;
 };
 
 /// Inverse of a symmetric positive definite matrix; `what` names it in the error.
-inline Eigen::MatrixXd spd_inverse(const Eigen::MatrixXd& A, const std::string& who, const std::string& what) {
-  const ScaledLDLT f(A);
+template <class Factorisation = Eigen::LDLT<Eigen::MatrixXd>>
+Eigen::MatrixXd spd_inverse(const Eigen::MatrixXd& A, const std::string& who, const std::string& what) {
+  const ScaledLDLT<Factorisation> f(A);
   EFG_REQUIRE(f.positive_definite(), who, ": ", what, " is not positive definite (rank ", f.rank(), " of ", A.rows(),
               " after Jacobi scaling)");
   return f.solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
 }
 
-inline void sequential_update(GaussianEstimate& e, const Measurement& z) {
+template <typename Number = double>
+void sequential_update(GaussianEstimate& e, const Measurement& z) {
   Eigen::MatrixXd& P = e.covariance;
   for (Index i = 0; i < z.rows(); ++i) {
     const auto d = z.D.row(i).transpose();
@@ -148,7 +152,8 @@ inline void sequential_update(GaussianEstimate& e, const Measurement& z) {
   }
 }
 
-inline void joseph_update(GaussianEstimate& e, const Measurement& z) {
+template <typename Number = double>
+void joseph_update(GaussianEstimate& e, const Measurement& z) {
   const Eigen::MatrixXd& P = e.covariance;
   const Eigen::MatrixXd R = z.noise();
   const Eigen::MatrixXd DP = z.D * P;
@@ -162,19 +167,23 @@ inline void joseph_update(GaussianEstimate& e, const Measurement& z) {
   e.covariance = I_KD * P * I_KD.transpose() + K * R * K.transpose();
 }
 
-inline void information_update(GaussianEstimate& e, const Measurement& z) {
+template <typename Number = double>
+void information_update(GaussianEstimate& e, const Measurement& z) {
   const Eigen::MatrixXd Rinv_D =
       z.diagonal() ? Eigen::MatrixXd(z.variance.cwiseInverse().asDiagonal() * z.D) : Eigen::MatrixXd(z.covariance.llt().solve(z.D));
-  Eigen::MatrixXd Y = spd_inverse(e.covariance, "kalman_update (information form)", "the prior covariance");
+  Eigen::MatrixXd Y = spd_inverse<>(e.covariance, "kalman_update (information form)", "the prior covariance");
   Y.noalias() += z.D.transpose() * Rinv_D;
-  e.covariance = spd_inverse(Y, "kalman_update (information form)", "the posterior information matrix");
+  e.covariance = spd_inverse<>(Y, "kalman_update (information form)", "the posterior information matrix");
   e.mean += e.covariance * (Rinv_D.transpose() * (z.y - z.D * e.mean));
 }
 
 }  // namespace detail
 
-/// The measurement update of `prior` by `z`.
-inline GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement& z, UpdateForm form = UpdateForm::automatic) {
+/// The measurement update of `prior` by `z`. (A template over Number = double only, so that
+/// including this header instantiates none of its dense kernels: see EFG_DEFERRED_DOUBLE.)
+template <typename Number = double>
+GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement& z, UpdateForm form = UpdateForm::automatic) {
+  EFG_DEFERRED_DOUBLE(Number);
   const Index n = prior.mean.size();
   detail::check_estimate(prior, n, "kalman_update");
   z.check(n, "kalman_update");
@@ -184,9 +193,9 @@ inline GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement&
   EFG_REQUIRE(form != UpdateForm::sequential || z.diagonal(), "kalman_update: the sequential form needs a diagonal R "
               "(give `variance`), got a full covariance");
   switch (form) {
-    case UpdateForm::sequential: detail::sequential_update(prior, z); break;
-    case UpdateForm::joseph: detail::joseph_update(prior, z); break;
-    default: detail::information_update(prior, z); break;
+    case UpdateForm::sequential: detail::sequential_update<Number>(prior, z); break;
+    case UpdateForm::joseph: detail::joseph_update<Number>(prior, z); break;
+    default: detail::information_update<Number>(prior, z); break;
   }
   detail::symmetrize(prior.covariance);
   EFG_REQUIRE(prior.mean.allFinite() && prior.covariance.allFinite(), "kalman_update: the update came out non-finite");

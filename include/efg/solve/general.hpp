@@ -39,39 +39,44 @@ struct LUSolverOptions {
   double singular_tolerance = 1e-14;
 };
 
-class SparseLUSolver : public detail::DirectSolverBase<SparseLUSolver> {
+/// A template only so that a translation unit that includes this header and never solves does
+/// not instantiate Eigen's SparseLU (compile time); `Ordering` is Eigen's column ordering
+/// (COLAMDOrdering<int> by default). Use the alias SparseLUSolver.
+template <class Ordering = Eigen::COLAMDOrdering<int>>
+class BasicSparseLUSolver : public detail::DirectSolverBase<BasicSparseLUSolver<Ordering>> {
 public:
   static constexpr const char* name = "SparseLUSolver";
 
-  explicit SparseLUSolver(LUSolverOptions options = {}) : options_(options) { check_options(); }
-  explicit SparseLUSolver(const SparseMatrix& A, LUSolverOptions options = {}) : options_(options) {
+  explicit BasicSparseLUSolver(LUSolverOptions options = {}) : options_(options) { check_options(); }
+  explicit BasicSparseLUSolver(const SparseMatrix& A, LUSolverOptions options = {}) : options_(options) {
     check_options();
-    compute(A);
+    this->compute(A);
   }
 
-  SparseLUSolver& analyze(const SparseMatrix& A) {
+  BasicSparseLUSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "SparseLUSolver::analyze");
     compressed_ = A;
     compressed_.makeCompressed();
     lu_.analyzePattern(compressed_);
-    record_analysis(compressed_);
+    this->record_analysis(compressed_);
     return *this;
   }
 
-  SparseLUSolver& factorize(const SparseMatrix& A) {
-    check_factorizable(A);
+  BasicSparseLUSolver& factorize(const SparseMatrix& A) {
+    this->check_factorizable(A);
     compressed_ = A;
     compressed_.makeCompressed();
     lu_.factorize(compressed_);
-    report_ = FactorReport{};
+    FactorReport& report = this->report_;
+    report = FactorReport{};
     if (lu_.info() != Eigen::Success) {
-      report_.status = FactorStatus::singular;
-      report_.message = detail::concat("SparseLUSolver: the matrix is singular (SparseLU: ", lu_.lastErrorMessage(),
-                                       "); expected a non-singular matrix (check the essential boundary conditions)");
+      report.status = FactorStatus::singular;
+      report.message = detail::concat("SparseLUSolver: the matrix is singular (SparseLU: ", lu_.lastErrorMessage(),
+                                      "); expected a non-singular matrix (check the essential boundary conditions)");
     } else {
       classify_u_diagonal();
     }
-    finish_factorization();
+    this->finish_factorization();
     return *this;
   }
 
@@ -79,7 +84,7 @@ public:
   /// scale (see the file comment) and column its input column.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
-    check_solvable(b);
+    this->check_solvable(b);
     return lu_.solve(b);
   }
 
@@ -91,7 +96,7 @@ private:
 
   // The diagonal of U, stored in the supernodes of L (as SparseLU::absDeterminant reads it).
   void classify_u_diagonal() {
-    const Index n = rows();
+    const Index n = this->rows();
     Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
     const auto& supernodal = lu_.matrixL().m_mapL;
     using Supernodal = std::decay_t<decltype(supernodal)>;
@@ -120,22 +125,26 @@ private:
     Index worst = 0;
     for (Index k = 1; k < n; ++k)
       if (relative[k] < relative[worst]) worst = k;
-    report_.status = FactorStatus::success;
-    report_.column = static_cast<Index>(from_column[worst]);
-    report_.pivot = u[worst];
-    report_.relative_pivot = relative[worst];
-    if (!(report_.relative_pivot >= options_.singular_tolerance)) {
-      report_.status = FactorStatus::singular;
-      report_.message = detail::concat("SparseLUSolver: the matrix is singular to working precision: pivot ",
-                                       report_.pivot, " of column ", report_.column, " is ", report_.relative_pivot,
-                                       " of its row's or column's largest entry (tolerance ", options_.singular_tolerance,
-                                       "); expected a non-singular matrix (rigid-body modes left free?)");
+    FactorReport& report = this->report_;
+    report.status = FactorStatus::success;
+    report.column = static_cast<Index>(from_column[worst]);
+    report.pivot = u[worst];
+    report.relative_pivot = relative[worst];
+    if (!(report.relative_pivot >= options_.singular_tolerance)) {
+      report.status = FactorStatus::singular;
+      report.message = detail::concat("SparseLUSolver: the matrix is singular to working precision: pivot ",
+                                      report.pivot, " of column ", report.column, " is ", report.relative_pivot,
+                                      " of its row's or column's largest entry (tolerance ", options_.singular_tolerance,
+                                      "); expected a non-singular matrix (rigid-body modes left free?)");
     }
   }
 
   LUSolverOptions options_;
-  Eigen::SparseLU<SparseMatrix, Eigen::COLAMDOrdering<int>> lu_;
+  Eigen::SparseLU<SparseMatrix, Ordering> lu_;
   SparseMatrix compressed_;
 };
+
+/// The sparse LU solver with the COLAMD ordering (the file comment says what it does).
+using SparseLUSolver = BasicSparseLUSolver<>;
 
 }  // namespace efg

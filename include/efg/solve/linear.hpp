@@ -241,49 +241,57 @@ private:
 
 }  // namespace detail
 
-class SparseSPDSolver : public detail::DirectSolverBase<SparseSPDSolver> {
+/// A template only so that a translation unit that includes this header and never solves does
+/// not instantiate SimplicialLDLT (compile time); `Ordering` is Eigen's fill-reducing ordering
+/// (AMDOrdering<int> by default, NaturalOrdering<int>). Use the alias SparseSPDSolver.
+template <class Ordering = Eigen::AMDOrdering<int>>
+class BasicSparseSPDSolver : public detail::DirectSolverBase<BasicSparseSPDSolver<Ordering>> {
+  using Base = detail::DirectSolverBase<BasicSparseSPDSolver<Ordering>>;
+
 public:
   static constexpr const char* name = "SparseSPDSolver";
 
-  explicit SparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
-  explicit SparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
+  explicit BasicSparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
+  explicit BasicSparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
     check_options();
-    compute(A);
+    this->compute(A);
   }
 
   /// Symbolic analysis of A's pattern (values ignored).
-  SparseSPDSolver& analyze(const SparseMatrix& A) {
+  BasicSparseSPDSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "SparseSPDSolver::analyze");
     ldlt_.analyzePattern(A);
-    record_analysis(A);
+    this->record_analysis(A);
     return *this;
   }
 
   /// Numeric factorisation of A, which must have the analysed pattern.
-  SparseSPDSolver& factorize(const SparseMatrix& A) {
-    check_factorizable(A);
+  BasicSparseSPDSolver& factorize(const SparseMatrix& A) {
+    this->check_factorizable(A);
     detail::check_symmetric(A, options_.symmetry_tolerance, "SparseSPDSolver::factorize");
     ldlt_.factorize(A);
     const Eigen::VectorXd diag = A.diagonal();
     const auto& pinv = ldlt_.permutationPinv();
+    const Index n = this->rows();
     // Row k of P A P^T is row pinv(k) of A.
-    Eigen::VectorXd permuted_diag(rows());
-    for (Index k = 0; k < rows(); ++k) permuted_diag[k] = diag[pinv.indices()[k]];
+    Eigen::VectorXd permuted_diag(n);
+    for (Index k = 0; k < n; ++k) permuted_diag[k] = diag[pinv.indices()[k]];
     const Eigen::VectorXd d = ldlt_.vectorD();
+    FactorReport& report = this->report_;
     detail::classify_pivots(
         d, permuted_diag, [&](Index k) { return static_cast<Index>(pinv.indices()[k]); }, options_.singular_tolerance,
-        "SparseSPDSolver", report_);
-    if (ldlt_.info() != Eigen::Success && report_.status == FactorStatus::success) {
-      report_.status = FactorStatus::singular;
-      report_.message = "SparseSPDSolver: SimplicialLDLT met a zero pivot; the matrix is singular";
+        "SparseSPDSolver", report);
+    if (ldlt_.info() != Eigen::Success && report.status == FactorStatus::success) {
+      report.status = FactorStatus::singular;
+      report.message = "SparseSPDSolver: SimplicialLDLT met a zero pivot; the matrix is singular";
     }
-    finish_factorization();
+    this->finish_factorization();
     return *this;
   }
 
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
-    check_solvable(b);
+    this->check_solvable(b);
     return ldlt_.solve(b);
   }
 
@@ -294,7 +302,10 @@ private:
   }
 
   SPDSolverOptions options_;
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Ordering> ldlt_;
 };
+
+/// The sparse SPD solver with the AMD ordering (the file comment says what it does).
+using SparseSPDSolver = BasicSparseSPDSolver<>;
 
 }  // namespace efg

@@ -192,6 +192,9 @@ inline AxisTransfer axis_transfer(Index fine, Index coarse, bool coarsened) {
   return t;
 }
 
+/// `CoarseSolver`: a dense Eigen factorisation of the coarsest level (compute, info, solve); a
+/// template also so that including this header instantiates none.
+template <class CoarseSolver = Eigen::LLT<Eigen::MatrixXd>>
 class GVFMultigrid {
 public:
   GVFMultigrid(const Eigen::ArrayXXd& g, double mu) {
@@ -317,7 +320,7 @@ private:
 
   std::vector<GVFLevel> levels_;
   std::vector<AxisTransfer> xtransfer_, ytransfer_;
-  Eigen::LLT<Eigen::MatrixXd> coarse_solver_;
+  CoarseSolver coarse_solver_;
 };
 
 struct ComponentSolve {
@@ -326,8 +329,10 @@ struct ComponentSolve {
   int iterations = 0;
 };
 
-// Preconditioned CG for A x = rhs from x = 0; stops at ||rhs - A x|| <= tol ||rhs||.
-inline ComponentSolve solve_component(GVFMultigrid& mg, const Eigen::ArrayXXd& rhs, double tol, int max_iterations) {
+// Preconditioned CG for A x = rhs from x = 0; stops at ||rhs - A x|| <= tol ||rhs||. The
+// preconditioner has finest() (the operator's level) and precondition(r, z).
+template <class Preconditioner>
+ComponentSolve solve_component(Preconditioner& mg, const Eigen::ArrayXXd& rhs, double tol, int max_iterations) {
   const GVFLevel& A = mg.finest();
   ComponentSolve out;
   out.x = Eigen::ArrayXXd::Zero(rhs.rows(), rhs.cols());
@@ -404,8 +409,11 @@ inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
 
 /// Gradient vector flow of the edge map f (see the file comment), from v = 0. A constant f gives
 /// v = 0 without iterating. Throws efg::Error for an empty or non-finite f or invalid options; a
-/// solve that hits max_iterations returns converged = false.
-inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions& options = {}) {
+/// solve that hits max_iterations returns converged = false. `edges` is any 2D Eigen array
+/// expression (evaluated once).
+template <class EdgeMap>
+GVFResult gradient_vector_flow(const Eigen::ArrayBase<EdgeMap>& edges, const GVFOptions& options = {}) {
+  const Eigen::ArrayXXd f = edges;
   detail::require_image(f, "gradient_vector_flow");
   EFG_REQUIRE(std::isfinite(options.mu) && options.mu > 0, "gradient_vector_flow: mu = ", options.mu,
               ", expected a finite value > 0");
@@ -426,7 +434,7 @@ inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions
     result.converged = true;
     return result;
   }
-  detail::GVFMultigrid mg(g, options.mu);
+  detail::GVFMultigrid<> mg(g, options.mu);
   detail::ComponentSolve su = detail::solve_component(mg, g * grad.u, options.tolerance, options.max_iterations);
   detail::ComponentSolve sv = detail::solve_component(mg, g * grad.v, options.tolerance, options.max_iterations);
   result.residual = std::max(su.residual, sv.residual);
