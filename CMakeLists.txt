@@ -37,6 +37,7 @@ efg_define_components()
 
 # ---- project's own targets ----------------------------------------------------------------
 include(efgWarnings)
+include(efgReference)
 if(EFG_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
