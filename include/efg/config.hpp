@@ -1,5 +1,6 @@
 #pragma once
-// Version and project-wide types of efg.
+/// @file
+/// Version and project-wide types of efg.
 
 #include <cstddef>
 

@@ -1,7 +1,8 @@
 #pragma once
-// The efg core: everything that needs only Eigen (and nanoflann).
-// Optional components have their own headers: efg/solve/cholmod.hpp (CHOLMOD),
-// efg/vision/*.hpp (OpenCV), efg/io/hdf5.hpp (HDF5).
+/// @file
+/// The efg core: everything that needs only Eigen (and nanoflann).
+/// Optional components have their own headers: efg/solve/cholmod.hpp (CHOLMOD),
+/// efg/vision/*.hpp (OpenCV), efg/io/hdf5.hpp (HDF5).
 
 #include "efg/config.hpp"
 #include "efg/error.hpp"

@@ -1,9 +1,10 @@
 #pragma once
-// efg::Error and the checks that raise it.
-//
-// Misuse and bad input (NaN coordinates, empty clouds, mismatched sizes, a point covered by too
-// few nodes) throw efg::Error with a message that names the offending value and what was
-// expected. EFG_REQUIRE is always on; EFG_ASSERT guards internal invariants in debug builds only.
+/// @file
+/// efg::Error and the checks that raise it.
+///
+/// Misuse and bad input (NaN coordinates, empty clouds, mismatched sizes, a point covered by too
+/// few nodes) throw efg::Error with a message that names the offending value and what was
+/// expected. EFG_REQUIRE is always on; EFG_ASSERT guards internal invariants in debug builds only.
 
 #include <cassert>
 #include <sstream>

@@ -1,18 +1,21 @@
 #pragma once
-// Complete monomial bases p(y) of total degree <= Order in Dim variables.
-//
-// Basis concept (what MLSApproximant requires of its Basis parameter):
-//   static constexpr int dim, order, size          space dimension, degree, number of terms m
-//   static void eval(const Point& y, Vector& p)    p(y) for Point = Eigen::Matrix<double, dim, 1>,
-//                                                  Vector = Eigen::Matrix<double, size, 1>
-//   static constexpr int linear_term(int i)        index of the term y_i
-//   static constexpr int quadratic_term(int i, int j)  index of y_i y_j (order >= 2), else -1
-// The space must be a complete polynomial space: MLS evaluates it in coordinates shifted to the
-// evaluation point (which leaves the approximant unchanged only for such spaces), so its
-// derivatives at the origin are all that the derivative formulas need.
-//
-// Terms are ordered by degree, then by decreasing power of y_0: {1, x, y, x^2, xy, y^2, ...}
-// as in the seed's eqs. 11-12.
+/// @file
+/// Complete monomial bases p(y) of total degree <= Order in Dim variables.
+///
+/// Basis concept (what MLSApproximant requires of its Basis parameter):
+/// ~~~
+///   static constexpr int dim, order, size          space dimension, degree, number of terms m
+///   static void eval(const Point& y, Vector& p)    p(y) for Point = Eigen::Matrix<double, dim, 1>,
+///                                                  Vector = Eigen::Matrix<double, size, 1>
+///   static constexpr int linear_term(int i)        index of the term y_i
+///   static constexpr int quadratic_term(int i, int j)  index of y_i y_j (order >= 2), else -1
+/// ~~~
+/// The space must be a complete polynomial space: MLS evaluates it in coordinates shifted to the
+/// evaluation point (which leaves the approximant unchanged only for such spaces), so its
+/// derivatives at the origin are all that the derivative formulas need.
+///
+/// Terms are ordered by degree, then by decreasing power of y_0: {1, x, y, x^2, xy, y^2, ...}
+/// as in the seed's eqs. 11-12.
 
 #include <array>
 

@@ -1,23 +1,26 @@
 #pragma once
-// MLSApproximant<Basis, Weight>: moving-least-squares shape functions over a NodeCloud.
-//
-//   Basis   a complete polynomial space, see efg/approx/basis.hpp (e.g. Monomial<2, 1>)
-//   Weight  a weight function of r in [0, 1], see efg/approx/weight.hpp (e.g. CubicSpline)
-//
-// At a point x with covering nodes I, phi_I(x) = w_I(x) p_I^T A(x)^{-1} p(x), the seed's eq. 9,
-// with A = sum_I w_I p_I p_I^T (eq. 5). Derivatives are exact (eq. 10, including the derivatives
-// of A^{-1} and B), in the form gamma = A^{-1} p, A gamma_,i = p_,i - A_,i gamma, and so on.
-//
-// Numerics: the basis is evaluated in local coordinates y = (x_I - x) / s, with s the largest
-// support radius among the covering nodes, so |y| <= 1 whatever the node spacing or coordinate
-// magnitude; the moment matrix is then Jacobi-equilibrated before its Cholesky factorisation.
-// A point covered by fewer nodes than the basis has terms, or by a degenerate set of nodes
-// (reciprocal condition number of the equilibrated matrix below MLSOptions::min_rcond), raises
-// efg::Error that names the point, the node count and the condition: never a silent NaN.
-//
-// Cost: only the requested derivative order is computed. evaluate() with a caller-owned
-// MLSWorkspace and ShapeFunctions does not allocate once the buffers are warm; the approximant
-// is immutable, so one instance serves any number of threads, each with its own workspace.
+/// @file
+/// MLSApproximant<Basis, Weight>: moving-least-squares shape functions over a NodeCloud.
+///
+/// ~~~
+///   Basis   a complete polynomial space, see efg/approx/basis.hpp (e.g. Monomial<2, 1>)
+///   Weight  a weight function of r in [0, 1], see efg/approx/weight.hpp (e.g. CubicSpline)
+/// ~~~
+///
+/// At a point x with covering nodes I, phi_I(x) = w_I(x) p_I^T A(x)^{-1} p(x), the seed's eq. 9,
+/// with A = sum_I w_I p_I p_I^T (eq. 5). Derivatives are exact (eq. 10, including the derivatives
+/// of A^{-1} and B), in the form gamma = A^{-1} p, A gamma_,i = p_,i - A_,i gamma, and so on.
+///
+/// Numerics: the basis is evaluated in local coordinates y = (x_I - x) / s, with s the largest
+/// support radius among the covering nodes, so |y| <= 1 whatever the node spacing or coordinate
+/// magnitude; the moment matrix is then Jacobi-equilibrated before its Cholesky factorisation.
+/// A point covered by fewer nodes than the basis has terms, or by a degenerate set of nodes
+/// (reciprocal condition number of the equilibrated matrix below MLSOptions::min_rcond), raises
+/// efg::Error that names the point, the node count and the condition: never a silent NaN.
+///
+/// Cost: only the requested derivative order is computed. evaluate() with a caller-owned
+/// MLSWorkspace and ShapeFunctions does not allocate once the buffers are warm; the approximant
+/// is immutable, so one instance serves any number of threads, each with its own workspace.
 
 #include <algorithm>
 #include <cmath>

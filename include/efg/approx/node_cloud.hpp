@@ -1,15 +1,16 @@
 #pragma once
-// NodeCloud<Dim>: node positions, per-node supports, and the query "which supports cover x".
-//
-// Supports are circular (a radius per node, the influence domain |x - x_I| < d_I) or
-// rectangular (a half-width per node and axis, |x_k - x_Ik| < d_Ik for every k; the seed's
-// tensor-product domains). Sizes may vary from node to node. The cloud is immutable once built
-// and cheap to copy (its data and kd-trees are shared), and every query is const and thread-safe.
-//
-// Covering query with varying sizes: nodes are grouped into levels whose support sizes lie
-// within a factor of two; each level has its own nanoflann kd-tree and is searched with the
-// largest support of that level, then filtered exactly. A strongly graded cloud thus costs a
-// few small searches, never a search with the largest support of the whole cloud.
+/// @file
+/// NodeCloud<Dim>: node positions, per-node supports, and the query "which supports cover x".
+///
+/// Supports are circular (a radius per node, the influence domain |x - x_I| < d_I) or
+/// rectangular (a half-width per node and axis, |x_k - x_Ik| < d_Ik for every k; the seed's
+/// tensor-product domains). Sizes may vary from node to node. The cloud is immutable once built
+/// and cheap to copy (its data and kd-trees are shared), and every query is const and thread-safe.
+///
+/// Covering query with varying sizes: nodes are grouped into levels whose support sizes lie
+/// within a factor of two; each level has its own nanoflann kd-tree and is searched with the
+/// largest support of that level, then filtered exactly. A strongly graded cloud thus costs a
+/// few small searches, never a search with the largest support of the whole cloud.
 
 #include <algorithm>
 #include <cmath>

@@ -1,16 +1,19 @@
 #pragma once
-// PeriodicMLS<Basis, Weight>: 1D moving-least-squares shape functions over a periodic parameter
-// s in [0, period), e.g. the parameter of a closed contour.
-//
-//   Basis   a 1D basis of efg/approx/basis.hpp (Basis::dim == 1), e.g. QuadraticBasis<1>
-//   Weight  a weight of efg/approx/weight.hpp, e.g. CubicSpline (C^2: second derivatives exist)
-//
-// The periodic data are represented by their periodic extension: every particle s_I has ghost
-// copies at s_I - period and s_I + period (those whose support reaches into [0, period)) in an
-// ordinary NodeCloud<1>, so the exact MLS derivatives of MLSApproximant apply unchanged. The shape function of particle I is the sum of
-// the shape functions of its copies (the only difference from a plain cloud when a support is
-// wider than half the period, and then still the periodic MLS of the extended data). Supports
-// must not exceed the period, so the two ghost copies are all a point can see.
+/// @file
+/// PeriodicMLS<Basis, Weight>: 1D moving-least-squares shape functions over a periodic parameter
+/// s in [0, period), e.g. the parameter of a closed contour.
+///
+/// ~~~
+///   Basis   a 1D basis of efg/approx/basis.hpp (Basis::dim == 1), e.g. QuadraticBasis<1>
+///   Weight  a weight of efg/approx/weight.hpp, e.g. CubicSpline (C^2: second derivatives exist)
+/// ~~~
+///
+/// The periodic data are represented by their periodic extension: every particle s_I has ghost
+/// copies at s_I - period and s_I + period (those whose support reaches into [0, period)) in an
+/// ordinary NodeCloud<1>, so the exact MLS derivatives of MLSApproximant apply unchanged. The shape function of particle I is the sum of
+/// the shape functions of its copies (the only difference from a plain cloud when a support is
+/// wider than half the period, and then still the periodic MLS of the extended data). Supports
+/// must not exceed the period, so the two ghost copies are all a point can see.
 
 #include <algorithm>
 #include <cmath>

@@ -1,9 +1,10 @@
 #pragma once
-// Containers for MLS shape functions: ShapeFunctions<Dim> at one point, ShapeTable<Dim> for many.
-//
-// Derivatives are packed per node: gradients as Dim numbers, Hessians as the upper triangle in
-// row order (2D: xx, xy, yy; 3D: xx, xy, xz, yy, yz, zz). Buffers only grow, so a container
-// reused across points stops allocating once it has seen the largest neighbourhood.
+/// @file
+/// Containers for MLS shape functions: ShapeFunctions<Dim> at one point, ShapeTable<Dim> for many.
+///
+/// Derivatives are packed per node: gradients as Dim numbers, Hessians as the upper triangle in
+/// row order (2D: xx, xy, yy; 3D: xx, xy, xz, yy, yz, zz). Buffers only grow, so a container
+/// reused across points stops allocating once it has seen the largest neighbourhood.
 
 #include <vector>
 

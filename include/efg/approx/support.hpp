@@ -1,17 +1,18 @@
 #pragma once
-// Support sizes by the seed's eq. 14: d_mI = d_max * c_I, with c_I found by neighbour search.
-//
-// c_I is the distance from node I to its k-th nearest other node (circular supports), or, for
-// rectangular supports, per axis the largest offset |x_Jk - x_Ik| among those k neighbours.
-// When all k neighbours are aligned with I along an axis (offsets below 1e-3 of the radial
-// distance), that axis gets the node spacing along it instead: the offset to the nearest node
-// in the axis's cone (no larger offset along another axis). On a strongly anisotropic grid
-// (50:1) the k nearest neighbours all lie in one column, and the supports must still reach the
-// next column. An axis with no node in its cone (a cloud on a line) gets the radial distance.
-// With k at least the basis size m and d_max > 1 every node's support holds more than m nodes,
-// which is what keeps the moment matrix regular for reasonable clouds. Regularity at a given
-// point is still checked where shape functions are evaluated: MLSApproximant reports a clear
-// efg::Error for a point that is covered by too few nodes or by a degenerate set.
+/// @file
+/// Support sizes by the seed's eq. 14: d_mI = d_max * c_I, with c_I found by neighbour search.
+///
+/// c_I is the distance from node I to its k-th nearest other node (circular supports), or, for
+/// rectangular supports, per axis the largest offset |x_Jk - x_Ik| among those k neighbours.
+/// When all k neighbours are aligned with I along an axis (offsets below 1e-3 of the radial
+/// distance), that axis gets the node spacing along it instead: the offset to the nearest node
+/// in the axis's cone (no larger offset along another axis). On a strongly anisotropic grid
+/// (50:1) the k nearest neighbours all lie in one column, and the supports must still reach the
+/// next column. An axis with no node in its cone (a cloud on a line) gets the radial distance.
+/// With k at least the basis size m and d_max > 1 every node's support holds more than m nodes,
+/// which is what keeps the moment matrix regular for reasonable clouds. Regularity at a given
+/// point is still checked where shape functions are evaluated: MLSApproximant reports a clear
+/// efg::Error for a point that is covered by too few nodes or by a degenerate set.
 
 #include <algorithm>
 #include <cmath>

@@ -1,12 +1,15 @@
 #pragma once
-// MLS weight functions of the normalised distance r = |x - x_I| / d_I.
-//
-// WeightFunction concept (what MLSApproximant requires of its Weight parameter):
-//   WeightDerivatives operator()(double r) const   w(r), dw/dr, d2w/dr2 for r >= 0;
-//                                                   all three are 0 for r >= 1 (compact support)
-//   static constexpr int continuity                 k such that w is C^k on [0, inf)
-//   static constexpr const char* name               a short name for output
-// and w(r) > 0 on [0, 1), dw/dr(0) = 0 (so the weight is smooth at the node).
+/// @file
+/// MLS weight functions of the normalised distance r = |x - x_I| / d_I.
+///
+/// WeightFunction concept (what MLSApproximant requires of its Weight parameter):
+/// ~~~
+///   WeightDerivatives operator()(double r) const   w(r), dw/dr, d2w/dr2 for r >= 0;
+///                                                   all three are 0 for r >= 1 (compact support)
+///   static constexpr int continuity                 k such that w is C^k on [0, inf)
+///   static constexpr const char* name               a short name for output
+/// ~~~
+/// and w(r) > 0 on [0, 1), dw/dr(0) = 0 (so the weight is smooth at the node).
 
 #include <cmath>
 

@@ -1,46 +1,49 @@
 #pragma once
-// The elastic annulus (Liu & Shi, ICCV 2003, §3.1.2, eq. 29, Fig. 4): a 2D elastic solid filling
-// the region between an inner and an outer closed contour segments both boundaries of a ring
-// (the myocardium of a short-axis slice) at once. Needs the vision component (through snake.hpp).
-//
-// Model. The body is the ring between the current outer polygon (tag boundary_tag::outer) and
-// inner polygon (tag boundary_tag::inner), stated as an efg::ElasticityProblem (plane stress, E
-// and nu regularise the motion: E / gamma is the length, in px, over which the wall's motion is
-// smoothed). Eq. 29, K U = eta F, is evolved as an updated-Lagrangian iteration
-//     (K(x^k) + gamma M_G(x^k)) dU = F(x^k),   F_I = int_G phi_I kappa f(x) dG,
-// K the stiffness of the current cloud, M_G = int_G phi phi^T dG the boundary viscosity (the
-// penalty matrix of a zero displacement, so a free body is regular), f the image force of each
-// boundary (eta is folded into kappa). The boundary particles and the nodes move by the MLS
-// displacement u(x) = sum phi_J(x) dU_J. K + gamma M_G is assembled and factorised again, and
-// the shape functions rebuilt, once a node has moved more than rebuild_after * spacing since
-// the last rebuild (or was refined); between rebuilds a step is a re-sampling of F where the
-// boundary now lies and one back-substitution. K only shapes the path: a converged state has
-// F(x) = gamma M_G dU -> 0 whichever K was used. A boundary alone would move by at most
-// kappa / gamma px per step. Stops when no particle moves more than `tolerance` px normal to its
-// contour.
-//
-// Inner and outer boundary told apart by edge polarity. Between the two edges of a ring the GVF
-// of the edge map points both ways, so a shared field would let a boundary settle on the other
-// boundary's edge. annulus_forces splits the edge map by the sign of the smoothed image gradient
-// along the radial direction r = (x - c) / |x - c| (c: a point inside the inner contour, by
-// default its centroid): for a wall brighter than its surroundings the inner edge has
-// grad I . r > 0 and the outer edge grad I . r < 0. Each part weighted by |cos| of that angle
-// gets its own GVF; the inner boundary follows only the inner field and the outer only the outer
-// one (Polarity::darker_wall swaps them). A single field given to segment_annulus drives both
-// boundaries; then each initial contour must lie nearer its own edge. The split assumes the
-// ring is star-shaped about c (true of the left ventricle).
-//
-// Node refinement. In the deformed configuration the particle spacing along each contour is
-// compared with the target spacing h, and the distance of every pair of nodes that were
-// neighbours (< 1.5 h) when the cloud was seeded with its distance then; when any gap leaves
-// [refine_below h, refine_above h], any pair is stretched or compressed out of
-// [refine_below, refine_above], or a node has left the body, the particles are re-spaced by arc
-// length and the interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
-// iteration carries no state from step to step except the geometry, so nothing else needs
-// transferring. refine = false keeps the initial nodes and particles (moved by u).
-//
-// FEM baseline. segment_annulus_fem runs the same model on a P1 mesh of the initial ring
-// (fem::ring_mesh), nodes moved by u and never remeshed: the seed's Fig. 4 comparison.
+/// @file
+/// The elastic annulus (Liu & Shi, ICCV 2003, §3.1.2, eq. 29, Fig. 4): a 2D elastic solid filling
+/// the region between an inner and an outer closed contour segments both boundaries of a ring
+/// (the myocardium of a short-axis slice) at once. Needs the vision component (through snake.hpp).
+///
+/// Model. The body is the ring between the current outer polygon (tag boundary_tag::outer) and
+/// inner polygon (tag boundary_tag::inner), stated as an efg::ElasticityProblem (plane stress, E
+/// and nu regularise the motion: E / gamma is the length, in px, over which the wall's motion is
+/// smoothed). Eq. 29, K U = eta F, is evolved as an updated-Lagrangian iteration
+/// ~~~
+///     (K(x^k) + gamma M_G(x^k)) dU = F(x^k),   F_I = int_G phi_I kappa f(x) dG,
+/// ~~~
+/// K the stiffness of the current cloud, M_G = int_G phi phi^T dG the boundary viscosity (the
+/// penalty matrix of a zero displacement, so a free body is regular), f the image force of each
+/// boundary (eta is folded into kappa). The boundary particles and the nodes move by the MLS
+/// displacement u(x) = sum phi_J(x) dU_J. K + gamma M_G is assembled and factorised again, and
+/// the shape functions rebuilt, once a node has moved more than rebuild_after * spacing since
+/// the last rebuild (or was refined); between rebuilds a step is a re-sampling of F where the
+/// boundary now lies and one back-substitution. K only shapes the path: a converged state has
+/// F(x) = gamma M_G dU -> 0 whichever K was used. A boundary alone would move by at most
+/// kappa / gamma px per step. Stops when no particle moves more than `tolerance` px normal to its
+/// contour.
+///
+/// Inner and outer boundary told apart by edge polarity. Between the two edges of a ring the GVF
+/// of the edge map points both ways, so a shared field would let a boundary settle on the other
+/// boundary's edge. annulus_forces splits the edge map by the sign of the smoothed image gradient
+/// along the radial direction r = (x - c) / |x - c| (c: a point inside the inner contour, by
+/// default its centroid): for a wall brighter than its surroundings the inner edge has
+/// grad I . r > 0 and the outer edge grad I . r < 0. Each part weighted by |cos| of that angle
+/// gets its own GVF; the inner boundary follows only the inner field and the outer only the outer
+/// one (Polarity::darker_wall swaps them). A single field given to segment_annulus drives both
+/// boundaries; then each initial contour must lie nearer its own edge. The split assumes the
+/// ring is star-shaped about c (true of the left ventricle).
+///
+/// Node refinement. In the deformed configuration the particle spacing along each contour is
+/// compared with the target spacing h, and the distance of every pair of nodes that were
+/// neighbours (< 1.5 h) when the cloud was seeded with its distance then; when any gap leaves
+/// [refine_below h, refine_above h], any pair is stretched or compressed out of
+/// [refine_below, refine_above], or a node has left the body, the particles are re-spaced by arc
+/// length and the interior nodes re-seeded at h (grid_nodes of the current ring). The updated-Lagrangian
+/// iteration carries no state from step to step except the geometry, so nothing else needs
+/// transferring. refine = false keeps the initial nodes and particles (moved by u).
+///
+/// FEM baseline. segment_annulus_fem runs the same model on a P1 mesh of the initial ring
+/// (fem::ring_mesh), nodes moved by u and never remeshed: the seed's Fig. 4 comparison.
 
 #include <algorithm>
 #include <chrono>

@@ -1,54 +1,61 @@
 #pragma once
-// Left-ventricle motion from tagged MRI (Liu & Shi, ICCV 2003, §3.2, Figs. 5-6): tag crossings
-// followed through a cardiac cycle become displacement measurements of an EFG elastic model of
-// the myocardium, and the state-space form of its dynamics (eqs. 17, 30-34) with an optimal
-// filter and smoother estimates the motion of every material point. Eigen only.
-//
-// Pipeline (track_lv):
-//   model      the wall between the end-diastolic (ED) endo- and epicardial contours as an
-//              ElasticityProblem (plane strain, so nu -> 0.5 conserves the wall's area in-plane as
-//              the myocardium does; free body), nodes at `spacing`; K and the
-//              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition).
-//   crossings  TagTracker: frame 0 fixes each crossing's material point X_i (its ED position);
-//              in frame k the crossing at x_i^k measures the displacement d_i^k = x_i^k - X_i.
-//   measure    d_i^k = u(X_i) + e,  u(X) = sum_J phi_J(X) U_J: two rows of shape functions at the
-//              ED point (Lagrangian description, so D is the same matrix in every frame), with
-//              variance sigma^2 / confidence: the seed's penalty factor alpha of eq. 22 following
-//              each crossing's reliability is this weight, alpha = 1 / variance.
-//   estimate   static:   per frame, (K + K^b) U = R^b with K^b = D^T W D, R^b = D^T W d (the
-//                        seed's penalty constraints, no dynamics; W = R^-1);
-//              kalman:   the modal state space (exact step of each mode) driven by white modal
-//                        force noise, updated by each frame's crossings (eq. 31);
-//              smoother: the Kalman run followed by the Rauch-Tung-Striebel smoother, so every
-//                        frame uses the whole cycle's crossings;
-//              h_infinity: the H-infinity filter (efg/estimation/h_infinity.hpp) on the modal
-//                        displacements with bound h_infinity_gamma: a worst-case bound instead
-//                        of the Gaussian noise model, for crossings whose errors are not white.
-//   contours   frame k's wall (the tracker's window mask) is the ED wall moved by the predicted
-//              displacement (kalman/smoother) or by frame k-1's estimate (static).
-// Displacement and Lagrangian strain E = (F^T F - I) / 2, F = I + grad u, with respect to ED at
-// any point follow from the nodal parameters (displacement, strain, polar_strain).
-//
-//
-// Two models of the same wall go through the same pipeline:
-//   LVModel<Basis, Weight>  EFG: MLS shape functions on nodes at `spacing` in the wall (the
-//                           seed's model). Template requirements: those of
-//                           ElasticityModel<Basis, Weight>.
-//   LVFemModel              the FEM baseline of issue 11: a P1 ring mesh of the same wall
-//                           (fem::ring_mesh about the endocardium's vertex mean, cells about
-//                           `spacing` across), the same material, consistent M, K, damping, modes,
-//                           measurements and estimators; u and grad u from the P1 element holding X.
-//
-// Model requirements (of track_lv, lv_measurement and lv_errors; both models meet them):
-//   Index unknowns() const                 the size of U (2 per node, DOF 2 node + component)
-//   SecondOrderSystem system()             M, C, K of eq. 17 (kalman, smoother, h_infinity)
-//   const SparseMatrix& stiffness()        K alone, unknowns() square (static)
-//   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& X) const
-//                                          D with u(X_i) = (D U)[2i, 2i + 1]
-//   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
-//   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
-//                                          (lv_errors)
-// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
+/// @file
+/// Left-ventricle motion from tagged MRI (Liu & Shi, ICCV 2003, §3.2, Figs. 5-6): tag crossings
+/// followed through a cardiac cycle become displacement measurements of an EFG elastic model of
+/// the myocardium, and the state-space form of its dynamics (eqs. 17, 30-34) with an optimal
+/// filter and smoother estimates the motion of every material point. Eigen only.
+///
+/// Pipeline (track_lv):
+/// ~~~
+///   model      the wall between the end-diastolic (ED) endo- and epicardial contours as an
+///              ElasticityProblem (plane strain, so nu -> 0.5 conserves the wall's area in-plane as
+///              the myocardium does; free body), nodes at `spacing`; K and the
+///              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition).
+///   crossings  TagTracker: frame 0 fixes each crossing's material point X_i (its ED position);
+///              in frame k the crossing at x_i^k measures the displacement d_i^k = x_i^k - X_i.
+///   measure    d_i^k = u(X_i) + e,  u(X) = sum_J phi_J(X) U_J: two rows of shape functions at the
+///              ED point (Lagrangian description, so D is the same matrix in every frame), with
+///              variance sigma^2 / confidence: the seed's penalty factor alpha of eq. 22 following
+///              each crossing's reliability is this weight, alpha = 1 / variance.
+///   estimate   static:   per frame, (K + K^b) U = R^b with K^b = D^T W D, R^b = D^T W d (the
+///                        seed's penalty constraints, no dynamics; W = R^-1);
+///              kalman:   the modal state space (exact step of each mode) driven by white modal
+///                        force noise, updated by each frame's crossings (eq. 31);
+///              smoother: the Kalman run followed by the Rauch-Tung-Striebel smoother, so every
+///                        frame uses the whole cycle's crossings;
+///              h_infinity: the H-infinity filter (efg/estimation/h_infinity.hpp) on the modal
+///                        displacements with bound h_infinity_gamma: a worst-case bound instead
+///                        of the Gaussian noise model, for crossings whose errors are not white.
+///   contours   frame k's wall (the tracker's window mask) is the ED wall moved by the predicted
+///              displacement (kalman/smoother) or by frame k-1's estimate (static).
+/// ~~~
+/// Displacement and Lagrangian strain E = (F^T F - I) / 2, F = I + grad u, with respect to ED at
+/// any point follow from the nodal parameters (displacement, strain, polar_strain).
+///
+///
+/// Two models of the same wall go through the same pipeline:
+/// ~~~
+///   LVModel<Basis, Weight>  EFG: MLS shape functions on nodes at `spacing` in the wall (the
+///                           seed's model). Template requirements: those of
+///                           ElasticityModel<Basis, Weight>.
+///   LVFemModel              the FEM baseline of issue 11: a P1 ring mesh of the same wall
+///                           (fem::ring_mesh about the endocardium's vertex mean, cells about
+///                           `spacing` across), the same material, consistent M, K, damping, modes,
+///                           measurements and estimators; u and grad u from the P1 element holding X.
+/// ~~~
+///
+/// Model requirements (of track_lv, lv_measurement and lv_errors; both models meet them):
+/// ~~~
+///   Index unknowns() const                 the size of U (2 per node, DOF 2 node + component)
+///   SecondOrderSystem system()             M, C, K of eq. 17 (kalman, smoother, h_infinity)
+///   const SparseMatrix& stiffness()        K alone, unknowns() square (static)
+///   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& X) const
+///                                          D with u(X_i) = (D U)[2i, 2i + 1]
+///   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
+///   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
+///                                          (lv_errors)
+/// ~~~
+/// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
 
 #include <algorithm>
 #include <chrono>

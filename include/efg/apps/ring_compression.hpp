@@ -1,42 +1,45 @@
 #pragma once
-// The Fig. 1 experiment of Liu & Shi (ICCV 2003) in a form with an exact answer: a thick ring
-// a_0 <= |x - c| <= b_0 whose inner radius is driven down by `compression` a_0 in `increments`
-// equal steps, the outer surface free. Each increment is a small-strain linear problem on the
-// current body, inner radial displacement delta = -compression a_0 / increments; its exact
-// solution is LameRing of the current radii. The body is then moved by the computed
-// displacement, and the next increment is solved on the moved body.
-//
-// Methods:
-//   efg_refined  EFG (problem layer, Nitsche) on the current ring, the nodes re-seeded at the
-//                target spacing every increment (grid_nodes of the current domain): the cloud
-//                keeps its spacing as the ring shrinks.
-//   efg_moved    EFG on the first cloud, its nodes moved by u^h every increment (no refinement).
-//   fem_initial  P1 FEM on the ring_mesh of the initial ring, its nodes moved by u_h every
-//                increment (no remeshing).
-//   fem_remeshed P1 FEM remeshed every increment: a new ring_mesh at the spacing between the
-//                moved boundaries of the previous mesh (r(theta) interpolated linearly in theta
-//                between its boundary nodes); the FEM counterpart of efg_refined, to tell
-//                refinement from the method.
-// The boundaries of the EFG bodies are polygons (`boundary_vertices` per circle at the start)
-// whose vertices are moved by u^h; the FEM body is its mesh.
-//
-// Error of an increment: the radial strain eps_rr = n^T eps n (n = (x - c) / |x - c|) against
-// LameRing(a, b, delta) where a and b are the mean radii of the body's current inner and outer
-// boundary points (so each method is compared with the Lamé solution of the body as it is). It
-// is sampled on the same kind of polar Gauss rule for every method: in r, 3-point Gauss on
-// intervals about one spacing long between a and b; in theta, equally spaced points about half
-// a spacing apart at the outer radius; weights r dr dtheta. Reported: the relative L2 error
-// sqrt(int (e_h - e)^2 / int e^2) and the largest |e_h - e| over the points. FEM is evaluated by
-// locating the triangle holding each point (the nearest one for a point just outside the
-// polygonal body).
-//
-// The harder case (squeeze > 0): the exact field of an increment is the Lamé field of the exact
-// sequence of radii (lame_radii) plus a uniform pure strain s (x - c_x, -(y - c_y)),
-// s = -squeeze / increments; both solve Navier's equations without body force on any body, so
-// imposing this field on the inner boundary and its traction on the outer one makes it the
-// exact solution on the current (no longer circular) body. The body becomes an oval, the initial mesh and the moved cloud are
-// sheared with it. Its error is sampled on each method's own rule (EFG: the model's domain
-// quadrature; FEM: 3 interior points per triangle), the polar rule no longer fitting the body; no map.
+/// @file
+/// The Fig. 1 experiment of Liu & Shi (ICCV 2003) in a form with an exact answer: a thick ring
+/// a_0 <= |x - c| <= b_0 whose inner radius is driven down by `compression` a_0 in `increments`
+/// equal steps, the outer surface free. Each increment is a small-strain linear problem on the
+/// current body, inner radial displacement delta = -compression a_0 / increments; its exact
+/// solution is LameRing of the current radii. The body is then moved by the computed
+/// displacement, and the next increment is solved on the moved body.
+///
+/// Methods:
+/// ~~~
+///   efg_refined  EFG (problem layer, Nitsche) on the current ring, the nodes re-seeded at the
+///                target spacing every increment (grid_nodes of the current domain): the cloud
+///                keeps its spacing as the ring shrinks.
+///   efg_moved    EFG on the first cloud, its nodes moved by u^h every increment (no refinement).
+///   fem_initial  P1 FEM on the ring_mesh of the initial ring, its nodes moved by u_h every
+///                increment (no remeshing).
+///   fem_remeshed P1 FEM remeshed every increment: a new ring_mesh at the spacing between the
+///                moved boundaries of the previous mesh (r(theta) interpolated linearly in theta
+///                between its boundary nodes); the FEM counterpart of efg_refined, to tell
+///                refinement from the method.
+/// ~~~
+/// The boundaries of the EFG bodies are polygons (`boundary_vertices` per circle at the start)
+/// whose vertices are moved by u^h; the FEM body is its mesh.
+///
+/// Error of an increment: the radial strain eps_rr = n^T eps n (n = (x - c) / |x - c|) against
+/// LameRing(a, b, delta) where a and b are the mean radii of the body's current inner and outer
+/// boundary points (so each method is compared with the Lamé solution of the body as it is). It
+/// is sampled on the same kind of polar Gauss rule for every method: in r, 3-point Gauss on
+/// intervals about one spacing long between a and b; in theta, equally spaced points about half
+/// a spacing apart at the outer radius; weights r dr dtheta. Reported: the relative L2 error
+/// sqrt(int (e_h - e)^2 / int e^2) and the largest |e_h - e| over the points. FEM is evaluated by
+/// locating the triangle holding each point (the nearest one for a point just outside the
+/// polygonal body).
+///
+/// The harder case (squeeze > 0): the exact field of an increment is the Lamé field of the exact
+/// sequence of radii (lame_radii) plus a uniform pure strain s (x - c_x, -(y - c_y)),
+/// s = -squeeze / increments; both solve Navier's equations without body force on any body, so
+/// imposing this field on the inner boundary and its traction on the outer one makes it the
+/// exact solution on the current (no longer circular) body. The body becomes an oval, the initial mesh and the moved cloud are
+/// sheared with it. Its error is sampled on each method's own rule (EFG: the model's domain
+/// quadrature; FEM: 3 interior points per triangle), the polar rule no longer fitting the body; no map.
 
 #include <algorithm>
 #include <chrono>

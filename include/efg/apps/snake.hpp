@@ -1,46 +1,47 @@
 #pragma once
-// Active contours ("snakes", Kass et al. 1988) driven by an external force field such as gradient
-// vector flow: the EFG snake of the seed's §3.1.1 (eqs. 24-28) and the classical finite-difference
-// snake as its baseline.
-//
-// Both minimise E = ∫ w1(s)|v_s|^2 + w2(s)|v_ss|^2 ds + ∫ P(v(s)) ds with t = -∇P given as a
-// force field, by the semi-implicit evolution (K + γ M) U^{t+1} = γ M U^t + κ R(U^t), run until
-// no point of the contour moves more than `tolerance` normal to the contour in one step (GVF is
-// not a gradient field: its tangential part can keep particles sliding along a contour whose
-// shape has settled, so the pointwise displacement need not vanish). After each step the nodal
-// values are clamped to the image, which keeps the contour bounded for any γ.
-//
-// Parametrisation. s is the arc length (in pixels) of the contour when it was last
-// (re)parametrised, s ∈ [0, L) for a closed contour; the seed's s ∈ [0, 1] is s / L. With this
-// scaling α = w1 and β = w2 are per pixel of arc length, and M (the lumped mass, m_I = ∫ φ_I ds)
-// is the identity for particles one pixel apart, so α, β, γ, κ mean what they mean in the
-// discrete Kass / Xu-Prince snake at 1 px spacing whatever the particle count.
-//
-// EFG snake: v(s) = Σ φ_I(s) u_I with 1D MLS shape functions φ_I over particles s_I (periodic
-// for a closed contour, efg/approx/periodic.hpp), a quadratic basis and the C^2 cubic spline
-// weight by default, so φ_I'' exists for the bending term; K = K_α + K_β (eq. 28) and
-// R_I = ∫ φ_I t(v(s)) ds (eq. 27) by Gauss quadrature on the intervals between particles.
-// K + γM is factorised once per particle set (sparse LDLT). Adaptivity: when the arc length
-// between two neighbouring particles leaves [min_spacing, max_spacing], particles are added or
-// removed — the contour is re-parametrised by arc length and re-distributed with
-// round(L / spacing) equally spaced particles (equal spacing keeps the shape functions
-// translation invariant, so one interval's evaluation serves all), its shape functions rebuilt
-// and the new nodal values fitted to the old contour by L2 projection.
-//
-// FD snake: points x_i at uniform parameter spacing h, A = D1^T diag(α) D1 / h^2 +
-// D2^T diag(β) D2 / h^4 (periodic: the pentadiagonal circulant of Kass et al.), same evolution
-// with M = I; resampled uniformly by arc length when a spacing leaves the bounds.
-//
-// Ends: closed contours, or open ones with fixed ends (v(0) and v(L) stay at the initial
-// polyline's end points, imposed exactly by Lagrange multipliers) or free ends (natural
-// boundary conditions).
-//
-// Force concept: any callable `Eigen::Vector2d force(const Eigen::Vector2d& p)` defined on the
-// image domain [0, width-1] x [0, height-1] (pixel centres at integer coordinates, x = column,
-// y = row); it is called at points clamped to the domain. FieldForce adapts a
-// vision::VectorField (e.g. a GVF). Defaults (α = β = 0.1, γ = 0.5, κ = 3) suit the GVF of an
-// edge map normalised to [0, 1] (vision::edge_map); κ/γ much above 6 makes the explicit force
-// step oscillate at the edges.
+/// @file
+/// Active contours ("snakes", Kass et al. 1988) driven by an external force field such as gradient
+/// vector flow: the EFG snake of the seed's §3.1.1 (eqs. 24-28) and the classical finite-difference
+/// snake as its baseline.
+///
+/// Both minimise E = ∫ w1(s)|v_s|^2 + w2(s)|v_ss|^2 ds + ∫ P(v(s)) ds with t = -∇P given as a
+/// force field, by the semi-implicit evolution (K + γ M) U^{t+1} = γ M U^t + κ R(U^t), run until
+/// no point of the contour moves more than `tolerance` normal to the contour in one step (GVF is
+/// not a gradient field: its tangential part can keep particles sliding along a contour whose
+/// shape has settled, so the pointwise displacement need not vanish). After each step the nodal
+/// values are clamped to the image, which keeps the contour bounded for any γ.
+///
+/// Parametrisation. s is the arc length (in pixels) of the contour when it was last
+/// (re)parametrised, s ∈ [0, L) for a closed contour; the seed's s ∈ [0, 1] is s / L. With this
+/// scaling α = w1 and β = w2 are per pixel of arc length, and M (the lumped mass, m_I = ∫ φ_I ds)
+/// is the identity for particles one pixel apart, so α, β, γ, κ mean what they mean in the
+/// discrete Kass / Xu-Prince snake at 1 px spacing whatever the particle count.
+///
+/// EFG snake: v(s) = Σ φ_I(s) u_I with 1D MLS shape functions φ_I over particles s_I (periodic
+/// for a closed contour, efg/approx/periodic.hpp), a quadratic basis and the C^2 cubic spline
+/// weight by default, so φ_I'' exists for the bending term; K = K_α + K_β (eq. 28) and
+/// R_I = ∫ φ_I t(v(s)) ds (eq. 27) by Gauss quadrature on the intervals between particles.
+/// K + γM is factorised once per particle set (sparse LDLT). Adaptivity: when the arc length
+/// between two neighbouring particles leaves [min_spacing, max_spacing], particles are added or
+/// removed — the contour is re-parametrised by arc length and re-distributed with
+/// round(L / spacing) equally spaced particles (equal spacing keeps the shape functions
+/// translation invariant, so one interval's evaluation serves all), its shape functions rebuilt
+/// and the new nodal values fitted to the old contour by L2 projection.
+///
+/// FD snake: points x_i at uniform parameter spacing h, A = D1^T diag(α) D1 / h^2 +
+/// D2^T diag(β) D2 / h^4 (periodic: the pentadiagonal circulant of Kass et al.), same evolution
+/// with M = I; resampled uniformly by arc length when a spacing leaves the bounds.
+///
+/// Ends: closed contours, or open ones with fixed ends (v(0) and v(L) stay at the initial
+/// polyline's end points, imposed exactly by Lagrange multipliers) or free ends (natural
+/// boundary conditions).
+///
+/// Force concept: any callable `Eigen::Vector2d force(const Eigen::Vector2d& p)` defined on the
+/// image domain [0, width-1] x [0, height-1] (pixel centres at integer coordinates, x = column,
+/// y = row); it is called at points clamped to the domain. FieldForce adapts a
+/// vision::VectorField (e.g. a GVF). Defaults (α = β = 0.1, γ = 0.5, κ = 3) suit the GVF of an
+/// edge map normalised to [0, 1] (vision::edge_map); κ/γ much above 6 makes the explicit force
+/// step oscillate at the edges.
 
 #include <algorithm>
 #include <chrono>

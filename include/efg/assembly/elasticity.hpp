@@ -1,39 +1,44 @@
 #pragma once
-// ElasticityAssembler<MLS>: the EFG weak form of 2D linear elasticity (the seed's eqs. 17-23).
-//
-//   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
-//   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
-//   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20: efg::rayleigh_damping in
-//                                          efg/dynamics/second_order.hpp (K and M share one pattern)
-//   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
-//   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
-//
-// MLS is an MLSApproximant<Basis, Weight> of dimension 2. Unknowns are interleaved per node:
-// U = (u_0x, u_0y, u_1x, u_1y, ...). Each matrix is built by its own call, so a static problem
-// never evaluates or stores a mass matrix; report() counts what was built (and how often shape
-// functions and gradients were evaluated) so tests can check it.
-//
-// Layout and parallelism. The domain points' covering lists are found once (constructor) and
-// give the node-pair pattern (efg/assembly/sparsity.hpp); K and M are laid out from it, so K,
-// M and C share one pattern and C is a value-wise sum. Assembly walks the points in chunks
-// (bounded memory): shape functions of a chunk are evaluated in parallel (one MLS workspace per
-// thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
-// ranges balanced by work). Every entry is thus summed by one thread in point order: results
-// are bitwise identical for any thread count.
-//
-// Variationally consistent integration (optional; Chen, Hillman & Rueter, IJNME 2013). Gauss
-// points on background cells do not integrate MLS gradients exactly (the shape functions are
-// rational and their supports end inside cells), so the discrete divergence identity
-//   sum_q w_q grad phi_I(x_q) = sum_b w_b phi_I(x_b) n_b      (b: boundary points)
-// fails and the patch test is missed by the quadrature error. use_consistent_integration()
-// corrects the TEST-function gradients, grad~ phi_I = grad phi_I + sum_p xi_Ip p(x), with one
-// small system per node chosen so that the identity (order 1) or its first-moment version
-// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
-// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
-// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
-// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
-// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
-// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
+/// @file
+/// ElasticityAssembler<MLS>: the EFG weak form of 2D linear elasticity (the seed's eqs. 17-23).
+///
+/// ~~~
+///   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
+///   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
+///   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20: efg::rayleigh_damping in
+///                                          efg/dynamics/second_order.hpp (K and M share one pattern)
+///   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
+///   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
+/// ~~~
+///
+/// MLS is an MLSApproximant<Basis, Weight> of dimension 2. Unknowns are interleaved per node:
+/// U = (u_0x, u_0y, u_1x, u_1y, ...). Each matrix is built by its own call, so a static problem
+/// never evaluates or stores a mass matrix; report() counts what was built (and how often shape
+/// functions and gradients were evaluated) so tests can check it.
+///
+/// Layout and parallelism. The domain points' covering lists are found once (constructor) and
+/// give the node-pair pattern (efg/assembly/sparsity.hpp); K and M are laid out from it, so K,
+/// M and C share one pattern and C is a value-wise sum. Assembly walks the points in chunks
+/// (bounded memory): shape functions of a chunk are evaluated in parallel (one MLS workspace per
+/// thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
+/// ranges balanced by work). Every entry is thus summed by one thread in point order: results
+/// are bitwise identical for any thread count.
+///
+/// Variationally consistent integration (optional; Chen, Hillman & Rueter, IJNME 2013). Gauss
+/// points on background cells do not integrate MLS gradients exactly (the shape functions are
+/// rational and their supports end inside cells), so the discrete divergence identity
+/// ~~~
+///   sum_q w_q grad phi_I(x_q) = sum_b w_b phi_I(x_b) n_b      (b: boundary points)
+/// ~~~
+/// fails and the patch test is missed by the quadrature error. use_consistent_integration()
+/// corrects the TEST-function gradients, grad~ phi_I = grad phi_I + sum_p xi_Ip p(x), with one
+/// small system per node chosen so that the identity (order 1) or its first-moment version
+/// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
+/// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
+/// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
+/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
+/// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
+/// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
 
 #include <algorithm>
 #include <chrono>

@@ -1,17 +1,18 @@
 #pragma once
-// Essential conditions by Lagrange multipliers, the seed's second way (after the penalty).
-//
-// The multiplier field is discretised by point collocation: each prescribed component c at a
-// point x_k gives one constraint sum_I phi_I(x_k) U_2I+c = g_c(x_k), i.e. a row of G U = g, and
-// one multiplier (the reaction force there). Place the points at the boundary nodes of the
-// constrained segment (one per node spacing): more constraints than the boundary trace has
-// degrees of freedom make G rank deficient.
-//
-// The saddle-point system [K G^T; G 0] [U; lambda] = [R; g] is indefinite, so it is solved by
-// Eigen's SparseLU (COLAMD ordering, partial pivoting) — adequate for the constraint counts of
-// boundary conditions; a Schur complement on K's Cholesky factor would be the choice for many
-// thousands of constraints. Failure (a singular system, e.g. dependent constraints) is reported
-// in SaddlePointSolution::info and ::message, never as NaN.
+/// @file
+/// Essential conditions by Lagrange multipliers, the seed's second way (after the penalty).
+///
+/// The multiplier field is discretised by point collocation: each prescribed component c at a
+/// point x_k gives one constraint sum_I phi_I(x_k) U_2I+c = g_c(x_k), i.e. a row of G U = g, and
+/// one multiplier (the reaction force there). Place the points at the boundary nodes of the
+/// constrained segment (one per node spacing): more constraints than the boundary trace has
+/// degrees of freedom make G rank deficient.
+///
+/// The saddle-point system [K G^T; G 0] [U; lambda] = [R; g] is indefinite, so it is solved by
+/// Eigen's SparseLU (COLAMD ordering, partial pivoting) — adequate for the constraint counts of
+/// boundary conditions; a Schur complement on K's Cholesky factor would be the choice for many
+/// thousands of constraints. Failure (a singular system, e.g. dependent constraints) is reported
+/// in SaddlePointSolution::info and SaddlePointSolution::message, never as NaN.
 
 #include <cmath>
 #include <limits>

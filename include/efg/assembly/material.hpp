@@ -1,8 +1,9 @@
 #pragma once
-// Isotropic linear-elastic materials in 2D: plane stress and plane strain.
-//
-// Voigt order (xx, yy, xy) with engineering shear strain gamma_xy = du/dy + dv/dx, so that
-// sigma = D eps and the strain energy density is eps^T D eps / 2 (the seed's eqs. 19 and 23).
+/// @file
+/// Isotropic linear-elastic materials in 2D: plane stress and plane strain.
+///
+/// Voigt order (xx, yy, xy) with engineering shear strain gamma_xy = du/dy + dv/dx, so that
+/// sigma = D eps and the strain energy density is eps^T D eps / 2 (the seed's eqs. 19 and 23).
 
 #include <cmath>
 

@@ -1,49 +1,56 @@
 #pragma once
-// Essential conditions by Nitsche's method, the third way after the penalty (eqs. 21-22) and
-// Lagrange multipliers (efg/assembly/lagrange.hpp).
-//
-// On a boundary part Gamma_u with outward unit normal n, prescribed displacement g and the
-// component projector P = diag(mask) (a symmetry condition u_x = 0 constrains x alone, so only
-// the x components of traction and displacement enter), the symmetric Nitsche terms are
-//   K^N_IJ = - int [ Phi_I^T P (sigma(Phi_J) n) + (sigma(Phi_I) n)^T P Phi_J ] + int beta Phi_I^T P Phi_J
-//   R^N_I  = - int (sigma(Phi_I) n)^T P g + int beta Phi_I^T P g
-// with sigma(Phi_J) n = N_n D S_J, N_n = [[nx, 0, ny], [0, ny, nx]] and S_J the strain operator
-// of eq. 23. Solve (K + K^N) U = R + R^N. Unlike the penalty, the method is consistent: the
-// exact solution satisfies the discrete equations whatever beta, because the reaction traction
-// sigma(u) n is part of the weak form instead of being supplied by an O(1/alpha) violation of
-// the condition. beta only has to make K + K^N positive definite: it must exceed
-// C * E_eff / h, C the constant of the inverse estimate ||sigma(v) n||^2_Gamma <= C/h a(v, v)
-// of the approximation space; below that bound K + K^N is indefinite and SparseSPDSolver
-// reports it (FactorStatus::not_positive_definite), it never returns a silently wrong answer.
-// Close above the bound K + K^N is nearly singular and the error grows: keep a margin.
-//
-// Scaling of beta (the penalty's, efg/assembly/penalty.hpp): relative mode takes
-//   beta(x) = f * max diag(K) / h(x),   h(x) = largest support radius of the nodes covering x,
-// which is unit-free and mesh-independent in meaning; absolute mode takes beta as given
-// (force per length^2).
-//
-// Choice of f, measured with tests/assembly/nitsche_test.cpp (cubic spline, 4x4 Gauss on cells
-// of one node spacing; f* = smallest f with K + K^N positive definite, found by bisection):
-//   linear basis, dmax 1.5   cantilever f* = 1.5 .. 2.3       patch (two clamped edges) 3.6 .. 4.0
-//   linear basis, dmax 2     cantilever f* = 9.1 .. 13        patch 12.5 .. 23
-//   linear basis, dmax 3     cantilever f* = 92 .. 138        patch 101 .. 168
-//   linear, dmax 2.5 / 4     cantilever 33 x 9 jittered f* = 53 / 325
-//   quadratic, dmax 2 / 2.5 / 4                         f* = 43 / 125 / 436
-// (cantilever: 33 x 9 to 129 x 33 nodes, regular and 0.3-jittered; f* does not change with
-// refinement, so the scaling is right in h, but it grows with the support size roughly like
-// dmax^5: max diag(K) falls like (spacing / support)^4 while the inverse constant grows.)
-// Accuracy is flat from ~10 f* to f ~ 1e3 (cantilever energy error within 2% of its best on
-// regular and jittered clouds; 1e4 costs 15% on the jittered one), then Nitsche tends to the
-// penalty solution with alpha = beta (difference ~0.2 / f) and, like it, over-constrains the
-// boundary trace from f ~ 1e5 on.
-// Default f = 1e3: 40x above every measured bound at dmax <= 2, 6x at dmax 3, 2.3x for the
-// quadratic basis at dmax 4; at larger supports or higher orders raise f (the solver reports
-// an indefinite system). Measured numbers: docs/convergence.md ("Nitsche's method").
-//
-// Layout: 2x2 blocks on the node-pair pattern of the boundary points' covering lists (like
-// ElasticityAssembler::penalty). Shape functions are evaluated in parallel in chunks; the blocks
-// are accumulated by one thread in point order, so results are bitwise identical for any thread
-// count, and K^N is exactly symmetric.
+/// @file
+/// Essential conditions by Nitsche's method, the third way after the penalty (eqs. 21-22) and
+/// Lagrange multipliers (efg/assembly/lagrange.hpp).
+///
+/// On a boundary part Gamma_u with outward unit normal n, prescribed displacement g and the
+/// component projector P = diag(mask) (a symmetry condition u_x = 0 constrains x alone, so only
+/// the x components of traction and displacement enter), the symmetric Nitsche terms are
+/// ~~~
+///   K^N_IJ = - int [ Phi_I^T P (sigma(Phi_J) n) + (sigma(Phi_I) n)^T P Phi_J ] + int beta Phi_I^T P Phi_J
+///   R^N_I  = - int (sigma(Phi_I) n)^T P g + int beta Phi_I^T P g
+/// ~~~
+/// with sigma(Phi_J) n = N_n D S_J, N_n = [[nx, 0, ny], [0, ny, nx]] and S_J the strain operator
+/// of eq. 23. Solve (K + K^N) U = R + R^N. Unlike the penalty, the method is consistent: the
+/// exact solution satisfies the discrete equations whatever beta, because the reaction traction
+/// sigma(u) n is part of the weak form instead of being supplied by an O(1/alpha) violation of
+/// the condition. beta only has to make K + K^N positive definite: it must exceed
+/// C * E_eff / h, C the constant of the inverse estimate ||sigma(v) n||^2_Gamma <= C/h a(v, v)
+/// of the approximation space; below that bound K + K^N is indefinite and SparseSPDSolver
+/// reports it (FactorStatus::not_positive_definite), it never returns a silently wrong answer.
+/// Close above the bound K + K^N is nearly singular and the error grows: keep a margin.
+///
+/// Scaling of beta (the penalty's, efg/assembly/penalty.hpp): relative mode takes
+/// ~~~
+///   beta(x) = f * max diag(K) / h(x),   h(x) = largest support radius of the nodes covering x,
+/// ~~~
+/// which is unit-free and mesh-independent in meaning; absolute mode takes beta as given
+/// (force per length^2).
+///
+/// Choice of f, measured with tests/assembly/nitsche_test.cpp (cubic spline, 4x4 Gauss on cells
+/// of one node spacing; f* = smallest f with K + K^N positive definite, found by bisection):
+/// ~~~
+///   linear basis, dmax 1.5   cantilever f* = 1.5 .. 2.3       patch (two clamped edges) 3.6 .. 4.0
+///   linear basis, dmax 2     cantilever f* = 9.1 .. 13        patch 12.5 .. 23
+///   linear basis, dmax 3     cantilever f* = 92 .. 138        patch 101 .. 168
+///   linear, dmax 2.5 / 4     cantilever 33 x 9 jittered f* = 53 / 325
+///   quadratic, dmax 2 / 2.5 / 4                         f* = 43 / 125 / 436
+/// ~~~
+/// (cantilever: 33 x 9 to 129 x 33 nodes, regular and 0.3-jittered; f* does not change with
+/// refinement, so the scaling is right in h, but it grows with the support size roughly like
+/// dmax^5: max diag(K) falls like (spacing / support)^4 while the inverse constant grows.)
+/// Accuracy is flat from ~10 f* to f ~ 1e3 (cantilever energy error within 2% of its best on
+/// regular and jittered clouds; 1e4 costs 15% on the jittered one), then Nitsche tends to the
+/// penalty solution with alpha = beta (difference ~0.2 / f) and, like it, over-constrains the
+/// boundary trace from f ~ 1e5 on.
+/// Default f = 1e3: 40x above every measured bound at dmax <= 2, 6x at dmax 3, 2.3x for the
+/// quadratic basis at dmax 4; at larger supports or higher orders raise f (the solver reports
+/// an indefinite system). Measured numbers: docs/convergence.md ("Nitsche's method").
+///
+/// Layout: 2x2 blocks on the node-pair pattern of the boundary points' covering lists (like
+/// ElasticityAssembler::penalty). Shape functions are evaluated in parallel in chunks; the blocks
+/// are accumulated by one thread in point order, so results are bitwise identical for any thread
+/// count, and K^N is exactly symmetric.
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,8 @@
 #pragma once
-// A minimal fork-join helper: run fn(first, last, block) over `blocks` contiguous ranges of
-// [0, count), one thread per block, and rethrow the first exception (in block order). When the
-// system refuses a thread, the calling thread runs the blocks that got none.
+/// @file
+/// A minimal fork-join helper: run fn(first, last, block) over `blocks` contiguous ranges of
+/// [0, count), one thread per block, and rethrow the first exception (in block order). When the
+/// system refuses a thread, the calling thread runs the blocks that got none.
 
 #include <algorithm>
 #include <exception>

@@ -1,13 +1,14 @@
 #pragma once
-// Covering lists at quadrature points and the node-pair sparsity pattern they induce.
-//
-// EFG matrices couple nodes I and J when some integration point lies in both supports. Rather
-// than emitting one triplet per (point, I, J) — about 1e8 triplets at 1e5 points — the pattern
-// is built once as a node adjacency (CSR, rows sorted), and matrices with B x B blocks per node
-// pair are laid out from it, so assembly accumulates straight into the final storage.
-//
-// Block layout (column-major, DOF d = B * node + component): column B*J + c holds, for the k-th
-// neighbour I of J, rows B*I + r at position outer(B*J + c) + B*k + r.
+/// @file
+/// Covering lists at quadrature points and the node-pair sparsity pattern they induce.
+///
+/// EFG matrices couple nodes I and J when some integration point lies in both supports. Rather
+/// than emitting one triplet per (point, I, J) — about 1e8 triplets at 1e5 points — the pattern
+/// is built once as a node adjacency (CSR, rows sorted), and matrices with B x B blocks per node
+/// pair are laid out from it, so assembly accumulates straight into the final storage.
+///
+/// Block layout (column-major, DOF d = B * node + component): column B*J + c holds, for the k-th
+/// neighbour I of J, rows B*I + r at position outer(B*J + c) + B*k + r.
 
 #include <algorithm>
 #include <cstdint>

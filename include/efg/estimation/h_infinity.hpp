@@ -1,14 +1,17 @@
 #pragma once
-// The H-infinity filter in its game-theoretic form (e.g. Simon, Optimal State Estimation, 2006,
-// ch. 11): the estimate of z = L x whose worst-case error energy, over all noise and initial
-// errors, stays below gamma^2 times their weighted energy. With theta = 1 / gamma^2 and the
-// error weight S (default I), the measurement update is the Kalman update in information form
-// with one extra term,
-//   P+^-1 = P^-1 - theta L^T S L + D^T R^-1 D,   x+ = x + P+ D^T R^-1 (y - D x),
-// and the prediction is the Kalman one. The filter exists only while P+^-1 stays positive
-// definite: that condition is checked at every step, and a bound that fails it is an
-// efg::Error naming the step and gamma (raise gamma). As gamma grows the filter tends to the
-// Kalman filter (theta -> 0). Models: the LinearGaussianModel concept of kalman.hpp.
+/// @file
+/// The H-infinity filter in its game-theoretic form (e.g. Simon, Optimal State Estimation, 2006,
+/// ch. 11): the estimate of z = L x whose worst-case error energy, over all noise and initial
+/// errors, stays below gamma^2 times their weighted energy. With theta = 1 / gamma^2 and the
+/// error weight S (default I), the measurement update is the Kalman update in information form
+/// with one extra term,
+/// ~~~
+///   P+^-1 = P^-1 - theta L^T S L + D^T R^-1 D,   x+ = x + P+ D^T R^-1 (y - D x),
+/// ~~~
+/// and the prediction is the Kalman one. The filter exists only while P+^-1 stays positive
+/// definite: that condition is checked at every step, and a bound that fails it is an
+/// efg::Error naming the step and gamma (raise gamma). As gamma grows the filter tends to the
+/// Kalman filter (theta -> 0). Models: the LinearGaussianModel concept of kalman.hpp.
 
 #include <cmath>
 #include <string>

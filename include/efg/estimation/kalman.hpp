@@ -1,22 +1,27 @@
 #pragma once
-// The Kalman filter (the seed's H2 filter, §3.2) for x_{k+1} = A x_k + B u_k + v_k, y_k = D_k x_k + e_k
-// (eqs. 30-31), cov(v) = Q, cov(e_k) = R_k.
-//
-// Model concept (LinearGaussianModel), met by DiscreteStateSpace (efg/dynamics/state_space.hpp)
-// and ModalStateSpace (efg/dynamics/modal.hpp):
-//   Index state_size() const;
-//   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const;                        // A x
-//   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // A x + B u
-//   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const;             // A P A^T + Q
-//   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const;       // P A^T
-//
-// Measurement updates, all with the covariance symmetrised after each update:
-//   sequential   diagonal R: one scalar update per row in Joseph form, O(n^2) per row;
-//   joseph       any R: S = D P D^T + R by Cholesky, P = (I - K D) P (I - K D)^T + K R K^T;
-//   information  P+ = (P^-1 + D^T R^-1 D)^-1: O(n^3 + p n^2), the cheapest when p > n rows;
-//   automatic    sequential (diagonal R) or joseph (full R) when p <= n, information otherwise.
-// A frame may carry any number of rows, including none (a frame without detections): missing
-// measurements are rows left out, never NaN entries (those are refused).
+/// @file
+/// The Kalman filter (the seed's H2 filter, §3.2) for x_{k+1} = A x_k + B u_k + v_k, y_k = D_k x_k + e_k
+/// (eqs. 30-31), cov(v) = Q, cov(e_k) = R_k.
+///
+/// Model concept (LinearGaussianModel), met by DiscreteStateSpace (efg/dynamics/state_space.hpp)
+/// and ModalStateSpace (efg/dynamics/modal.hpp):
+/// ~~~
+///   Index state_size() const;
+///   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const;                        // A x
+///   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // A x + B u
+///   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const;             // A P A^T + Q
+///   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const;       // P A^T
+/// ~~~
+///
+/// Measurement updates, all with the covariance symmetrised after each update:
+/// ~~~
+///   sequential   diagonal R: one scalar update per row in Joseph form, O(n^2) per row;
+///   joseph       any R: S = D P D^T + R by Cholesky, P = (I - K D) P (I - K D)^T + K R K^T;
+///   information  P+ = (P^-1 + D^T R^-1 D)^-1: O(n^3 + p n^2), the cheapest when p > n rows;
+///   automatic    sequential (diagonal R) or joseph (full R) when p <= n, information otherwise.
+/// ~~~
+/// A frame may carry any number of rows, including none (a frame without detections): missing
+/// measurements are rows left out, never NaN entries (those are refused).
 
 #include <cmath>
 #include <string>

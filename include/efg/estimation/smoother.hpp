@@ -1,16 +1,19 @@
 #pragma once
-// The Rauch-Tung-Striebel smoother: the optimal estimate of every frame given the whole
-// finished sequence (the seed's multi-frame estimation, offline), from a Kalman run's history
-// (efg/estimation/kalman.hpp). Backwards from the last frame, with G_k = P_k|k A^T P_k+1|k^-1
-// solved by Cholesky of P_k+1|k (never inverted; regularised, see below):
-//   x_k|N = x_k|k + G_k (x_k+1|N - x_k+1|k),   P_k|N = P_k|k + G_k (P_k+1|N - P_k+1|k) G_k^T.
-// On a linear Gaussian model its means equal the batch weighted-least-squares solution of the
-// whole sequence (tested to 1e-9). P_k+1|k is often singular to working precision: a decayed
-// stiff mode (A ~ 0) that the process noise barely reaches is known exactly. A Tikhonov term
-// keeps its gain ~0; a prediction that is not positive semidefinite is an error, and so is a
-// smoothed covariance larger than the filtered one (P_k|N <= P_k|k must hold), which is how a
-// gain built from round-off shows (bench/dynamics: the dense path of a penalty-clamped EFG
-// model, whose A is accurate to ~1e-9 only in the stiff directions).
+/// @file
+/// The Rauch-Tung-Striebel smoother: the optimal estimate of every frame given the whole
+/// finished sequence (the seed's multi-frame estimation, offline), from a Kalman run's history
+/// (efg/estimation/kalman.hpp). Backwards from the last frame, with G_k = P_k|k A^T P_k+1|k^-1
+/// solved by Cholesky of P_k+1|k (never inverted; regularised, see below):
+/// ~~~
+///   x_k|N = x_k|k + G_k (x_k+1|N - x_k+1|k),   P_k|N = P_k|k + G_k (P_k+1|N - P_k+1|k) G_k^T.
+/// ~~~
+/// On a linear Gaussian model its means equal the batch weighted-least-squares solution of the
+/// whole sequence (tested to 1e-9). P_k+1|k is often singular to working precision: a decayed
+/// stiff mode (A ~ 0) that the process noise barely reaches is known exactly. A Tikhonov term
+/// keeps its gain ~0; a prediction that is not positive semidefinite is an error, and so is a
+/// smoothed covariance larger than the filtered one (P_k|N <= P_k|k must hold), which is how a
+/// gain built from round-off shows (bench/dynamics: the dense path of a penalty-clamped EFG
+/// model, whose A is accurate to ~1e-9 only in the stiff directions).
 
 #include <vector>
 

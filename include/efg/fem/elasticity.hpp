@@ -1,21 +1,24 @@
 #pragma once
-// 2D linear elasticity with the FEM reference elements (P1, Q4, P2 of efg/fem/), sharing the
-// material (efg/assembly/material.hpp) and the sparse SPD solver (efg/solve/linear.hpp) with EFG.
-//
-//   assemble(mesh, material, problem)  the reduced system K u_free = f over the free DOFs:
-//       displacement conditions are imposed exactly by eliminating the prescribed DOFs (their
-//       columns move to the right-hand side), tractions are integrated with Gauss points on the
-//       boundary sides, elastic supports (Robin, t = -k u) likewise into K, the body force with
-//       the element's stiffness rule.
-//   solve(mesh, material, problem)     assemble + factorise + solve; all 2 n_nodes DOFs back,
-//       with the time spent in each stage; solve_with<Solver>(...) picks the solver (e.g.
-//       CholmodSolver of the efg::cholmod component).
-//   mass_matrix(mesh, density)         the consistent mass matrix over all 2 n_nodes DOFs.
-//   error_norms(mesh, material, u, exact, n)   L2 and energy norms of u_h - u and of u, with an
-//       n-point-per-direction rule on each element (exact to degree 2n - 2).
-//
-// DOF numbering: 2 * node + component. Sparsity is built once from the node adjacency and the
-// element matrices are accumulated into it (no triplet list).
+/// @file
+/// 2D linear elasticity with the FEM reference elements (P1, Q4, P2 of efg/fem/), sharing the
+/// material (efg/assembly/material.hpp) and the sparse SPD solver (efg/solve/linear.hpp) with EFG.
+///
+/// ~~~
+///   assemble(mesh, material, problem)  the reduced system K u_free = f over the free DOFs:
+///       displacement conditions are imposed exactly by eliminating the prescribed DOFs (their
+///       columns move to the right-hand side), tractions are integrated with Gauss points on the
+///       boundary sides, elastic supports (Robin, t = -k u) likewise into K, the body force with
+///       the element's stiffness rule.
+///   solve(mesh, material, problem)     assemble + factorise + solve; all 2 n_nodes DOFs back,
+///       with the time spent in each stage; solve_with<Solver>(...) picks the solver (e.g.
+///       CholmodSolver of the efg::cholmod component).
+///   mass_matrix(mesh, density)         the consistent mass matrix over all 2 n_nodes DOFs.
+///   error_norms(mesh, material, u, exact, n)   L2 and energy norms of u_h - u and of u, with an
+///       n-point-per-direction rule on each element (exact to degree 2n - 2).
+/// ~~~
+///
+/// DOF numbering: 2 * node + component. Sparsity is built once from the node adjacency and the
+/// element matrices are accumulated into it (no triplet list).
 
 #include <algorithm>
 #include <array>

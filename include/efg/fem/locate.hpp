@@ -1,20 +1,23 @@
 #pragma once
-// Point location in a FEM mesh: which element holds x, and where in its reference cell.
-//
-//   ElementLocator<Element> locator(mesh);   a bucket grid over the elements' bounding boxes
-//                                            (cells about one element across, at most about
-//                                            4 cells per element), built once in O(elements)
-//   locator.locate(x[, tolerance])           the candidates of x's cell(s), each tested by
-//                                            inverting its map (Newton; exact in one step on an
-//                                            affine element): O(1) per point on a graded mesh
-//   locate(mesh, x[, tolerance])             the same with a locator built for the one call
-//
-// A point on a side shared by two elements gets either. With tolerance > 0 a point outside
-// every element but within `tolerance` (a length) of one, measured to the polygon of its
-// vertices, gets that nearest element and its reference coordinates outside the cell (the
-// element's map extended: for P1 the linear field extrapolated), with `distance` > 0 — for
-// points of a curved domain that the mesh's straight sides cut off. Further out: efg::Error
-// naming the point.
+/// @file
+/// Point location in a FEM mesh: which element holds x, and where in its reference cell.
+///
+/// ~~~
+///   ElementLocator<Element> locator(mesh);   a bucket grid over the elements' bounding boxes
+///                                            (cells about one element across, at most about
+///                                            4 cells per element), built once in O(elements)
+///   locator.locate(x[, tolerance])           the candidates of x's cell(s), each tested by
+///                                            inverting its map (Newton; exact in one step on an
+///                                            affine element): O(1) per point on a graded mesh
+///   locate(mesh, x[, tolerance])             the same with a locator built for the one call
+/// ~~~
+///
+/// A point on a side shared by two elements gets either. With tolerance > 0 a point outside
+/// every element but within `tolerance` (a length) of one, measured to the polygon of its
+/// vertices, gets that nearest element and its reference coordinates outside the cell (the
+/// element's map extended: for P1 the linear field extrapolated), with `distance` > 0 — for
+/// points of a curved domain that the mesh's straight sides cut off. Further out: efg::Error
+/// naming the point.
 
 #include <algorithm>
 #include <array>

@@ -1,13 +1,16 @@
 #pragma once
-// Meshes for the FEM reference: Mesh<Element> with tagged boundary sides, a validity check, and
-// structured generators for the cantilever rectangle, the quarter plate with a hole and rings
-// between two star-shaped curves (the elastic annulus, the LV wall).
-//
-// Element requirements (P1, Q4, P2 in efg/fem/{p1,q4,p2}.hpp provide them):
-//   name, num_nodes, num_vertices, order, is_simplex, num_sides, side_nodes, sides (local node
-//   indices of each side: start, end[, middle], counter-clockwise), Values / Gradients types,
-//   shape(xi), shape_gradients(xi) on the reference cell, stiffness_rule(affine),
-//   accurate_rule(n).
+/// @file
+/// Meshes for the FEM reference: Mesh<Element> with tagged boundary sides, a validity check, and
+/// structured generators for the cantilever rectangle, the quarter plate with a hole and rings
+/// between two star-shaped curves (the elastic annulus, the LV wall).
+///
+/// Element requirements (P1, Q4, P2 in efg/fem/{p1,q4,p2}.hpp provide them):
+/// ~~~
+///   name, num_nodes, num_vertices, order, is_simplex, num_sides, side_nodes, sides (local node
+///   indices of each side: start, end[, middle], counter-clockwise), Values / Gradients types,
+///   shape(xi), shape_gradients(xi) on the reference cell, stiffness_rule(affine),
+///   accurate_rule(n).
+/// ~~~
 
 #include <algorithm>
 #include <array>

@@ -1,7 +1,8 @@
 #pragma once
-// P1: the three-node linear triangle (constant strain). Reference cell (0,0), (1,0), (0,1);
-// nodes are the vertices in counter-clockwise order. See efg/fem/mesh.hpp for the element
-// interface the FEM code expects.
+/// @file
+/// P1: the three-node linear triangle (constant strain). Reference cell (0,0), (1,0), (0,1);
+/// nodes are the vertices in counter-clockwise order. See efg/fem/mesh.hpp for the element
+/// interface the FEM code expects.
 
 #include <array>
 

@@ -1,7 +1,8 @@
 #pragma once
-// P2: the six-node quadratic triangle, isoparametric (a side may be curved through its middle
-// node). Reference cell (0,0), (1,0), (0,1); nodes: vertices 0, 1, 2 counter-clockwise, then the
-// middle nodes of sides 0-1, 1-2, 2-0. See efg/fem/mesh.hpp.
+/// @file
+/// P2: the six-node quadratic triangle, isoparametric (a side may be curved through its middle
+/// node). Reference cell (0,0), (1,0), (0,1); nodes: vertices 0, 1, 2 counter-clockwise, then the
+/// middle nodes of sides 0-1, 1-2, 2-0. See efg/fem/mesh.hpp.
 
 #include <array>
 

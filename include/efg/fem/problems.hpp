@@ -1,12 +1,15 @@
 #pragma once
-// The benchmark problems of issue 4 as FEM boundary-value problems:
-//   cantilever_problem(beam)   Timoshenko cantilever on rectangle_mesh({0, -D/2}, {L, D/2}, ...):
-//                              exact displacements on the left side, the parabolic end load on
-//                              the right one.
-//   plate_with_hole_problem(plate)   Kirsch plate on quarter_plate_with_hole_mesh(side, a, ...):
-//                              symmetry on the left (u_x = 0) and bottom (u_y = 0) sides, exact
-//                              tractions on the right and top ones, the hole traction-free.
-// Tags are those of the default RectangleTags (efg/geometry/domain.hpp).
+/// @file
+/// The benchmark problems of issue 4 as FEM boundary-value problems:
+/// ~~~
+///   cantilever_problem(beam)   Timoshenko cantilever on rectangle_mesh({0, -D/2}, {L, D/2}, ...):
+///                              exact displacements on the left side, the parabolic end load on
+///                              the right one.
+///   plate_with_hole_problem(plate)   Kirsch plate on quarter_plate_with_hole_mesh(side, a, ...):
+///                              symmetry on the left (u_x = 0) and bottom (u_y = 0) sides, exact
+///                              tractions on the right and top ones, the hole traction-free.
+/// ~~~
+/// Tags are those of the default RectangleTags (efg/geometry/domain.hpp).
 
 #include "efg/fem/elasticity.hpp"
 #include "efg/post/exact_solutions.hpp"

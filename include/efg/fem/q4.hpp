@@ -1,7 +1,8 @@
 #pragma once
-// Q4: the four-node bilinear quadrilateral. Reference cell [-1, 1]^2; nodes (-1,-1), (1,-1),
-// (1,1), (-1,1), counter-clockwise. Full 2 x 2 Gauss integration (no reduced integration, so it
-// locks in bending of nearly incompressible material, like P1). See efg/fem/mesh.hpp.
+/// @file
+/// Q4: the four-node bilinear quadrilateral. Reference cell [-1, 1]^2; nodes (-1,-1), (1,-1),
+/// (1,1), (-1,1), counter-clockwise. Full 2 x 2 Gauss integration (no reduced integration, so it
+/// locks in bending of nearly incompressible material, like P1). See efg/fem/mesh.hpp.
 
 #include <array>
 

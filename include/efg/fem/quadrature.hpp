@@ -1,11 +1,14 @@
 #pragma once
-// Quadrature rules on the FEM reference cells:
-//   line      [-1, 1]                       Gauss-Legendre (efg/integration/gauss.hpp), n points,
-//                                           exact to degree 2n - 1
-//   square    [-1, 1]^2                     n x n Gauss-Legendre
-//   triangle  (0,0), (1,0), (0,1)           the 3-point degree-2 and 6-point degree-4 symmetric
-//                                           rules, and the collapsed (Duffy) n x n Gauss rule,
-//                                           exact to degree 2n - 2, for error norms.
+/// @file
+/// Quadrature rules on the FEM reference cells:
+/// ~~~
+///   line      [-1, 1]                       Gauss-Legendre (efg/integration/gauss.hpp), n points,
+///                                           exact to degree 2n - 1
+///   square    [-1, 1]^2                     n x n Gauss-Legendre
+///   triangle  (0,0), (1,0), (0,1)           the 3-point degree-2 and 6-point degree-4 symmetric
+///                                           rules, and the collapsed (Duffy) n x n Gauss rule,
+///                                           exact to degree 2n - 2, for error norms.
+/// ~~~
 
 #include <cmath>
 #include <vector>

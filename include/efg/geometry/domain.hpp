@@ -1,19 +1,20 @@
 #pragma once
-// Domain2D: a 2D region bounded by closed polylines — one outer boundary and any number of
-// holes — whose segments carry integer tags so boundary conditions can be attached by tag.
-//
-// Curved boundaries (circles, arcs) are sampled into polylines as finely as the caller asks;
-// the domain *is* that polygon (area(), contains() and the quadrature all refer to it), so the
-// geometric error against the true curve is the caller's choice of sampling.
-//
-// Orientation is normalised on construction: the outer loop runs counter-clockwise, holes run
-// clockwise, whatever the caller passed, so every segment's outward normal (d_y, -d_x)/|d| for
-// d = end - start points out of the material. A segment i of a loop joins vertex i to vertex
-// i + 1 (the last one back to vertex 0); do not repeat the first vertex at the end.
-//
-// Checked on construction (efg::Error names the loop, the vertex and the value): fewer than
-// 3 vertices, non-finite coordinates, zero-length segments, a loop of zero area, crossing
-// segments (within or between loops), a hole outside the outer boundary or inside another hole.
+/// @file
+/// Domain2D: a 2D region bounded by closed polylines — one outer boundary and any number of
+/// holes — whose segments carry integer tags so boundary conditions can be attached by tag.
+///
+/// Curved boundaries (circles, arcs) are sampled into polylines as finely as the caller asks;
+/// the domain *is* that polygon (area(), contains() and the quadrature all refer to it), so the
+/// geometric error against the true curve is the caller's choice of sampling.
+///
+/// Orientation is normalised on construction: the outer loop runs counter-clockwise, holes run
+/// clockwise, whatever the caller passed, so every segment's outward normal (d_y, -d_x)/|d| for
+/// d = end - start points out of the material. A segment i of a loop joins vertex i to vertex
+/// i + 1 (the last one back to vertex 0); do not repeat the first vertex at the end.
+///
+/// Checked on construction (efg::Error names the loop, the vertex and the value): fewer than
+/// 3 vertices, non-finite coordinates, zero-length segments, a loop of zero area, crossing
+/// segments (within or between loops), a hole outside the outer boundary or inside another hole.
 
 #include <algorithm>
 #include <cmath>

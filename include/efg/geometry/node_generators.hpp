@@ -1,16 +1,17 @@
 #pragma once
-// Node clouds for a Domain2D: regular grid, jittered grid, graded (denser near a point or a
-// curve) and boundary nodes. Each returns a 2 x n matrix, one column per node, without
-// duplicates; every node lies inside the closed domain. Users may of course pass their own
-// nodes to the MLS and cell classes instead.
-//
-// Common layout: the boundary carries its own nodes (boundary_nodes), placed along each loop
-// by arc length with the loop's corners (tag changes, turns sharper than 30 degrees) always
-// included; interior nodes closer than half the local spacing to the boundary are dropped so
-// no interior node crowds a boundary node.
-//
-// Randomness is explicit: a 64-bit seed drives a SplitMix64 generator, so a cloud depends on
-// its arguments only (and is the same on every platform).
+/// @file
+/// Node clouds for a Domain2D: regular grid, jittered grid, graded (denser near a point or a
+/// curve) and boundary nodes. Each returns a 2 x n matrix, one column per node, without
+/// duplicates; every node lies inside the closed domain. Users may of course pass their own
+/// nodes to the MLS and cell classes instead.
+///
+/// Common layout: the boundary carries its own nodes (boundary_nodes), placed along each loop
+/// by arc length with the loop's corners (tag changes, turns sharper than 30 degrees) always
+/// included; interior nodes closer than half the local spacing to the boundary are dropped so
+/// no interior node crowds a boundary node.
+///
+/// Randomness is explicit: a 64-bit seed drives a SplitMix64 generator, so a cloud depends on
+/// its arguments only (and is the same on every platform).
 
 #include <algorithm>
 #include <cmath>

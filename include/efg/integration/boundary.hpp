@@ -1,10 +1,11 @@
 #pragma once
-// Gauss points along a domain's boundary segments, for tractions (natural conditions) and for
-// penalty / multiplier terms (essential conditions) on tagged parts of the boundary.
-//
-// Each selected segment is split into ceil(length / max_segment_length) equal pieces and each
-// piece gets an n-point Gauss–Legendre rule; weights include the piece's length, so
-// sum_k w_k f(x_k) approximates the line integral of f over the selected segments.
+/// @file
+/// Gauss points along a domain's boundary segments, for tractions (natural conditions) and for
+/// penalty / multiplier terms (essential conditions) on tagged parts of the boundary.
+///
+/// Each selected segment is split into ceil(length / max_segment_length) equal pieces and each
+/// piece gets an n-point Gauss–Legendre rule; weights include the piece's length, so
+/// sum_k w_k f(x_k) approximates the line integral of f over the selected segments.
 
 #include <algorithm>
 #include <cmath>

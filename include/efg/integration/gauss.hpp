@@ -1,9 +1,10 @@
 #pragma once
-// Gauss–Legendre rules of any order on [-1, 1], and their tensor products on rectangles.
-//
-// The n points are the roots of the Legendre polynomial P_n, found by Newton's method from
-// the asymptotic guess cos(pi (i - 1/4) / (n + 1/2)); weights are 2 / ((1 - x^2) P_n'(x)^2).
-// A rule of order n integrates polynomials of degree up to 2n - 1 exactly (to round-off).
+/// @file
+/// Gauss–Legendre rules of any order on [-1, 1], and their tensor products on rectangles.
+///
+/// The n points are the roots of the Legendre polynomial P_n, found by Newton's method from
+/// the asymptotic guess cos(pi (i - 1/4) / (n + 1/2)); weights are 2 / ((1 - x^2) P_n'(x)^2).
+/// A rule of order n integrates polynomials of degree up to 2n - 1 exactly (to round-off).
 
 #include <cmath>
 #include <limits>

@@ -1,23 +1,26 @@
 #pragma once
-// Background cells for EFG domain integration (the seed's section 2.5.2).
-//
-// The domain's bounding box is covered by a regular grid of cells; by default the seed's rule
-// gives m_c^2 ~ n_t cells (n_t nodes), split between the axes by the box's aspect ratio so the
-// cells are nearly square (a square domain gets m_c x m_c with m_c = round(sqrt(n_t))). Then
-//  - density refinement: a cell holding more than `max_nodes_per_cell` nodes is split in four,
-//    recursively (a quadtree), up to `max_density_levels` times;
-//  - the visibility scheme: a cell the boundary passes through is split in four
-//    `boundary_subdivision_levels` times, and its leaves keep only the Gauss points inside the
-//    domain. Cells wholly outside are dropped; cells wholly inside keep every point.
-// Each leaf gets an n_Q x n_Q Gauss–Legendre rule: fixed, or the seed's n_Q = ceil(sqrt(m)) + 2
-// with m the nodes inside the leaf.
-//
-// Accuracy: a cell wholly inside is integrated with the Gauss rule's accuracy; a cut leaf
-// approximates the domain's indicator function by its surviving points, an error of the order
-// of (leaf size)^2 per cut leaf that shrinks with every subdivision level (tests state it).
-// CutCellRule::clip instead integrates a cut leaf on its exact polygon (the leaf intersected with the domain,
-// triangulated): the polygon's area to round-off with no subdivision at all, measured on the
-// plate with a hole at the accuracy the seed's scheme reaches only after ~4 levels.
+/// @file
+/// Background cells for EFG domain integration (the seed's section 2.5.2).
+///
+/// The domain's bounding box is covered by a regular grid of cells; by default the seed's rule
+/// gives m_c^2 ~ n_t cells (n_t nodes), split between the axes by the box's aspect ratio so the
+/// cells are nearly square (a square domain gets m_c x m_c with m_c = round(sqrt(n_t))). Then
+/// ~~~
+///  - density refinement: a cell holding more than `max_nodes_per_cell` nodes is split in four,
+///    recursively (a quadtree), up to `max_density_levels` times;
+///  - the visibility scheme: a cell the boundary passes through is split in four
+///    `boundary_subdivision_levels` times, and its leaves keep only the Gauss points inside the
+///    domain. Cells wholly outside are dropped; cells wholly inside keep every point.
+/// ~~~
+/// Each leaf gets an n_Q x n_Q Gauss–Legendre rule: fixed, or the seed's n_Q = ceil(sqrt(m)) + 2
+/// with m the nodes inside the leaf.
+///
+/// Accuracy: a cell wholly inside is integrated with the Gauss rule's accuracy; a cut leaf
+/// approximates the domain's indicator function by its surviving points, an error of the order
+/// of (leaf size)^2 per cut leaf that shrinks with every subdivision level (tests state it).
+/// CutCellRule::clip instead integrates a cut leaf on its exact polygon (the leaf intersected with the domain,
+/// triangulated): the polygon's area to round-off with no subdivision at all, measured on the
+/// plate with a hole at the accuracy the seed's scheme reaches only after ~4 levels.
 
 #include <algorithm>
 #include <array>

@@ -1,33 +1,38 @@
 #pragma once
-// HDF5 storage of node clouds and their fields (the efg::hdf5 component; HDF5 C API).
-//
-// Layout of a node file (entities are rows, components columns, as h5dump shows them):
-//   /nodes                 n x dim     node positions (dim 2 or 3)
-//   /supports              n  or n x dim   support radii, or rectangular half-widths (optional)
-//   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
-//   /points                m x dim     sample points, e.g. Gauss points (optional)
-//   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
-//   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
-// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
-// parameters, say); datasets carry "units" where NodeData::units names them.
-// write_node_data(path, data) writes it and, beside it, one XDMF file per grid (one grid per
-// file is what meshio reads): <name>.xmf for the nodes, <name>_points.xmf for the points.
-// write_time_series(path, series) writes frames of one point set (moving, with fields per
-// frame) and a temporal XDMF collection, which ParaView plays as an animation:
-//   /times  steps;  /topology/points  n;  /steps/<k>/points  n x dim;  /steps/<k>/fields/<name>
-// In memory every array is Eigen column-per-entity (components x count), like
-// NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
-//
-// Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
-// detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
-// missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
-// the file and the dataset. Before reading, the declared datatype, extent, chunk shape, stored
-// size and object header sizes are checked against the file's size on disk: libhdf5 trusts
-// them and, when they are corrupt, reads past its buffers or the values cannot be allocated.
-// HDF5's own error printing is suspended while efg calls it (and restored afterwards), so
-// errors reach the caller only as efg::Error.
-//
-// This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
+/// @file
+/// HDF5 storage of node clouds and their fields (the efg::hdf5 component; HDF5 C API).
+///
+/// Layout of a node file (entities are rows, components columns, as h5dump shows them):
+/// ~~~
+///   /nodes                 n x dim     node positions (dim 2 or 3)
+///   /supports              n  or n x dim   support radii, or rectangular half-widths (optional)
+///   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
+///   /points                m x dim     sample points, e.g. Gauss points (optional)
+///   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
+///   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
+/// ~~~
+/// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
+/// parameters, say); datasets carry "units" where NodeData::units names them.
+/// write_node_data(path, data) writes it and, beside it, one XDMF file per grid (one grid per
+/// file is what meshio reads): `<name>.xmf` for the nodes, `<name>_points.xmf` for the points.
+/// write_time_series(path, series) writes frames of one point set (moving, with fields per
+/// frame) and a temporal XDMF collection, which ParaView plays as an animation:
+/// ~~~
+///   /times  steps;  /topology/points  n;  /steps/<k>/points  n x dim;  /steps/<k>/fields/<name>
+/// ~~~
+/// In memory every array is Eigen column-per-entity (components x count), like
+/// NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
+///
+/// Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
+/// detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
+/// missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
+/// the file and the dataset. Before reading, the declared datatype, extent, chunk shape, stored
+/// size and object header sizes are checked against the file's size on disk: libhdf5 trusts
+/// them and, when they are corrupt, reads past its buffers or the values cannot be allocated.
+/// HDF5's own error printing is suspended while efg calls it (and restored afterwards), so
+/// errors reach the caller only as efg::Error.
+///
+/// This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
 
 #include <hdf5.h>
 
@@ -640,7 +645,7 @@ inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path)
   return p;
 }
 
-/// The XDMF file of the sample points: <name>_points.xmf.
+/// The XDMF file of the sample points: `<name>_points.xmf`.
 inline std::filesystem::path xdmf_points_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_filename(h5_path.stem().string() + "_points.xmf");

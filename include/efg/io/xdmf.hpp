@@ -1,19 +1,22 @@
 #pragma once
-// XDMF 3 descriptions of node clouds stored in HDF5, so ParaView (Xdmf3 reader) and meshio
-// (meshio.read, meshio.xdmf.TimeSeriesReader) open them.
-//
-// A PointGrid is an unconnected set of points (Polyvertex topology with its connectivity as an
-// explicit integer dataset, which meshio needs) with XY or XYZ geometry and attributes centred
-// on the points. Every array lives in the HDF5 file named in the XDMF file; references are
-// relative ("file.h5:/dataset") so the files move together. The attribute type follows the
-// component count c as meshio writes it for ParaView: 1 Scalar, 2 or 3 Vector, 6 Tensor6,
-// 9 Tensor, any other c Matrix (n x c); a 2D Voigt stress is better written as three named
-// scalars (efg::io::add_components), which every reader shows by name.
-//   xdmf_document          one grid per document (meshio reads exactly one)
-//   xdmf_time_series       a temporal collection: one grid per time, each with its own
-//                          geometry (e.g. the moved points), readable as an animation
-//
-// Part of the efg::hdf5 component, but free of HDF5 itself: it only writes text.
+/// @file
+/// XDMF 3 descriptions of node clouds stored in HDF5, so ParaView (Xdmf3 reader) and meshio
+/// (meshio.read, meshio.xdmf.TimeSeriesReader) open them.
+///
+/// A PointGrid is an unconnected set of points (Polyvertex topology with its connectivity as an
+/// explicit integer dataset, which meshio needs) with XY or XYZ geometry and attributes centred
+/// on the points. Every array lives in the HDF5 file named in the XDMF file; references are
+/// relative ("file.h5:/dataset") so the files move together. The attribute type follows the
+/// component count c as meshio writes it for ParaView: 1 Scalar, 2 or 3 Vector, 6 Tensor6,
+/// 9 Tensor, any other c Matrix (n x c); a 2D Voigt stress is better written as three named
+/// scalars (efg::io::add_components), which every reader shows by name.
+/// ~~~
+///   xdmf_document          one grid per document (meshio reads exactly one)
+///   xdmf_time_series       a temporal collection: one grid per time, each with its own
+///                          geometry (e.g. the moved points), readable as an animation
+/// ~~~
+///
+/// Part of the efg::hdf5 component, but free of HDF5 itself: it only writes text.
 
 #include <cmath>
 #include <filesystem>

@@ -1,19 +1,22 @@
 #pragma once
-// Closed-form solutions of 2D linear elasticity used to verify EFG and FEM.
-//
-//   TimoshenkoCantilever  the end-loaded cantilever of Timoshenko & Goodier, in the form used by
-//                         Belytschko, Lu & Gu (1994): beam x in [0, L], y in [-D/2, D/2], a
-//                         parabolic shear traction of resultant P pointing down (-y) on x = L,
-//                         the exact displacements imposed on x = 0.
-//   KirschPlate           an infinite plate with a circular hole of radius a centred at the
-//                         origin under uniaxial tension sigma along x at infinity.
-//   LameRing              a thick ring a <= |x - c| <= b whose inner surface is moved radially
-//                         by delta (u_r(a) = delta), the outer surface traction-free (Lamé):
-//                         u_r = A r + B / r, eps_rr = A - B / r^2, eps_tt = A + B / r^2.
-//
-// Stresses are Voigt vectors (sigma_xx, sigma_yy, sigma_xy); points are (x, y). Plane strain is
-// the plane-stress formula with E' = E / (1 - nu^2) and nu' = nu / (1 - nu). Parameters are
-// checked on every call, so a bad value raises efg::Error naming it instead of returning NaN.
+/// @file
+/// Closed-form solutions of 2D linear elasticity used to verify EFG and FEM.
+///
+/// ~~~
+///   TimoshenkoCantilever  the end-loaded cantilever of Timoshenko & Goodier, in the form used by
+///                         Belytschko, Lu & Gu (1994): beam x in [0, L], y in [-D/2, D/2], a
+///                         parabolic shear traction of resultant P pointing down (-y) on x = L,
+///                         the exact displacements imposed on x = 0.
+///   KirschPlate           an infinite plate with a circular hole of radius a centred at the
+///                         origin under uniaxial tension sigma along x at infinity.
+///   LameRing              a thick ring a <= |x - c| <= b whose inner surface is moved radially
+///                         by delta (u_r(a) = delta), the outer surface traction-free (Lamé):
+///                         u_r = A r + B / r, eps_rr = A - B / r^2, eps_tt = A + B / r^2.
+/// ~~~
+///
+/// Stresses are Voigt vectors (sigma_xx, sigma_yy, sigma_xy); points are (x, y). Plane strain is
+/// the plane-stress formula with E' = E / (1 - nu^2) and nu' = nu / (1 - nu). Parameters are
+/// checked on every call, so a bad value raises efg::Error naming it instead of returning NaN.
 
 #include <cmath>
 

@@ -1,12 +1,13 @@
 #pragma once
-// ElasticField<MLS>: displacement, strain and stress anywhere in the domain from the nodal
-// parameters U of an EFG solution (interleaved u_0x, u_0y, u_1x, ...), and the relative L2 and
-// energy-norm errors against an exact solution.
-//
-// The MLS fields are smooth (C^1 for the cubic spline weight), so strains and stresses come
-// straight from the exact shape-function gradients: no smoothing or recovery step.
-// Note that U holds nodal parameters, not nodal displacements: MLS shape functions do not
-// interpolate, so u^h(x_I) differs from (U_2I, U_2I+1); evaluate the field instead.
+/// @file
+/// ElasticField<MLS>: displacement, strain and stress anywhere in the domain from the nodal
+/// parameters U of an EFG solution (interleaved u_0x, u_0y, u_1x, ...), and the relative L2 and
+/// energy-norm errors against an exact solution.
+///
+/// The MLS fields are smooth (C^1 for the cubic spline weight), so strains and stresses come
+/// straight from the exact shape-function gradients: no smoothing or recovery step.
+/// Note that U holds nodal parameters, not nodal displacements: MLS shape functions do not
+/// interpolate, so u^h(x_I) differs from (U_2I, U_2I+1); evaluate the field instead.
 
 #include <cmath>
 #include <functional>

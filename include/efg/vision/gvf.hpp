@@ -1,17 +1,20 @@
 #pragma once
-// Edge maps and the gradient vector flow (GVF) of Xu & Prince (1998), Eigen only.
-//
-// Image convention (all of efg::vision): an image is an Eigen::ArrayXXd with rows = y and
-// cols = x; pixel (r, c) has its centre at x = c, y = r, unit spacing.
-//
-// GVF solves  mu * Laplacian(v) - |grad f|^2 (v - grad f) = 0  for v = (u, v) with zero normal
-// derivative on the image border. Discretised with the 5-point Laplacian (Neumann: a missing
-// neighbour is dropped), each component is the SPD linear system
-//     (G + mu * L) x = G * b,   G = diag(|grad f|^2),  L = -Laplacian >= 0,  b = f_x or f_y,
-// solved here by conjugate gradients preconditioned with one geometric multigrid V-cycle
-// (cell-centred, bilinear prolongation, red-black Gauss-Seidel, rediscretised coarse levels).
-// Unlike the explicit iteration of the original code (stable only for mu * dt <= 1/4) this is
-// stable for every mu > 0, and its cost per digit of accuracy does not grow with the image size.
+/// @file
+/// Edge maps and the gradient vector flow (GVF) of Xu & Prince (1998), Eigen only.
+///
+/// Image convention (all of efg::vision): an image is an Eigen::ArrayXXd with rows = y and
+/// cols = x; pixel (r, c) has its centre at x = c, y = r, unit spacing.
+///
+/// GVF solves  mu * Laplacian(v) - |grad f|^2 (v - grad f) = 0  for v = (u, v) with zero normal
+/// derivative on the image border. Discretised with the 5-point Laplacian (Neumann: a missing
+/// neighbour is dropped), each component is the SPD linear system
+/// ~~~
+///     (G + mu * L) x = G * b,   G = diag(|grad f|^2),  L = -Laplacian >= 0,  b = f_x or f_y,
+/// ~~~
+/// solved here by conjugate gradients preconditioned with one geometric multigrid V-cycle
+/// (cell-centred, bilinear prolongation, red-black Gauss-Seidel, rediscretised coarse levels).
+/// Unlike the explicit iteration of the original code (stable only for mu * dt <= 1/4) this is
+/// stable for every mu > 0, and its cost per digit of accuracy does not grow with the image size.
 
 #include <algorithm>
 #include <cmath>

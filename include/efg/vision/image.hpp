@@ -1,8 +1,9 @@
 #pragma once
-// Image files through OpenCV: grayscale loading and saving, and contour overlays for results.
-// The only efg header that includes OpenCV (link efg::vision).
-//
-// Images are Eigen::ArrayXXd with rows = y and cols = x; pixel (r, c) has its centre at x = c, y = r.
+/// @file
+/// Image files through OpenCV: grayscale loading and saving, and contour overlays for results.
+/// The only efg header that includes OpenCV (link efg::vision).
+///
+/// Images are Eigen::ArrayXXd with rows = y and cols = x; pixel (r, c) has its centre at x = c, y = r.
 
 #include <algorithm>
 #include <array>

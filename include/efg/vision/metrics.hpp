@@ -1,11 +1,12 @@
 #pragma once
-// Segmentation measures against ground truth: Dice overlap of masks, Hausdorff and mean distance
-// between contours, and polygon rasterisation. Eigen only.
-//
-// Conventions (all of efg::vision): pixel (r, c) has its centre at x = c, y = r. A Contour is a
-// polyline of points (x, y); a closed contour joins its last point back to its first (the first
-// point is not repeated). Contour distances are point-to-segment distances, so they are exact for
-// the polylines and approximate smooth curves as well as the polylines are sampled.
+/// @file
+/// Segmentation measures against ground truth: Dice overlap of masks, Hausdorff and mean distance
+/// between contours, and polygon rasterisation. Eigen only.
+///
+/// Conventions (all of efg::vision): pixel (r, c) has its centre at x = c, y = r. A Contour is a
+/// polyline of points (x, y); a closed contour joins its last point back to its first (the first
+/// point is not repeated). Contour distances are point-to-segment distances, so they are exact for
+/// the polylines and approximate smooth curves as well as the polylines are sampled.
 
 #include <algorithm>
 #include <cmath>

@@ -1,13 +1,14 @@
 #pragma once
-// Synthetic test images with exact ground truth, and additive Gaussian noise at a given SNR.
-// Eigen only.
-//
-// Every phantom is a bright object (PhantomStyle::foreground, default 1) on a dark background
-// (default 0). The image is anti-aliased: each pixel holds the fraction of its ss x ss
-// sub-samples inside the object (ss = PhantomStyle::supersampling). The mask marks the pixels
-// whose centre is inside. The contours are the exact boundary curves sampled every
-// <= contour_spacing pixels, closed (last point joins the first, which is not repeated), with
-// vertices on the true curve; the image and mask are rendered from these polygons.
+/// @file
+/// Synthetic test images with exact ground truth, and additive Gaussian noise at a given SNR.
+/// Eigen only.
+///
+/// Every phantom is a bright object (PhantomStyle::foreground, default 1) on a dark background
+/// (default 0). The image is anti-aliased: each pixel holds the fraction of its ss x ss
+/// sub-samples inside the object (ss = PhantomStyle::supersampling). The mask marks the pixels
+/// whose centre is inside. The contours are the exact boundary curves sampled every
+/// <= contour_spacing pixels, closed (last point joins the first, which is not repeated), with
+/// vertices on the true curve; the image and mask are rendered from these polygons.
 
 #include <algorithm>
 #include <array>

@@ -1,15 +1,16 @@
 #pragma once
-// Ring-shaped phantoms (a bright wall between two closed curves, the myocardium of a short-axis
-// slice) with exact masks and contours, for the elastic annulus. Eigen only; the conventions of
-// efg/vision/phantoms.hpp (anti-aliased image, mask of pixel centres, contours sampled every
-// <= contour_spacing px on the true curves, closed, increasing polar angle).
-//
-// The inner boundary is the ellipse of semi-axes inner_x, inner_y about `centre`, rotated by
-// `angle`; the outer boundary is r_outer(t) = r_inner(t) + wall(t) along the same polar
-// parameter t, with wall(t) = wall * (1 + wall_variation * cos(t - wall_phase)), and its centre
-// moved by `outer_offset` (an off-centre ring: wall thickest on the side the offset points to).
-// Every shape of issue 9 is one RingShape: circular (inner_x = inner_y), elliptic (axis ratio),
-// off-centre (outer_offset), thin (wall = 3), varying thickness (wall_variation).
+/// @file
+/// Ring-shaped phantoms (a bright wall between two closed curves, the myocardium of a short-axis
+/// slice) with exact masks and contours, for the elastic annulus. Eigen only; the conventions of
+/// efg/vision/phantoms.hpp (anti-aliased image, mask of pixel centres, contours sampled every
+/// <= contour_spacing px on the true curves, closed, increasing polar angle).
+///
+/// The inner boundary is the ellipse of semi-axes inner_x, inner_y about `centre`, rotated by
+/// `angle`; the outer boundary is r_outer(t) = r_inner(t) + wall(t) along the same polar
+/// parameter t, with wall(t) = wall * (1 + wall_variation * cos(t - wall_phase)), and its centre
+/// moved by `outer_offset` (an off-centre ring: wall thickest on the side the offset points to).
+/// Every shape of issue 9 is one RingShape: circular (inner_x = inner_y), elliptic (axis ratio),
+/// off-centre (outer_offset), thin (wall = 3), varying thickness (wall_variation).
 
 #include <cmath>
 #include <vector>

@@ -1,44 +1,47 @@
 #pragma once
-// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
-// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
-//
-// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
-// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
-// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
-// the myocardium (from the given contours) are fitted by weighted least squares with
-//     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
-//     a = k_1·(p - x), b = k_2·(p - x),
-// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
-// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
-// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
-// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
-// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
-// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
-// in the deformed wall) on the first Newton steps.
-//
-// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
-// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
-// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
-// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
-// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
-// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
-// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
-// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
-// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
-//
-// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
-// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
-// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
-// its contours is a candidate. Later frames (track) follow each crossing from its previous
-// positions (constant-velocity prediction, then a second search from its neighbours' median
-// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
-// more than P/4 from where it was searched for or has too low a confidence is absent from that
-// frame and is searched for again in the next one.
-//
-// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
-// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
-// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
-// fading and the boundary lower it.
+/// @file
+/// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
+/// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
+///
+/// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
+/// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
+/// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
+/// the myocardium (from the given contours) are fitted by weighted least squares with
+/// ~~~
+///     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
+///     a = k_1·(p - x), b = k_2·(p - x),
+/// ~~~
+/// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
+/// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
+/// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
+/// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
+/// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
+/// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
+/// in the deformed wall) on the first Newton steps.
+///
+/// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
+/// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
+/// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
+/// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
+/// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
+/// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
+/// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
+/// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
+/// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
+///
+/// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
+/// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
+/// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
+/// its contours is a candidate. Later frames (track) follow each crossing from its previous
+/// positions (constant-velocity prediction, then a second search from its neighbours' median
+/// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
+/// more than P/4 from where it was searched for or has too low a confidence is absent from that
+/// frame and is searched for again in the next one.
+///
+/// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
+/// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
+/// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
+/// fading and the boundary lower it.
 
 #include <algorithm>
 #include <array>

@@ -1,45 +1,54 @@
 #pragma once
-// Tagged short-axis MRI phantom of the left ventricle with exact ground truth (the seed's §3.2
-// data, which no package provides). Eigen only.
-//
-// Geometry. An annulus centred at c: endocardial radius R_endo, epicardial R_epi = R_endo + T at
-// end diastole (frame 0). Material points X are end-diastolic positions in pixels (image
-// convention of efg::vision: pixel (r, c) has its centre at x = c, y = r); R, Θ are their polar
-// coordinates about c (R in mm). Frame k of n is at t_k = k * cycle_ms / n.
-//
-// Motion, for a contraction a(t) in [0, 1] (0 at end diastole, 1 at end systole, raised-cosine
-// up to end_systole_phase of the cycle and back down, so a and a' are continuous and periodic):
-//     r_endo(t) = R_endo (1 - (1 - es_endo_fraction) a(t))
-//     J(t)      = 1 + es_wall_area_change a(t)          (area ratio of every ring of the wall)
-//     r(R, t)   = sqrt(r_endo(t)^2 + J(t) (R^2 - R_endo^2))
-//     θ(R, Θ, t) = Θ + ψ(R, t),  ψ = a(t) (φ_endo + (φ_epi - φ_endo) w(R)),
-//     w(R)      = clamp((R - R_endo) / T, 0, 1)^transmural_exponent
-// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
-// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
-//
-// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
-// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
-//     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
-//     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
-//     E_cc = ((r / R)^2 - 1) / 2
-//     E_rc = r^2 ψ_R / (2 R)
-// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
-//
-// Images. Magnetisation at the material point: proton density ρ times the SPAMM grid
-//     g(X) = s(u1) s(u2),  s(u) = (1 - cos(2π u / P)) / 2,  u_j = (X - c)·n_j - tag_offset_mm,
-// n_1 = (cos α, sin α), n_2 = (-sin α, cos α), so tag lines (s = 0, dark) lie at u_j = m P.
-// Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
-// Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
-// tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
-// (a box point-spread function). Default ss = 4, measured against 16 x 16 on the 64² test
-// phantom: pixels inside the wall within 0.002 (of ρ_myo = 1; the tag sinusoid is smooth), pixels
-// cut by a contour within 0.05 at end diastole and 0.10 at end systole, against a noise σ of
-// 0.05 at SNR 20; ss = 2 is 4x worse inside, ss = 8 costs 4x the time. The magnitude image is
-//     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
-// i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
-// deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
-// Frame k's noise comes from a stream seeded by mixing `seed` and k, so an image does not depend
-// on which frames were made before it.
+/// @file
+/// Tagged short-axis MRI phantom of the left ventricle with exact ground truth (the seed's §3.2
+/// data, which no package provides). Eigen only.
+///
+/// Geometry. An annulus centred at c: endocardial radius R_endo, epicardial R_epi = R_endo + T at
+/// end diastole (frame 0). Material points X are end-diastolic positions in pixels (image
+/// convention of efg::vision: pixel (r, c) has its centre at x = c, y = r); R, Θ are their polar
+/// coordinates about c (R in mm). Frame k of n is at t_k = k * cycle_ms / n.
+///
+/// Motion, for a contraction a(t) in [0, 1] (0 at end diastole, 1 at end systole, raised-cosine
+/// up to end_systole_phase of the cycle and back down, so a and a' are continuous and periodic):
+/// ~~~
+///     r_endo(t) = R_endo (1 - (1 - es_endo_fraction) a(t))
+///     J(t)      = 1 + es_wall_area_change a(t)          (area ratio of every ring of the wall)
+///     r(R, t)   = sqrt(r_endo(t)^2 + J(t) (R^2 - R_endo^2))
+///     θ(R, Θ, t) = Θ + ψ(R, t),  ψ = a(t) (φ_endo + (φ_epi - φ_endo) w(R)),
+///     w(R)      = clamp((R - R_endo) / T, 0, 1)^transmural_exponent
+/// ~~~
+/// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
+/// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
+///
+/// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
+/// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
+/// ~~~
+///     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
+///     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
+///     E_cc = ((r / R)^2 - 1) / 2
+///     E_rc = r^2 ψ_R / (2 R)
+/// ~~~
+/// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
+///
+/// Images. Magnetisation at the material point: proton density ρ times the SPAMM grid
+/// ~~~
+///     g(X) = s(u1) s(u2),  s(u) = (1 - cos(2π u / P)) / 2,  u_j = (X - c)·n_j - tag_offset_mm,
+/// ~~~
+/// n_1 = (cos α, sin α), n_2 = (-sin α, cos α), so tag lines (s = 0, dark) lie at u_j = m P.
+/// Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
+/// Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
+/// tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
+/// (a box point-spread function). Default ss = 4, measured against 16 x 16 on the 64² test
+/// phantom: pixels inside the wall within 0.002 (of ρ_myo = 1; the tag sinusoid is smooth), pixels
+/// cut by a contour within 0.05 at end diastole and 0.10 at end systole, against a noise σ of
+/// 0.05 at SNR 20; ss = 2 is 4x worse inside, ss = 8 costs 4x the time. The magnitude image is
+/// ~~~
+///     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
+/// ~~~
+/// i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
+/// deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
+/// Frame k's noise comes from a stream seeded by mixing `seed` and k, so an image does not depend
+/// on which frames were made before it.
 
 #include <algorithm>
 #include <array>
