@@ -48,22 +48,23 @@ if(EFG_PACKAGING_TESTS)
   set_tests_properties(${_packaging_tests} PROPERTIES TIMEOUT 600 RESOURCE_LOCK efg_install)
 endif()
 
-# The API reference builds without a documentation error (a @param naming no parameter, an unknown
-# command, broken markup: Doxygen's WARN_IF_DOC_ERROR and WARN_IF_INCOMPLETE_DOC, on by default),
-# and the headers listed below document every parameter and return value
-# (WARN_NO_PARAMDOC). Any warning fails the test. Not defined without Doxygen.
+# The API reference builds without a warning (a @param naming no parameter, an unknown command,
+# broken markup: Doxygen's WARN_IF_DOC_ERROR and WARN_IF_INCOMPLETE_DOC, on by default), and the
+# documented functions of the headers listed below say what every parameter and the return value
+# are (WARN_NO_PARAMDOC; run_doxygen.cmake). Not defined without Doxygen (cmake/efgReference.cmake).
 if(DOXYGEN_FOUND)
   set(_ref ${CMAKE_CURRENT_BINARY_DIR}/reference)
   efg_configure_doxyfile(${_ref}/Doxyfile ${_ref}/all NO FAIL_ON_WARNINGS)
   # Headers whose documented functions say what every parameter and the return value are.
-  set(_complete_headers efg/approx/weight.hpp)
+  set(_complete_headers efg/approx/basis.hpp efg/approx/mls.hpp efg/approx/node_cloud.hpp efg/approx/periodic.hpp
+                        efg/approx/shape_functions.hpp efg/approx/support.hpp efg/approx/weight.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")
   endforeach()
   file(WRITE ${_ref}/Doxyfile.complete "@INCLUDE = ${_ref}/Doxyfile\nINPUT = ${_complete}\n"
-             "OUTPUT_DIRECTORY = ${_ref}/complete\nWARN_NO_PARAMDOC = YES\n")
+             "OUTPUT_DIRECTORY = ${_ref}/complete\nWARN_IF_UNDOCUMENTED = YES\nWARN_NO_PARAMDOC = YES\nWARN_AS_ERROR = NO\n")
   add_test(NAME packaging.reference
            COMMAND ${CMAKE_COMMAND} -DDOXYGEN=${DOXYGEN_EXECUTABLE}
-                   "-DCONFIGS=${_ref}/Doxyfile;${_ref}/Doxyfile.complete" -P ${CMAKE_CURRENT_SOURCE_DIR}/run_doxygen.cmake)
+                   -DSTRICT=${_ref}/Doxyfile -DPARAMS=${_ref}/Doxyfile.complete -P ${CMAKE_CURRENT_SOURCE_DIR}/run_doxygen.cmake)
 endif()

@@ -72,6 +72,8 @@ struct MonomialTable {
 
 }  // namespace detail
 
+/// The complete monomial basis of total degree <= Order in Dim variables (a Basis, see the file
+/// comment); LinearBasis, QuadraticBasis and CubicBasis name its orders 1-3.
 template <int Dim, int Order>
 struct Monomial {
   static_assert(Dim >= 1 && Dim <= 3, "Monomial: Dim must be 1, 2 or 3");
@@ -85,11 +87,15 @@ struct Monomial {
 
   static constexpr const Exponents& exponents() { return detail::MonomialTable<Dim, Order>::exponents; }
 
+  /// @param i coordinate, 0 <= i < Dim.
+  /// @return the index of the term y_i in p.
   static constexpr int linear_term(int i) {
     std::array<int, Dim> e{};
     e[i] = 1;
     return detail::MonomialTable<Dim, Order>::find(e);
   }
+  /// @param i, j coordinates, 0 <= i, j < Dim (either order).
+  /// @return the index of the term y_i y_j in p, or -1 when Order < 2.
   static constexpr int quadratic_term(int i, int j) {
     if (Order < 2) return -1;
     std::array<int, Dim> e{};
@@ -98,6 +104,8 @@ struct Monomial {
     return detail::MonomialTable<Dim, Order>::find(e);
   }
 
+  /// @param y point, in the shifted and scaled coordinates MLS uses (|y| <= 1 there).
+  /// @param[out] p the basis values p(y), in the term order of the file comment.
   static void eval(const Point& y, Vector& p) {
     double powers[Dim][Order + 1];
     for (int d = 0; d < Dim; ++d) {
@@ -112,6 +120,8 @@ struct Monomial {
   }
 
   /// dp/dy_i at y, one column per i (used by tests and by users with their own fits).
+  /// @param y point.
+  /// @param[out] g the size x Dim matrix of derivatives, g(k, i) = dp_k/dy_i.
   static void eval_gradient(const Point& y, Eigen::Matrix<double, size, Dim>& g) {
     for (int i = 0; i < Dim; ++i)
       for (int k = 0; k < size; ++k) {

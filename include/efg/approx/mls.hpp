@@ -51,6 +51,7 @@
 
 namespace efg {
 
+/// Numerical guards of MLSApproximant.
 struct MLSOptions {
   /// Smallest accepted estimate of the reciprocal condition number of the equilibrated moment
   /// matrix. Below it the nodes around the point are degenerate (too few, collinear, ...).
@@ -116,6 +117,9 @@ struct LowerTriangle {
 };
 }  // namespace detail
 
+/// MLS shape functions of a Basis and a WeightFunction over a NodeCloud (see the file comment
+/// for the formulas, the numerics and the template requirements). Immutable: one instance
+/// serves any number of threads, each with its own Workspace.
 template <class Basis, class Weight = CubicSpline>
 class MLSApproximant {
   static_assert(detail::is_basis<Basis>::value,
@@ -139,6 +143,13 @@ public:
   using BasisType = Basis;
   using WeightType = Weight;
 
+  /// @param cloud nodes and supports (make_node_cloud sizes them by eq. 14); not empty. The
+  ///              supports must cover each evaluation point with at least basis_size nodes in
+  ///              general position, which evaluate() checks point by point.
+  /// @param weight the weight function, applied to the normalised distance (per axis for
+  ///               rectangular supports).
+  /// @param options min_rcond in [0, 1): 0 accepts any invertible moment matrix.
+  /// @throws efg::Error for an empty cloud or min_rcond outside [0, 1).
   explicit MLSApproximant(Cloud cloud, Weight weight = Weight{}, MLSOptions options = {})
       : cloud_(std::move(cloud)), weight_(weight), options_(options) {
     EFG_REQUIRE(!cloud_.empty(), "MLSApproximant: the node cloud is empty; expected at least ", basis_size,
@@ -147,17 +158,30 @@ public:
                 options_.min_rcond, ", expected 0 <= min_rcond < 1");
   }
 
+  /// @return the nodes, as given.
   const Cloud& cloud() const { return cloud_; }
+  /// @return the weight function, as given.
   const Weight& weight() const { return weight_; }
+  /// @return the guards, as given.
   const MLSOptions& options() const { return options_; }
 
   /// Shape functions (and derivatives up to `order`, 0..2) of the nodes covering x.
+  /// @param x evaluation point, finite.
+  /// @param order 0 values, 1 + gradients, 2 + Hessians; only what is asked is computed.
+  /// @param[out] out the shape functions; reusing one across calls avoids allocation.
+  /// @param ws the calling thread's scratch space.
+  /// @throws efg::Error when x is covered by fewer than basis_size nodes or by a degenerate set
+  ///         (rcond below MLSOptions::min_rcond), naming x, the node count and the condition.
   void evaluate(const Point& x, int order, Shape& out, Workspace& ws) const {
     check_point(x);
     cloud_.covering(x, ws.nodes, ws.cover);
     evaluate_nodes(x, ws.nodes, order, out, ws);
   }
 
+  /// As evaluate(x, order, out, ws), allocating its own buffers (convenient, not for loops).
+  /// @param x evaluation point, finite.
+  /// @param order 0, 1 or 2.
+  /// @return the shape functions of the nodes covering x.
   Shape evaluate(const Point& x, int order = 0) const {
     Shape out;
     Workspace ws;
@@ -167,6 +191,11 @@ public:
 
   /// As evaluate(), with the covering nodes already known (the neighbour search excluded).
   /// Nodes whose supports do not cover x contribute zero and may be listed.
+  /// @param x evaluation point, finite.
+  /// @param nodes node indices, at least basis_size of them, each in [0, cloud().size()).
+  /// @param order 0, 1 or 2.
+  /// @param[out] out the shape functions, one entry per listed node, in the order given.
+  /// @param ws the calling thread's scratch space.
   void evaluate_nodes(const Point& x, const std::vector<Index>& nodes, int order, Shape& out, Workspace& ws) const {
     EFG_REQUIRE(order >= 0 && order <= 2, "MLSApproximant: derivative order ", order, ", expected 0, 1 or 2");
     check_point(x);
@@ -190,6 +219,9 @@ public:
   }
 
   /// u^h(x) = sum_I phi_I(x) u_I for nodal values u (one per node).
+  /// @param x evaluation point, finite.
+  /// @param u nodal parameters, exactly cloud().size() of them.
+  /// @return the approximation at x (not u_I at a node: MLS does not interpolate).
   double approximate(const Point& x, const Eigen::Ref<const Eigen::VectorXd>& u) const {
     EFG_REQUIRE(u.size() == cloud_.size(), "MLSApproximant::approximate: ", u.size(),
                 " nodal values for ", cloud_.size(), " nodes; expected one value per node");
@@ -199,6 +231,10 @@ public:
   /// Shape functions at many points (one column each), split over `threads` threads
   /// (1..1024, as AssemblyOptions::threads) in contiguous blocks; the result does not depend on
   /// the thread count.
+  /// @param points one column per point.
+  /// @param order 0, 1 or 2.
+  /// @param threads 1..1024 (else efg::Error).
+  /// @return the table of all points, in column order.
   Table evaluate_batch(const Points& points, int order, int threads = 1) const {
     detail::require_threads(threads, "MLSApproximant::evaluate_batch");
     EFG_REQUIRE(order >= 0 && order <= 2, "MLSApproximant: derivative order ", order, ", expected 0, 1 or 2");
@@ -223,6 +259,8 @@ public:
 
   /// 2-norm condition number of the (equilibrated) moment matrix at x, from its eigenvalues.
   /// For diagnostics: evaluate() reports the 1-norm value as ShapeFunctions::rcond().
+  /// @param x evaluation point, finite.
+  /// @return lambda_max / lambda_min, or infinity when the matrix is singular.
   double moment_condition(const Point& x) const {
     Workspace ws;
     check_point(x);

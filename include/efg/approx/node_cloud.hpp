@@ -28,8 +28,11 @@
 
 namespace efg {
 
+/// A node's support: a ball of one radius, or a box with a half-width per axis (tensor product).
 enum class SupportShape { circular, rectangular };
 
+/// @param s the shape to name.
+/// @return "circular" or "rectangular" (for output and messages).
 inline const char* to_string(SupportShape s) { return s == SupportShape::circular ? "circular" : "rectangular"; }
 
 namespace detail {
@@ -87,6 +90,9 @@ struct CoverQueryBuffer {
   std::vector<std::uint32_t> hits;
 };
 
+/// Nodes in Dim dimensions with a compact support each, and kd-trees to find the nodes covering
+/// a point. Immutable once built, and cheap to copy (copies share the data), so one cloud serves
+/// any number of threads.
 template <int Dim>
 class NodeCloud {
   static_assert(Dim >= 1 && Dim <= 3, "NodeCloud: Dim must be 1, 2 or 3");
@@ -103,6 +109,9 @@ public:
   NodeCloud() = default;
 
   /// Circular supports: `radii[I]` is the support radius d_I of node I (column I of positions).
+  /// @param positions one column per node; finite, |coordinate| <= max_coordinate.
+  /// @param radii one per node, finite, in [min_support_size, max_coordinate].
+  /// @throws efg::Error for mismatched sizes, non-finite or out-of-range values.
   NodeCloud(Points positions, const Eigen::VectorXd& radii) {
     EFG_REQUIRE(radii.size() == positions.cols(), "NodeCloud: ", positions.cols(), " node positions but ",
                 radii.size(), " support radii; expected one radius per node");
@@ -111,6 +120,10 @@ public:
   }
 
   /// Rectangular (tensor-product) supports: column I of `half_widths` holds d_Ik for each axis.
+  /// @param positions one column per node, as for circular supports.
+  /// @param half_widths one column per node; with `shape` circular every column must be constant.
+  /// @param shape how half_widths is read.
+  /// @throws efg::Error for mismatched sizes, unequal circular sizes or out-of-range values.
   NodeCloud(Points positions, Points half_widths, SupportShape shape) {
     EFG_REQUIRE(half_widths.cols() == positions.cols(), "NodeCloud: ", positions.cols(), " node positions but ",
                 half_widths.cols(), " support columns; expected one per node");
@@ -122,19 +135,21 @@ public:
     build(std::move(positions), std::move(half_widths), shape);
   }
 
+  /// @return the number of nodes (0 for a default-constructed cloud).
   Index size() const { return data_ ? data_->positions.cols() : 0; }
   bool empty() const { return size() == 0; }
   SupportShape shape() const { return data_ ? data_->shape : SupportShape::circular; }
   // A default-constructed cloud is empty: whole-cloud accessors answer for zero nodes and the
   // per-node ones refuse every index, as they refuse an index out of range.
   const Points& positions() const { return data_ ? data_->positions : no_points(); }
-  /// Support sizes, one column per node (for circular supports every row equals the radius).
+  /// @return support sizes, one column per node (for circular supports every row equals the radius).
   const Points& support_sizes() const { return data_ ? data_->half_widths : no_points(); }
   auto position(Index i) const {
     require_node(i, "position");
     return data_->positions.col(i);
   }
-  /// Radius of the smallest ball around node i that contains its support.
+  /// @param i node index, 0 <= i < size() (else efg::Error).
+  /// @return the radius of the smallest ball around node i that contains its support.
   double support_radius(Index i) const {
     require_node(i, "support_radius");
     return data_->outer_radius[static_cast<std::size_t>(i)];
@@ -142,7 +157,9 @@ public:
   double max_support_radius() const { return data_ ? data_->max_outer_radius : 0.0; }
   int level_count() const { return data_ ? static_cast<int>(data_->levels.size()) : 0; }
 
-  /// True when x lies strictly inside the support of node i (where its weight is nonzero).
+  /// @param i node index, 0 <= i < size() (else efg::Error).
+  /// @param x any point.
+  /// @return true when x lies strictly inside the support of node i (where its weight is nonzero).
   bool covers(Index i, const Point& x) const {
     require_node(i, "covers");
     const auto xi = data_->positions.col(i);
@@ -152,6 +169,9 @@ public:
   }
 
   /// Indices, ascending, of all nodes whose support covers x (x finite).
+  /// @param x the point.
+  /// @param[out] out the nodes (cleared first; empty when no support covers x).
+  /// @param buffer scratch space of the calling thread; no allocation once warm.
   void covering(const Point& x, std::vector<Index>& out, CoverQueryBuffer& buffer) const {
     out.clear();
     if (!data_) return;
@@ -174,7 +194,9 @@ public:
     return out;
   }
 
-  /// The k nearest nodes to x (itself included when x is a node), nearest first.
+  /// @param x the point.
+  /// @param k how many, 1 <= k <= size() (else efg::Error).
+  /// @return the k nearest nodes to x (itself included when x is a node), nearest first.
   std::vector<Index> nearest(const Point& x, Index k) const {
     EFG_REQUIRE(k >= 1 && k <= size(), "NodeCloud::nearest: k = ", k, ", expected 1 <= k <= ", size());
     std::vector<std::uint32_t> idx(static_cast<std::size_t>(k));

@@ -34,6 +34,10 @@ namespace efg {
 
 /// Support radii by the seed's eq. 14 with the periodic distance: d_I = dmax * (distance from s_I
 /// to its k-th nearest other particle, measured around the period). rule.neighbours = 0 means k = 1.
+/// @param params particle parameters, finite, within one period, in any order.
+/// @param period > 0, the length of the closed curve's parameter range.
+/// @param rule dmax and k (rule.shape is ignored: 1D); k must be below the particle count.
+/// @return one radius per particle, in the order of params.
 inline Eigen::VectorXd periodic_support_radii(const Eigen::VectorXd& params, double period, const SupportRule& rule) {
   const Index n = params.size();
   EFG_REQUIRE(std::isfinite(period) && period > 0, "periodic_support_radii: period = ", period,
@@ -78,6 +82,11 @@ inline Eigen::VectorXd periodic_support_radii(const Eigen::VectorXd& params, dou
 /// i-k+1 .. i+k (at least k+1 next to an open end), whatever the spacing; k = ceil((m+1)/2) gives
 /// a basis of m terms at least m+1 (m at an open end) covering particles. Unlike eq. 14's k-th
 /// nearest neighbour, a dense cluster next to a wide gap cannot leave the gap under-covered.
+/// @param params particle parameters, finite and strictly increasing, spanning less than `period`.
+/// @param period > 0 for a closed curve, 0 for an open one.
+/// @param per_side k >= 1; a closed curve needs more than k particles, an open one at least 2.
+/// @param dmax > 1, so that neighbouring supports overlap.
+/// @return one radius per particle.
 inline Eigen::VectorXd curve_support_radii(const Eigen::VectorXd& params, double period, Index per_side, double dmax) {
   const Index n = params.size();
   EFG_REQUIRE(std::isfinite(dmax) && dmax > 1, "curve_support_radii: dmax = ", dmax,
@@ -108,6 +117,9 @@ inline Eigen::VectorXd curve_support_radii(const Eigen::VectorXd& params, double
   return radii;
 }
 
+/// 1D MLS on a closed curve: particles at parameters s_I in [0, period), each with ghost copies at
+/// s_I -/+ period where its support wraps around, so shape functions are periodic in s.
+/// Basis is one-dimensional; Basis and Weight as for MLSApproximant.
 template <class Basis = QuadraticBasis<1>, class Weight = CubicSpline>
 class PeriodicMLS {
   static_assert(Basis::dim == 1, "PeriodicMLS: the basis must be one-dimensional (e.g. QuadraticBasis<1>)");
@@ -125,6 +137,13 @@ public:
   };
 
   /// Particles at params[I] (wrapped into [0, period)) with support radii radii[I] <= period.
+  /// @param params finite parameters, distinct modulo the period, at least Basis::size of them.
+  /// @param period > 0.
+  /// @param radii one per particle, 0 < radius <= period (curve_support_radii,
+  ///              periodic_support_radii or with_support_rule give them).
+  /// @param weight as for MLSApproximant.
+  /// @param options as for MLSApproximant.
+  /// @throws efg::Error for any of the conditions above.
   PeriodicMLS(const Eigen::VectorXd& params, double period, const Eigen::VectorXd& radii, Weight weight = Weight{},
               MLSOptions options = {})
       : period_(period),
@@ -133,6 +152,12 @@ public:
         mls_(ghost_cloud(params_, period, radii, owner_), weight, options) {}
 
   /// Supports by eq. 14 in the periodic distance (rule.neighbours = 0 means the basis size).
+  /// @param params as for the constructor.
+  /// @param period > 0.
+  /// @param rule dmax and k for periodic_support_radii.
+  /// @param weight as for MLSApproximant.
+  /// @param options as for MLSApproximant.
+  /// @return the approximant.
   static PeriodicMLS with_support_rule(const Eigen::VectorXd& params, double period, SupportRule rule,
                                        Weight weight = Weight{}, MLSOptions options = {}) {
     if (rule.neighbours == 0) rule.neighbours = basis_size;
@@ -144,16 +169,21 @@ public:
   const Eigen::VectorXd& parameters() const { return params_; }
   double position(Index i) const { return params_[i]; }
   double support_radius(Index i) const { return radii_[i]; }
-  /// The underlying approximant over the particles and their ghost copies; node c of its cloud
-  /// is a copy of particle owner(c).
+  /// @return the underlying approximant over the particles and their ghost copies; node c of its
+  ///         cloud is a copy of particle owner(c).
   const Approximant& extended() const { return mls_; }
   Index owner(Index c) const { return owner_[static_cast<std::size_t>(c)]; }
 
-  /// s - period * floor(s / period), in [0, period).
+  /// @param s any finite parameter.
+  /// @return s - period * floor(s / period), in [0, period).
   double wrap(double s) const { return wrap_value(s, period_); }
 
   /// Shape functions of the particles covering s (any finite s; it is wrapped), with
   /// derivatives up to `order` (0..2) with respect to s. Node indices are particle indices.
+  /// @param s curve parameter, finite.
+  /// @param order 0, 1 or 2.
+  /// @param[out] out the merged shape functions, ascending particle index.
+  /// @param ws the calling thread's scratch space.
   void evaluate(double s, int order, Shape& out, Workspace& ws) const {
     EFG_REQUIRE(std::isfinite(s), "PeriodicMLS: evaluation parameter s = ", s, " is not finite");
     Point x;
@@ -190,6 +220,10 @@ public:
     }
   }
 
+  /// As evaluate(s, order, out, ws), allocating its own buffers.
+  /// @param s curve parameter, finite.
+  /// @param order 0, 1 or 2.
+  /// @return the shape functions of the particles covering s.
   Shape evaluate(double s, int order = 0) const {
     Shape out;
     Workspace ws;

@@ -20,6 +20,9 @@ template <int Dim>
 constexpr int hessian_size = Dim * (Dim + 1) / 2;
 
 /// Position of d2/dx_i dx_j in the packed Hessian (symmetric in i, j).
+/// @param dim space dimension, 1-3.
+/// @param i, j coordinates, 0 <= i, j < dim, in either order.
+/// @return the index in [0, hessian_size<dim>): rows of the upper triangle, xx, xy, (xz,) yy, ...
 constexpr int hessian_index(int dim, int i, int j) {
   if (i > j) {
     const int t = i;
@@ -30,46 +33,64 @@ constexpr int hessian_index(int dim, int i, int j) {
   return i * dim - i * (i - 1) / 2 + (j - i);
 }
 
+/// The MLS shape functions phi_I at one point and their derivatives up to order(), for the
+/// covering nodes only: entry k belongs to node node(k). Filled by MLSApproximant::evaluate.
 template <int Dim>
 class ShapeFunctions {
 public:
   static constexpr int dim = Dim;
   static constexpr int hsize = hessian_size<Dim>;
 
+  /// @return the number of covering nodes (entries).
   Index size() const { return static_cast<Index>(nodes_.size()); }
-  /// Highest derivative order held (0: values, 1: + gradients, 2: + Hessians).
+  /// @return the highest derivative order held (0: values, 1: + gradients, 2: + Hessians).
   int order() const { return order_; }
-  /// Reciprocal 1-norm condition number 1 / (|S|_1 |S^{-1}|_1) of the equilibrated moment
-  /// matrix S at the point (exact, not an estimate).
+  /// @return the reciprocal 1-norm condition number 1 / (|S|_1 |S^{-1}|_1) of the
+  ///         equilibrated moment matrix S at the point (exact, not an estimate).
   double rcond() const { return rcond_; }
 
   const std::vector<Index>& nodes() const { return nodes_; }
+  /// @param k entry, 0 <= k < size() (unchecked).
+  /// @return the node index of entry k (ascending in k).
   Index node(Index k) const { return nodes_[static_cast<std::size_t>(k)]; }
+  /// @param k entry, 0 <= k < size() (unchecked).
+  /// @return phi of entry k's node at the point.
   double value(Index k) const { return values_[static_cast<std::size_t>(k)]; }
+  /// @param k entry, 0 <= k < size() (unchecked).
+  /// @param i coordinate, 0 <= i < Dim.
+  /// @return d phi / d x_i of entry k; needs order() >= 1 (asserted in debug builds).
   double gradient(Index k, int i) const {
     EFG_ASSERT(order_ >= 1);
     return gradients_[static_cast<std::size_t>(k * Dim + i)];
   }
+  /// @param k entry, 0 <= k < size() (unchecked).
+  /// @param i, j coordinates, in either order.
+  /// @return d2 phi / dx_i dx_j of entry k; needs order() == 2 (asserted in debug builds).
   double hessian(Index k, int i, int j) const {
     EFG_ASSERT(order_ >= 2);
     return hessians_[static_cast<std::size_t>(k * hsize + hessian_index(Dim, i, j))];
   }
 
+  /// @return the size() values phi, entry order.
   Eigen::Map<const Eigen::VectorXd> values() const { return {values_.data(), size()}; }
-  /// Column k holds the gradient of the k-th shape function.
+  /// @return a Dim x size() view whose column k is the gradient of entry k.
+  /// @throws efg::Error when evaluated with order 0.
   Eigen::Map<const Eigen::Matrix<double, Dim, Eigen::Dynamic>> gradients() const {
     EFG_REQUIRE(order_ >= 1, "ShapeFunctions::gradients: evaluated with derivative order ", order_,
                 ", expected order >= 1");
     return {gradients_.data(), Dim, size()};
   }
-  /// Column k holds the packed Hessian of the k-th shape function.
+  /// @return a view whose column k is the packed Hessian (hessian_index) of entry k.
+  /// @throws efg::Error when evaluated with order < 2.
   Eigen::Map<const Eigen::Matrix<double, hessian_size<Dim>, Eigen::Dynamic>> hessians() const {
     EFG_REQUIRE(order_ >= 2, "ShapeFunctions::hessians: evaluated with derivative order ", order_,
                 ", expected order 2");
     return {hessians_.data(), hsize, size()};
   }
 
-  /// Sum over covering nodes of phi_I * u_I for a nodal field u.
+  /// @param u nodal parameters, one per node of the cloud (indexed by node(k), unchecked).
+  /// @return u^h at the point: the sum over covering nodes of phi_I u_I. The u_I are parameters,
+  ///         not nodal values: MLS does not interpolate (except with SingularWeight).
   double interpolate(const Eigen::Ref<const Eigen::VectorXd>& u) const {
     double sum = 0;
     for (Index k = 0; k < size(); ++k) sum += value(k) * u[node(k)];

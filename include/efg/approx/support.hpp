@@ -21,9 +21,11 @@
 
 namespace efg {
 
+/// How make_node_cloud sizes the supports (eq. 14).
 struct SupportRule {
   double dmax = 2.0;        ///< scaling parameter d_max of eq. 14
   Index neighbours = 0;     ///< k; 0 means "the basis size" (set by the caller that knows it)
+  /// circular (one radius) or rectangular (one half-width per axis)
   SupportShape shape = SupportShape::circular;
 };
 
@@ -48,6 +50,11 @@ double spacing_along(const NodeCloud<Dim>& cloud, Index i, int d, Index first_co
 }  // namespace detail
 
 /// A cloud whose support sizes follow eq. 14.
+/// @param positions node coordinates, one column per node; more than rule.neighbours columns.
+/// @param rule d_max > 0 and k >= 1 (make_node_cloud does not fill in k = 0: callers that know
+///             the basis, like ElasticityModel, do).
+/// @return the cloud with d_max times the k-th neighbour distance (per axis when rectangular).
+/// @throws efg::Error for a bad rule, too few nodes, or positions NodeCloud refuses.
 template <int Dim>
 NodeCloud<Dim> make_node_cloud(typename NodeCloud<Dim>::Points positions, const SupportRule& rule) {
   EFG_REQUIRE(std::isfinite(rule.dmax) && rule.dmax > 0, "make_node_cloud: dmax = ", rule.dmax,

@@ -17,6 +17,7 @@
 
 namespace efg {
 
+/// w(r) and its first two derivatives with respect to r (all 0 outside the support).
 struct WeightDerivatives {
   double w = 0, dw = 0, d2w = 0;
 };
@@ -53,12 +54,16 @@ class TruncatedGaussian {
 public:
   static constexpr int continuity = 0;
   static constexpr const char* name = "gaussian";
+  /// @param alpha width relative to the support radius, > 0; small alpha concentrates the weight
+  ///              at the node, large alpha flattens it towards a top hat (0.4: w(1/2) ~ 0.2).
+  /// @throws efg::Error when alpha is not a finite positive number.
   explicit TruncatedGaussian(double alpha = 0.4) : alpha_(alpha) {
     EFG_REQUIRE(std::isfinite(alpha) && alpha > 0, "TruncatedGaussian: shape parameter alpha = ", alpha,
                 ", expected a finite positive number");
     tail_ = std::exp(-1.0 / (alpha_ * alpha_));
     scale_ = 1.0 / (1.0 - tail_);
   }
+  /// @return the shape parameter alpha given to the constructor.
   double alpha() const { return alpha_; }
   WeightDerivatives operator()(double r) const {
     if (r >= 1.0) return {};
@@ -78,10 +83,14 @@ class SingularWeight {
 public:
   static constexpr int continuity = 2;
   static constexpr const char* name = "singular";
+  /// @param eps regularisation, 0 < eps < 1: the interpolation error at a node is O(eps^2),
+  ///            and smaller eps makes the moment matrix more ill-conditioned.
+  /// @throws efg::Error when eps is outside (0, 1).
   explicit SingularWeight(double eps = 1e-5) : eps_(eps) {
     EFG_REQUIRE(std::isfinite(eps) && eps > 0 && eps < 1, "SingularWeight: regularisation eps = ", eps,
                 ", expected 0 < eps < 1");
   }
+  /// @return the regularisation eps given to the constructor.
   double eps() const { return eps_; }
   WeightDerivatives operator()(double r) const {
     if (r >= 1.0) return {};
@@ -99,6 +108,8 @@ public:
   // make neighbours weigh eps^4 / (r_x r_y)^4 and the moment matrix needlessly ill-conditioned).
   WeightDerivatives regular_part(double r) const { return QuarticSpline{}(r); }
   /// g(t) = (eps / (t + eps))^2 and its first two derivatives with respect to t = r^2.
+  /// @param t squared normalised distance, >= 0 (not clipped at 1: the caller applies the support).
+  /// @return g, dg/dt and d2g/dt2 in the fields w, dw, d2w.
   WeightDerivatives singular_factor(double t) const {
     const double inv = 1.0 / (t + eps_);
     const double e2 = eps_ * eps_;
