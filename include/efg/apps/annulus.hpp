@@ -63,18 +63,21 @@ namespace efg::apps {
 
 /// The image force of each boundary, one vector per pixel (x = column, y = row).
 struct AnnulusForces {
-  vision::VectorField inner, outer;
+  vision::VectorField inner, outer;  ///< the field each boundary follows (equal when one field drives both)
 };
 
+/// Whether the wall is brighter or darker than the cavity and the outside: decides which edge is inner.
 enum class Polarity { brighter_wall, darker_wall };
 
+/// How annulus_forces turns an image into the two boundaries' forces.
 struct AnnulusForceOptions {
   double sigma = 1.5;                    ///< Gaussian smoothing of the edge map, px
   vision::GVFOptions gvf{};              ///< mu etc. of both GVF solves
-  Polarity polarity = Polarity::brighter_wall;
+  Polarity polarity = Polarity::brighter_wall;  ///< brighter_wall: inner edge where grad I . r > 0
   double saturation = 0.2;               ///< f = v / sqrt(|v|^2 + (s max|v|)^2): unit far away, linear at the edge
 };
 
+/// The model, its discretisation and the stop rule of segment_annulus (and segment_annulus_fem).
 struct AnnulusOptions {
   double E = 2.0, nu = 0.3;  ///< plane-stress regulariser (px units)
   double gamma = 1.0;        ///< boundary viscosity (> 0)
@@ -89,12 +92,17 @@ struct AnnulusOptions {
   /// a step reuses the factorisation and only re-samples the forces where the boundary now lies.
   /// 0: rebuild every step (the plain updated-Lagrangian iteration).
   double rebuild_after = 0.5;
+  /// steps before the run stops with AnnulusStop::max_iterations (its last state is returned)
   int max_iterations = 400;
   double tolerance = 0.02;   ///< converged when no particle moves more than this (px) normal to its contour
   Index image_rows = 0, image_cols = 0;  ///< the image the contours refer to (0: the force field's size)
 };
 
+/// Why a run stopped: settled, out of steps, a step would make the boundaries cross, or a step
+/// would invert an element.
 enum class AnnulusStop { converged, max_iterations, crossing, inverted };  ///< inverted: an element (FEM only)
+/// @param s the stop to name.
+/// @return its enumerator's name.
 inline const char* to_string(AnnulusStop s) {
   switch (s) {
     case AnnulusStop::converged: return "converged";
@@ -110,30 +118,37 @@ struct AnnulusTimes {
   double forces = 0;    ///< edge map and GVF (the image overload only)
   double setup = 0;     ///< clouds, supports, quadrature
   double assembly = 0;  ///< K, M_G, F
-  double solve = 0;
+  double solve = 0;     ///< factorisations and back-substitutions
   double update = 0;    ///< moving, checks, refinement
-  double total = 0;
+  double total = 0;     ///< the whole call
 };
 
+/// What segment_annulus and segment_annulus_fem return.
 struct AnnulusResult {
   vision::Contour inner, outer;  ///< final boundary particles (closed polygons, same orientation as the input)
   Eigen::Matrix2Xd nodes;        ///< the final node cloud
-  int iterations = 0;
+  int iterations = 0;            ///< steps taken
   int refinements = 0;           ///< how often the cloud was re-seeded
   int rebuilds = 0;              ///< how often K was assembled and factorised (the first step included)
-  AnnulusStop stop = AnnulusStop::max_iterations;
+  AnnulusStop stop = AnnulusStop::max_iterations;  ///< why the run stopped
   double movement = 0;           ///< largest normal particle movement of the last step, px
-  AnnulusTimes times;
-  /// The wall (pixels whose centre lies between the contours).
+  AnnulusTimes times;            ///< wall time per phase
+  /// @param rows, cols the image size in pixels.
+  /// @return the wall: pixels whose centre lies between the contours.
   vision::Mask mask(Index rows, Index cols) const { return vision::rasterize({outer, inner}, rows, cols); }
 };
 
 /// Dice of the wall, and mean / Hausdorff distance of each boundary to its truth.
 struct AnnulusMetrics {
-  double dice = 0, mcd_inner = 0, mcd_outer = 0, hausdorff_inner = 0, hausdorff_outer = 0;
+  double dice = 0, mcd_inner = 0, mcd_outer = 0, hausdorff_inner = 0, hausdorff_outer = 0;  ///< distances in px
+  /// @return the larger of the two boundaries' Hausdorff distances, px.
   double hausdorff() const { return std::max(hausdorff_inner, hausdorff_outer); }
 };
 
+/// @param r a result.
+/// @param inner_truth, outer_truth the true boundaries (closed polygons, px).
+/// @param mask_truth the true wall; its size is the image's.
+/// @return Dice of r.mask() against mask_truth, and the contour distances.
 inline AnnulusMetrics annulus_metrics(const AnnulusResult& r, const vision::Contour& inner_truth,
                                       const vision::Contour& outer_truth, const vision::Mask& mask_truth) {
   AnnulusMetrics m;
@@ -164,6 +179,10 @@ inline vision::VectorField saturated(const vision::VectorField& v, double satura
 }  // namespace detail
 
 /// The polarity-split forces of `image` (see the file comment), radial directions about `centre`.
+/// @param image grey levels, any range (the edge map is normalised to [0, 1]).
+/// @param centre a finite point inside the inner contour (px) about which the ring is star-shaped.
+/// @param options smoothing, GVF, polarity and 0 < saturation <= 1.
+/// @return one GVF per boundary, saturated.
 inline AnnulusForces annulus_forces(const Eigen::ArrayXXd& image, const Eigen::Vector2d& centre,
                                     const AnnulusForceOptions& options = {}) {
   EFG_REQUIRE(centre.allFinite(), "annulus_forces: centre (", centre.x(), ", ", centre.y(), ") is not finite");
@@ -335,6 +354,11 @@ inline Eigen::Vector2d check_input(const AnnulusForces& forces, const vision::Co
 /// inside outer, not crossing) under `forces` (see the file comment). Throws efg::Error for bad
 /// input; a step that would make the boundaries cross ends the run (stop = crossing, the last
 /// valid state returned).
+/// @tparam Basis, Weight of the EFG model, as for ElasticityModel.
+/// @param forces one field per boundary, of the image's size.
+/// @param inner, outer closed polygons in px, at least 3 points each.
+/// @param options model, discretisation and stop rule.
+/// @return the final boundaries, nodes, why the run stopped, and timings.
 template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
 AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour& inner, const vision::Contour& outer,
                               const AnnulusOptions& options = {}) {
@@ -524,6 +548,9 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
 }
 
 /// Both boundaries driven by one field (e.g. a GVF the caller computed); see the file comment.
+/// @param force drives both boundaries: each initial contour must lie nearer its own edge.
+/// @param inner, outer, options as for segment_annulus(forces, ...).
+/// @return as for segment_annulus(forces, ...).
 template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
 AnnulusResult segment_annulus(const vision::VectorField& force, const vision::Contour& inner, const vision::Contour& outer,
                               const AnnulusOptions& options = {}) {
@@ -554,6 +581,10 @@ AnnulusResult from_image(const Eigen::ArrayXXd& image, const vision::Contour& in
 }  // namespace detail
 
 /// From the image: polarity-split GVF forces about the inner contour's centroid, then the model.
+/// @param image grey levels; its size is the default options.image_rows / image_cols.
+/// @param inner, outer, options as for segment_annulus(forces, ...).
+/// @param force_options how the forces are made (annulus_forces).
+/// @return as for segment_annulus(forces, ...), with times.forces filled in.
 template <class Basis = LinearBasis<2>, class Weight = CubicSpline>
 AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contour& inner, const vision::Contour& outer,
                               const AnnulusOptions& options = {}, const AnnulusForceOptions& force_options = {}) {
@@ -571,6 +602,8 @@ AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contou
 /// re-assembled on the moved mesh under the same rebuild rule. A step that would invert an
 /// element ends the run (stop = inverted, the last valid state returned). result.nodes are the
 /// mesh nodes; result.inner / outer its boundary nodes.
+/// @param forces, inner, outer, options as for segment_annulus(forces, ...).
+/// @return as for segment_annulus; refinements stays 0.
 inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const vision::Contour& inner,
                                          const vision::Contour& outer, const AnnulusOptions& options = {}) {
   using clock = std::chrono::steady_clock;
@@ -692,12 +725,16 @@ inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const visi
 }
 
 /// The FEM baseline with one field driving both boundaries.
+/// @param force, inner, outer, options as for segment_annulus(force, ...).
+/// @return as for segment_annulus_fem(forces, ...).
 inline AnnulusResult segment_annulus_fem(const vision::VectorField& force, const vision::Contour& inner,
                                          const vision::Contour& outer, const AnnulusOptions& options = {}) {
   return segment_annulus_fem(AnnulusForces{force, force}, inner, outer, options);
 }
 
 /// The FEM baseline from the image: the same polarity-split forces as segment_annulus(image, ...).
+/// @param image, inner, outer, options, force_options as for segment_annulus(image, ...).
+/// @return as for segment_annulus_fem(forces, ...).
 inline AnnulusResult segment_annulus_fem(const Eigen::ArrayXXd& image, const vision::Contour& inner,
                                          const vision::Contour& outer, const AnnulusOptions& options = {},
                                          const AnnulusForceOptions& force_options = {}) {

@@ -77,8 +77,12 @@
 
 namespace efg::apps {
 
+/// How track_lv turns the crossings into motion (see the file comment): per-frame penalty
+/// constraints on K, the Kalman filter, the RTS smoother after it, or the H-infinity filter.
 enum class LVEstimator { static_penalty, kalman, smoother, h_infinity };
 
+/// @param e the estimator to name.
+/// @return "static", "kalman", "smoother" or "h_infinity" (the example's option values).
 inline const char* to_string(LVEstimator e) {
   switch (e) {
     case LVEstimator::static_penalty: return "static";
@@ -95,14 +99,15 @@ struct LVModelOptions {
   double dmax = 2.0;      ///< support scaling of eq. 14
   double E = 1.0;         ///< Young's modulus (plane strain); with density 1 it sets the modes' frequencies
   double nu = 0.45;       ///< near-incompressible myocardium (the phantom conserves wall area)
-  double density = 1.0;
+  double density = 1.0;   ///< mass per px^2 (> 0): scales the modes' frequencies with E
   RayleighDamping damping{0.5, 0.0};  ///< lambda_1 per frame, lambda_2 in frames
   Index modes = 20;       ///< lowest modes of the reduced model (clamped to the unknowns); see docs/lv_tracking.md
 };
 
+/// What track_lv does with the model: estimator, noise model, passes and the tag detector.
 struct LVTrackingOptions {
-  LVModelOptions model;
-  LVEstimator estimator = LVEstimator::smoother;
+  LVModelOptions model;   ///< track_lv reads `modes`; build the model with the same options
+  LVEstimator estimator = LVEstimator::smoother;  ///< smoother: uses every frame for each one
   double measurement_sigma_px = 0.25;  ///< crossing localisation error at confidence 1
   double min_confidence = 0.05;        ///< confidences below are raised to this (variance bounded)
   double force_noise = 1000;           ///< spectral density of the white modal force (mass-normalised modes)
@@ -111,7 +116,7 @@ struct LVTrackingOptions {
   /// h_infinity: the bound gamma on the worst-case error of the modal displacements (mass-
   /// normalised, px sqrt(density px^2)); gamma -> infinity is the Kalman filter.
   double h_infinity_gamma = 10;
-  vision::TagDetectorOptions detector;
+  vision::TagDetectorOptions detector;  ///< tag-crossing detection and tracking
 };
 
 namespace detail {
@@ -160,6 +165,8 @@ public:
   using Elastic = ElasticityModel<Basis, Weight>;
   using MLS = typename Elastic::MLS;
 
+  /// @param ed_wall the end-diastolic endocardium and epicardium (closed, px); the domain.
+  /// @param options spacing, supports, material and damping (checked: efg::Error when invalid).
   LVModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
     detail::check_model_options(options, "LVModel");
     vision::detail::require_wall(ed_wall, "LVModel");
@@ -172,22 +179,29 @@ public:
     centre_ = detail::vertex_mean(ed_wall.endocardium);
   }
 
+  /// @return the MLS shape functions of the wall.
   const MLS& approximant() const { return model_->approximant(); }
+  /// @return the node positions (ED), px.
   const Eigen::Matrix2Xd& nodes() const { return model_->nodes(); }
+  /// @return the size of U: 2 per node, DOF 2 node + component.
   Index unknowns() const { return 2 * nodes().cols(); }
-  /// The centroid of the ED endocardium: the pole of the radial / circumferential directions.
+  /// @return the centroid of the ED endocardium: the pole of the radial / circumferential directions.
   const Eigen::Vector2d& centre() const { return centre_; }
+  /// @return the underlying elasticity model (its assembler, matrices, solver choices).
   Elastic& elastic() { return *model_; }
 
-  /// M, C, K of eq. 17 (free body: no K^b). M first: K comes from the same domain pass.
+  /// M first: K comes from the same domain pass.
+  /// @return M, C, K of eq. 17 (free body: no K^b).
   SecondOrderSystem system() {
     const SparseMatrix& M = model_->mass();
     return make_second_order_system(M, model_->stiffness(), SparseMatrix(), options_.damping);
   }
-  /// K alone (the static estimator), assembled on first use.
+  /// @return K alone (the static estimator), assembled on first use.
   const SparseMatrix& stiffness() { return model_->stiffness(); }
 
-  /// Two rows (x, y) of shape functions at each point: u(X_i) = D U.
+  /// @param points material points in the ED wall (px); each must be covered by the nodes.
+  /// @return D, 2 rows (x, y) per point and unknowns() columns: u(X_i) = (D U)[2i, 2i + 1].
+  /// @throws efg::Error naming a point the nodes do not cover.
   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& points) const {
     std::vector<Eigen::Triplet<double>> t;
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -202,6 +216,9 @@ public:
     return D;
   }
 
+  /// @param U nodal parameters, unknowns() of them (a frame of LVTrackingResult::displacement).
+  /// @param X material point in the ED wall, px.
+  /// @return u(X) w.r.t. ED, px.
   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     check_parameters(U, "LVModel::displacement");
     const auto s = evaluate(X, 0, "LVModel::displacement");
@@ -210,7 +227,9 @@ public:
     return u;
   }
 
-  /// Lagrangian (Green) strain with respect to ED at the material point X.
+  /// @param U nodal parameters, unknowns() of them.
+  /// @param X material point in the ED wall, px.
+  /// @return the Lagrangian (Green) strain E = (F^T F - I) / 2 with respect to ED at X.
   Eigen::Matrix2d strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     check_parameters(U, "LVModel::strain");
     const auto s = evaluate(X, 1, "LVModel::strain");
@@ -219,7 +238,9 @@ public:
     return detail::green_lagrange(grad);
   }
 
-  /// E_rr, E_cc, E_rc in the polar basis about centre() at X.
+  /// @param U nodal parameters, unknowns() of them.
+  /// @param X material point in the ED wall, away from centre() (else efg::Error).
+  /// @return E_rr, E_cc, E_rc in the polar basis about centre() at X.
   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     detail::require_off_centre(X, centre_, "LVModel::polar_strain");
     return detail::polar_components(strain(U, X), X, centre_);
@@ -266,6 +287,8 @@ private:
 /// field extended; further out is an efg::Error naming the point.
 class LVFemModel {
 public:
+  /// @param ed_wall the end-diastolic wall; both contours star-shaped about the endocardium's vertex mean.
+  /// @param options as for LVModel (dmax does not apply).
   LVFemModel(const vision::WallContours& ed_wall, const LVModelOptions& options) : options_(options) {
     detail::check_model_options(options, "LVFemModel");
     vision::detail::require_wall(ed_wall, "LVFemModel");
@@ -278,20 +301,28 @@ public:
     K_ = fem::assemble(mesh_, material, fem::ElasticityProblem{}).K;  // no DOF prescribed: all 2 n
   }
 
+  /// @return the P1 ring mesh of the ED wall.
   const fem::Mesh<fem::P1>& mesh() const { return mesh_; }
+  /// @return the mesh nodes (ED), px.
   const Eigen::Matrix2Xd& nodes() const { return mesh_.nodes; }
+  /// @return the size of U: 2 per node.
   Index unknowns() const { return mesh_.num_dofs(); }
+  /// @return the pole of the polar strains, as LVModel's.
   const Eigen::Vector2d& centre() const { return centre_; }
-  /// Points this far outside the mesh (px) still take the nearest element's field.
+  /// @return how far outside the mesh (px) points still take the nearest element's field.
   double tolerance() const { return 0.5 * options_.spacing; }
 
-  /// M (consistent P1), C, K of eq. 17 (free body: no K^b).
+  /// @return M (consistent P1), C, K of eq. 17 (free body: no K^b).
   SecondOrderSystem system() const {
     return make_second_order_system(fem::mass_matrix(mesh_, options_.density), K_, SparseMatrix(), options_.damping);
   }
+  /// @return K, built by the constructor.
   const SparseMatrix& stiffness() const { return K_; }
 
   /// Two rows (x, y) of the P1 shape functions at each point: u(X_i) = D U.
+  /// @param points material points within tolerance() of the mesh, px.
+  /// @return D, 2 rows per point and unknowns() columns.
+  /// @throws efg::Error naming a point further outside.
   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& points) const {
     std::vector<Eigen::Triplet<double>> t;
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -306,6 +337,9 @@ public:
     return D;
   }
 
+  /// @param U nodal displacements, unknowns() of them.
+  /// @param X material point within tolerance() of the mesh, px.
+  /// @return u(X) w.r.t. ED, px.
   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     check_parameters(U, "LVFemModel::displacement");
     const fem::ElementPoint p = locate(X, "LVFemModel::displacement");
@@ -314,6 +348,9 @@ public:
 
   /// Lagrangian (Green) strain with respect to ED at X, from the gradient of the P1 element
   /// holding X (constant per element).
+  /// @param U nodal displacements, unknowns() of them.
+  /// @param X material point within tolerance() of the mesh, px.
+  /// @return E = (F^T F - I) / 2.
   Eigen::Matrix2d strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     check_parameters(U, "LVFemModel::strain");
     const fem::ElementPoint p = locate(X, "LVFemModel::strain");
@@ -322,7 +359,9 @@ public:
     return detail::green_lagrange(element_values(U, p.element) * geometry.gradients.transpose());
   }
 
-  /// E_rr, E_cc, E_rc in the polar basis about centre() at X.
+  /// @param U nodal displacements, unknowns() of them.
+  /// @param X material point, away from centre().
+  /// @return E_rr, E_cc, E_rc in the polar basis about centre() at X.
   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const {
     detail::require_off_centre(X, centre_, "LVFemModel::polar_strain");
     return detail::polar_components(strain(U, X), X, centre_);
@@ -367,17 +406,18 @@ struct LVTimes {
   double model = 0;       ///< nodes, K, M, modes, discretisation
   double detection = 0;   ///< tag tracking over all frames
   double estimation = 0;  ///< measurements, filter, smoother / static solves
-  double total = 0;
+  double total = 0;       ///< the whole call
 };
 
+/// What track_lv returns: the motion per frame and what it was estimated from.
 struct LVTrackingResult {
   std::vector<Eigen::VectorXd> displacement;           ///< nodal parameters of u(X, frame) w.r.t. ED, per frame
   std::vector<std::vector<vision::TagCrossing>> crossings;  ///< detections per frame (ids of frame 0)
   std::vector<Eigen::Vector2d> reference;              ///< ED position X_i of crossing id i
   std::vector<vision::WallContours> walls;             ///< the contours each frame was tracked with
-  int frames_without_crossings = 0;
+  int frames_without_crossings = 0;                    ///< frames in which no crossing was found
   Index modes = 0;                                     ///< modes of the reduced model (0 for static)
-  LVTimes times;
+  LVTimes times;                                       ///< wall time per phase
 };
 
 namespace detail {
@@ -409,6 +449,12 @@ inline vision::Contour moved(const vision::Contour& c, const std::vector<Eigen::
 }  // namespace detail
 
 /// The displacement measurements of one frame's crossings: d = x - X_i at the ED points.
+/// @param model see the Model requirements in the file comment (displacement_rows).
+/// @param found the frame's crossings, with the ids of frame 0.
+/// @param reference ED position of each id (LVTrackingResult::reference).
+/// @param options measurement_sigma_px and min_confidence set the variances.
+/// @return y, diagonal R (sigma^2 / confidence) and D; no rows when nothing was found.
+/// @throws efg::Error for an id outside reference.
 template <class Model>
 Measurement lv_measurement(const Model& model, const std::vector<vision::TagCrossing>& found,
                            const std::vector<Eigen::Vector2d>& reference, const LVTrackingOptions& options) {
@@ -434,6 +480,12 @@ Measurement lv_measurement(const Model& model, const std::vector<vision::TagCros
 /// Motion of the wall over `frames` (frame 0 = ED, whose contours are `ed_wall`) with `model`
 /// (LVModel, LVFemModel: see the Model requirements in the file comment), built from the same
 /// ED wall; one model serves several runs.
+/// @param model the model of `ed_wall` (its matrices are assembled on first use).
+/// @param frames the images, ED first; at least 2.
+/// @param ed_wall the end-diastolic wall (the tracker's window in frame 0).
+/// @param grid the tag pattern laid at frame 0.
+/// @param options estimator, noise model and detector (checked: efg::Error when invalid).
+/// @return the nodal parameters per frame, the crossings and walls used, and timings.
 template <class Model>
 LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& frames,
                           const vision::WallContours& ed_wall, const vision::TagGrid& grid,
@@ -559,6 +611,11 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
 
 /// The raw crossings without a model: per frame, the Gaussian-weighted mean (width h px) of the
 /// measured crossing displacements around X — the baseline the model has to beat.
+/// @param found one frame's crossings, with the ids of frame 0.
+/// @param reference ED position of each id.
+/// @param X material point, px.
+/// @param h the Gaussian's width, px, > 0.
+/// @return the displacement estimate at X, px; zero when no crossing was found.
 inline Eigen::Vector2d interpolate_crossings(const std::vector<vision::TagCrossing>& found,
                                              const std::vector<Eigen::Vector2d>& reference, const Eigen::Vector2d& X,
                                              double h) {
@@ -580,18 +637,24 @@ struct LVErrors {
   double radial_pp = 0;           ///< mean |E_rr - exact| in percentage points
   double circumferential_pp = 0;  ///< mean |E_cc - exact|
   double raw_epe_px = 0;          ///< the same end-point error of interpolate_crossings (no model)
-  long points = 0;
+  long points = 0;                ///< material points averaged over
+};
+
+/// What lv_errors returns.
+struct LVErrorReport {
+  std::vector<LVErrors> frames;  ///< one per frame; frame 0, the reference, is zero
+  LVErrors mean;                 ///< over frames 1..N-1
 };
 
 /// The errors of `result` against the phantom's exact motion and strain at the ED material
 /// points `wall` (e.g. the pixel centres of the true ED wall that the model covers): one entry
 /// per frame (frame 0, the reference, is zero) and the mean over frames 1..N-1. The crossing
 /// baseline interpolates with a width of one tag period.
-struct LVErrorReport {
-  std::vector<LVErrors> frames;
-  LVErrors mean;
-};
-
+/// @param phantom the phantom the frames came from (its exact motion is the truth).
+/// @param model the model track_lv ran with.
+/// @param result track_lv's result, one displacement per phantom frame.
+/// @param wall material points, not empty, each covered by the model.
+/// @return per-frame and mean errors.
 template <class Model>
 LVErrorReport lv_errors(const vision::TaggedMriPhantom& phantom, const Model& model, const LVTrackingResult& result,
                         const std::vector<Eigen::Vector2d>& wall) {

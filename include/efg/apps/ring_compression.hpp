@@ -121,6 +121,8 @@ struct RingCompressionResult {
 
 /// The radii a_k, b_k (k = 0 .. increments) of the exact sequence: each increment moves the
 /// inner radius by delta and the outer by the Lamé u_r(b) of the current ring.
+/// @param o the experiment (a, b, compression, increments, material).
+/// @return increments + 1 pairs (a_k, b_k), px, starting with (a, b).
 inline std::vector<Eigen::Vector2d> lame_radii(const RingCompressionOptions& o) {
   std::vector<Eigen::Vector2d> radii{{o.a, o.b}};
   const double delta = -o.compression * o.a / o.increments;
@@ -466,6 +468,10 @@ inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, 
 
 /// Runs the experiment of the file comment with one method. Throws efg::Error for bad options
 /// or a failed solve.
+/// @param method EFG (refined or not) or FEM (initial mesh or remeshed).
+/// @param options the experiment.
+/// @return per-increment errors against the Lamé sequence and the eps_rr map of the last one
+///         (empty when options.map_radial is 0).
 inline RingCompressionResult compress_ring(RingMethod method, const RingCompressionOptions& options) {
   detail::check_ring_options(options);
   if (method == RingMethod::fem_initial || method == RingMethod::fem_remeshed)

@@ -68,18 +68,26 @@
 
 namespace efg::apps {
 
+/// Closed contour, or open with fixed ends (kept at the initial end points by multipliers) or free
+/// ends (natural boundary conditions).
 enum class ContourEnds { closed, fixed, free };
 
+/// @param e the ends to name.
+/// @return "closed", "fixed" or "free".
 inline const char* to_string(ContourEnds e) {
   return e == ContourEnds::closed ? "closed" : (e == ContourEnds::fixed ? "fixed" : "free");
 }
 
 /// Points p with 0 <= p.x <= width - 1 and 0 <= p.y <= height - 1 (pixel centres).
 struct ImageDomain {
-  double width = 0, height = 0;
+  double width = 0, height = 0;  ///< in pixels: the image's columns and rows
+  /// @param p point, x = column, y = row.
+  /// @return whether p lies in the domain (its boundary included).
   bool contains(const Eigen::Vector2d& p) const {
     return p.x() >= 0 && p.x() <= width - 1 && p.y() >= 0 && p.y() <= height - 1;
   }
+  /// @param p point, x = column, y = row.
+  /// @return the nearest point of the domain (p itself when inside).
   Eigen::Vector2d clamp(const Eigen::Vector2d& p) const {
     return {std::clamp(p.x(), 0.0, width - 1), std::clamp(p.y(), 0.0, height - 1)};
   }
@@ -94,6 +102,7 @@ struct SnakeOptions {
   /// Optional multipliers of alpha and beta along the contour, functions of t = s / L in [0, 1]
   /// (finite, >= 0); empty means 1.
   std::function<double(double)> alpha_profile, beta_profile;
+  /// closed, or open with fixed or free ends: the initial polyline is read accordingly
   ContourEnds ends = ContourEnds::closed;
   double spacing = 3.0;      ///< target particle spacing, px of arc length
   /// When the arc length between two neighbouring particles falls below min_spacing or exceeds
@@ -107,6 +116,7 @@ struct SnakeOptions {
   /// and the run then stops with an efg::Error instead of exhausting memory. 0: the count of a
   /// contour 8 times the image's perimeter at `spacing`, and at least 4 times the initial count.
   Index max_particles = 0;
+  /// steps before the run stops with SnakeStop::max_iterations (not an error: the result is returned)
   int max_iterations = 2000;
   double tolerance = 0.01;  ///< converged when no contour point moves more than this (px) in a step
 };
@@ -147,17 +157,18 @@ inline const char* to_string(SnakeStop s) {
   }
 }
 
+/// What efg_snake and fd_snake return; `stop` says whether the contour is a result on the image.
 struct SnakeResult {
   std::string method;           ///< "efg" or "fd"
-  ContourEnds ends = ContourEnds::closed;
+  ContourEnds ends = ContourEnds::closed;  ///< as in SnakeOptions::ends
   Eigen::Matrix2Xd contour;     ///< final contour, densely sampled (closed: first point not repeated)
   Eigen::Matrix2Xd particles;   ///< the particles' points on the contour, v(s_I) (FD: the points)
   Eigen::Matrix2Xd coefficients;  ///< nodal values u_I (FD: the points)
   Eigen::VectorXd parameters;   ///< s_I, arc length at the last parametrisation
   double parameter_length = 0;  ///< L: the period (closed) or the end of the parameter interval
-  int iterations = 0;
+  int iterations = 0;            ///< steps taken
   bool converged = false;        ///< stop == SnakeStop::converged
-  SnakeStop stop = SnakeStop::max_iterations;
+  SnakeStop stop = SnakeStop::max_iterations;  ///< why the run stopped
   double movement = 0;          ///< largest displacement normal to the contour in the last step, px
   int adaptations = 0;          ///< how often particles were added/removed
   double time_s = 0;            ///< wall time of the run (setup included)
@@ -167,12 +178,17 @@ struct SnakeResult {
 /// pointer: the field must outlive the force.
 class FieldForce {
 public:
+  /// @param field non-empty, both components the same size; kept by pointer, not copied.
+  /// @throws efg::Error for an empty field or components of different sizes.
   explicit FieldForce(const vision::VectorField& field) : field_(&field) {
     EFG_REQUIRE(field.u.size() > 0 && field.u.rows() == field.v.rows() && field.u.cols() == field.v.cols(),
                 "FieldForce: field components ", field.u.rows(), " x ", field.u.cols(), " and ", field.v.rows(), " x ",
                 field.v.cols(), ", expected two non-empty arrays of the same size");
   }
+  /// @param p point in the image domain (x = column, y = row).
+  /// @return the field bilinearly interpolated at p.
   Eigen::Vector2d operator()(const Eigen::Vector2d& p) const { return vision::sample(*field_, p); }
+  /// @return the field's image domain (its columns and rows).
   ImageDomain domain() const {
     return {static_cast<double>(field_->cols()), static_cast<double>(field_->rows())};
   }
@@ -182,6 +198,8 @@ private:
 };
 
 /// Columns of a 2 x n matrix as a vision::Contour (for the metrics and overlays).
+/// @param points one point per column.
+/// @return the same points, in order.
 inline vision::Contour to_contour(const Eigen::Matrix2Xd& points) {
   vision::Contour c(static_cast<std::size_t>(points.cols()));
   for (Index j = 0; j < points.cols(); ++j) c[static_cast<std::size_t>(j)] = points.col(j);
@@ -189,6 +207,8 @@ inline vision::Contour to_contour(const Eigen::Matrix2Xd& points) {
 }
 
 /// A vision::Contour as a 2 x n matrix.
+/// @param contour the points.
+/// @return one point per column, in order.
 inline Eigen::Matrix2Xd to_matrix(const vision::Contour& contour) {
   Eigen::Matrix2Xd m(2, static_cast<Index>(contour.size()));
   for (std::size_t j = 0; j < contour.size(); ++j) m.col(static_cast<Index>(j)) = contour[j];
@@ -196,6 +216,10 @@ inline Eigen::Matrix2Xd to_matrix(const vision::Contour& contour) {
 }
 
 /// n points on a circle, counter-clockwise in image coordinates' (x, y), starting at angle 0.
+/// @param centre finite, px.
+/// @param radius > 0, px.
+/// @param n at least 3 points.
+/// @return the points, one per column (a closed contour: the first is not repeated).
 inline Eigen::Matrix2Xd circle_contour(const Eigen::Vector2d& centre, double radius, Index n) {
   EFG_REQUIRE(centre.allFinite(), "circle_contour: centre (", centre.x(), ", ", centre.y(), ") is not finite");
   EFG_REQUIRE(std::isfinite(radius) && radius > 0, "circle_contour: radius = ", radius,
@@ -424,6 +448,12 @@ public:
 
   /// Particles at `params` (ascending; closed: in [0, length), open: params[0] = 0 and
   /// params[n-1] = length); `order` = 2 keeps second derivatives at the Gauss points.
+  /// @param params particle parameters (arc length), at least min_particles of them.
+  /// @param length L > 0: the period (closed) or the end of the parameter interval (open).
+  /// @param closed whether the contour is closed.
+  /// @param order highest derivative kept at the Gauss points, 0..2 (the bending term needs 2).
+  /// @param options supports, Gauss points per interval (1..20) and output sampling.
+  /// @param weight a C^2 WeightFunction.
   EfgContour(Eigen::VectorXd params, double length, bool closed, int order, const EfgSnakeOptions& options,
              Weight weight = Weight{})
       : closed_(closed), length_(length), params_(std::move(params)), options_(options) {
@@ -463,6 +493,9 @@ public:
   double cell_end(Index c) const { return c + 1 < size() ? params_[c + 1] : params_[0] + length_; }
 
   /// Shape functions of the particles covering s, derivatives up to `order`.
+  /// @param s parameter (closed: any, wrapped; open: clamped to [0, L]).
+  /// @param order 0, 1 or 2.
+  /// @return the shape functions, by particle index.
   Shape shape(double s, int order) const {
     Shape out;
     shape(s, order, out);
@@ -483,6 +516,10 @@ public:
   }
 
   /// v(s) (derivative = 0), v'(s) or v''(s) for nodal values U (n x 2).
+  /// @param U nodal values, one row (x, y) per particle.
+  /// @param s parameter, as for shape().
+  /// @param derivative 0, 1 or 2.
+  /// @return the point or its derivative with respect to s, px.
   Eigen::Vector2d point(const Eigen::MatrixX2d& U, double s, int derivative = 0) const {
     const Shape sh = shape(s, derivative);
     Eigen::Vector2d v = Eigen::Vector2d::Zero();
@@ -494,6 +531,8 @@ public:
   }
 
   /// K = K_α + K_β of eq. 28 with w1 = alpha * alpha_profile(s / L), w2 likewise.
+  /// @param o alpha, beta and their profiles (the rest is unused here).
+  /// @return the n x n stiffness, one copy shared by x and y.
   Sparse stiffness(const SnakeOptions& o) const {
     const bool bending = o.beta > 0;
     EFG_REQUIRE(!bending || quad_.order >= 2, "EfgContour::stiffness: beta > 0 needs the contour built with order 2");
@@ -514,10 +553,10 @@ public:
     return K;
   }
 
-  /// Consistent mass ∫ φ_I φ_J ds.
+  /// @return the consistent mass ∫ φ_I φ_J ds, n x n.
   Sparse mass() const { return gram(quad_.values, quad_.weights, true); }
 
-  /// Lumped mass m_I = ∫ φ_I ds (the row sums of the consistent mass, since Σ φ_I = 1).
+  /// @return the lumped mass m_I = ∫ φ_I ds (the row sums of the consistent mass, since Σ φ_I = 1).
   Eigen::VectorXd lumped_mass() const {
     Eigen::VectorXd m = Eigen::VectorXd::Zero(size());
     for (Index g = 0; g < quad_.size(); ++g)
@@ -528,6 +567,9 @@ public:
   }
 
   /// Values (derivative 0) or first derivatives (1) of v at every Gauss point, G x 2.
+  /// @param U nodal values, one row per particle.
+  /// @param derivative 0 or 1.
+  /// @return one row per Gauss point.
   Eigen::MatrixX2d at_gauss(const Eigen::MatrixX2d& U, int derivative = 0) const {
     const std::vector<double>& f = derivative == 0 ? quad_.values : quad_.d1;
     Eigen::MatrixX2d X(quad_.size(), 2);
@@ -546,6 +588,9 @@ public:
   }
 
   /// Values X and first derivatives D of v at every Gauss point in one pass (G x 2 each).
+  /// @param U nodal values, one row per particle.
+  /// @param[out] X values, one row per Gauss point.
+  /// @param[out] D first derivatives, one row per Gauss point.
   void at_gauss(const Eigen::MatrixX2d& U, Eigen::MatrixX2d& X, Eigen::MatrixX2d& D) const {
     X.resize(quad_.size(), 2);
     D.resize(quad_.size(), 2);
@@ -567,6 +612,8 @@ public:
   }
 
   /// Σ_g w_g φ_I(s_g) T_g: the load of values T given at the Gauss points (G x 2).
+  /// @param T one row per Gauss point (e.g. the image force there).
+  /// @return one row per particle.
   Eigen::MatrixX2d load(const Eigen::MatrixX2d& T) const {
     Eigen::MatrixX2d R;
     load(T, R);
@@ -586,6 +633,9 @@ public:
   }
 
   /// Nodal values whose contour is the L2 projection of target(s) (a callable s -> Vector2d).
+  /// @param target called at every Gauss point's parameter.
+  /// @return one row per particle.
+  /// @throws efg::Error when the mass matrix is singular or the result is not finite.
   template <class Target>
   Eigen::MatrixX2d fit(const Target& target) const {
     Eigen::MatrixX2d T(quad_.size(), 2);
@@ -599,6 +649,9 @@ public:
   }
 
   /// The contour sampled at `per_cell` points per interval between particles (open: plus the end).
+  /// @param U nodal values, one row per particle.
+  /// @param per_cell >= 1.
+  /// @return one point per column.
   Eigen::Matrix2Xd sample(const Eigen::MatrixX2d& U, int per_cell) const {
     EFG_REQUIRE(per_cell >= 1, "EfgContour::sample: per_cell = ", per_cell, ", expected >= 1");
     const Index count = cells() * per_cell + (closed_ ? 0 : 1);
@@ -623,6 +676,9 @@ public:
 
   /// A polyline through v(s_0), the Gauss points in order and (open) v(L), from the Gauss
   /// values X: the cheap dense sample used to re-parametrise.
+  /// @param U nodal values, one row per particle.
+  /// @param X at_gauss(U), one row per Gauss point.
+  /// @return one point per column.
   Eigen::Matrix2Xd gauss_polyline(const Eigen::MatrixX2d& U, const Eigen::MatrixX2d& X) const {
     Eigen::Matrix2Xd P(2, X.rows() + (closed_ ? 1 : 2));
     P.col(0) = point(U, params_[0]);
@@ -821,6 +877,19 @@ inline void check_finite_state(const Eigen::MatrixX2d& U, int iteration, const c
 
 /// The EFG snake: evolves `initial` (a polyline, one point per column, closed or open as
 /// options.ends says) under `force` on `domain`.
+/// @tparam Basis a 1D basis (QuadraticBasis<1> by default: C^1 tangents along the contour).
+/// @tparam Weight a WeightFunction.
+/// @tparam Force see the Force concept in the file comment (FieldForce for a GVF).
+/// @param initial the starting polyline in px, inside the domain; at least 3 points (closed) or
+///                2 (open), not self-intersecting for a meaningful result.
+/// @param force the image force, called at points clamped to the domain.
+/// @param domain the image extent (FieldForce::domain()), at least 2 x 2 px.
+/// @param options physics, evolution, spacing and stopping (checked: efg::Error when invalid).
+/// @param efg_options supports, Gauss points and output sampling.
+/// @return the final contour, particles and why the run stopped; a run that stops for any other
+///         reason than SnakeStop::converged still returns its last contour.
+/// @throws efg::Error for invalid options or input, or when adaptivity would exceed
+///         max_particles (a force step too large for gamma).
 template <class Basis = QuadraticBasis<1>, class Weight = CubicSpline, class Force>
 SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const ImageDomain& domain,
                       const SnakeOptions& options, const EfgSnakeOptions& efg_options = {}) {
@@ -937,6 +1006,8 @@ SnakeResult efg_snake(const Eigen::Matrix2Xd& initial, const Force& force, const
 
 /// The classical finite-difference snake (Kass et al.; Xu & Prince's semi-implicit scheme) on
 /// the same force, as the baseline.
+/// @param initial, force, domain, options as for efg_snake (the FD points are the particles).
+/// @return as for efg_snake; coefficients and particles are the FD points.
 template <class Force>
 SnakeResult fd_snake(const Eigen::Matrix2Xd& initial, const Force& force, const ImageDomain& domain,
                      const SnakeOptions& options) {
