@@ -58,7 +58,8 @@ if(DOXYGEN_FOUND)
   # Headers whose documented functions say what every parameter and the return value are.
   set(_complete_headers efg/approx/basis.hpp efg/approx/mls.hpp efg/approx/node_cloud.hpp efg/approx/periodic.hpp
                         efg/approx/shape_functions.hpp efg/approx/support.hpp efg/approx/weight.hpp
-                        efg/apps/annulus.hpp efg/apps/lv_tracking.hpp efg/apps/ring_compression.hpp efg/apps/snake.hpp)
+                        efg/apps/annulus.hpp efg/apps/lv_tracking.hpp efg/apps/ring_compression.hpp efg/apps/snake.hpp
+                        efg/io/hdf5.hpp efg/io/xdmf.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

@@ -129,6 +129,9 @@ inline bool valid_name(const std::string& name) {
 class Hdf5File {
 public:
   /// Creates (or truncates) `path` for writing.
+  /// @param path the file; its folder must exist.
+  /// @return the open, writable file.
+  /// @throws efg::Error when the file cannot be created, with HDF5's reason.
   static Hdf5File create(const std::filesystem::path& path) {
     detail::QuietHdf5 quiet;
     Hdf5File file(path);
@@ -138,7 +141,11 @@ public:
     return file;
   }
 
-  /// Opens an existing file read-only.
+  /// Opens an existing file read-only. Sizes declared in the file are checked against its bytes
+  /// on disk, so a truncated or corrupt file is an efg::Error here or at read(), never a crash.
+  /// @param path an existing HDF5 file.
+  /// @return the open, read-only file.
+  /// @throws efg::Error for a missing, empty, non-HDF5, truncated or corrupt file.
   static Hdf5File open(const std::filesystem::path& path) {
     detail::QuietHdf5 quiet;
     std::error_code ec;
@@ -162,9 +169,11 @@ public:
     return file;
   }
 
+  /// @return the path given to create() or open().
   const std::filesystem::path& path() const { return path_; }
 
-  /// Whether an object (dataset or group) exists at the absolute path `dataset`.
+  /// @param dataset an absolute path such as "/fields/u".
+  /// @return whether an object (dataset or group) exists there.
   bool contains(const std::string& dataset) const {
     detail::QuietHdf5 quiet;
     check_path(dataset);
@@ -184,7 +193,9 @@ public:
     return true;
   }
 
-  /// Names of the members of a group ("" when the group does not exist).
+  /// @param group an absolute group path such as "/fields".
+  /// @return the names of its members; none when the group does not exist.
+  /// @throws efg::Error when `group` is not a group, or its member names are corrupt.
   std::vector<std::string> members(const std::string& group) const {
     detail::QuietHdf5 quiet;
     std::vector<std::string> names;
@@ -211,6 +222,8 @@ public:
 
   /// Writes `values` (components x count) as the dataset `dataset` (count, or count x
   /// components), creating the parent groups.
+  /// @param dataset an absolute path, e.g. "/fields/u"; not yet in the file.
+  /// @param values finite (else efg::Error: NaN is never written).
   void write(const std::string& dataset, const Eigen::MatrixXd& values) {
     EFG_REQUIRE(values.allFinite(), "hdf5: file '", path_.string(), "', dataset '", dataset,
                 "': values must be finite");
@@ -219,12 +232,17 @@ public:
 
   /// Writes `values` as a rank-1 dataset of 64-bit integers (e.g. the Polyvertex connectivity
   /// that XDMF readers such as meshio need).
+  /// @param dataset an absolute path.
+  /// @param values the integers.
   void write_integers(const std::string& dataset, const std::vector<std::int64_t>& values) {
     create_dataset(dataset, static_cast<Index>(values.size()), 1, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
   }
 
   /// Attaches the string attribute `name` = `value` to `object` ("/" for the file, or a
   /// dataset path), replacing one of the same name.
+  /// @param object "/" or an existing dataset.
+  /// @param name attribute name.
+  /// @param value attribute text.
   void set_attribute(const std::string& object, const std::string& name, const std::string& value) {
     const detail::Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
     const bool ok = type.valid() && H5Tset_size(type.get(), std::max<std::size_t>(1, value.size())) >= 0 &&
@@ -236,6 +254,9 @@ public:
   }
 
   /// Attaches the number attribute `name` = `value` to `object`.
+  /// @param object "/" or an existing dataset.
+  /// @param name attribute name.
+  /// @param value finite (else efg::Error).
   void set_attribute(const std::string& object, const std::string& name, double value) {
     EFG_REQUIRE(std::isfinite(value), "hdf5: file '", path_.string(), "': attribute '", name, "' of '", object,
                 "' = ", value, "; expected a finite value");
@@ -243,6 +264,10 @@ public:
   }
 
   /// Reads a rank-1 (count) or rank-2 (count x components) numeric dataset as components x count.
+  /// @param dataset an absolute path to a float or integer dataset, not empty.
+  /// @return components x count doubles (1 x count for rank 1).
+  /// @throws efg::Error for a missing, non-numeric, filtered-but-unavailable, wrong-rank, empty
+  ///         or corrupt dataset.
   Eigen::MatrixXd read(const std::string& dataset) const {
     detail::QuietHdf5 quiet;
     EFG_REQUIRE(contains(dataset), "hdf5: file '", path_.string(), "' has no dataset '", dataset, "'");
@@ -615,6 +640,9 @@ struct NodeData {
 
 /// Adds one scalar field per row of `values` (components x n) to `fields`, named by `names`
 /// (e.g. sigma_xx, sigma_yy, sigma_xy for a 2D Voigt stress), so every reader shows each by name.
+/// @param[in,out] fields gains one 1 x n field per row, replacing fields of the same names.
+/// @param values components x n.
+/// @param names one per row of values (else efg::Error).
 inline void add_components(std::map<std::string, Eigen::MatrixXd>& fields, const Eigen::MatrixXd& values,
                            const std::vector<std::string>& names) {
   EFG_REQUIRE(static_cast<Index>(names.size()) == values.rows(), "add_components: ", names.size(), " names for ",
@@ -624,6 +652,8 @@ inline void add_components(std::map<std::string, Eigen::MatrixXd>& fields, const
 
 /// NodeData with the positions and support radii of a node cloud (anything with size(),
 /// position(i) and support_radius(i), such as efg::NodeCloud<Dim>).
+/// @param cloud not empty.
+/// @return nodes (dim x n) and supports (1 x n, the support_radius of each node); no fields.
 template <class Cloud>
 NodeData node_data_of(const Cloud& cloud) {
   NodeData data;
@@ -639,6 +669,8 @@ NodeData node_data_of(const Cloud& cloud) {
 }
 
 /// The XDMF file of the nodes written beside an HDF5 file: same name, extension .xmf.
+/// @param h5_path the HDF5 file.
+/// @return h5_path with the extension .xmf.
 inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_extension(".xmf");
@@ -646,6 +678,8 @@ inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path)
 }
 
 /// The XDMF file of the sample points: `<name>_points.xmf`.
+/// @param h5_path the HDF5 file, `<name>.h5` say.
+/// @return `<name>_points.xmf` in the same folder.
 inline std::filesystem::path xdmf_points_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_filename(h5_path.stem().string() + "_points.xmf");
@@ -715,6 +749,8 @@ inline void refuse_xdmf_name(const std::filesystem::path& h5_path, const char* w
 
 /// Writes `data` to `h5_path` and its XDMF descriptions (xdmf_path_for, xdmf_points_path_for);
 /// refuses an `h5_path` ending in .xmf, whose description would overwrite the data.
+/// @param h5_path the HDF5 file, created or truncated.
+/// @param data nodes and fields with consistent sizes (else efg::Error, nothing written).
 inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
   detail::refuse_xdmf_name(h5_path, "write_node_data");
   detail::check_node_data(data, "write_node_data for '" + h5_path.string() + "'");
@@ -759,8 +795,8 @@ inline void write_node_data(const std::filesystem::path& h5_path, const NodeData
 /// Frames of one point set: its positions and fields at increasing times (see the layout at
 /// the top). A single entry in `points` serves every frame (fixed points).
 struct TimeSeries {
-  std::string name = "frames";
-  std::vector<double> times;
+  std::string name = "frames";  ///< the collection's name in the XDMF file
+  std::vector<double> times;    ///< one per frame, increasing
   std::vector<Eigen::MatrixXd> points;                          ///< dim x n per frame, or one for all
   std::vector<std::map<std::string, Eigen::MatrixXd>> fields;   ///< per frame: components x n each
   std::map<std::string, std::string> attributes;                ///< of the file
@@ -768,6 +804,8 @@ struct TimeSeries {
 };
 
 /// Writes `series` to `h5_path` and its temporal XDMF collection to xdmf_path_for(h5_path).
+/// @param h5_path the HDF5 file, created or truncated; not ending in .xmf.
+/// @param series at least one frame, with consistent sizes (else efg::Error).
 inline void write_time_series(const std::filesystem::path& h5_path, const TimeSeries& series) {
   detail::refuse_xdmf_name(h5_path, "write_time_series");
   const std::string where = "write_time_series for '" + h5_path.string() + "'";
@@ -818,6 +856,9 @@ inline void write_time_series(const std::filesystem::path& h5_path, const TimeSe
 }
 
 /// Reads a node file written by write_node_data (or any file with the same layout).
+/// @param h5_path the file.
+/// @return nodes, supports, fields, points and point fields; attributes and units are not read.
+/// @throws efg::Error for a missing or corrupt file or inconsistent sizes.
 inline NodeData read_node_data(const std::filesystem::path& h5_path) {
   const Hdf5File file = Hdf5File::open(h5_path);
   NodeData data;

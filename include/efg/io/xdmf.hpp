@@ -33,27 +33,30 @@ namespace efg::io {
 /// A dataset of `rows` entities with `columns` components each (columns == 1: rank 1).
 struct XdmfArray {
   std::string dataset;  ///< absolute HDF5 path, e.g. "/fields/displacement"
-  Index rows = 0;
-  Index columns = 1;
+  Index rows = 0;       ///< entities (points)
+  Index columns = 1;    ///< components per entity
   bool integer = false;  ///< 64-bit integers (connectivity) instead of doubles
 };
 
+/// A named field of a grid, typed by its columns: Scalar (1), Vector (2, 3), Tensor6 (6),
+/// Tensor (9), else Matrix.
 struct XdmfAttribute {
-  std::string name;
-  XdmfArray data;
+  std::string name;  ///< as readers show it, e.g. sigma_xx
+  XdmfArray data;    ///< one row per point
 };
 
+/// A point set with explicit Polyvertex connectivity (what meshio and ParaView both read).
 struct XdmfPointGrid {
-  std::string name;
+  std::string name;        ///< the grid's name
   XdmfArray geometry;      ///< rows points, 2 or 3 columns
   XdmfArray connectivity;  ///< rows integers 0 .. rows - 1 (integer = true)
-  std::vector<XdmfAttribute> attributes;
+  std::vector<XdmfAttribute> attributes;  ///< fields on the points
 };
 
 /// One grid of a time series and its time.
 struct XdmfTimeStep {
-  double time = 0;
-  XdmfPointGrid grid;
+  double time = 0;     ///< strictly increasing along a series
+  XdmfPointGrid grid;  ///< complete in itself (topology, geometry, attributes)
 };
 
 namespace detail {
@@ -133,6 +136,9 @@ constexpr const char* xdmf_tail = "  </Domain>\n</Xdmf>\n";
 
 /// The XDMF document of `grid`, whose arrays are in the HDF5 file `h5_name` (a path relative
 /// to the XDMF file, normally just the file name).
+/// @param h5_name not empty (else efg::Error).
+/// @param grid the point set and its fields.
+/// @return the XML text.
 inline std::string xdmf_document(const std::string& h5_name, const XdmfPointGrid& grid) {
   detail::check_h5_name(h5_name);
   std::ostringstream out;
@@ -144,6 +150,10 @@ inline std::string xdmf_document(const std::string& h5_name, const XdmfPointGrid
 
 /// The XDMF document of a time series named `name`: a temporal collection of `steps` (times
 /// strictly increasing), each grid complete (its own topology, geometry and attributes).
+/// @param h5_name not empty.
+/// @param name the collection's name.
+/// @param steps at least one frame, finite times strictly increasing (else efg::Error).
+/// @return the XML text.
 inline std::string xdmf_time_series(const std::string& h5_name, const std::string& name,
                                     const std::vector<XdmfTimeStep>& steps) {
   detail::check_h5_name(h5_name);
@@ -165,6 +175,8 @@ inline std::string xdmf_time_series(const std::string& h5_name, const std::strin
 
 /// Writes an XDMF `text` (xdmf_document, xdmf_time_series) to `path`; a file that cannot be
 /// written raises efg::Error.
+/// @param path the .xmf file, created or truncated.
+/// @param text the document.
 inline void write_xdmf(const std::filesystem::path& path, const std::string& text) {
   std::ofstream file(path, std::ios::binary | std::ios::trunc);
   EFG_REQUIRE(file.good(), "xdmf: cannot open '", path.string(), "' for writing");
