@@ -59,7 +59,9 @@ if(DOXYGEN_FOUND)
   set(_complete_headers efg/approx/basis.hpp efg/approx/mls.hpp efg/approx/node_cloud.hpp efg/approx/periodic.hpp
                         efg/approx/shape_functions.hpp efg/approx/support.hpp efg/approx/weight.hpp
                         efg/apps/annulus.hpp efg/apps/lv_tracking.hpp efg/apps/ring_compression.hpp efg/apps/snake.hpp
-                        efg/io/hdf5.hpp efg/io/xdmf.hpp)
+                        efg/io/hdf5.hpp efg/io/xdmf.hpp efg/vision/gvf.hpp efg/vision/image.hpp efg/vision/metrics.hpp
+                        efg/vision/phantoms.hpp efg/vision/ring_phantoms.hpp efg/vision/tag_detection.hpp
+                        efg/vision/tagged_mri.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

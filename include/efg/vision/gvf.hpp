@@ -360,6 +360,8 @@ inline ComponentSolve solve_component(GVFMultigrid& mg, const Eigen::ArrayXXd& r
 }  // namespace detail
 
 /// Central-difference gradient (one-sided at the border; 0 along an axis of length 1).
+/// @param img not empty, finite.
+/// @return d img / dx (along columns) in u and d img / dy (along rows) in v, per pixel.
 inline VectorField gradient(const Eigen::ArrayXXd& img) {
   detail::require_image(img, "gradient");
   const Index rows = img.rows(), cols = img.cols();
@@ -380,6 +382,9 @@ inline VectorField gradient(const Eigen::ArrayXXd& img) {
 
 /// G_sigma * I: Gaussian smoothing (standard deviation sigma px, truncated at 4 sigma, borders
 /// reflected; sigma = 0 returns the image), e.g. to suppress a periodic pattern before segmenting.
+/// @param img not empty, finite.
+/// @param sigma >= 0, px.
+/// @return the smoothed image, same size.
 inline Eigen::ArrayXXd gaussian_blur(const Eigen::ArrayXXd& img, double sigma) {
   detail::require_image(img, "gaussian_blur");
   const auto longest = static_cast<double>(std::max(img.rows(), img.cols()));
@@ -391,6 +396,9 @@ inline Eigen::ArrayXXd gaussian_blur(const Eigen::ArrayXXd& img, double sigma) {
 /// Edge map f = |grad(G_sigma * I)|^2 divided by its maximum, so f is in [0, 1] (all zero for a
 /// constant image). G_sigma: Gaussian of standard deviation sigma pixels, truncated at 4 sigma,
 /// borders reflected; sigma = 0 means no smoothing. Cost O(pixels * sigma).
+/// @param img not empty, finite; any range.
+/// @param sigma >= 0, px: larger suppresses noise and texture but widens and merges edges.
+/// @return f, same size, in [0, 1].
 inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
   detail::require_image(img, "edge_map");
   const auto longest = static_cast<double>(std::max(img.rows(), img.cols()));
@@ -408,6 +416,10 @@ inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
 /// Gradient vector flow of the edge map f (see the file comment), from v = 0. A constant f gives
 /// v = 0 without iterating. Throws efg::Error for an empty or non-finite f or invalid options; a
 /// solve that hits max_iterations returns converged = false.
+/// @param f the edge map (edge_map), not empty, finite.
+/// @param options mu > 0 (larger: smoother field reaching further from the edges), tolerance,
+///                max_iterations.
+/// @return the field, its residual, iterations and whether both components converged.
 inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions& options = {}) {
   detail::require_image(f, "gradient_vector_flow");
   EFG_REQUIRE(std::isfinite(options.mu) && options.mu > 0, "gradient_vector_flow: mu = ", options.mu,
@@ -441,6 +453,9 @@ inline GVFResult gradient_vector_flow(const Eigen::ArrayXXd& f, const GVFOptions
 
 /// Bilinear interpolation of img at (x, y); points outside the pixel-centre grid are clamped
 /// to its border.
+/// @param img not empty.
+/// @param xy point, x = column, y = row (pixel centres at integers).
+/// @return the interpolated value.
 inline double sample(const Eigen::ArrayXXd& img, const Eigen::Vector2d& xy) {
   EFG_REQUIRE(img.size() > 0, "sample: image is empty, expected at least one pixel");
   EFG_REQUIRE(std::isfinite(xy.x()) && std::isfinite(xy.y()), "sample: point (", xy.x(), ", ", xy.y(),
@@ -455,6 +470,9 @@ inline double sample(const Eigen::ArrayXXd& img, const Eigen::Vector2d& xy) {
 }
 
 /// Bilinear interpolation of both components at (x, y), clamped at the border.
+/// @param field not empty.
+/// @param xy point, x = column, y = row.
+/// @return (u, v) at xy.
 inline Eigen::Vector2d sample(const VectorField& field, const Eigen::Vector2d& xy) {
   EFG_REQUIRE(field.u.rows() == field.v.rows() && field.u.cols() == field.v.cols(),
               "sample: field components differ in size (u ", field.u.rows(), " x ", field.u.cols(), ", v ",

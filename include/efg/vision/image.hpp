@@ -29,17 +29,19 @@
 
 namespace efg::vision {
 
+/// Bits per sample of a written gray image.
 enum class BitDepth { u8, u16 };
 
+/// An 8-bit colour (red by default).
 struct Rgb {
-  std::uint8_t r = 255, g = 0, b = 0;
+  std::uint8_t r = 255, g = 0, b = 0;  ///< components, 0..255
 };
 
 /// One curve of an overlay: a polyline in pixel coordinates (x, y) and how to draw it.
 struct OverlayCurve {
-  Contour points;
-  bool closed = true;
-  Rgb colour{};
+  Contour points;         ///< pixel coordinates of the input image (x = column, y = row)
+  bool closed = true;     ///< draw the closing segment
+  Rgb colour{};           ///< line and marker colour
   int thickness = 1;      ///< line width in output pixels
   int marker_radius = 0;  ///< > 0 draws a dot of this radius (output pixels) at every point
 };
@@ -207,6 +209,9 @@ inline void write_cv(const std::string& path, const cv::Mat& mat, const char* wh
 /// files are taken as they are (must be finite). Throws efg::Error naming the path for a missing,
 /// unreadable, empty or undecodable file, and for one larger than options.max_pixels (read from
 /// the header before decoding for PNG, JPEG, Netpbm, BMP and TIFF; after decoding otherwise).
+/// @param path the image file.
+/// @param options the pixel limit.
+/// @return rows x columns gray values in [0, 1] (floating-point files: as stored).
 inline Eigen::ArrayXXd load_image(const std::string& path, const ImageLoadOptions& options = {}) {
   EFG_REQUIRE(options.max_pixels >= 1, "load_image: max_pixels = ", options.max_pixels, ", expected >= 1");
   std::error_code ec;
@@ -288,12 +293,19 @@ inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves
 
 /// Writes img as a gray image (format from the extension), values clamped to [0, 1] and rounded
 /// to 8 or 16 bits (16-bit needs PNG, TIFF or PGM). Throws efg::Error naming the path on failure.
+/// @param path output file; its extension picks the format.
+/// @param img gray values, rows x columns, not empty.
+/// @param depth u8 or u16.
 inline void save_image(const std::string& path, const Eigen::ArrayXXd& img, BitDepth depth = BitDepth::u8) {
   detail::write_cv(path, detail::to_cv_gray(img, depth, "save_image", path), "save_image");
 }
 
 /// Writes img (gray, clamped to [0, 1]) enlarged `scale` times with the curves drawn in colour
 /// (anti-aliased, sub-pixel positions). Throws efg::Error naming the path on failure.
+/// @param path output file (PNG, say).
+/// @param img gray background.
+/// @param curves drawn in order, later ones on top.
+/// @param scale 1..16 output pixels per image pixel.
 inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, const std::vector<OverlayCurve>& curves,
                          int scale = 1) {
   EFG_REQUIRE(scale >= 1 && scale <= 16, "save_overlay: scale = ", scale, ", expected 1..16");
@@ -308,6 +320,12 @@ inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, co
 /// `mask` is set and black elsewhere, enlarged `scale` times, with a colour bar on the right
 /// labelled lo and hi, and the curves drawn on top as in save_overlay. One fixed scale across
 /// several maps is what makes them comparable (the seed's Fig. 6).
+/// @param path output file.
+/// @param values the field per pixel, the size of `mask`.
+/// @param mask where to colour.
+/// @param lo, hi the colour bar's ends, lo < hi; values outside are clamped.
+/// @param curves drawn on top, as in save_overlay.
+/// @param scale 1..16 output pixels per image pixel.
 inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& values, const Mask& mask, double lo,
                             double hi, const std::vector<OverlayCurve>& curves = {}, int scale = 4) {
   EFG_REQUIRE(values.rows() == mask.rows() && values.cols() == mask.cols() && values.size() > 0, "save_colour_map: values ",
@@ -355,6 +373,11 @@ inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& valu
 
 /// Convenience overload: closed[k] says whether polylines[k] is closed (all closed if empty);
 /// colours cycle through red, green, blue, yellow, magenta, cyan.
+/// @param path output file.
+/// @param img gray background.
+/// @param polylines pixel coordinates.
+/// @param closed none, or one flag per polyline.
+/// @param scale 1..16.
 inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, const std::vector<Contour>& polylines,
                          const std::vector<bool>& closed = {}, int scale = 1) {
   EFG_REQUIRE(closed.empty() || closed.size() == polylines.size(), "save_overlay: ", closed.size(),

@@ -20,9 +20,13 @@
 
 namespace efg::vision {
 
+/// A binary image, rows x columns like the gray images.
 using Mask = Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>;
+/// A polyline or polygon in pixel coordinates (x = column, y = row); closed ones do not repeat
+/// the first point.
 using Contour = std::vector<Eigen::Vector2d>;
 
+/// Whether a contour's last point joins its first.
 enum class Closure { closed, open };
 
 /// Largest accepted |x| or |y| of a contour point, px: beyond it a double no longer resolves a
@@ -126,6 +130,8 @@ inline std::vector<double> arc_length_weights(const Contour& line, Closure closu
 }  // namespace detail
 
 /// Dice coefficient 2 |A and B| / (|A| + |B|) of two masks of the same size; 1 when both are empty.
+/// @param a, b masks of one size, not 0 x 0 (else efg::Error).
+/// @return the coefficient in [0, 1].
 inline double dice(const Mask& a, const Mask& b) {
   EFG_REQUIRE(a.size() > 0 && b.size() > 0, "dice: a mask is empty (", a.rows(), " x ", a.cols(), " and ", b.rows(),
               " x ", b.cols(), "), expected at least one pixel");
@@ -138,6 +144,9 @@ inline double dice(const Mask& a, const Mask& b) {
 
 /// Pixels of a rows x cols image whose centre lies inside the polygons (even-odd rule, so a
 /// contour inside another makes a hole).
+/// @param polygons at least one, each with at least 3 finite points.
+/// @param rows, cols the image size, > 0.
+/// @return the mask.
 inline Mask rasterize(const std::vector<Contour>& polygons, Index rows, Index cols) {
   EFG_REQUIRE(rows > 0 && cols > 0, "rasterize: image size ", rows, " x ", cols, ", expected positive");
   EFG_REQUIRE(!polygons.empty(), "rasterize: no polygons given");
@@ -146,11 +155,18 @@ inline Mask rasterize(const std::vector<Contour>& polygons, Index rows, Index co
 }
 
 /// Pixels of a rows x cols image whose centre lies inside the closed polygon.
+/// @param polygon at least 3 finite points.
+/// @param rows, cols the image size, > 0.
+/// @return the mask.
 inline Mask rasterize(const Contour& polygon, Index rows, Index cols) {
   return rasterize(std::vector<Contour>{polygon}, rows, cols);
 }
 
 /// Distance from p to the polyline (closed: including the segment from the last point to the first).
+/// @param p any point.
+/// @param contour at least one finite point.
+/// @param closure whether the closing segment counts.
+/// @return the distance, px.
 inline double distance_to_contour(const Eigen::Vector2d& p, const Contour& contour, Closure closure = Closure::closed) {
   detail::require_contour(contour, 1, "distance_to_contour", "contour");
   return detail::distances_to(Contour{p}, contour, closure).front();
@@ -158,6 +174,9 @@ inline double distance_to_contour(const Eigen::Vector2d& p, const Contour& conto
 
 /// Symmetric Hausdorff distance: the largest distance from a point of either contour to the other
 /// polyline. Both contours have the same closure.
+/// @param a, b at least one finite point each.
+/// @param closure of both.
+/// @return the distance, px.
 inline double hausdorff_distance(const Contour& a, const Contour& b, Closure closure = Closure::closed) {
   detail::require_contour(a, 1, "hausdorff_distance", "contour a");
   detail::require_contour(b, 1, "hausdorff_distance", "contour b");
@@ -169,6 +188,9 @@ inline double hausdorff_distance(const Contour& a, const Contour& b, Closure clo
 
 /// Symmetric mean contour distance: the average of (mean distance from a to b) and (mean
 /// distance from b to a), each mean weighted by arc length along the contour it runs over.
+/// @param a, b at least one finite point each.
+/// @param closure of both.
+/// @return the distance, px.
 inline double mean_contour_distance(const Contour& a, const Contour& b, Closure closure = Closure::closed) {
   detail::require_contour(a, 1, "mean_contour_distance", "contour a");
   detail::require_contour(b, 1, "mean_contour_distance", "contour b");

@@ -25,15 +25,17 @@
 
 namespace efg::vision {
 
+/// A synthetic image with its exact segmentation.
 struct Phantom {
-  Eigen::ArrayXXd image;
-  Mask mask;
+  Eigen::ArrayXXd image;  ///< noise-free, anti-aliased: foreground over the shape, background outside
+  Mask mask;              ///< pixels whose centre lies inside the shape
   std::vector<Contour> contours;  ///< boundary curves; the ring has two (outer first)
 };
 
+/// Grey levels, anti-aliasing and contour sampling of the phantoms.
 struct PhantomStyle {
-  double foreground = 1.0;
-  double background = 0.0;
+  double foreground = 1.0;  ///< grey level inside the shape
+  double background = 0.0;  ///< grey level outside
   int supersampling = 4;         ///< sub-samples per pixel and axis for anti-aliasing (1 = binary image)
   double contour_spacing = 0.25; ///< largest distance between consecutive contour points, pixels
   /// A shape whose contour needs more points at contour_spacing is refused (a radius of 1e7 px
@@ -46,12 +48,14 @@ struct PhantomStyle {
 struct UShape {
   Eigen::Vector2d centre{0, 0};  ///< centre of the outer box
   double width = 0, height = 0;  ///< outer box
-  double slot_width = 0, slot_depth = 0;
-  double corner_radius = 0;
+  double slot_width = 0, slot_depth = 0;  ///< the slot, 0 < width < box width, 0 < depth < box height
+  double corner_radius = 0;              ///< >= 0, below half the shortest edge
 
   /// Proportions like the paper's figure, centred in a rows x cols image: the box spans 60% of
   /// the smaller side, the slot is a third of the width and two thirds of the height deep,
   /// corners rounded by an eighth of the slot width.
+  /// @param rows, cols the image size.
+  /// @return the shape.
   static UShape centred(Index rows, Index cols) {
     const double side = 0.6 * static_cast<double>(std::min(rows, cols));
     UShape u;
@@ -180,6 +184,11 @@ private:
 }  // namespace detail
 
 /// Bright disk of the given radius (pixels) centred at (x, y) = centre.
+/// @param rows, cols the image size, > 0.
+/// @param centre x = column, y = row.
+/// @param radius > 0, px.
+/// @param style grey levels and sampling.
+/// @return image, mask and the one contour.
 inline Phantom disk_phantom(Index rows, Index cols, const Eigen::Vector2d& centre, double radius,
                             const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "disk_phantom");
@@ -192,6 +201,12 @@ inline Phantom disk_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
 }
 
 /// Bright ellipse with semi-axes semi_x, semi_y, rotated by angle (radians, from +x toward +y).
+/// @param rows, cols the image size, > 0.
+/// @param centre x = column, y = row.
+/// @param semi_x, semi_y > 0, px.
+/// @param angle finite, radians.
+/// @param style grey levels and sampling.
+/// @return image, mask and the one contour.
 inline Phantom ellipse_phantom(Index rows, Index cols, const Eigen::Vector2d& centre, double semi_x, double semi_y,
                                double angle = 0, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "ellipse_phantom");
@@ -207,6 +222,10 @@ inline Phantom ellipse_phantom(Index rows, Index cols, const Eigen::Vector2d& ce
 }
 
 /// Bright U-shape (see UShape); its slot opens toward y = 0 (the top of the image).
+/// @param rows, cols the image size, > 0.
+/// @param u the shape (UShape::centred for the paper's proportions).
+/// @param style grey levels and sampling.
+/// @return image, mask and the one contour.
 inline Phantom u_shape_phantom(Index rows, Index cols, const UShape& u, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "u_shape_phantom");
   detail::require_style(style, "u_shape_phantom");
@@ -239,6 +258,11 @@ inline Phantom u_shape_phantom(Index rows, Index cols, const UShape& u, const Ph
 
 /// Bright annulus inner_radius < |p - centre| < outer_radius. Contours: outer circle, then
 /// inner circle, both in the direction of increasing angle atan2(y - cy, x - cx).
+/// @param rows, cols the image size, > 0.
+/// @param centre x = column, y = row.
+/// @param inner_radius, outer_radius 0 < inner < outer, px.
+/// @param style grey levels and sampling.
+/// @return image, mask of the wall and the two contours.
 inline Phantom ring_phantom(Index rows, Index cols, const Eigen::Vector2d& centre, double inner_radius,
                             double outer_radius, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "ring_phantom");
@@ -261,6 +285,10 @@ inline Phantom ring_phantom(Index rows, Index cols, const Eigen::Vector2d& centr
 /// deviation). The result is not clamped. Normal deviates come from std::mt19937_64 seeded with
 /// `seed` via the Box-Muller transform (written out, so a seed gives the same image with any
 /// standard library). Throws for a constant image (SNR undefined) or a non-finite snr_db.
+/// @param img the clean image, not constant.
+/// @param snr_db finite; lower is noisier (0 dB: noise variance equals the image's).
+/// @param seed the same seed gives the same noise.
+/// @return the noisy image.
 inline Eigen::ArrayXXd add_gaussian_noise(const Eigen::ArrayXXd& img, double snr_db, std::uint64_t seed) {
   EFG_REQUIRE(img.size() > 0, "add_gaussian_noise: image is empty, expected at least one pixel");
   EFG_REQUIRE(img.allFinite(), "add_gaussian_noise: image has non-finite pixels");

@@ -21,8 +21,10 @@
 
 namespace efg::vision {
 
+/// A ring between an inner ellipse and an outer curve at a varying wall thickness (an LV-like
+/// wall); see the file comment for the curves.
 struct RingShape {
-  Eigen::Vector2d centre{64, 64};
+  Eigen::Vector2d centre{64, 64};      ///< centre of the inner ellipse, px
   double inner_x = 24, inner_y = 24;   ///< inner semi-axes, px
   double angle = 0;                    ///< rotation of the inner ellipse, radians
   double wall = 12;                    ///< mean wall thickness, px
@@ -67,6 +69,9 @@ inline Contour ring_curve(const RingShape& s, double wall_factor, double spacing
 }  // namespace detail
 
 /// The exact inner and outer curves of `shape` (inner first), sampled every <= spacing px.
+/// @param shape a valid shape (else efg::Error).
+/// @param spacing > 0, px.
+/// @return {inner, outer}.
 inline std::vector<Contour> ring_contours(const RingShape& shape, double spacing = 0.25) {
   detail::require_ring_shape(shape, "ring_contours");
   EFG_REQUIRE(std::isfinite(spacing) && spacing > 0, "ring_contours: spacing = ", spacing, ", expected a finite value > 0");
@@ -75,6 +80,10 @@ inline std::vector<Contour> ring_contours(const RingShape& shape, double spacing
 
 /// The ring phantom of `shape`: image, mask of the wall and contours (outer first, as
 /// ring_phantom), noise-free; add_gaussian_noise gives the SNR levels.
+/// @param rows, cols the image size, > 0.
+/// @param shape a valid shape.
+/// @param style grey levels and sampling.
+/// @return image, mask of the wall and {outer, inner}.
 inline Phantom ring_shape_phantom(Index rows, Index cols, const RingShape& shape, const PhantomStyle& style = {}) {
   detail::require_phantom_size(rows, cols, "ring_shape_phantom");
   detail::require_style(style, "ring_shape_phantom");

@@ -64,12 +64,15 @@ namespace efg::vision {
 /// Tag geometry as the scanner set it: period (pixels) and the angle of set 1's normal from +x
 /// toward +y; set 2's normal is set 1's turned by +90 degrees.
 struct TagGrid {
-  double period_px = 0;
-  double angle_rad = 0;
+  double period_px = 0;  ///< tag period, px (> 0)
+  double angle_rad = 0;  ///< set 1's normal from +x toward +y
 };
 
+/// What meets at a crossing: two tag lines, or a tag line and the endo- or epicardium.
 enum class CrossingKind { tag_tag, tag_endo, tag_epi };
 
+/// @param kind the kind to name.
+/// @return "tag-tag", "tag-endo" or "tag-epi".
 inline const char* to_string(CrossingKind kind) {
   switch (kind) {
     case CrossingKind::tag_tag: return "tag-tag";
@@ -81,17 +84,19 @@ inline const char* to_string(CrossingKind kind) {
 
 /// The myocardium of one frame: two closed polylines in pixel coordinates.
 struct WallContours {
-  Contour endocardium, epicardium;
+  Contour endocardium, epicardium;  ///< the wall lies between them
 };
 
+/// One detected crossing in one frame.
 struct TagCrossing {
   int id = -1;  ///< the same crossing (material point) in every frame
-  CrossingKind kind = CrossingKind::tag_tag;
+  CrossingKind kind = CrossingKind::tag_tag;  ///< what meets there
   int set = -1;                    ///< tag set (0 or 1) whose line meets the contour; -1 for tag-tag
   Eigen::Vector2d position{0, 0};  ///< pixels
   double confidence = 0;           ///< see the header
 };
 
+/// Window, thresholds and Newton iteration of HarmonicPhase and TagTracker.
 struct TagDetectorOptions {
   double window_periods = 0.5;     ///< Gaussian window standard deviation, in tag periods (see docs/tagged_mri.md)
   double min_confidence = 0.02;    ///< weaker crossings are reported missing
@@ -202,12 +207,17 @@ class HarmonicPhase {
 public:
   using Waves = std::array<Eigen::Vector2d, 2>;
 
+  /// The phases at one point.
   struct Sample {
     std::array<double, 2> phase{0, 0};  ///< φ_1, φ_2 in [-π, π]; 0 on a tag line
     double confidence = 0;              ///< fraction of the windowed variance the grid explains, times coverage
     bool valid = false;                 ///< false where the window holds too little myocardium to fit
   };
 
+  /// @param image the frame, at least 8 x 8, finite.
+  /// @param wall the frame's wall: only pixels wholly inside it enter the fits.
+  /// @param grid the tag geometry.
+  /// @param options the window width (window_periods) among others.
   HarmonicPhase(const Eigen::ArrayXXd& image, const WallContours& wall, const TagGrid& grid,
                 const TagDetectorOptions& options = {})
       : rows_(image.rows()), cols_(image.cols()), image_(image) {
@@ -230,10 +240,11 @@ public:
 
   Index rows() const { return rows_; }
   Index cols() const { return cols_; }
-  /// The nominal (undeformed) wave vectors k_j, radians per pixel.
+  /// @return the nominal (undeformed) wave vectors k_j, radians per pixel.
   const Waves& waves() const { return wave_; }
 
-  /// The phases at x with the nominal wave vectors.
+  /// @param x point, px (x = column, y = row).
+  /// @return the phases at x with the nominal wave vectors.
   Sample operator()(const Eigen::Vector2d& x) const { return at(x, wave_); }
 
   /// The phases at x, fitting the grid with local wave vectors `waves` (the phase gradients where
@@ -242,6 +253,9 @@ public:
   ///     a = waves[0]·(p - x), b = waves[1]·(p - x),
   /// which holds the SPAMM grid exactly when the deformation is affine over the window; then
   /// φ_1 = atan2(c_sin a, -c_cos a) and likewise φ_2 (tags are dark: the fundamental is negative).
+  /// @param x point, px.
+  /// @param waves local wave vectors, radians per pixel.
+  /// @return the phases, confidence, and valid = false where the window holds too little wall.
   Sample at(const Eigen::Vector2d& x, const Waves& waves) const {
     Sample out;
     if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return out;
@@ -346,6 +360,8 @@ private:
 /// Detects the tag crossings of frame 0 and follows them through later frames (see the header).
 class TagTracker {
 public:
+  /// @param grid the tag geometry of frame 0.
+  /// @param options window, thresholds and iteration (checked: efg::Error when invalid).
   explicit TagTracker(const TagGrid& grid, const TagDetectorOptions& options = {}) : grid_(grid), options_(options) {
     detail::require_grid(grid, "TagTracker");
     detail::require_options(options, "TagTracker");
@@ -353,6 +369,9 @@ public:
 
   /// Frame 0: every crossing of the (undeformed) grid with itself inside the wall and with both
   /// contours, ids 0, 1, ... in the order found.
+  /// @param image frame 0.
+  /// @param wall frame 0's wall.
+  /// @return the crossings found.
   std::vector<TagCrossing> start(const Eigen::ArrayXXd& image, const WallContours& wall) {
     const HarmonicPhase field(image, wall, grid_, options_);
     rows_ = image.rows();
@@ -406,6 +425,10 @@ public:
   }
 
   /// The next frame: each crossing followed from its previous positions; lost ones are absent.
+  /// @param image the next frame, the size of frame 0.
+  /// @param wall that frame's wall (predicted by the caller: its window).
+  /// @return the crossings followed, with frame 0's ids.
+  /// @throws efg::Error before start(), or for an image of another size.
   std::vector<TagCrossing> track(const Eigen::ArrayXXd& image, const WallContours& wall) {
     EFG_REQUIRE(frame_ >= 0, "TagTracker::track: call start with frame 0 first");
     EFG_REQUIRE(image.rows() == rows_ && image.cols() == cols_, "TagTracker::track: image is ", image.rows(), " x ",

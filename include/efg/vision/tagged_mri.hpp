@@ -107,6 +107,7 @@ struct TrueCrossing {
 class TaggedMriPhantom {
 public:
   /// Validates every parameter (efg::Error naming the value and the expected range).
+  /// @param params geometry, motion, tags and noise; the wall must fit in the image.
   explicit TaggedMriPhantom(const TaggedMriParams& params) : p_(params) {
     validate();
     centre_ = p_.centre ? *p_.centre
@@ -127,12 +128,14 @@ public:
   const Eigen::Vector2d& centre() const { return centre_; }
   double time_ms(int frame) const { return require_frame(frame, "time_ms") * p_.cycle_ms / p_.frames; }
 
-  /// a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
   double contraction(int frame) const {
     return contraction_[static_cast<std::size_t>(require_frame(frame, "contraction"))];
   }
 
-  /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
+  /// @return the tag geometry a detector is told (as a scanner would be): period in pixels and
+  ///         n_1's angle.
   TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * efg::pi / 180}; }
 
   double endo_radius_px(int frame) const { return endo_radius_mm(require_frame(frame, "endo_radius_px")) / p_.pixel_mm; }
@@ -141,6 +144,9 @@ public:
   /// x(X, t): where the material point X (end-diastolic pixel position) is at `frame`. Defined
   /// wherever r^2 > 0: the wall, everything outside it, and the cavity down to the radius that
   /// contraction closes (efg::Error below it).
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return x, px.
   Eigen::Vector2d position(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "position");
     const auto [big_r, big_theta] = polar_mm(material, "position");
@@ -150,6 +156,9 @@ public:
   }
 
   /// X(x, t): the material point that is at the spatial point x at `frame` (inverse of position).
+  /// @param spatial x, px at `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return X, px at end diastole.
   Eigen::Vector2d material_point(const Eigen::Vector2d& spatial, int frame) const {
     require_frame(frame, "material_point");
     const auto [r, theta] = polar_mm(spatial, "material_point");
@@ -160,7 +169,9 @@ public:
     return centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(big_theta), std::sin(big_theta));
   }
 
-  /// u(X, t) = x(X, t) - X, pixels.
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return u(X, t) = x(X, t) - X, pixels.
   Eigen::Vector2d displacement(const Eigen::Vector2d& material, int frame) const {
     return position(material, frame) - material;
   }
@@ -176,6 +187,9 @@ public:
   }
 
   /// The same strain as a Cartesian 2 x 2 tensor (x, y components).
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return E in x, y components.
   Eigen::Matrix2d strain_tensor(const Eigen::Vector2d& material, int frame) const {
     const PolarStrain e = strain(material, frame);
     const Eigen::Vector2d n = (material - centre_).normalized(), t(-n.y(), n.x());
@@ -183,7 +197,8 @@ public:
            e.shear * (n * t.transpose() + t * n.transpose());
   }
 
-  /// Pixels whose centre lies in the myocardium at `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the pixels whose centre lies in the myocardium at `frame`.
   Mask mask(int frame) const {
     require_frame(frame, "mask");
     const double lo = endo_radius_mm(frame), hi = epi_radius_mm(frame);
@@ -198,10 +213,14 @@ public:
 
   /// Endocardial contour at `frame`: the images of `points` material points equally spaced in Θ
   /// on the end-diastolic endocardium (vertex i is the same material point in every frame).
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @param points vertices, 8..100000.
+  /// @return the closed contour, px.
   Contour endocardium(int frame, std::size_t points = 256) const { return boundary(endo_mm(), frame, points); }
   Contour epicardium(int frame, std::size_t points = 256) const { return boundary(epi_mm(), frame, points); }
 
-  /// Noise-free image of `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the noise-free image of `frame` (supersampled, see the file comment).
   Eigen::ArrayXXd clean_image(int frame) const {
     require_frame(frame, "clean_image");
     const double r_endo = endo_radius_mm(frame), r_epi = epi_radius_mm(frame);
@@ -236,7 +255,9 @@ public:
     return img;
   }
 
-  /// Magnitude image of `frame` with Rician noise at params().snr.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the magnitude image of `frame` with Rician noise at params().snr (reproducible
+  ///         per frame from params().seed).
   Eigen::ArrayXXd image(int frame) const {
     Eigen::ArrayXXd img = clean_image(frame);
     if (std::isinf(p_.snr)) return img;
@@ -251,6 +272,8 @@ public:
 
   /// Every crossing of the ideal tag lines with each other strictly inside the end-diastolic wall
   /// (at least `margin_px` from both boundaries) and with the two boundaries.
+  /// @param margin_px >= 0, px.
+  /// @return the crossings' material points (end diastole).
   std::vector<TrueCrossing> crossings(double margin_px = 0) const {
     EFG_REQUIRE(std::isfinite(margin_px) && margin_px >= 0, "crossings: margin_px = ", margin_px,
                 ", expected a finite value >= 0");
