@@ -61,7 +61,8 @@ if(DOXYGEN_FOUND)
                         efg/apps/annulus.hpp efg/apps/lv_tracking.hpp efg/apps/ring_compression.hpp efg/apps/snake.hpp
                         efg/io/hdf5.hpp efg/io/xdmf.hpp efg/vision/gvf.hpp efg/vision/image.hpp efg/vision/metrics.hpp
                         efg/vision/phantoms.hpp efg/vision/ring_phantoms.hpp efg/vision/tag_detection.hpp
-                        efg/vision/tagged_mri.hpp)
+                        efg/vision/tagged_mri.hpp efg/fem/elasticity.hpp efg/fem/locate.hpp efg/fem/mesh.hpp
+                        efg/fem/p1.hpp efg/fem/p2.hpp efg/fem/problems.hpp efg/fem/q4.hpp efg/fem/quadrature.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

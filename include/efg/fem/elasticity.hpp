@@ -71,10 +71,11 @@ struct ElasticSupport {
   double stiffness = 0;
 };
 
+/// Boundary conditions and loads of an FEM elasticity problem (the mesh and material are apart).
 struct ElasticityProblem {
-  std::vector<DisplacementCondition> displacements;
-  std::vector<TractionCondition> tractions;
-  std::vector<ElasticSupport> supports;
+  std::vector<DisplacementCondition> displacements;  ///< prescribed exactly at the boundary nodes
+  std::vector<TractionCondition> tractions;          ///< integrated over the tagged sides
+  std::vector<ElasticSupport> supports;              ///< added to K
   BodyForce body_force;  ///< force per unit area; empty means none
   int boundary_points = 4; ///< Gauss points per boundary side (exact to degree 7)
 };
@@ -87,9 +88,10 @@ struct FemSystem {
   Eigen::VectorXd prescribed;     ///< all DOFs: the prescribed values, 0 where free
 };
 
+/// What solve and solve_with return: the displacement and the cost.
 struct FemSolution {
   Eigen::VectorXd u;  ///< all 2 n_nodes DOFs, (u_x, u_y) of node i at 2i, 2i + 1
-  Index free_dofs = 0;
+  Index free_dofs = 0;         ///< unknowns of the reduced system
   Index nonzeros = 0;          ///< stored entries of K
   double assemble_seconds = 0; ///< pattern, element matrices, loads
   double solve_seconds = 0;    ///< ordering, factorisation and triangular solves
@@ -219,6 +221,11 @@ inline void require_finite_value(const Eigen::Vector2d& v, const char* what, con
 
 }  // namespace detail
 
+/// K and f over the free DOFs (the nodes of displacement conditions are eliminated).
+/// @param mesh a valid mesh carrying every tag the problem names.
+/// @param material E, nu, plane model.
+/// @param problem conditions and loads; boundary_points 1..64.
+/// @return the reduced system and the DOF map.
 template <class Element>
 FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem) {
   constexpr int N = Element::num_nodes, ND = 2 * N;
@@ -366,6 +373,9 @@ FemSystem assemble(const Mesh<Element>& mesh, const Elasticity2D& material, cons
 /// efg/solve/cholmod.hpp: anything constructible from SPDSolverOptions with compute(K), info(),
 /// report() and solve(f)); throws efg::Error with the solver's report when K is not SPD (e.g.
 /// too few displacement conditions to remove the rigid-body modes).
+/// @param mesh, material, problem as for assemble.
+/// @param options the solver's options (ordering, ...).
+/// @return u over all DOFs (prescribed ones included), with counts and timings.
 template <class Solver, class Element>
 FemSolution solve_with(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
                        SPDSolverOptions options = {}) {
@@ -391,6 +401,8 @@ FemSolution solve_with(const Mesh<Element>& mesh, const Elasticity2D& material, 
 }
 
 /// solve_with<SparseSPDSolver> (Eigen's SimplicialLDLT, core only).
+/// @param mesh, material, problem, options as for solve_with.
+/// @return as for solve_with.
 template <class Element>
 FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const ElasticityProblem& problem,
                   SPDSolverOptions options = {}) {
@@ -401,6 +413,9 @@ FemSolution solve(const Mesh<Element>& mesh, const Elasticity2D& material, const
 /// DOFs, DOF 2 * node + component, the numbering of assemble with no displacement condition),
 /// integrated exactly on affine elements (Element::accurate_rule(order + 2): degree 2 order + 2
 /// on triangles); the entries of each component sum to density x the mesh's area.
+/// @param mesh a valid mesh.
+/// @param density > 0, mass per unit area.
+/// @return M, 2 n x 2 n.
 template <class Element>
 SparseMatrix mass_matrix(const Mesh<Element>& mesh, double density) {
   constexpr int N = Element::num_nodes;
@@ -438,6 +453,11 @@ void require_solution_size(const Mesh<Element>& mesh, const Eigen::VectorXd& u, 
 }  // namespace detail
 
 /// Displacement of the FE solution at reference point xi of element e.
+/// @param mesh the mesh u was solved on.
+/// @param u all DOFs (FemSolution::u).
+/// @param e element, 0 <= e < num_elements().
+/// @param xi reference coordinates (ElementLocator gives them for a physical point).
+/// @return u_h there.
 template <class Element>
 Eigen::Vector2d displacement_at(const Mesh<Element>& mesh, const Eigen::VectorXd& u, Index e, const Eigen::Vector2d& xi) {
   detail::require_solution_size(mesh, u, "fem displacement_at");
@@ -450,6 +470,8 @@ Eigen::Vector2d displacement_at(const Mesh<Element>& mesh, const Eigen::VectorXd
 }
 
 /// Strain (xx, yy, xy engineering) of the FE solution at reference point xi of element e.
+/// @param mesh, u, e, xi as for displacement_at.
+/// @return the Voigt strain there (constant per element for P1).
 template <class Element>
 Eigen::Vector3d strain_at(const Mesh<Element>& mesh, const Eigen::VectorXd& u, Index e, const Eigen::Vector2d& xi) {
   detail::require_solution_size(mesh, u, "fem strain_at");
@@ -471,6 +493,11 @@ struct ErrorNorms {
 /// Errors against an exact solution providing displacement(x) and stress(x) (Voigt); the exact
 /// strain is D^{-1} sigma. `points` Gauss points per direction on each element (collapsed on
 /// triangles), exact to degree 2 points - 2 on affine elements.
+/// @param mesh, material the FE problem's.
+/// @param u all DOFs.
+/// @param exact the exact solution (post/exact_solutions.hpp has three).
+/// @param points Gauss points per direction on each element.
+/// @return absolute errors and norms of the exact solution.
 template <class Element, class Exact>
 ErrorNorms error_norms(const Mesh<Element>& mesh, const Elasticity2D& material, const Eigen::VectorXd& u,
                        const Exact& exact, int points = 5) {

@@ -77,11 +77,13 @@ inline double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& 
 
 }  // namespace detail
 
+/// Finds the element holding a point, by a bucket grid over the elements' bounding boxes.
 template <class Element>
 class ElementLocator {
 public:
   /// Validates the mesh (efg::fem::validate) and buckets its elements; keeps a copy of the
   /// nodes and connectivity, so the mesh need not outlive the locator.
+  /// @param mesh a valid mesh (efg::Error naming the element that is not).
   explicit ElementLocator(const Mesh<Element>& mesh) : nodes_(mesh.nodes), elements_(mesh.elements) {
     validate(mesh);
     const Index n_elements = elements_.cols();
@@ -117,6 +119,10 @@ public:
 
   /// The element holding x (see the file comment for `tolerance`); efg::Error naming x when no
   /// element holds it or lies within `tolerance`.
+  /// @param x a finite point.
+  /// @param tolerance >= 0: how far outside the mesh a point may lie and still get its nearest
+  ///                  element (0: only points in the mesh).
+  /// @return the element, reference coordinates and distance.
   ElementPoint locate(const Eigen::Vector2d& x, double tolerance = 0) const {
     EFG_REQUIRE(x.allFinite(), "fem locate: x = (", x.x(), ", ", x.y(), "); expected a finite point");
     EFG_REQUIRE(std::isfinite(tolerance) && tolerance >= 0, "fem locate: tolerance = ", tolerance,
@@ -180,6 +186,9 @@ private:
 
 /// locate x in `mesh` with a locator built for this call (O(elements)); build an
 /// ElementLocator once to locate many points.
+/// @param mesh a valid mesh.
+/// @param x, tolerance as for ElementLocator::locate.
+/// @return as for ElementLocator::locate.
 template <class Element>
 ElementPoint locate(const Mesh<Element>& mesh, const Eigen::Vector2d& x, double tolerance = 0) {
   return ElementLocator<Element>(mesh).locate(x, tolerance);

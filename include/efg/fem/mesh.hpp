@@ -37,6 +37,9 @@
 namespace efg::fem {
 
 /// Shape functions of a boundary side on s in [-1, 1]; nodes (start, end[, middle]).
+/// @tparam SideNodes 2 (linear side) or 3 (quadratic).
+/// @param s position on the side, -1 at the start node, 1 at the end.
+/// @return the SideNodes values, summing to 1.
 template <int SideNodes>
 Eigen::Matrix<double, SideNodes, 1> side_shape(double s) {
   static_assert(SideNodes == 2 || SideNodes == 3, "side_shape: sides have 2 or 3 nodes");
@@ -58,6 +61,7 @@ Eigen::Matrix<double, SideNodes, 1> side_shape_derivative(double s) {
   return d;
 }
 
+/// Nodes, elements and tagged boundary sides of an Element (P1, Q4, P2).
 template <class Element>
 struct Mesh {
   using Connectivity = Eigen::Matrix<Index, Element::num_nodes, Eigen::Dynamic>;
@@ -69,10 +73,16 @@ struct Mesh {
   /// etc.), each oriented with the domain on its left (outward normal = tangent turned clockwise).
   std::map<int, Sides> boundaries;
 
+  /// @return the node count.
   Index num_nodes() const { return nodes.cols(); }
+  /// @return the element count.
   Index num_elements() const { return elements.cols(); }
+  /// @return 2 per node, DOF 2 node + component.
   Index num_dofs() const { return 2 * nodes.cols(); }
 
+  /// @param tag a boundary tag of the mesh.
+  /// @return its sides, one column each.
+  /// @throws efg::Error naming the tags the mesh has when `tag` is not one of them.
   const Sides& boundary(int tag) const {
     const auto it = boundaries.find(tag);
     if (it == boundaries.end()) {
@@ -83,14 +93,16 @@ struct Mesh {
     return it->second;
   }
 
-  /// Node positions of element e as a 2 x num_nodes matrix.
+  /// @param e element, 0 <= e < num_elements() (unchecked).
+  /// @return the node positions of element e as a 2 x num_nodes matrix.
   Eigen::Matrix<double, 2, Element::num_nodes> element_nodes(Index e) const {
     Eigen::Matrix<double, 2, Element::num_nodes> X;
     for (int a = 0; a < Element::num_nodes; ++a) X.col(a) = nodes.col(elements(a, e));
     return X;
   }
 
-  /// Index of the node closest to x.
+  /// @param x any point.
+  /// @return the index of the node closest to x (efg::Error on an empty mesh).
   Index nearest_node(const Eigen::Vector2d& x) const {
     EFG_REQUIRE(num_nodes() > 0, "fem mesh: nearest_node on an empty mesh");
     Index best = 0;
@@ -103,6 +115,8 @@ namespace detail {
 
 /// Whether a P2 element's middle nodes sit at the midpoints of straight sides (then the map is
 /// affine); linear elements: whether the map is affine (triangle always, Q4 a parallelogram).
+/// @param X the element's node positions.
+/// @return true when the map from the reference cell is affine.
 template <class Element>
 bool is_affine(const Eigen::Matrix<double, 2, Element::num_nodes>& X) {
   const double h = (X.col(1) - X.col(0)).norm() + (X.col(2) - X.col(1)).norm();
@@ -122,6 +136,7 @@ bool is_affine(const Eigen::Matrix<double, 2, Element::num_nodes>& X) {
 /// Checks node indices, finite coordinates, boundary sides, and that every element has a
 /// positive Jacobian at its vertices and its stiffness quadrature points (no degenerate or
 /// inverted element). Throws efg::Error naming the element.
+/// @param mesh the mesh to check.
 template <class Element>
 void validate(const Mesh<Element>& mesh) {
   const Index n = mesh.num_nodes();
@@ -167,6 +182,10 @@ void validate(const Mesh<Element>& mesh) {
 /// cells (each split into two triangles for P1 / P2, along the diagonal from (i, j) to
 /// (i + 1, j + 1)). P2 middle nodes are the midpoints of the straight sides. The sides s = 0,
 /// s = 1, t = 0, t = 1 get the tags side_tags[0..3] (distinct).
+/// @param nx, ny cells along s and t, >= 1 (at most 2e7 cells).
+/// @param map (s, t) -> x, orientation preserving, so that no element is inverted.
+/// @param side_tags tags of s = 0, s = 1, t = 0, t = 1.
+/// @return the validated mesh.
 template <class Element>
 Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vector2d(double, double)>& map,
                               const std::array<int, 4>& side_tags) {
@@ -228,6 +247,10 @@ Mesh<Element> structured_mesh(Index nx, Index ny, const std::function<Eigen::Vec
 }
 
 /// The rectangle [lower, upper] with nx x ny cells, sides tagged as Domain2D::rectangle does.
+/// @param lower, upper finite corners, upper > lower in x and y.
+/// @param nx, ny cells per direction, >= 1.
+/// @param tags the four sides' tags.
+/// @return the mesh.
 template <class Element>
 Mesh<Element> rectangle_mesh(const Eigen::Vector2d& lower, const Eigen::Vector2d& upper, Index nx, Index ny,
                              const RectangleTags& tags = {}) {
@@ -249,6 +272,14 @@ Mesh<Element> rectangle_mesh(const Eigen::Vector2d& lower, const Eigen::Vector2d
 /// (side, 0) -> (side, side) -> (0, side). n_angular must be even so the corner is a node. P2
 /// middle nodes on the hole lie on the circle. Tags as Domain2D::quarter_plate_with_hole: y = 0
 /// bottom, x = side right, y = side top, x = 0 left, the arc hole_tag.
+/// @param side > radius, the plate's edge length.
+/// @param radius > 0, the hole's.
+/// @param n_radial cells from the hole out, >= 1.
+/// @param n_angular cells around, even.
+/// @param grading 1..4 (1: uniform in s).
+/// @param tags the straight sides' tags.
+/// @param hole_tag the arc's tag.
+/// @return the mesh.
 template <class Element>
 Mesh<Element> quarter_plate_with_hole_mesh(double side, double radius, Index n_radial, Index n_angular,
                                            double grading = 1.0, const RectangleTags& tags = {},
@@ -294,6 +325,12 @@ Mesh<Element> quarter_plate_with_hole_mesh(double side, double radius, Index n_r
 /// triangles each); P2 middle nodes at the midpoints of straight sides. Inner sides get
 /// inner_tag, outer sides outer_tag, both oriented with the body on the left. Requires
 /// 0 < inner_radius < outer_radius at every node angle.
+/// @param inner_radius, outer_radius radius as a function of the angle (radians, from +x).
+/// @param centre finite.
+/// @param n_radial >= 1 cells across the ring.
+/// @param n_angular >= 3 cells around.
+/// @param inner_tag, outer_tag the boundaries' tags.
+/// @return the mesh.
 template <class Element>
 Mesh<Element> ring_mesh(const std::function<double(double)>& inner_radius, const std::function<double(double)>& outer_radius,
                         const Eigen::Vector2d& centre, Index n_radial, Index n_angular, int inner_tag = boundary_tag::inner,
@@ -369,6 +406,11 @@ inline double ray_crossing(const Eigen::Matrix2Xd& P, const Eigen::Vector2d& c, 
 /// both star-shaped about `centre`: the radii of the overload above are where each ray from
 /// `centre` crosses them. Throws efg::Error when a ray meets a polygon other than once, or
 /// meets the outer one first.
+/// @param inner, outer closed polygons, at least 3 finite vertices each.
+/// @param centre a point both are star-shaped about.
+/// @param n_radial, n_angular as for the overload above (ring_cells gives them for a spacing).
+/// @param inner_tag, outer_tag the boundaries' tags.
+/// @return the mesh.
 template <class Element>
 Mesh<Element> ring_mesh(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& outer, const Eigen::Vector2d& centre,
                         Index n_radial, Index n_angular, int inner_tag = boundary_tag::inner,
@@ -385,6 +427,9 @@ Mesh<Element> ring_mesh(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& o
 /// with cells about `spacing` across: n_angular = outer perimeter / spacing (at least 8),
 /// n_radial = mean wall thickness / spacing (at least 1), the thickness being the area between
 /// the polygons over their mean perimeter.
+/// @param inner, outer closed polygons.
+/// @param spacing > 0, the target cell size.
+/// @return (n_radial, n_angular).
 inline std::pair<Index, Index> ring_cells(const Eigen::Matrix2Xd& inner, const Eigen::Matrix2Xd& outer, double spacing) {
   EFG_REQUIRE(std::isfinite(spacing) && spacing > 0, "ring_cells: spacing = ", spacing, "; expected a positive length");
   EFG_REQUIRE(inner.cols() >= 3 && outer.cols() >= 3 && inner.allFinite() && outer.allFinite(), "ring_cells: polygons of ",

@@ -12,6 +12,7 @@
 
 namespace efg::fem {
 
+/// The linear triangle (an Element, see efg/fem/mesh.hpp): vertices (0, 0), (1, 0), (0, 1).
 struct P1 {
   static constexpr const char* name = "P1";
   static constexpr int num_nodes = 3;
@@ -33,6 +34,7 @@ struct P1 {
     return g;
   }
   /// The gradients are constant on an affine triangle: one point integrates the stiffness exactly.
+  /// @return the one-point rule (a triangle is always affine).
   static QuadratureRule stiffness_rule(bool /*affine*/) {
     QuadratureRule rule;
     rule.points = Eigen::Vector2d(1.0 / 3, 1.0 / 3);
@@ -40,6 +42,8 @@ struct P1 {
     return rule;
   }
   /// A rule exact to degree 2n - 2 for error norms.
+  /// @param n Gauss points per direction of the collapsed rule, 1..64.
+  /// @return the rule on the reference triangle.
   static QuadratureRule accurate_rule(int n) { return triangle_rule(n); }
 };
 

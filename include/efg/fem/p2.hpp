@@ -12,6 +12,7 @@
 
 namespace efg::fem {
 
+/// The quadratic triangle (an Element): P1's vertices, then the side midpoints 3 (0-1), 4 (1-2), 5 (2-0).
 struct P2 {
   static constexpr const char* name = "P2";
   static constexpr int num_nodes = 6;
@@ -42,9 +43,13 @@ struct P2 {
   }
   /// Straight-sided: the stiffness integrand is quadratic, the 3-point rule is exact. Curved:
   /// the integrand is rational; the 6-point degree-4 rule.
+  /// @param affine whether the element is straight-sided (midside nodes at the midpoints).
+  /// @return the rule on the reference triangle.
   static QuadratureRule stiffness_rule(bool affine) {
     return affine ? triangle_rule_degree2() : triangle_rule_degree4();
   }
+  /// @param n Gauss points per direction of the collapsed rule, 1..64.
+  /// @return a rule exact to degree 2n - 2 on the reference triangle, for error norms.
   static QuadratureRule accurate_rule(int n) { return triangle_rule(n); }
 };
 

@@ -16,6 +16,10 @@
 
 namespace efg::fem {
 
+/// The Timoshenko cantilever as an FEM problem: the exact displacement prescribed on the left
+/// end, the exact traction on the right (mesh it with rectangle_mesh over the beam).
+/// @param beam the exact solution (checked).
+/// @return the problem's conditions, tagged as Domain2D::rectangle tags the sides.
 inline ElasticityProblem cantilever_problem(const TimoshenkoCantilever& beam) {
   beam.check(Eigen::Vector2d::Zero());
   ElasticityProblem problem;
@@ -27,6 +31,10 @@ inline ElasticityProblem cantilever_problem(const TimoshenkoCantilever& beam) {
   return problem;
 }
 
+/// The quarter plate with a hole (Kirsch) as an FEM problem: symmetry on the left and bottom,
+/// the exact traction on the right and top (mesh it with quarter_plate_with_hole_mesh).
+/// @param plate the exact solution.
+/// @return the problem's conditions.
 inline ElasticityProblem plate_with_hole_problem(const KirschPlate& plate) {
   ElasticityProblem problem;
   problem.displacements.push_back({boundary_tag::left, zero_displacement(), ComponentMask::only_x()});
@@ -38,6 +46,8 @@ inline ElasticityProblem plate_with_hole_problem(const KirschPlate& plate) {
 }
 
 /// The material of an exact solution, so FEM and exact share E, nu and the plane model.
+/// @param exact anything with E, nu and plane_strain (TimoshenkoCantilever, KirschPlate, LameRing).
+/// @return the plane-strain or plane-stress material, density 1.
 template <class Exact>
 Elasticity2D material_of(const Exact& exact) {
   return exact.plane_strain ? Elasticity2D(PlaneStrain{exact.E, exact.nu}) : Elasticity2D(PlaneStress{exact.E, exact.nu});

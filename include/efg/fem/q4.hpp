@@ -12,6 +12,7 @@
 
 namespace efg::fem {
 
+/// The bilinear quadrilateral (an Element) on [-1, 1]^2, vertices counter-clockwise from (-1, -1).
 struct Q4 {
   static constexpr const char* name = "Q4";
   static constexpr int num_nodes = 4;
@@ -36,8 +37,10 @@ struct Q4 {
         -(1 - a) / 4, -(1 + a) / 4, (1 + a) / 4, (1 - a) / 4;
     return g;
   }
-  /// 2 x 2 Gauss: exact for the stiffness of a parallelogram, the standard choice otherwise.
+  /// @return 2 x 2 Gauss: exact for the stiffness of a parallelogram, the standard choice otherwise.
   static QuadratureRule stiffness_rule(bool /*affine*/) { return square_rule(2); }
+  /// @param n Gauss points per direction, 1..64.
+  /// @return the n x n Gauss rule, exact to degree 2n - 1 per direction, for error norms.
   static QuadratureRule accurate_rule(int n) { return square_rule(n); }
 };
 

@@ -32,6 +32,8 @@ inline GaussRule1D checked_gauss(int n, const char* who) {
 }
 }  // namespace detail
 
+/// @param n Gauss points, 1..64 (else efg::Error).
+/// @return Gauss-Legendre on [-1, 1] as a 2D rule with second coordinate 0 (boundary sides).
 inline QuadratureRule line_rule(int n) {
   const GaussRule1D g = detail::checked_gauss(n, "line_rule");
   const Eigen::VectorXd &x = g.points, &w = g.weights;
@@ -42,6 +44,8 @@ inline QuadratureRule line_rule(int n) {
   return rule;
 }
 
+/// @param n Gauss points per direction, 1..64 (else efg::Error).
+/// @return the n x n tensor Gauss rule on [-1, 1]^2.
 inline QuadratureRule square_rule(int n) {
   const GaussRule1D g = detail::checked_gauss(n, "square_rule");
   const Eigen::VectorXd &x = g.points, &w = g.weights;
@@ -57,6 +61,8 @@ inline QuadratureRule square_rule(int n) {
 }
 
 /// Collapsed Gauss rule on the reference triangle: (u, v) in [0, 1]^2 maps to (u, v (1 - u)).
+/// @param n Gauss points per direction, 1..64 (else efg::Error).
+/// @return n^2 points, exact to degree 2n - 2 on the triangle.
 inline QuadratureRule triangle_rule(int n) {
   const GaussRule1D g = detail::checked_gauss(n, "triangle_rule");
   const Eigen::VectorXd &x = g.points, &w = g.weights;
@@ -72,7 +78,7 @@ inline QuadratureRule triangle_rule(int n) {
   return rule;
 }
 
-/// Symmetric 3-point rule, exact to degree 2 (the P2 stiffness of a straight-sided element).
+/// @return the symmetric 3-point rule, exact to degree 2 (the P2 stiffness of a straight-sided element).
 inline QuadratureRule triangle_rule_degree2() {
   QuadratureRule rule;
   rule.points.resize(2, 3);
@@ -81,7 +87,7 @@ inline QuadratureRule triangle_rule_degree2() {
   return rule;
 }
 
-/// Symmetric 6-point rule, exact to degree 4 (Dunavant; curved P2 elements).
+/// @return the symmetric 6-point rule, exact to degree 4 (Dunavant; curved P2 elements).
 inline QuadratureRule triangle_rule_degree4() {
   const double a1 = 0.445948490915965, b1 = 1 - 2 * a1, w1 = 0.223381589678011 / 2;
   const double a2 = 0.091576213509771, b2 = 1 - 2 * a2, w2 = 0.109951743655322 / 2;
