@@ -62,7 +62,10 @@ if(DOXYGEN_FOUND)
                         efg/io/hdf5.hpp efg/io/xdmf.hpp efg/vision/gvf.hpp efg/vision/image.hpp efg/vision/metrics.hpp
                         efg/vision/phantoms.hpp efg/vision/ring_phantoms.hpp efg/vision/tag_detection.hpp
                         efg/vision/tagged_mri.hpp efg/fem/elasticity.hpp efg/fem/locate.hpp efg/fem/mesh.hpp
-                        efg/fem/p1.hpp efg/fem/p2.hpp efg/fem/problems.hpp efg/fem/q4.hpp efg/fem/quadrature.hpp)
+                        efg/fem/p1.hpp efg/fem/p2.hpp efg/fem/problems.hpp efg/fem/q4.hpp efg/fem/quadrature.hpp
+                        efg/geometry/domain.hpp efg/geometry/node_generators.hpp efg/integration/boundary.hpp
+                        efg/integration/gauss.hpp efg/integration/quadtree.hpp efg/post/exact_solutions.hpp
+                        efg/post/fields.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

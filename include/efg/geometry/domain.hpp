@@ -64,17 +64,21 @@ struct RectangleTags {
 
 /// A closed polyline: vertices (one column each) and one tag per segment i -> i+1.
 struct ClosedPolyline {
-  Eigen::Matrix2Xd vertices;
-  std::vector<int> tags;
+  Eigen::Matrix2Xd vertices;  ///< one column each, the first not repeated at the end
+  std::vector<int> tags;      ///< tags[i] belongs to the segment from vertex i to i + 1
 
   ClosedPolyline() = default;
+  /// @param v the vertices.
+  /// @param t one tag per segment (checked by Domain2D).
   ClosedPolyline(Eigen::Matrix2Xd v, std::vector<int> t) : vertices(std::move(v)), tags(std::move(t)) {}
   /// Every segment gets the same tag.
+  /// @param v the vertices.
+  /// @param tag the tag of every segment.
   ClosedPolyline(Eigen::Matrix2Xd v, int tag)
       : vertices(std::move(v)), tags(static_cast<std::size_t>(vertices.cols()), tag) {}
 
   Index size() const { return vertices.cols(); }
-  /// Signed area by the shoelace formula: positive when counter-clockwise.
+  /// @return the signed area by the shoelace formula: positive when counter-clockwise.
   double signed_area() const {
     const Index n = vertices.cols();
     double twice = 0;
@@ -84,7 +88,7 @@ struct ClosedPolyline {
     }
     return 0.5 * twice;
   }
-  /// The same loop traversed the other way; segment tags follow their segments.
+  /// @return the same loop traversed the other way; segment tags follow their segments.
   ClosedPolyline reversed() const {
     const Index n = vertices.cols();
     ClosedPolyline r;
@@ -101,6 +105,8 @@ struct ClosedPolyline {
 
 /// Cosine and sine of `angle`, exact (0 or +-1) at multiples of pi/2 up to round-off, so arcs
 /// that end on an axis end exactly on it.
+/// @param angle radians, from +x toward +y.
+/// @return (cos, sin).
 inline Eigen::Vector2d unit_direction(double angle) {
   double c = std::cos(angle), s = std::sin(angle);
   if (std::abs(c) < 4 * std::numeric_limits<double>::epsilon()) c = 0, s = s > 0 ? 1 : -1;
@@ -110,6 +116,11 @@ inline Eigen::Vector2d unit_direction(double angle) {
 
 /// Points on a circular arc from begin_angle to end_angle (radians; counter-clockwise when
 /// end > begin), `segments` chords, so segments + 1 columns including both ends.
+/// @param centre finite.
+/// @param radius finite, > 0.
+/// @param begin_angle, end_angle finite and different, radians.
+/// @param segments >= 1.
+/// @return the points, one per column.
 inline Eigen::Matrix2Xd arc_points(const Eigen::Vector2d& centre, double radius, double begin_angle,
                                    double end_angle, int segments) {
   EFG_REQUIRE(detail::all_finite(centre), "arc_points: centre = (", centre.x(), ", ", centre.y(), "), expected finite");
@@ -127,6 +138,11 @@ inline Eigen::Matrix2Xd arc_points(const Eigen::Vector2d& centre, double radius,
 
 /// A full circle as a closed polyline of `segments` chords (counter-clockwise, first vertex at
 /// angle 0), every segment tagged `tag`.
+/// @param centre finite.
+/// @param radius finite, > 0.
+/// @param segments >= 3 chords.
+/// @param tag of every segment.
+/// @return the polyline (its area is slightly below the circle's).
 inline ClosedPolyline circle_polyline(const Eigen::Vector2d& centre, double radius, int segments, int tag) {
   EFG_REQUIRE(segments >= 3, "circle_polyline: segments = ", segments, ", expected at least 3");
   const double two_pi = 2 * efg::pi;
@@ -137,9 +153,13 @@ inline ClosedPolyline circle_polyline(const Eigen::Vector2d& centre, double radi
 /// Builds a closed polyline piece by piece: start(p), then line_to / arc_to, then close(tag).
 class PolylineBuilder {
 public:
+  /// @param start the first vertex.
   explicit PolylineBuilder(const Eigen::Vector2d& start) { points_.push_back(start); }
 
   /// A straight segment from the current point to p.
+  /// @param p the next vertex.
+  /// @param tag the segment's tag.
+  /// @return this builder, for chaining.
   PolylineBuilder& line_to(const Eigen::Vector2d& p, int tag) {
     points_.push_back(p);
     tags_.push_back(tag);
@@ -148,6 +168,12 @@ public:
   /// A circular arc about `centre` from the current point to `end` (which must lie on the
   /// same circle, relative mismatch below 1e-9), sampled with `segments` chords, sweeping
   /// counter-clockwise when `counterclockwise`, else clockwise. The arc ends exactly at `end`.
+  /// @param centre the circle's centre.
+  /// @param end the arc's end, on the circle through the current point.
+  /// @param segments chords, >= 1.
+  /// @param tag of every chord.
+  /// @param counterclockwise the sweep direction.
+  /// @return this builder, for chaining.
   PolylineBuilder& arc_to(const Eigen::Vector2d& centre, const Eigen::Vector2d& end, int segments, int tag,
                           bool counterclockwise) {
     const Eigen::Vector2d start = points_.back();
@@ -171,6 +197,8 @@ public:
   }
   /// Closes the loop with a segment from the current point back to the start, tagged `tag`.
   /// If the current point already equals the start, that point is dropped instead.
+  /// @param tag of the closing segment (unused when the current point is the start).
+  /// @return the polyline.
   ClosedPolyline close(int tag) {
     std::vector<Eigen::Vector2d> pts = points_;
     std::vector<int> tags = tags_;
@@ -191,16 +219,19 @@ private:
 
 /// One straight boundary segment of a domain, oriented so the material lies on its left.
 struct BoundarySegment {
-  Eigen::Vector2d start;
-  Eigen::Vector2d end;
-  int tag = 0;
+  Eigen::Vector2d start;  ///< first vertex
+  Eigen::Vector2d end;    ///< second vertex
+  int tag = 0;            ///< the boundary tag
   Index loop = 0;   ///< 0: outer boundary; 1 + k: hole k
   Index index = 0;  ///< position within its loop: it joins vertices index and index + 1
+  /// @return the unit tangent, start to end.
   Eigen::Vector2d tangent() const { return (end - start).normalized(); }
+  /// @return the tangent turned clockwise: outward, since the material is on the left.
   Eigen::Vector2d normal() const {  ///< unit outward normal
     const Eigen::Vector2d d = (end - start).normalized();
     return {d.y(), -d.x()};
   }
+  /// @return the segment's length.
   double length() const { return (end - start).norm(); }
 };
 
@@ -261,6 +292,9 @@ inline bool segment_meets_box(const Eigen::Vector2d& a, const Eigen::Vector2d& b
 class Domain2D {
 public:
   /// The region inside `outer` and outside every hole. Orientation is fixed up (see top).
+  /// @param outer the outer boundary, at least 3 vertices, one tag per segment.
+  /// @param holes loops strictly inside `outer`, disjoint from each other.
+  /// @throws efg::Error for a degenerate, self-intersecting or crossing loop.
   explicit Domain2D(ClosedPolyline outer, std::vector<ClosedPolyline> holes = {}) {
     loops_.reserve(holes.size() + 1);
     loops_.push_back(std::move(outer));
@@ -276,6 +310,9 @@ public:
   }
 
   /// Axis-aligned rectangle [lo, hi], sides tagged by `tags`.
+  /// @param lo, hi corners, hi > lo in x and y.
+  /// @param tags the four sides' tags.
+  /// @return the domain.
   static Domain2D rectangle(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, const RectangleTags& tags = {}) {
     EFG_REQUIRE(detail::all_finite(lo) && detail::all_finite(hi), "Domain2D::rectangle: corners (", lo.x(), ", ",
                 lo.y(), ") and (",
@@ -291,6 +328,12 @@ public:
   /// `radius` about the origin, the quarter arc sampled with `arc_segments` chords. Tags: y = 0
   /// bottom, x = side right, y = side top, x = 0 left, the arc `hole_tag`. Curve area:
   /// side^2 - pi radius^2 / 4 (the polygon's is slightly larger).
+  /// @param side > radius.
+  /// @param radius > 0.
+  /// @param arc_segments chords of the quarter arc, >= 1.
+  /// @param tags the straight sides' tags.
+  /// @param hole_tag the arc's tag.
+  /// @return the domain.
   static Domain2D quarter_plate_with_hole(double side, double radius, int arc_segments, const RectangleTags& tags = {},
                                           int hole_tag = boundary_tag::hole) {
     EFG_REQUIRE(std::isfinite(side) && std::isfinite(radius) && radius > 0 && side > radius,
@@ -304,6 +347,11 @@ public:
   }
 
   /// The ring between two concentric circles, each sampled with its own number of chords.
+  /// @param centre the circles' centre.
+  /// @param inner_radius, outer_radius 0 < inner < outer.
+  /// @param outer_segments, inner_segments chords, >= 3 each.
+  /// @param outer_tag, inner_tag the circles' tags.
+  /// @return the domain.
   static Domain2D annulus(const Eigen::Vector2d& centre, double inner_radius, double outer_radius, int outer_segments,
                           int inner_segments, int outer_tag = boundary_tag::outer,
                           int inner_tag = boundary_tag::inner) {
@@ -315,13 +363,15 @@ public:
                     {circle_polyline(centre, inner_radius, inner_segments, inner_tag)});
   }
 
-  /// Loop 0 is the outer boundary (counter-clockwise), loops 1.. the holes (clockwise).
+  /// @return loop 0, the outer boundary (counter-clockwise), then the holes (clockwise).
   const std::vector<ClosedPolyline>& loops() const { return loops_; }
+  /// @return the outer boundary, counter-clockwise.
   const ClosedPolyline& outer() const { return loops_[0]; }
+  /// @return the number of holes.
   Index hole_count() const { return static_cast<Index>(loops_.size()) - 1; }
-  /// All boundary segments, loop by loop, material on their left.
+  /// @return all boundary segments, loop by loop, material on their left.
   const std::vector<BoundarySegment>& segments() const { return segments_; }
-  /// The distinct tags in use, sorted.
+  /// @return the distinct tags in use, sorted.
   std::vector<int> tags() const {
     std::vector<int> t;
     for (const auto& s : segments_) t.push_back(s.tag);
@@ -329,6 +379,8 @@ public:
     t.erase(std::unique(t.begin(), t.end()), t.end());
     return t;
   }
+  /// @param tag any integer.
+  /// @return whether a boundary segment carries it.
   bool has_tag(int tag) const {
     for (const auto& s : segments_)
       if (s.tag == tag) return true;
@@ -338,6 +390,8 @@ public:
   /// The vertices where a segment tagged `tag_a` meets one tagged `tag_b` (in either order
   /// along the loop), e.g. the corner where a clamped edge meets a loaded one, for conditions
   /// imposed at isolated points. One column per vertex, in loop order.
+  /// @param tag_a, tag_b boundary tags (equal: vertices between two segments of that tag).
+  /// @return the vertices; none when the tags never meet.
   Eigen::Matrix2Xd junctions(int tag_a, int tag_b) const {
     std::vector<Eigen::Vector2d> found;
     for (const auto& l : loops_) {
@@ -354,23 +408,26 @@ public:
     return m;
   }
 
+  /// @return the bounding box of the outer boundary.
   Eigen::AlignedBox2d bounding_box() const { return box_; }
-  /// Length of the bounding box's diagonal: the length scale for tolerances.
+  /// @return the length of the bounding box's diagonal: the length scale for tolerances.
   double diameter() const { return box_.diagonal().norm(); }
-  /// Points within this distance of a segment count as on the boundary (1e-12 of the diameter).
+  /// @return the distance within which a point counts as on the boundary (1e-12 of the diameter).
   double boundary_tolerance() const { return tolerance_; }
-  /// Exact area of the polygon (outer minus holes).
+  /// @return the exact area of the polygon (outer minus holes).
   double area() const {
     double a = 0;
     for (const auto& l : loops_) a += l.signed_area();  // holes are clockwise, so negative
     return a;
   }
-  /// Total length of the segments with `tag`, or of the whole boundary for the overload without.
+  /// @return the length of the whole boundary.
   double perimeter() const {
     double p = 0;
     for (const auto& s : segments_) p += s.length();
     return p;
   }
+  /// @param tag a boundary tag.
+  /// @return the total length of the segments with `tag` (0 when none has it).
   double perimeter(int tag) const {
     double p = 0;
     for (const auto& s : segments_)
@@ -378,7 +435,8 @@ public:
     return p;
   }
 
-  /// Inside, outside or on the boundary (within boundary_tolerance()).
+  /// @param x any point.
+  /// @return inside, outside or on the boundary (within boundary_tolerance()).
   PointLocation locate(const Eigen::Vector2d& x) const {
     EFG_REQUIRE(detail::all_finite(x), "Domain2D::locate: point (", x.x(), ", ", x.y(), "), expected finite");
     const double tol = tolerance_;
@@ -400,10 +458,12 @@ public:
     }
     return inside ? PointLocation::inside : PointLocation::outside;
   }
-  /// True inside the closed domain: interior or on the boundary; points in holes are outside.
+  /// @param x any point.
+  /// @return true inside the closed domain: interior or on the boundary; points in holes are outside.
   bool contains(const Eigen::Vector2d& x) const { return locate(x) != PointLocation::outside; }
 
-  /// Distance from x to the nearest boundary segment (brute force over all segments).
+  /// @param x any point.
+  /// @return the distance from x to the nearest boundary segment (brute force over all segments).
   double distance_to_boundary(const Eigen::Vector2d& x) const {
     double best = std::numeric_limits<double>::infinity();
     for (const auto& s : segments_) best = std::min(best, detail::segment_distance_sq(x, s.start, s.end));

@@ -108,6 +108,9 @@ inline std::vector<bool> near_boundary(const Domain2D& domain, const std::vector
 /// Nodes along every boundary loop with local spacing h(x): between consecutive corners the
 /// number of intervals is round(integral of ds / h) (at least 1) and nodes are placed at equal
 /// steps of that integral; a loop without corners (a circle) gets at least 3 nodes.
+/// @param domain the domain.
+/// @param spacing h(x) > 0 and finite on the boundary (else efg::Error).
+/// @return the nodes, loop by loop, corners included once.
 inline Eigen::Matrix2Xd boundary_nodes(const Domain2D& domain, const SpacingFunction& spacing) {
   EFG_REQUIRE(static_cast<bool>(spacing), "boundary_nodes: empty spacing function");
   std::vector<Eigen::Vector2d> out;
@@ -163,6 +166,9 @@ inline Eigen::Matrix2Xd boundary_nodes(const Domain2D& domain, const SpacingFunc
 
 /// Boundary nodes with a constant spacing (each corner-to-corner chain of length L gets
 /// round(L / spacing) equal intervals).
+/// @param domain the domain.
+/// @param spacing > 0.
+/// @return the nodes, loop by loop.
 inline Eigen::Matrix2Xd boundary_nodes(const Domain2D& domain, double spacing) {
   EFG_REQUIRE(std::isfinite(spacing) && spacing > 0, "boundary_nodes: spacing = ", spacing,
               ", expected finite and > 0");
@@ -212,6 +218,9 @@ inline Eigen::Matrix2Xd append(const Eigen::Matrix2Xd& first, const std::vector<
 /// Boundary nodes at `spacing` followed by the interior points of the regular grid over the
 /// bounding box (round(extent / spacing) intervals per axis). On a rectangle whose sides are
 /// multiples of the spacing this is exactly the (nx + 1) x (ny + 1) grid.
+/// @param domain the domain.
+/// @param spacing > 0, with at most 1e8 grid points over the bounding box (else efg::Error).
+/// @return boundary nodes first, then interior ones.
 inline Eigen::Matrix2Xd grid_nodes(const Domain2D& domain, double spacing) {
   double h = 0;
   const std::vector<Eigen::Vector2d> interior = detail::interior_grid(domain, spacing, "grid_nodes", &h);
@@ -222,6 +231,10 @@ inline Eigen::Matrix2Xd grid_nodes(const Domain2D& domain, double spacing) {
 /// axis (uniform, from `seed`); 0 <= amplitude < 0.5 keeps neighbours apart. A node whose move
 /// would take it outside, or within a quarter spacing of the boundary, keeps its grid position,
 /// so the count equals grid_nodes'. Boundary nodes stay on the boundary, unmoved.
+/// @param domain, spacing as for grid_nodes.
+/// @param amplitude 0 <= amplitude < 0.5.
+/// @param seed the same seed gives the same cloud.
+/// @return the cloud, in grid_nodes' order.
 inline Eigen::Matrix2Xd jittered_nodes(const Domain2D& domain, double spacing, double amplitude, std::uint64_t seed) {
   EFG_REQUIRE(amplitude >= 0 && amplitude < 0.5, "jittered_nodes: amplitude = ", amplitude,
               ", expected 0 <= amplitude < 0.5 (a fraction of the spacing)");
@@ -243,6 +256,10 @@ inline Eigen::Matrix2Xd jittered_nodes(const Domain2D& domain, double spacing, d
 /// of a quadtree over the bounding box whose leaves are split until no larger than h at their
 /// centre (the node at the leaf centre moved by up to 0.2 leaf sizes, from `seed`), keeping
 /// those inside and at least h/2 from the boundary.
+/// @param domain the domain.
+/// @param spacing h(x) > 0 and finite over the bounding box.
+/// @param seed the same seed gives the same cloud.
+/// @return boundary nodes first, then interior ones.
 inline Eigen::Matrix2Xd graded_nodes(const Domain2D& domain, const SpacingFunction& spacing, std::uint64_t seed) {
   EFG_REQUIRE(static_cast<bool>(spacing), "graded_nodes: empty spacing function");
   const Eigen::AlignedBox2d box = domain.bounding_box();
@@ -297,6 +314,10 @@ inline Eigen::Matrix2Xd graded_nodes(const Domain2D& domain, const SpacingFuncti
 
 /// Spacing growing linearly from h_min at distance 0 of a feature to h_max at distance
 /// `transition_length` and beyond: h = h_min + (h_max - h_min) min(1, d / transition_length).
+/// @param h_min, h_max 0 < h_min <= h_max.
+/// @param distance d(x) >= 0 to the feature (distance_to_point, distance_to_polyline).
+/// @param transition_length > 0.
+/// @return h(x).
 inline SpacingFunction graded_spacing(double h_min, double h_max, DistanceFunction distance, double transition_length) {
   EFG_REQUIRE(std::isfinite(h_min) && h_min > 0 && std::isfinite(h_max) && h_max >= h_min, "graded_spacing: h_min = ",
               h_min, ", h_max = ", h_max, ", expected finite with 0 < h_min <= h_max");
@@ -312,12 +333,17 @@ inline SpacingFunction graded_spacing(double h_min, double h_max, DistanceFuncti
 }
 
 /// graded_nodes with graded_spacing(h_min, h_max, distance, transition_length).
+/// @param domain the domain.
+/// @param h_min, h_max, distance, transition_length as for graded_spacing.
+/// @param seed the same seed gives the same cloud.
+/// @return as for graded_nodes.
 inline Eigen::Matrix2Xd graded_nodes(const Domain2D& domain, double h_min, double h_max, DistanceFunction distance,
                                      double transition_length, std::uint64_t seed) {
   return graded_nodes(domain, graded_spacing(h_min, h_max, std::move(distance), transition_length), seed);
 }
 
-/// Distance to a point.
+/// @param p a finite point.
+/// @return d(x) = |x - p|.
 inline DistanceFunction distance_to_point(const Eigen::Vector2d& p) {
   EFG_REQUIRE(detail::all_finite(p), "distance_to_point: point (", p.x(), ", ", p.y(), "), expected finite");
   return [p](const Eigen::Vector2d& x) { return (x - p).norm(); };
@@ -325,6 +351,9 @@ inline DistanceFunction distance_to_point(const Eigen::Vector2d& p) {
 
 /// Distance to the polyline through the columns of `points` (closed: also the last-to-first
 /// segment). A single point is allowed.
+/// @param points at least one, finite.
+/// @param closed include the closing segment.
+/// @return d(x).
 inline DistanceFunction distance_to_polyline(const Eigen::Matrix2Xd& points, bool closed = false) {
   EFG_REQUIRE(points.cols() >= 1, "distance_to_polyline: no points, expected at least 1");
   EFG_REQUIRE(detail::all_finite(points), "distance_to_polyline: non-finite coordinates, expected finite");

@@ -35,6 +35,12 @@ struct BoundaryQuadrature {
 /// Gauss points on the segments whose tag is in `tags` (all segments when `tags` is empty).
 /// A tag the domain does not use is an error (a typo would otherwise impose nothing).
 /// One tag: boundary_quadrature(domain, {tag}, n); every segment: boundary_quadrature(domain, {}, n).
+/// @param domain the domain whose boundary is integrated.
+/// @param tags boundary tags the domain uses (efg::Error naming one it does not); empty: all.
+/// @param gauss_order Gauss points per piece, 1..64.
+/// @param max_segment_length > 0: longer segments are cut into equal pieces no longer than this
+///                           (infinity: one piece per segment).
+/// @return points, weights (arc length), outward normals, tags and segment indices.
 inline BoundaryQuadrature boundary_quadrature(const Domain2D& domain, const std::vector<int>& tags, int gauss_order,
                                               double max_segment_length = std::numeric_limits<double>::infinity()) {
   EFG_REQUIRE(gauss_order >= 1 && gauss_order <= 64, "boundary_quadrature: gauss_order = ", gauss_order,

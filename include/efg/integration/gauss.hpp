@@ -19,19 +19,23 @@ namespace efg {
 
 /// A one-dimensional rule: points ascending in [-1, 1], positive weights summing to 2.
 struct GaussRule1D {
-  Eigen::VectorXd points;
-  Eigen::VectorXd weights;
+  Eigen::VectorXd points;   ///< ascending
+  Eigen::VectorXd weights;  ///< one per point
+  /// @return the number of points n (the rule is exact to degree 2n - 1).
   int order() const { return static_cast<int>(points.size()); }
 };
 
 /// Points and weights of a 2D rule (one column per point).
 struct QuadratureRule2D {
-  Eigen::Matrix2Xd points;
-  Eigen::VectorXd weights;
+  Eigen::Matrix2Xd points;  ///< one column per point
+  Eigen::VectorXd weights;  ///< one per point
+  /// @return the number of points.
   Index size() const { return weights.size(); }
 };
 
 /// The n-point Gauss–Legendre rule on [-1, 1] (n >= 1; orders into the thousands are fine).
+/// @param n points, 1..100000 (else efg::Error).
+/// @return the rule, exact to degree 2n - 1.
 inline GaussRule1D gauss_legendre(int n) {
   EFG_REQUIRE(n >= 1 && n <= 100000, "gauss_legendre: order n = ", n, ", expected 1 <= n <= 100000");
   GaussRule1D rule;
@@ -77,6 +81,9 @@ inline GaussRule1D gauss_legendre(int n) {
 }
 
 /// The n-point rule mapped to the interval [a, b] (weights include the Jacobian (b - a) / 2).
+/// @param n points, >= 1.
+/// @param a, b the interval's ends.
+/// @return the mapped rule (points ascending when a < b).
 inline GaussRule1D gauss_legendre(int n, double a, double b) {
   EFG_REQUIRE(std::isfinite(a) && std::isfinite(b) && b > a, "gauss_legendre: interval [", a, ", ", b,
               "], expected finite with b > a");
@@ -88,6 +95,9 @@ inline GaussRule1D gauss_legendre(int n, double a, double b) {
 }
 
 /// The n x n tensor-product rule on the rectangle `box`, points ordered x fastest.
+/// @param reference an n-point rule on [-1, 1] (gauss_legendre(n)), used along both axes.
+/// @param box the rectangle.
+/// @return n^2 points with weights including the Jacobian.
 inline QuadratureRule2D tensor_gauss_rule(const GaussRule1D& reference, const Eigen::AlignedBox2d& box) {
   const int n = reference.order();
   EFG_REQUIRE(n >= 1, "tensor_gauss_rule: empty reference rule");
@@ -110,6 +120,10 @@ inline QuadratureRule2D tensor_gauss_rule(const GaussRule1D& reference, const Ei
   return q;
 }
 
+/// tensor_gauss_rule(gauss_legendre(n), box).
+/// @param n points per direction, >= 1.
+/// @param box the rectangle.
+/// @return n^2 points.
 inline QuadratureRule2D tensor_gauss_rule(int n, const Eigen::AlignedBox2d& box) {
   return tensor_gauss_rule(gauss_legendre(n), box);
 }
@@ -117,6 +131,9 @@ inline QuadratureRule2D tensor_gauss_rule(int n, const Eigen::AlignedBox2d& box)
 /// An n x n collapsed (Duffy) rule on the triangle (a, b, c): the square [0,1]^2 mapped by
 /// x = a + u (b - a) + u v (c - b), Jacobian 2 |T| u. All n^2 points lie inside the triangle,
 /// weights are positive and sum to its area, and polynomials of degree <= 2n - 2 are exact.
+/// @param reference an n-point rule on [-1, 1].
+/// @param a, b, c the vertices, either orientation.
+/// @return n^2 points.
 inline QuadratureRule2D triangle_gauss_rule(const GaussRule1D& reference, const Eigen::Vector2d& a,
                                             const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   const int n = reference.order();
@@ -140,6 +157,10 @@ inline QuadratureRule2D triangle_gauss_rule(const GaussRule1D& reference, const 
   return q;
 }
 
+/// triangle_gauss_rule(gauss_legendre(n), a, b, c).
+/// @param n points per direction, >= 1.
+/// @param a, b, c the vertices.
+/// @return n^2 points.
 inline QuadratureRule2D triangle_gauss_rule(int n, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                                             const Eigen::Vector2d& c) {
   return triangle_gauss_rule(gauss_legendre(n), a, b, c);

@@ -165,6 +165,9 @@ class BackgroundCells {
 public:
   /// Cells over `domain` for the cloud `nodes` (one column per node; may be empty when the cell
   /// counts are given, the Gauss order is fixed and there is no density refinement).
+  /// @param domain the domain; read during construction only, not kept.
+  /// @param nodes the cloud the cell counts and refinement follow.
+  /// @param options grid, Gauss order, refinement and cut-cell rule (checked, with the cost).
   BackgroundCells(const Domain2D& domain, const Eigen::Matrix2Xd& nodes, const BackgroundCellOptions& options = {})
       : domain_(&domain), options_(options) {
     validate(nodes);
@@ -228,12 +231,15 @@ public:
     domain_ = nullptr;
   }
 
-  /// The leaves that carry quadrature points, in the order their points appear.
+  /// @return the leaves that carry quadrature points, in the order their points appear.
   const std::vector<BackgroundCell>& cells() const { return cells_; }
+  /// @return all quadrature points, weights and the cell of each.
   const QuadraturePoints2D& quadrature() const { return quadrature_; }
-  /// The grid's cell counts along x and y (before refinement).
+  /// @return the grid's cell count along x (before refinement).
   int cells_x() const { return nx_; }
+  /// @return the grid's cell count along y (before refinement).
   int cells_y() const { return ny_; }
+  /// @return the options, as given.
   const BackgroundCellOptions& options() const { return options_; }
 
 private:
@@ -499,6 +505,8 @@ private:
 };
 
 /// The quadrature points of BackgroundCells(domain, nodes, options).
+/// @param domain, nodes, options as for BackgroundCells.
+/// @return the points (the cells are not kept).
 inline QuadraturePoints2D domain_quadrature(const Domain2D& domain, const Eigen::Matrix2Xd& nodes,
                                             const BackgroundCellOptions& options = {}) {
   return BackgroundCells(domain, nodes, options).quadrature();

@@ -54,12 +54,15 @@ struct TimoshenkoCantilever {
   double P = 1000;   ///< resultant of the end load, acting in -y
   bool plane_strain = false;
 
-  /// Second moment of area of the unit-thickness section, D^3 / 12.
+  /// @return the second moment of area of the unit-thickness section, D^3 / 12.
   double inertia() const { return D * D * D / 12; }
-  /// Young's modulus and Poisson's ratio of the plane-stress formulas (converted for plane strain).
+  /// @return Young's modulus of the plane-stress formulas (converted for plane strain).
   double effective_E() const { return plane_strain ? E / (1 - nu * nu) : E; }
+  /// @return Poisson's ratio of the plane-stress formulas (converted for plane strain).
   double effective_nu() const { return plane_strain ? nu / (1 - nu) : nu; }
 
+  /// @param p a finite point, normally of the beam (the formulas hold beyond it).
+  /// @return the exact displacement (Timoshenko & Goodier's, as fixed at x = 0).
   Eigen::Vector2d displacement(const Eigen::Vector2d& p) const {
     check(p);
     const double x = p.x(), y = p.y();
@@ -70,23 +73,28 @@ struct TimoshenkoCantilever {
     return {ux, uy};
   }
 
-  /// (sigma_xx, sigma_yy, sigma_xy); independent of E, nu and of plane stress / strain.
+  /// @param p a finite point, normally of the beam.
+  /// @return (sigma_xx, sigma_yy, sigma_xy); independent of E, nu and of plane stress / strain.
   Eigen::Vector3d stress(const Eigen::Vector2d& p) const {
     check(p);
     const double x = p.x(), y = p.y(), I = inertia();
     return {P * (L - x) * y / I, 0.0, -P / (2 * I) * (D * D / 4 - y * y)};
   }
 
-  /// sigma n on a boundary with the given outward unit normal.
+  /// @param p a boundary point.
+  /// @param normal the outward unit normal there.
+  /// @return sigma n.
   Eigen::Vector2d traction(const Eigen::Vector2d& p, const Eigen::Vector2d& normal) const {
     detail::require_unit_normal("TimoshenkoCantilever::traction", normal);
     return detail::voigt_traction(stress(p), normal);
   }
-  /// The applied load on the free end x = L (outward normal +x) at height y: (0, -P/(2I)(D^2/4 - y^2)).
+  /// @param y height on the free end x = L, |y| <= D / 2.
+  /// @return the applied load there (outward normal +x): (0, -P/(2I)(D^2/4 - y^2)).
   Eigen::Vector2d end_traction(double y) const { return traction({L, y}, {1.0, 0.0}); }
-  /// The exact displacement to impose on the fixed end x = 0 at height y.
+  /// @param y height on the fixed end x = 0, |y| <= D / 2.
+  /// @return the exact displacement to impose there.
   Eigen::Vector2d fixed_end_displacement(double y) const { return displacement({0.0, y}); }
-  /// Vertical displacement of the end point (L, 0): -8.900e-3 for the default values.
+  /// @return the vertical displacement of the end point (L, 0): -8.900e-3 for the default values.
   double tip_deflection() const { return displacement({L, 0.0}).y(); }
 
   void check(const Eigen::Vector2d& p) const {
@@ -106,10 +114,11 @@ struct KirschPlate {
   bool plane_strain = false;
 
   double shear_modulus() const { return E / (2 * (1 + nu)); }
-  /// Kolosov's constant: 3 - 4 nu (plane strain), (3 - nu) / (1 + nu) (plane stress).
+  /// @return Kolosov's constant: 3 - 4 nu (plane strain), (3 - nu) / (1 + nu) (plane stress).
   double kolosov() const { return plane_strain ? 3 - 4 * nu : (3 - nu) / (1 + nu); }
 
-  /// (sigma_xx, sigma_yy, sigma_xy) at a point with r >= a.
+  /// @param p a point with r >= a (checked).
+  /// @return (sigma_xx, sigma_yy, sigma_xy).
   Eigen::Vector3d stress(const Eigen::Vector2d& p) const {
     check(p);
     const double r = p.norm(), t = std::atan2(p.y(), p.x());
@@ -122,6 +131,8 @@ struct KirschPlate {
 
   /// Displacement at a point with r >= a, without rigid motion: u_y = 0 on y = 0 and u_x = 0 on
   /// x = 0, the symmetry conditions of the quarter model.
+  /// @param p a point with r >= a (checked).
+  /// @return the displacement.
   Eigen::Vector2d displacement(const Eigen::Vector2d& p) const {
     check(p);
     const double r = p.norm(), t = std::atan2(p.y(), p.x());
@@ -134,7 +145,9 @@ struct KirschPlate {
     return {ux, uy};
   }
 
-  /// sigma n on a boundary with the given outward unit normal.
+  /// @param p a boundary point.
+  /// @param normal the outward unit normal there.
+  /// @return sigma n.
   Eigen::Vector2d traction(const Eigen::Vector2d& p, const Eigen::Vector2d& normal) const {
     detail::require_unit_normal("KirschPlate::traction", normal);
     return detail::voigt_traction(stress(p), normal);
@@ -162,11 +175,12 @@ struct LameRing {
   double delta = -1;                      ///< prescribed radial displacement of the inner surface
   bool plane_strain = false;
 
-  /// Young's modulus and Poisson's ratio of the plane-stress formulas (converted for plane strain).
+  /// @return Young's modulus of the plane-stress formulas (converted for plane strain).
   double effective_E() const { return plane_strain ? E / (1 - nu * nu) : E; }
+  /// @return Poisson's ratio of the plane-stress formulas (converted for plane strain).
   double effective_nu() const { return plane_strain ? nu / (1 - nu) : nu; }
 
-  /// B of u_r = A r + B / r: sigma_rr(b) = 0 gives (1 + nu') A = (1 - nu') B / b^2, u_r(a) = delta the rest.
+  /// @return B of u_r = A r + B / r: sigma_rr(b) = 0 gives (1 + nu') A = (1 - nu') B / b^2, u_r(a) = delta the rest.
   double coefficient_B() const {
     check_parameters();
     const double ne = effective_nu();
@@ -177,41 +191,52 @@ struct LameRing {
     return coefficient_B() * (1 - ne) / ((1 + ne) * b * b);
   }
 
-  /// Radial displacement u_r at radius r.
+  /// @param r radius, a <= r <= b (not checked: the formula holds for any r > 0).
+  /// @return the radial displacement u_r at r.
   double radial_displacement(double r) const { return coefficient_A() * r + coefficient_B() / r; }
-  /// Radial strain eps_rr and hoop strain eps_tt at x.
+  /// @param x a point of the ring (checked).
+  /// @return the radial strain eps_rr at x.
   double radial_strain(const Eigen::Vector2d& x) const {
     const double r = radius(x);
     return coefficient_A() - coefficient_B() / (r * r);
   }
+  /// @param x a point of the ring (checked).
+  /// @return the hoop strain eps_tt at x.
   double hoop_strain(const Eigen::Vector2d& x) const {
     const double r = radius(x);
     return coefficient_A() + coefficient_B() / (r * r);
   }
-  /// sigma_rr and sigma_tt at x.
+  /// @param x a point of the ring (checked).
+  /// @return sigma_rr and sigma_tt at x.
   Eigen::Vector2d polar_stress(const Eigen::Vector2d& x) const {
     const double err = radial_strain(x), ett = hoop_strain(x);
     const double ne = effective_nu(), k = effective_E() / (1 - ne * ne);
     return {k * (err + ne * ett), k * (ett + ne * err)};
   }
 
+  /// @param x a point of the ring (checked).
+  /// @return the radial displacement u_r (x - c) / r.
   Eigen::Vector2d displacement(const Eigen::Vector2d& x) const {
     const double r = radius(x);
     return radial_displacement(r) * (x - c) / r;
   }
-  /// (eps_xx, eps_yy, engineering gamma_xy).
+  /// @param x a point of the ring (checked).
+  /// @return (eps_xx, eps_yy, engineering gamma_xy).
   Eigen::Vector3d strain(const Eigen::Vector2d& x) const {
     const double r = radius(x), cs = (x.x() - c.x()) / r, sn = (x.y() - c.y()) / r;
     const double err = radial_strain(x), ett = hoop_strain(x);
     return {err * cs * cs + ett * sn * sn, err * sn * sn + ett * cs * cs, 2 * (err - ett) * sn * cs};
   }
-  /// (sigma_xx, sigma_yy, sigma_xy).
+  /// @param x a point of the ring (checked).
+  /// @return (sigma_xx, sigma_yy, sigma_xy).
   Eigen::Vector3d stress(const Eigen::Vector2d& x) const {
     const double r = radius(x), cs = (x.x() - c.x()) / r, sn = (x.y() - c.y()) / r;
     const Eigen::Vector2d s = polar_stress(x);
     return {s(0) * cs * cs + s(1) * sn * sn, s(0) * sn * sn + s(1) * cs * cs, (s(0) - s(1)) * sn * cs};
   }
-  /// sigma n on a boundary with the given outward unit normal.
+  /// @param x a boundary point.
+  /// @param normal the outward unit normal there.
+  /// @return sigma n.
   Eigen::Vector2d traction(const Eigen::Vector2d& x, const Eigen::Vector2d& normal) const {
     detail::require_unit_normal("LameRing::traction", normal);
     return detail::voigt_traction(stress(x), normal);

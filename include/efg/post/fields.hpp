@@ -25,11 +25,13 @@ namespace efg {
 
 /// u, eps (Voigt xx, yy, engineering xy) and sigma at one point.
 struct FieldSample {
-  Eigen::Vector2d displacement;
-  Eigen::Vector3d strain;
-  Eigen::Vector3d stress;
+  Eigen::Vector2d displacement;  ///< u^h(x)
+  Eigen::Vector3d strain;        ///< eps_xx, eps_yy, gamma_xy = 2 eps_xy
+  Eigen::Vector3d stress;        ///< sigma_xx, sigma_yy, sigma_xy = D eps
 };
 
+/// The fields of a solved EFG elasticity problem anywhere in the domain (see the file comment).
+/// MLS as for ElasticityAssembler.
 template <class MLS>
 class ElasticField {
   static_assert(MLS::dim == 2, "ElasticField: the MLS approximant must be two-dimensional");
@@ -38,6 +40,9 @@ public:
   using Workspace = typename MLS::Workspace;
   using Shape = typename MLS::Shape;
 
+  /// @param mls the approximant the problem was solved with (copied: cheap, it shares its cloud).
+  /// @param material the material of the problem.
+  /// @param U nodal parameters, 2 per node, finite (else efg::Error).
   ElasticField(const MLS& mls, Elasticity2D material, Eigen::VectorXd U)
       : mls_(mls), material_(material), U_(std::move(U)) {
     EFG_REQUIRE(U_.size() == 2 * mls_.cloud().size(), "ElasticField: ", U_.size(), " nodal parameters for ",
@@ -45,9 +50,13 @@ public:
     EFG_REQUIRE(U_.allFinite(), "ElasticField: the nodal parameters contain non-finite values");
   }
 
+  /// @return the nodal parameters U (not nodal displacements: MLS does not interpolate).
   const Eigen::VectorXd& parameters() const { return U_; }
+  /// @return the material.
   const Elasticity2D& material() const { return material_; }
 
+  /// @param x a point covered by the nodes (else efg::Error, as MLSApproximant::evaluate).
+  /// @return u^h(x).
   Eigen::Vector2d displacement(const Eigen::Vector2d& x) const {
     Shape s;
     Workspace ws;
@@ -58,6 +67,10 @@ public:
   }
 
   /// Displacement, strain and stress at x, with caller-owned scratch space (thread-safe).
+  /// @param x a point covered by the nodes.
+  /// @param s shape-function buffer, reused across calls.
+  /// @param ws the calling thread's MLS scratch space.
+  /// @return the three fields at x.
   FieldSample sample(const Eigen::Vector2d& x, Shape& s, Workspace& ws) const {
     mls_.evaluate(x, 1, s, ws);
     FieldSample f;
@@ -75,15 +88,24 @@ public:
     return f;
   }
 
+  /// @param x a point covered by the nodes.
+  /// @return the three fields at x (allocating its own buffers).
   FieldSample sample(const Eigen::Vector2d& x) const {
     Shape s;
     Workspace ws;
     return sample(x, s, ws);
   }
+  /// @param x a point covered by the nodes.
+  /// @return the Voigt strain at x (engineering shear).
   Eigen::Vector3d strain(const Eigen::Vector2d& x) const { return sample(x).strain; }
+  /// @param x a point covered by the nodes.
+  /// @return the Voigt stress at x.
   Eigen::Vector3d stress(const Eigen::Vector2d& x) const { return sample(x).stress; }
 
   /// Samples at many points (one column each), split over `threads` threads.
+  /// @param points one column per point, each covered by the nodes.
+  /// @param threads 1..1024; the result does not depend on it.
+  /// @return one sample per point, in column order.
   std::vector<FieldSample> samples(const Eigen::Matrix2Xd& points, int threads = 1) const {
     detail::require_threads(threads, "ElasticField::samples");
     std::vector<FieldSample> out(static_cast<std::size_t>(points.cols()));
@@ -110,6 +132,11 @@ struct ErrorNorms {
 };
 
 /// exact_u(x) -> Vector2d, exact_stress(x) -> Vector3d (Voigt); eps_ex = D^{-1} sigma_ex.
+/// @param field the EFG solution.
+/// @param points, weights a quadrature of the domain (e.g. domain_quadrature), one weight per point.
+/// @param exact_u, exact_stress the exact solution (post/exact_solutions.hpp).
+/// @param threads 1..1024.
+/// @return absolute errors and the exact solution's norms.
 template <class MLS>
 ErrorNorms error_norms(const ElasticField<MLS>& field, const Eigen::Matrix2Xd& points, const Eigen::VectorXd& weights,
                        const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>& exact_u,
