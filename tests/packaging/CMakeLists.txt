@@ -65,7 +65,10 @@ if(DOXYGEN_FOUND)
                         efg/fem/p1.hpp efg/fem/p2.hpp efg/fem/problems.hpp efg/fem/q4.hpp efg/fem/quadrature.hpp
                         efg/geometry/domain.hpp efg/geometry/node_generators.hpp efg/integration/boundary.hpp
                         efg/integration/gauss.hpp efg/integration/quadtree.hpp efg/post/exact_solutions.hpp
-                        efg/post/fields.hpp)
+                        efg/post/fields.hpp efg/assembly/elasticity.hpp efg/assembly/lagrange.hpp
+                        efg/assembly/material.hpp efg/assembly/nitsche.hpp efg/assembly/parallel.hpp
+                        efg/assembly/penalty.hpp efg/assembly/sparsity.hpp efg/estimation/h_infinity.hpp
+                        efg/estimation/kalman.hpp efg/estimation/smoother.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

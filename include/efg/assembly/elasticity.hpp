@@ -68,13 +68,15 @@ namespace efg {
 
 /// Integration points with weights, and (boundaries only) outward unit normals.
 struct WeightedPoints2D {
-  Eigen::Matrix2Xd points;
-  Eigen::VectorXd weights;
+  Eigen::Matrix2Xd points;   ///< one column per point
+  Eigen::VectorXd weights;   ///< one finite weight >= 0 per point
   Eigen::Matrix2Xd normals;  ///< empty, or one unit normal per point
 
   Index size() const { return points.cols(); }
 
   /// Copies `points`, `weights` and, when Q has them, `normals` from any rule type.
+  /// @param q QuadraturePoints2D, BoundaryQuadrature or any type with those members.
+  /// @return the copy.
   template <class Q>
   static WeightedPoints2D from(const Q& q) {
     WeightedPoints2D w;
@@ -168,6 +170,11 @@ public:
   using Traction = std::function<Vector2d(const Vector2d& x, const Vector2d& normal)>;
 
   /// `domain` holds the integration points and weights of the domain (background cells).
+  /// @param mls the approximant (copied; cheap, the cloud is shared). Points it cannot evaluate
+  ///            raise MLSApproximant's efg::Error, naming the point, when a matrix is built.
+  /// @param material the material.
+  /// @param domain points and weights, finite, weights >= 0.
+  /// @param options threads and chunk size.
   ElasticityAssembler(const MLS& mls, Elasticity2D material, WeightedPoints2D domain, AssemblyOptions options = {})
       : mls_(mls), material_(material), domain_(std::move(domain)), options_(options) {
     options_.check();
@@ -197,6 +204,7 @@ public:
 
   /// Stiffness K (eq. 19), full storage: symmetric, or the Petrov-Galerkin matrix (rows: the
   /// corrected test functions) after use_consistent_integration().
+  /// @return K, dof_count() square.
   SparseMatrix stiffness() {
     SparseMatrix K = pattern_.block_matrix(2);
     assemble_domain(&K, nullptr);
@@ -205,6 +213,7 @@ public:
   }
 
   /// Mass M (eq. 18); evaluates shape-function values only.
+  /// @return M, on the same pattern as K.
   SparseMatrix mass() {
     SparseMatrix M = pattern_.block_matrix(2);
     assemble_domain(nullptr, &M);
@@ -213,6 +222,7 @@ public:
   }
 
   /// K and M in one pass over the points (dynamic problems).
+  /// @return (K, M).
   std::pair<SparseMatrix, SparseMatrix> stiffness_and_mass() {
     SparseMatrix K = pattern_.block_matrix(2), M = pattern_.block_matrix(2);
     assemble_domain(&K, &M);
@@ -222,6 +232,8 @@ public:
   }
 
   /// R_I = sum_q w_q phi_I(x_q) b(x_q) over the domain points.
+  /// @param b force per unit area (per volume in plane strain), finite at every point.
+  /// @return R, dof_count() entries.
   Eigen::VectorXd body_force(const BodyForce& b) {
     EFG_REQUIRE(static_cast<bool>(b), "ElasticityAssembler::body_force: empty function");
     Eigen::VectorXd R = Eigen::VectorXd::Zero(dof_count());
@@ -235,6 +247,9 @@ public:
   }
 
   /// R_I = sum_q w_q phi_I(x_q) t(x_q, n_q) over boundary points with normals.
+  /// @param boundary points, line weights and outward unit normals (boundary_quadrature).
+  /// @param t traction t(x, n), force per unit length, finite.
+  /// @return R, dof_count() entries.
   Eigen::VectorXd traction(const WeightedPoints2D& boundary, const Traction& t) {
     EFG_REQUIRE(static_cast<bool>(t), "ElasticityAssembler::traction: empty function");
     check_points(boundary, "traction boundary", true);
@@ -251,6 +266,11 @@ public:
 
   /// K^b and R^b (eqs. 21-22) for the given conditions; alpha from `penalty` (relative mode
   /// needs the stiffness K for max diag(K)). Add the result: (K + terms.K) U = R + terms.R.
+  /// @param boundaries conditions on boundary integration points.
+  /// @param points conditions at single points.
+  /// @param penalty relative (needs K) or absolute alpha.
+  /// @param K the stiffness, for a relative penalty; ignored otherwise.
+  /// @return K^b on its own pattern and R^b.
   PenaltyTerms penalty(const std::vector<DisplacementCondition>& boundaries,
                        const std::vector<PointDisplacement>& points, const Penalty& penalty,
                        const SparseMatrix& K = SparseMatrix()) {
@@ -344,6 +364,8 @@ public:
   /// loop and holes), with outward unit normals; use the rule of the traction and Nitsche terms
   /// so that the identity holds with the same points. `order`: 1 makes linear fields exact,
   /// 2 quadratic ones (needs a basis of order >= 2).
+  /// @param boundary the whole boundary's Gauss points with outward unit normals.
+  /// @param order 1 or 2.
   void use_consistent_integration(const WeightedPoints2D& boundary, int order = 1) {
     EFG_REQUIRE(order == 1 || order == 2, "ElasticityAssembler::use_consistent_integration: order = ", order,
                 ", expected 1 (linear fields) or 2 (quadratic fields)");
@@ -356,12 +378,13 @@ public:
     correction_.clear();
   }
 
-  /// 0: plain Gauss quadrature (symmetric K); 1 or 2: the consistent-integration order.
+  /// @return 0: plain Gauss quadrature (symmetric K); 1 or 2: the consistent-integration order.
   int consistency_order() const { return consistency_order_; }
   bool symmetric_stiffness() const { return consistency_order_ == 0; }
 
   /// The correction coefficients xi (computed on first use): node I, component k (0: x, 1: y),
   /// term p (1, then (x - x_I)/s_I, (y - y_I)/s_I for order 2) at index (I * 2 + k) * terms + p.
+  /// @return the coefficients (efg::Error when consistent integration is off).
   const std::vector<double>& consistency_corrections() {
     EFG_REQUIRE(consistency_order_ > 0, "ElasticityAssembler::consistency_corrections: consistent integration is "
                 "off; call use_consistent_integration() first");

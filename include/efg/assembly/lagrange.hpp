@@ -31,12 +31,17 @@ namespace efg {
 
 /// G (constraints x DOFs) and g of G U = g.
 struct MultiplierConstraints {
-  SparseMatrix G;
-  Eigen::VectorXd g;
+  SparseMatrix G;      ///< one row per constraint, 2 n columns
+  Eigen::VectorXd g;   ///< prescribed values
+  /// @return the number of constraints.
   Index count() const { return g.size(); }
 };
 
 /// One constraint per prescribed component of each point.
+/// @tparam MLS as for ElasticityAssembler.
+/// @param mls the approximant; each point must be covered by it.
+/// @param points the conditions (collocation_points turns a boundary condition into them).
+/// @return G (shape-function rows) and g.
 template <class MLS>
 MultiplierConstraints collocation_constraints(const MLS& mls, const std::vector<PointDisplacement>& points) {
   static_assert(MLS::dim == 2, "collocation_constraints: the MLS approximant must be two-dimensional");
@@ -65,6 +70,9 @@ MultiplierConstraints collocation_constraints(const MLS& mls, const std::vector<
 }
 
 /// Point conditions at `at` (one column per point) with the values of a boundary condition.
+/// @param condition supplies the value function and the components.
+/// @param at the collocation points (e.g. the nodes lying on the condition's boundary).
+/// @return one PointDisplacement per column.
 inline std::vector<PointDisplacement> collocation_points(const DisplacementCondition& condition,
                                                          const Eigen::Matrix2Xd& at) {
   EFG_REQUIRE(static_cast<bool>(condition.value), "collocation_points: the condition has no value function");
@@ -73,14 +81,18 @@ inline std::vector<PointDisplacement> collocation_points(const DisplacementCondi
   return out;
 }
 
+/// What solve_saddle_point returns; check info (or message) before using U.
 struct SaddlePointSolution {
-  Eigen::ComputationInfo info = Eigen::InvalidInput;
+  Eigen::ComputationInfo info = Eigen::InvalidInput;  ///< Eigen::Success when solved
   std::string message;         ///< why it failed; empty on success
   Eigen::VectorXd U;           ///< nodal parameters
   Eigen::VectorXd multipliers; ///< one per constraint: minus the reaction force it exerts
 };
 
 /// The saddle-point matrix [K G^T; G 0] in compressed column storage, built column by column.
+/// @param K square, n x n.
+/// @param G m x n.
+/// @return the (n + m) x (n + m) matrix.
 inline SparseMatrix saddle_point_matrix(const SparseMatrix& K, const SparseMatrix& G) {
   EFG_REQUIRE(K.rows() == K.cols(), "saddle_point_matrix: K is ", K.rows(), " x ", K.cols(), "; expected square");
   EFG_REQUIRE(G.cols() == K.rows(), "saddle_point_matrix: G has ", G.cols(), " columns; expected ", K.rows(),
@@ -103,6 +115,11 @@ inline SparseMatrix saddle_point_matrix(const SparseMatrix& K, const SparseMatri
 }
 
 /// Solves [K G^T; G 0] [U; lambda] = [R; g] with SparseLU.
+/// @param K the stiffness, finite.
+/// @param R the load, K.rows() entries, finite.
+/// @param c the constraints.
+/// @return U and the multipliers, or info != Success and a message (singular system, residual
+///         too large); never NaN.
 inline SaddlePointSolution solve_saddle_point(const SparseMatrix& K, const Eigen::VectorXd& R,
                                               const MultiplierConstraints& c) {
   EFG_REQUIRE(R.size() == K.rows(), "solve_saddle_point: R has ", R.size(), " rows; expected ", K.rows());

@@ -77,12 +77,17 @@ inline constexpr double default_nitsche_factor = 1e3;
 /// The stabilisation beta of Nitsche's method.
 struct NitscheParameter {
   enum class Scaling { relative, absolute };
-  Scaling scaling = Scaling::relative;
-  double value = default_nitsche_factor;
+  Scaling scaling = Scaling::relative;    ///< relative: value is f; absolute: value is beta
+  double value = default_nitsche_factor;  ///< f or beta, finite and > 0
 
   /// beta(x) = f * max diag(K) / h(x).
+  /// @param factor f > 0; below about f* of the file comment's table K + K^N is indefinite,
+  ///               far above it Nitsche tends to the penalty method.
+  /// @return the parameter; using it needs K.
   static NitscheParameter relative(double factor) { return NitscheParameter{Scaling::relative, factor}; }
   /// beta given directly (force per length^2).
+  /// @param beta > 0.
+  /// @return the parameter.
   static NitscheParameter absolute(double beta) { return NitscheParameter{Scaling::absolute, beta}; }
 
   void check() const {
@@ -95,9 +100,9 @@ struct NitscheParameter {
 /// u_c = g_c(x) on a boundary part, for the components in `components`. `boundary` holds the
 /// integration points, their weights (length elements) and outward unit normals.
 struct NitscheCondition {
-  WeightedPoints2D boundary;
-  PrescribedValue value;
-  ComponentMask components = ComponentMask::both();
+  WeightedPoints2D boundary;  ///< points, weights and outward unit normals
+  PrescribedValue value;      ///< g(x)
+  ComponentMask components = ComponentMask::both();  ///< which of u_x, u_y are prescribed
 };
 
 namespace detail {
@@ -113,7 +118,14 @@ inline void check_nitsche_condition(const NitscheCondition& c, std::size_t k) {
 /// K^N and R^N of Nitsche's method for `conditions`; add them: (K + terms.K) U = R + terms.R.
 /// Relative mode needs the stiffness K (max diag(K)); absolute mode ignores it. `threads`
 /// evaluates shape functions in parallel; the result does not depend on it.
-/// MLS is an MLSApproximant of dimension 2 (unknowns interleaved per node, as the assembler's).
+/// @tparam MLS as for ElasticityAssembler (unknowns interleaved per node, as the assembler's).
+/// @param mls the approximant.
+/// @param material the material (Nitsche's terms use the boundary traction D eps n).
+/// @param conditions each with a value function, a component and normals.
+/// @param beta relative (needs K) or absolute.
+/// @param K the stiffness, for a relative beta.
+/// @param threads 1..1024.
+/// @return K^N on its own pattern and R^N.
 template <class MLS>
 PenaltyTerms nitsche_terms(const MLS& mls, const Elasticity2D& material, const std::vector<NitscheCondition>& conditions,
                            const NitscheParameter& beta, const SparseMatrix& K = SparseMatrix(), int threads = 1) {
@@ -222,6 +234,9 @@ PenaltyTerms nitsche_terms(const MLS& mls, const Elasticity2D& material, const s
 }
 
 /// The same with the approximant and material of an assembler.
+/// @param assembler supplies the approximant and material.
+/// @param conditions, beta, K, threads as above.
+/// @return K^N and R^N.
 template <class MLS>
 PenaltyTerms nitsche_terms(const ElasticityAssembler<MLS>& assembler, const std::vector<NitscheCondition>& conditions,
                            const NitscheParameter& beta, const SparseMatrix& K = SparseMatrix(), int threads = 1) {

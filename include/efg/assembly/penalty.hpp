@@ -45,14 +45,20 @@ namespace efg {
 /// The measured default of the relative penalty factor f (see the file comment).
 inline constexpr double default_penalty_factor = 1e5;
 
+/// The penalty parameter alpha of eqs. 21-22, relative to the stiffness or given directly.
 struct Penalty {
   enum class Scaling { relative, absolute };
-  Scaling scaling = Scaling::relative;
-  double value = default_penalty_factor;
+  Scaling scaling = Scaling::relative;  ///< relative: value is f; absolute: value is alpha
+  double value = default_penalty_factor;  ///< f or alpha, finite and > 0
 
   /// alpha = f * max diag(K) / h (boundaries), f * max diag(K) (points).
+  /// @param factor f > 0; too small leaves the condition loose (error O(1/f)), too large
+  ///               over-constrains the boundary and worsens conditioning (file comment).
+  /// @return the parameter; using it needs K.
   static Penalty relative(double factor) { return Penalty{Scaling::relative, factor}; }
   /// alpha given directly.
+  /// @param alpha > 0, in units of stiffness per length (boundaries) or stiffness (points).
+  /// @return the parameter.
   static Penalty absolute(double alpha) { return Penalty{Scaling::absolute, alpha}; }
 
   void check() const {
@@ -64,8 +70,8 @@ struct Penalty {
 
 /// Which displacement components a condition prescribes.
 struct ComponentMask {
-  bool x = true;
-  bool y = true;
+  bool x = true;  ///< u_x prescribed
+  bool y = true;  ///< u_y prescribed
   static ComponentMask both() { return {true, true}; }
   static ComponentMask only_x() { return {true, false}; }
   static ComponentMask only_y() { return {false, true}; }
@@ -80,17 +86,17 @@ struct DisplacementCondition {
   Eigen::Matrix2Xd points;   ///< integration points on the boundary
   Eigen::VectorXd weights;   ///< their weights (length elements)
   PrescribedValue value;     ///< g(x); components not prescribed are ignored
-  ComponentMask components = ComponentMask::both();
+  ComponentMask components = ComponentMask::both();  ///< which of u_x, u_y are prescribed
 };
 
 /// u_c(x) = g_c at one point.
 struct PointDisplacement {
-  Eigen::Vector2d point = Eigen::Vector2d::Zero();
-  Eigen::Vector2d value = Eigen::Vector2d::Zero();
-  ComponentMask components = ComponentMask::both();
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();   ///< x, covered by the nodes
+  Eigen::Vector2d value = Eigen::Vector2d::Zero();   ///< g
+  ComponentMask components = ComponentMask::both();  ///< which of u_x, u_y are prescribed
 };
 
-/// g(x) = 0 (clamped or symmetry conditions).
+/// @return g(x) = 0 (clamped or symmetry conditions).
 inline PrescribedValue zero_displacement() {
   return [](const Eigen::Vector2d&) { return Eigen::Vector2d::Zero(); };
 }

@@ -39,6 +39,10 @@ struct CoveringLists {
 };
 
 /// Covering lists of the columns of `points`, computed in `threads` contiguous blocks.
+/// @param cloud the nodes and supports.
+/// @param points one column per point, finite.
+/// @param threads 1..1024; the result does not depend on it.
+/// @return the covering nodes of each point.
 template <int Dim>
 CoveringLists covering_lists(const NodeCloud<Dim>& cloud, const Eigen::Matrix<double, Dim, Eigen::Dynamic>& points,
                              int threads) {
@@ -76,6 +80,9 @@ public:
 
   /// The union of the pairs of every list set. `threads` splits the work over node ranges;
   /// the result does not depend on it.
+  /// @param node_count the nodes of the cloud the lists index.
+  /// @param sets the covering lists of every point set (domain, boundary, ...).
+  /// @param threads 1..1024.
   NodePairPattern(Index node_count, const std::vector<const CoveringLists*>& sets, int threads) : nodes_(node_count) {
     detail::require_threads(threads, "NodePairPattern");
     EFG_REQUIRE(node_count > 0 && node_count < std::numeric_limits<std::int32_t>::max(), "NodePairPattern: ",
@@ -147,13 +154,14 @@ public:
   }
 
   Index node_count() const { return nodes_; }
-  /// Number of (I, J) node pairs, both orders counted.
+  /// @return the number of (I, J) node pairs, both orders counted.
   Index pair_count() const { return offsets_.empty() ? 0 : offsets_.back(); }
   Index degree(Index J) const { return offsets_[static_cast<std::size_t>(J + 1)] - offsets_[static_cast<std::size_t>(J)]; }
   const std::int32_t* neighbours(Index J) const { return neighbours_.data() + offsets_[static_cast<std::size_t>(J)]; }
   Index neighbour_offset(Index J) const { return offsets_[static_cast<std::size_t>(J)]; }
 
-  /// Position k of I among J's neighbours, or -1.
+  /// @param I, J node indices.
+  /// @return the position k of I among J's neighbours, or -1 when they share no point.
   Index find(Index I, Index J) const {
     const std::int32_t* first = neighbours(J);
     const std::int32_t* last = first + degree(J);
@@ -161,13 +169,17 @@ public:
     return it != last && *it == I ? static_cast<Index>(it - first) : -1;
   }
 
-  /// Start of column B*J + c in a block matrix with block size B.
+  /// @param block the block size B (2 for 2D elasticity).
+  /// @param J node.
+  /// @param c component, 0 <= c < B.
+  /// @return the start of column B*J + c in block_matrix(B)'s stored entries.
   Index column_start(int block, Index J, int c) const {
     return static_cast<Index>(block) * block * offsets_[static_cast<std::size_t>(J)] +
            static_cast<Index>(c) * block * degree(J);
   }
 
-  /// The (B n) x (B n) matrix holding every block of the pattern, all values zero, compressed.
+  /// @param block the block size B >= 1.
+  /// @return the (B n) x (B n) matrix holding every block of the pattern, all values zero, compressed.
   SparseMatrix block_matrix(int block) const {
     EFG_REQUIRE(block >= 1 && block <= 8, "NodePairPattern::block_matrix: block size ", block, ", expected 1 .. 8");
     const Index B = block, n = nodes_ * B, nnz = B * B * pair_count();

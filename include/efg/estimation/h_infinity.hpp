@@ -25,12 +25,15 @@
 
 namespace efg {
 
+/// The bound and the estimated combination of the H-infinity filter.
 struct HInfinityOptions {
   double gamma = 0;           ///< the performance bound (> 0)
   Eigen::MatrixXd L;          ///< q x n, what is estimated (empty: the whole state)
   Eigen::MatrixXd weight;     ///< q x q error weight S (empty: identity)
 
-  /// theta L^T S L for n states.
+  /// @param n the state size.
+  /// @return theta L^T S L with theta = 1 / gamma^2.
+  /// @throws efg::Error for gamma <= 0 or sizes that do not fit n.
   Eigen::MatrixXd penalty(Index n) const {
     EFG_REQUIRE(std::isfinite(gamma) && gamma > 0, "HInfinityOptions: gamma = ", gamma,
                 "; expected a finite positive bound");
@@ -46,6 +49,14 @@ struct HInfinityOptions {
 };
 
 /// The H-infinity measurement update at `step` (named in errors); `penalty` = theta L^T S L.
+/// @param prior the predicted estimate.
+/// @param z the frame's measurements.
+/// @param penalty HInfinityOptions::penalty(n).
+/// @param gamma the bound, named in the error when it is too small for this step.
+/// @param step the frame, for the error message.
+/// @return the filtered estimate (its covariance is the filter's P, not an error covariance).
+/// @throws efg::Error when P^-1 - penalty + D^T R^-1 D is not positive definite: gamma is
+///         below what the data allow; raise it.
 inline GaussianEstimate h_infinity_update(GaussianEstimate prior, const Measurement& z, const Eigen::MatrixXd& penalty,
                                           double gamma, Index step) {
   const Index n = prior.mean.size();
@@ -70,6 +81,12 @@ inline GaussianEstimate h_infinity_update(GaussianEstimate prior, const Measurem
 
 /// Runs the H-infinity filter over `frames` (conventions of run_kalman); the history's
 /// `covariance` entries are the filter's P matrices (not error covariances).
+/// @param model a LinearGaussianModel.
+/// @param prior the predicted estimate of frame 0.
+/// @param frames at least one.
+/// @param options gamma > 0, L and S.
+/// @param inputs none, or one per frame.
+/// @return the predicted and filtered estimates of every frame.
 template <class Model>
 FilterHistory run_h_infinity(const Model& model, const GaussianEstimate& prior, const std::vector<Measurement>& frames,
                              const HInfinityOptions& options, const std::vector<Eigen::VectorXd>& inputs = {}) {

@@ -37,8 +37,8 @@ namespace efg {
 
 /// A mean and its covariance.
 struct GaussianEstimate {
-  Eigen::VectorXd mean;
-  Eigen::MatrixXd covariance;
+  Eigen::VectorXd mean;        ///< n
+  Eigen::MatrixXd covariance;  ///< n x n, symmetric positive semidefinite
 };
 
 /// y = D x + e. Give R as `variance` (diagonal) or `covariance` (full), not both.
@@ -48,9 +48,11 @@ struct Measurement {
   Eigen::VectorXd variance;     ///< p, diagonal of R (> 0)
   Eigen::MatrixXd covariance;   ///< p x p, full R (symmetric positive definite)
 
+  /// @return p, the number of measured quantities (0: a frame without measurements).
   Index rows() const { return y.size(); }
+  /// @return whether R is given as `variance`.
   bool diagonal() const { return covariance.size() == 0; }
-  /// R as a dense matrix.
+  /// @return R as a dense matrix.
   Eigen::MatrixXd noise() const { return diagonal() ? Eigen::MatrixXd(variance.asDiagonal()) : covariance; }
 
   void check(Index states, const std::string& who) const {
@@ -74,6 +76,8 @@ struct Measurement {
   }
 };
 
+/// How a measurement update is computed (see the file comment): all give the same estimate in
+/// exact arithmetic and differ in cost and robustness.
 enum class UpdateForm { automatic, sequential, joseph, information };
 
 namespace detail {
@@ -179,6 +183,12 @@ inline void information_update(GaussianEstimate& e, const Measurement& z) {
 }  // namespace detail
 
 /// The measurement update of `prior` by `z`.
+/// @param prior the predicted estimate.
+/// @param z the frame's measurements (any number of rows, none included).
+/// @param form the update's algebra; sequential needs a diagonal R.
+/// @return the filtered estimate, its covariance symmetrised.
+/// @throws efg::Error for inconsistent sizes, non-finite values or an innovation covariance
+///         that is not positive definite.
 inline GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement& z, UpdateForm form = UpdateForm::automatic) {
   const Index n = prior.mean.size();
   detail::check_estimate(prior, n, "kalman_update");
@@ -199,6 +209,10 @@ inline GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement&
 }
 
 /// The prediction of `e` through `model` (with input u when given).
+/// @param model a LinearGaussianModel (see the file comment).
+/// @param e the filtered estimate of one frame.
+/// @param u the input driving the step, or null.
+/// @return A e.mean (+ B u) and A P A^T + Q.
 template <class Model>
 GaussianEstimate kalman_predict(const Model& model, const GaussianEstimate& e, const Eigen::VectorXd* u = nullptr) {
   detail::check_estimate(e, model.state_size(), "kalman_predict");
@@ -212,12 +226,19 @@ GaussianEstimate kalman_predict(const Model& model, const GaussianEstimate& e, c
 /// What a filter run keeps for the smoother: the predicted (before the update) and filtered
 /// estimates of every frame.
 struct FilterHistory {
-  std::vector<GaussianEstimate> predicted, filtered;
+  std::vector<GaussianEstimate> predicted, filtered;  ///< one each per frame
+  /// @return the number of frames.
   Index frames() const { return static_cast<Index>(filtered.size()); }
 };
 
 /// Runs the filter over `frames` from `prior` (the predicted estimate of frame 0); `inputs`
 /// empty, or one input u_k per frame (u_k drives frame k to k + 1; the last one is unused).
+/// @param model a LinearGaussianModel.
+/// @param prior the predicted estimate of frame 0, of the model's state size.
+/// @param frames at least one; a frame may hold no rows (a prediction only).
+/// @param inputs none, or one per frame.
+/// @param form as for kalman_update.
+/// @return the predicted and filtered estimates of every frame (rts_smooth's input).
 template <class Model>
 FilterHistory run_kalman(const Model& model, const GaussianEstimate& prior, const std::vector<Measurement>& frames,
                          const std::vector<Eigen::VectorXd>& inputs = {}, UpdateForm form = UpdateForm::automatic) {

@@ -27,6 +27,11 @@
 namespace efg {
 
 /// Smoothed estimates of every frame of `history`, run with `model`.
+/// @param model the LinearGaussianModel the filter ran with.
+/// @param history run_kalman's result, at least one frame.
+/// @return x_k|N and P_k|N for k = 0 .. N-1 (the last equals the filtered one).
+/// @throws efg::Error for a prediction that is not positive semidefinite or a smoothed
+///         covariance above the filtered one (see the file comment).
 template <class Model>
 std::vector<GaussianEstimate> rts_smooth(const Model& model, const FilterHistory& history) {
   const Index N = history.frames();
