@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// Umbrella for the dynamics and estimation of eq. 17 / eqs. 30-34, Eigen only (the list is in
+/// the header's own comment).
 // Umbrella for the dynamics and estimation of eq. 17 / eqs. 30-34, Eigen only: the second-order
 // system (Rayleigh damping, lumped mass), the dense state space (exact discretisation, Van
 // Loan), the modal path (closed-form oscillator steps), Newmark time stepping, and the Kalman

@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// Umbrella for EFG 2D linear elasticity with Eigen's own sparse solvers (the list is in the
+/// header's own comment).
 // Umbrella for EFG 2D linear elasticity with Eigen's own sparse solvers: geometry, background
 // cells and boundary quadrature, weak-form assembly (plain or variationally consistent
 // integration) with penalty, multiplier or Nitsche conditions, the SimplicialLDLT, SparseLU

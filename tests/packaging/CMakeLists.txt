@@ -68,7 +68,8 @@ if(DOXYGEN_FOUND)
                         efg/post/fields.hpp efg/assembly/elasticity.hpp efg/assembly/lagrange.hpp
                         efg/assembly/material.hpp efg/assembly/nitsche.hpp efg/assembly/parallel.hpp
                         efg/assembly/penalty.hpp efg/assembly/sparsity.hpp efg/estimation/h_infinity.hpp
-                        efg/estimation/kalman.hpp efg/estimation/smoother.hpp)
+                        efg/estimation/kalman.hpp efg/estimation/smoother.hpp efg/dynamics/second_order.hpp
+                        efg/problem/elasticity.hpp efg/solve/cholmod.hpp efg/solve/near_symmetric.hpp)
   set(_complete "")
   foreach(header IN LISTS _complete_headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")

@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// The modal path: eq. 17 as independent oscillators, each stepped exactly (the header's own
+/// comment has the formulas).
 // The modal path: eq. 17 decoupled into independent oscillators, each discretised exactly.
 //
 // With Rayleigh damping C = lambda_1 M + lambda_2 K (K holding K + K^b), the M-orthonormal modes

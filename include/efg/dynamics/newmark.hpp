@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// NewmarkIntegrator: deterministic time stepping of eq. 17 by the Newmark-beta family (the
+/// header's own comment has the details).
 // NewmarkIntegrator: deterministic time stepping of eq. 17, M U'' + C U' + K U = f(t), by the
 // Newmark-beta family (default: average acceleration, beta = 1/4, gamma = 1/2: unconditionally
 // stable, second order, no numerical damping; for undamped free vibration it keeps the energy

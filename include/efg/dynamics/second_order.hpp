@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// The second-order system of eq. 17, M U'' + C U' + (K + K^b) U = R + R^b, Rayleigh damping and
+/// the lumped mass (the header's own comment has the details).
 // The EFG dynamics of eq. 17, M U'' + C U' + (K + K^b) U = R + R^b, as a SecondOrderSystem
 // (M, C, K with K holding K + K^b), and the pieces it is made of: Rayleigh damping (eq. 20,
 // the one definition in efg) and the lumped (row-sum) mass.
@@ -31,6 +34,8 @@ struct RayleighDamping {
                 ", expected finite non-negative coefficients");
   }
   /// Damping of a mode of circular frequency squared omega2: c = lambda_1 + lambda_2 omega^2.
+  /// @param omega2 omega^2 >= 0, 1/s^2.
+  /// @return c, 1/s (the mode's equation is q'' + c q' + omega^2 q = f).
   double modal(double omega2) const { return mass + stiffness * omega2; }
 };
 
@@ -48,6 +53,9 @@ inline bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
 /// C = lambda_1 M + lambda_2 K (eq. 20). When M and K share one pattern (both from one
 /// ElasticityAssembler) C is their value-wise sum on it; otherwise (K + K^b, a lumped M) the
 /// sparse sum.
+/// @param M, K square, one size.
+/// @param damping lambda_1, lambda_2 >= 0 (checked).
+/// @return C.
 inline SparseMatrix rayleigh_damping(const SparseMatrix& M, const SparseMatrix& K, RayleighDamping damping) {
   damping.check();
   EFG_REQUIRE(M.rows() == M.cols() && K.rows() == K.cols() && M.rows() == K.rows(), "rayleigh_damping: M is ",
@@ -69,6 +77,9 @@ inline SparseMatrix rayleigh_damping(const SparseMatrix& M, const SparseMatrix& 
 /// shape functions of a positive weight give positive row sums on a well-covered cloud; a
 /// node whose support holds no integration point gets 0, which is an error here (the mass
 /// matrix would be singular).
+/// @param M the consistent mass.
+/// @param dofs_per_node unknowns per node, >= 1, dividing M.rows().
+/// @return the diagonal matrix of row sums.
 inline SparseMatrix lumped_mass(const SparseMatrix& M, int dofs_per_node = 2) {
   EFG_REQUIRE(dofs_per_node >= 1, "lumped_mass: dofs_per_node = ", dofs_per_node, ", expected >= 1");
   EFG_REQUIRE(M.rows() == M.cols() && M.rows() > 0 && M.rows() % dofs_per_node == 0, "lumped_mass: M is ", M.rows(),
@@ -98,6 +109,7 @@ struct SecondOrderSystem {
   Index size() const { return K.rows(); }
 
   /// Square, one size, finite; M and K symmetric within round-off (checked on the values).
+  /// @param who the caller, named in the efg::Error.
   void check(const char* who) const {
     const Index n = K.rows();
     EFG_REQUIRE(n > 0, who, ": the system is empty; expected K with at least one row");
@@ -117,6 +129,10 @@ struct SecondOrderSystem {
 
 /// The system of eq. 17 from the assembler's M, K and the essential-condition terms K^b
 /// (empty for none), damped by C = lambda_1 M + lambda_2 (K + K^b).
+/// @param M, K the assembler's mass and stiffness (one pattern).
+/// @param K_conditions K^b, the essential-condition terms, or an empty matrix.
+/// @param damping lambda_1, lambda_2.
+/// @return M, C, K + K^b with the damping recorded for the modal path.
 inline SecondOrderSystem make_second_order_system(const SparseMatrix& M, const SparseMatrix& K,
                                                   const SparseMatrix& K_conditions, RayleighDamping damping) {
   EFG_REQUIRE(K_conditions.size() == 0 || (K_conditions.rows() == K.rows() && K_conditions.cols() == K.cols()),

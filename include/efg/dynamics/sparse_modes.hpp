@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// lowest_modes: the lowest modes of large sparse models by Spectra's shift-invert Lanczos
+/// (component efg::spectra; the header's own comment has the details).
 // lowest_modes: the m lowest modes of K phi = omega^2 M phi for large sparse models, by Spectra's
 // shift-invert Lanczos (component efg::spectra; this is the only efg header that includes
 // Spectra). (K - sigma M)^-1 M is applied through efg's SparseSPDSolver (sparse LDL^T, factored

@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// The state-space form of eq. 17 on the dense path: continuous, and discretised exactly with
+/// Van Loan process noise (the header's own comment has the formulas).
 // The state-space form of eq. 17 (the seed's eqs. 30-34) on the dense path, for small models.
 //
 //   x = [U; U'],   x' = A_c x + B_c f,   A_c = [0 I; -M^-1 K  -M^-1 C],   B_c = [0; M^-1]      (33, 34)

@@ -1,4 +1,8 @@
 #pragma once
+/// @file
+/// ElasticityProblem and ElasticityModel: a 2D EFG elasticity problem stated once, built and
+/// solved with documented defaults. The defaults, how to replace each, and the template
+/// requirements are in the header's own comment (the source listing).
 // One way to state a 2D EFG elasticity problem and have it built and solved.
 //
 //   efg::ElasticityProblem p(efg::Domain2D::rectangle({0, -6}, {48, 6}), efg::Elasticity2D{efg::PlaneStress{3e7, 0.3}});
@@ -132,6 +136,8 @@ struct has_analyze<Solver, std::void_t<decltype(std::declval<Solver&>().analyze(
     : std::true_type {};
 }  // namespace detail
 
+/// A problem built: nodes, supports, approximant, assembler; matrices on first use; solved by
+/// solve() or solve_with(). Basis and Weight: see the header comment.
 template <class Basis, class Weight = CubicSpline>
 class ElasticityModel {
   static_assert(Basis::dim == 2, "ElasticityModel: the basis must be two-dimensional");
@@ -140,6 +146,8 @@ public:
   using MLS = MLSApproximant<Basis, Weight>;
   using Assembler = ElasticityAssembler<MLS>;
 
+  /// Builds the nodes, supports, quadrature and covering lists; assembles nothing yet.
+  /// @param problem the statement (checked: efg::Error naming what is inconsistent).
   explicit ElasticityModel(ElasticityProblem problem) : p_(std::move(problem)) {
     const auto t0 = clock::now();
     check_problem();
@@ -165,19 +173,20 @@ public:
     times_.setup = seconds_since(t0);
   }
 
-  /// The statement as built: generated nodes and cell counts filled in.
+  /// @return the statement as built: generated nodes and cell counts filled in.
   const ElasticityProblem& problem() const { return p_; }
   const Eigen::Matrix2Xd& nodes() const { return p_.nodes; }
   const MLS& approximant() const { return *mls_; }
   Assembler& assembler() { return *assembler_; }
   const ProblemTimes& times() const { return times_; }
 
-  /// Gauss points on the segments tagged `tag`, with weights and outward normals.
+  /// @param tag a boundary tag of the domain (else efg::Error).
+  /// @return Gauss points on the segments tagged `tag`, with weights and outward normals.
   WeightedPoints2D boundary_points(int tag) const {
     return WeightedPoints2D::from(boundary_quadrature(p_.domain, {tag}, p_.boundary_gauss, boundary_piece()));
   }
 
-  /// The stiffness K, assembled on first use.
+  /// @return the stiffness K, assembled on first use.
   const SparseMatrix& stiffness() {
     if (!K_) {
       const auto t0 = clock::now();
@@ -189,6 +198,7 @@ public:
 
   /// The mass matrix (the material's density); K comes from the same pass when not yet
   /// assembled, so a dynamics caller asks for mass() first and pays for one domain loop.
+  /// @return M.
   const SparseMatrix& mass() {
     if (!M_) {
       const auto t0 = clock::now();
@@ -200,7 +210,7 @@ public:
     return *M_;
   }
 
-  /// The load vector of the tractions.
+  /// @return the load vector of the tractions.
   Eigen::VectorXd load() {
     const auto t0 = clock::now();
     Eigen::VectorXd R = Eigen::VectorXd::Zero(assembler_->dof_count());
@@ -209,7 +219,7 @@ public:
     return R;
   }
 
-  /// The penalty or Nitsche terms of the displacement conditions (zero for multipliers).
+  /// @return the penalty or Nitsche terms of the displacement conditions (zero for multipliers).
   PenaltyTerms essential_terms() {
     const SparseMatrix& K = stiffness();
     const auto t0 = clock::now();
@@ -232,7 +242,8 @@ public:
     return terms;
   }
 
-  /// The nodes lying on the segments tagged `tag` (within the domain's boundary tolerance).
+  /// @param tag a boundary tag.
+  /// @return the nodes lying on the segments tagged `tag` (within the domain's boundary tolerance).
   std::vector<Index> nodes_on(int tag) const {
     std::vector<Index> on;
     const double tol = p_.domain.boundary_tolerance();
@@ -247,6 +258,8 @@ public:
 
   /// Assembles what is not yet assembled and solves. Numerical failure is reported in the
   /// solution (solved = false, factor.message), not thrown.
+  /// @tparam SPDSolver SparseSPDSolver, or CholmodSolver (efg/solve/cholmod.hpp).
+  /// @return U, whether it solved, the factorisation's report and timings.
   template <class SPDSolver = SparseSPDSolver>
   ElasticitySolution solve() {
     if (p_.essential == EssentialMethod::multipliers && !p_.displacements.empty()) return solve_saddle_point_system();
@@ -260,6 +273,8 @@ public:
 
   /// As solve(), by the caller's `solver` (penalty or Nitsche), which keeps its factorisation
   /// and statistics; timed analyse / factor / backsolve apart.
+  /// @param solver see the header comment for what it needs; not for multipliers (efg::Error).
+  /// @return as for solve().
   template <class Solver>
   ElasticitySolution solve_with(Solver& solver) {
     EFG_REQUIRE(p_.essential != EssentialMethod::multipliers || p_.displacements.empty(),

@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// CholmodSolver: supernodal sparse Cholesky by CHOLMOD (component efg::cholmod), with the
+/// workflow and failure reports of SparseSPDSolver; details in the header's own comment.
 // CholmodSolver: supernodal sparse Cholesky through Eigen's CholmodSupport (component
 // efg::cholmod; this is the only efg header that includes CHOLMOD).
 //
@@ -157,10 +160,12 @@ public:
 
 }  // namespace detail
 
+/// A symmetric positive definite solver (an SPDSolver, see efg/solve/near_symmetric.hpp).
 class CholmodSolver : public detail::DirectSolverBase<CholmodSolver> {
 public:
   static constexpr const char* name = "CholmodSolver";
 
+  /// @param options pivot tolerances, ordering, block size 0 (detect) .. 16.
   explicit CholmodSolver(CholmodOptions options = {}) : options_(options.pivots), cholmod_options_(options) {
     check_options();
     EFG_REQUIRE(options.block_size >= 0 && options.block_size <= 16, "CholmodSolver: block_size = ", options.block_size,
@@ -169,11 +174,15 @@ public:
   }
   explicit CholmodSolver(const SparseMatrix& A, CholmodOptions options = {}) : CholmodSolver(options) { compute(A); }
   /// Pivot settings only (the interface shared with SparseSPDSolver).
+  /// @param pivots the tolerances of the pivot classification.
   explicit CholmodSolver(SPDSolverOptions pivots) : CholmodSolver(CholmodOptions{pivots}) {}
   CholmodSolver(const SparseMatrix& A, SPDSolverOptions pivots) : CholmodSolver(CholmodOptions{pivots}) { compute(A); }
   CholmodSolver(const CholmodSolver&) = delete;
   CholmodSolver& operator=(const CholmodSolver&) = delete;
 
+  /// Symbolic analysis (ordering, supernodes) of A's pattern.
+  /// @param A square and compressed (else efg::Error).
+  /// @return this solver.
   CholmodSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "CholmodSolver::analyze");
     EFG_REQUIRE(A.isCompressed(), "CholmodSolver::analyze: the matrix is not compressed; call makeCompressed()");
@@ -191,6 +200,10 @@ public:
     return *this;
   }
 
+  /// Numeric factorisation of A, with the pattern of the last analyze(). A matrix that is not
+  /// positive definite is reported in info() / report() (the column), not thrown.
+  /// @param A symmetric (within the symmetry tolerance), the analysed pattern.
+  /// @return this solver.
   CholmodSolver& factorize(const SparseMatrix& A) {
     check_factorizable(A);
     detail::check_symmetric(A, options_.symmetry_tolerance, "CholmodSolver::factorize");
@@ -220,9 +233,13 @@ public:
 
   /// Nonzeros of L and floating-point operations of one factorisation, as CHOLMOD's analysis
   /// estimated them (0 before analyze()).
+  /// @return the nonzeros of L.
   double factor_nonzeros() const { return analysed() ? llt_.cholmod().lnz : 0.0; }
   double factor_flops() const { return analysed() ? llt_.cholmod().fl : 0.0; }
 
+  /// @param b right-hand side(s), rows() rows.
+  /// @return A^-1 b.
+  /// @throws efg::Error without a successful factorisation, or when CHOLMOD's solve fails.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
     check_solvable(b);

@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// SparseLUSolver: sparse solves of square matrices that are not symmetric positive definite, by
+/// Eigen's SparseLU (the header's own comment has the workflow).
 // SparseLUSolver: a sparse solve for square matrices that are not symmetric positive definite
 // (the Petrov-Galerkin stiffness of consistent integration, saddle-point systems), through
 // Eigen's SparseLU with a COLAMD ordering and partial pivoting. Same workflow and failure

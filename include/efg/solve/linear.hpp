@@ -1,4 +1,7 @@
 #pragma once
+/// @file
+/// SparseSPDSolver: sparse symmetric positive definite solves by Eigen's SimplicialLDLT, with
+/// failures reported, not hidden (the header's own comment has the workflow).
 // SparseSPDSolver: a sparse symmetric positive definite solve through Eigen's SimplicialLDLT.
 //
 // Workflow: analyze(A) once per sparsity pattern (fill-reducing ordering and elimination tree),

@@ -1,4 +1,8 @@
 #pragma once
+/// @file
+/// NearSymmetricSolver: A x = b for A symmetric positive definite up to a small skew part
+/// (consistent integration), by BiCGSTAB preconditioned with SPDSolver's factor of (A + A^T) / 2.
+/// The SPDSolver requirements are in the header's own comment (the source listing).
 // NearSymmetricSolver<SPDSolver>: solves A x = b for a matrix that is symmetric positive
 // definite up to a small non-symmetric part, such as the Petrov-Galerkin stiffness of
 // variationally consistent integration (ElasticityAssembler::use_consistent_integration, whose
@@ -41,15 +45,22 @@ struct NearSymmetricOptions {
   int max_iterations = 100;  ///< BiCGSTAB iterations before giving up
 };
 
+/// See the file comment; SPDSolver is SparseSPDSolver or CholmodSolver.
 template <class SPDSolver = SparseSPDSolver>
 class NearSymmetricSolver {
 public:
+  /// @param options tolerance and iteration limit (checked).
   explicit NearSymmetricSolver(NearSymmetricOptions options = {}) : NearSymmetricSolver(options, spd_tag{}) {}
+  /// As the default constructor, then compute(A).
+  /// @param A square.
+  /// @param options tolerance and iteration limit.
   explicit NearSymmetricSolver(const SparseMatrix& A, NearSymmetricOptions options = {})
       : NearSymmetricSolver(options, spd_tag{}) {
     compute(A);
   }
   /// `spd_args` construct the SPDSolver (e.g. CholmodOptions with an ordering).
+  /// @param options tolerance and iteration limit.
+  /// @param first, rest the SPDSolver's constructor arguments.
   template <class First, class... Rest>
   NearSymmetricSolver(NearSymmetricOptions options, First&& first, Rest&&... rest) : options_(options) {
     check_options();
@@ -60,6 +71,8 @@ public:
   NearSymmetricSolver& operator=(const NearSymmetricSolver&) = delete;
 
   /// Factors the symmetric part of A (re-analysing only for a new pattern) and keeps A.
+  /// @param A square, finite.
+  /// @return this solver; check info() before solve().
   NearSymmetricSolver& compute(const SparseMatrix& A) {
     detail::check_square(A, "NearSymmetricSolver::compute");
     detail::check_finite(A, "NearSymmetricSolver::compute");
@@ -76,17 +89,22 @@ public:
     return *this;
   }
 
-  /// Success when the symmetric part is positive definite.
+  /// @return Success when the symmetric part is positive definite.
   Eigen::ComputationInfo info() const { return bicg_.preconditioner().spd->info(); }
-  /// The symmetric part's factorisation report.
+  /// @return the symmetric part's factorisation report.
   const FactorReport& report() const { return bicg_.preconditioner().spd->report(); }
   const SPDSolver& symmetric_part_solver() const { return *bicg_.preconditioner().spd; }
-  /// |A - A^T|_F / (2 |A|_F): how far A is from symmetric.
+  /// @return |A - A^T|_F / (2 |A|_F): how far A is from symmetric.
   double skewness() const { return skew_; }
-  /// Iterations and relative residual of the last solve.
+  /// @return the iterations of the last solve (0: the preconditioner alone was accurate enough).
   int iterations() const { return iterations_; }
+  /// @return the relative residual of the last solve.
   double residual() const { return residual_; }
 
+  /// @param b right-hand side, A.rows() entries, finite.
+  /// @return x with |b - A x| <= 10 tolerance |b|.
+  /// @throws efg::Error without a successful compute(), or when BiCGSTAB does not converge,
+  ///         naming the residual reached (SparseLUSolver is then the tool).
   Eigen::VectorXd solve(const Eigen::VectorXd& b) {
     EFG_REQUIRE(factorized_, "NearSymmetricSolver::solve: no successful factorisation of the symmetric part (",
                 report().status == FactorStatus::none ? std::string("none was computed") : report().message, ")");
