@@ -14,8 +14,10 @@
 
 namespace efg {
 
+/// What efg throws for misuse and bad input; what() names the value and what was expected.
 class Error : public std::runtime_error {
 public:
+  /// @param message the full text, starting with "efg: " when raised by EFG_REQUIRE.
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
