@@ -50,28 +50,22 @@ endif()
 
 # The API reference builds without a warning (a @param naming no parameter, an unknown command,
 # broken markup: Doxygen's WARN_IF_DOC_ERROR and WARN_IF_INCOMPLETE_DOC, on by default), and the
-# documented functions of the headers listed below say what every parameter and the return value
-# are (WARN_NO_PARAMDOC; run_doxygen.cmake). Not defined without Doxygen (cmake/efgReference.cmake).
-if(DOXYGEN_FOUND)
+# documented functions of every header (but those listed below) say what each parameter and the
+# return value are (WARN_NO_PARAMDOC; run_doxygen.cmake). Not defined without Doxygen
+# (cmake/efgReference.cmake says so at configure time), nor in sanitizer builds (no code runs).
+if(DOXYGEN_FOUND AND NOT EFG_SANITIZE)
   set(_ref ${CMAKE_CURRENT_BINARY_DIR}/reference)
   efg_configure_doxyfile(${_ref}/Doxyfile ${_ref}/all NO FAIL_ON_WARNINGS)
-  # Headers whose documented functions say what every parameter and the return value are.
-  set(_complete_headers efg/approx/basis.hpp efg/approx/mls.hpp efg/approx/node_cloud.hpp efg/approx/periodic.hpp
-                        efg/approx/shape_functions.hpp efg/approx/support.hpp efg/approx/weight.hpp
-                        efg/apps/annulus.hpp efg/apps/lv_tracking.hpp efg/apps/ring_compression.hpp efg/apps/snake.hpp
-                        efg/io/hdf5.hpp efg/io/xdmf.hpp efg/vision/gvf.hpp efg/vision/image.hpp efg/vision/metrics.hpp
-                        efg/vision/phantoms.hpp efg/vision/ring_phantoms.hpp efg/vision/tag_detection.hpp
-                        efg/vision/tagged_mri.hpp efg/fem/elasticity.hpp efg/fem/locate.hpp efg/fem/mesh.hpp
-                        efg/fem/p1.hpp efg/fem/p2.hpp efg/fem/problems.hpp efg/fem/q4.hpp efg/fem/quadrature.hpp
-                        efg/geometry/domain.hpp efg/geometry/node_generators.hpp efg/integration/boundary.hpp
-                        efg/integration/gauss.hpp efg/integration/quadtree.hpp efg/post/exact_solutions.hpp
-                        efg/post/fields.hpp efg/assembly/elasticity.hpp efg/assembly/lagrange.hpp
-                        efg/assembly/material.hpp efg/assembly/nitsche.hpp efg/assembly/parallel.hpp
-                        efg/assembly/penalty.hpp efg/assembly/sparsity.hpp efg/estimation/h_infinity.hpp
-                        efg/estimation/kalman.hpp efg/estimation/smoother.hpp efg/dynamics/second_order.hpp
-                        efg/problem/elasticity.hpp efg/solve/cholmod.hpp efg/solve/near_symmetric.hpp)
+  # Every header's documented functions say what each parameter and the return value are, but
+  # for these (their code is being restructured; remove a header once it is documented).
+  set(_incomplete_headers efg/dynamics/modal.hpp efg/dynamics/newmark.hpp efg/dynamics/sparse_modes.hpp
+                          efg/dynamics/state_space.hpp efg/solve/general.hpp efg/solve/linear.hpp)
+  file(GLOB_RECURSE _headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+       ${PROJECT_SOURCE_DIR}/include/efg/*.hpp)
+  list(REMOVE_ITEM _headers ${_incomplete_headers})
+  list(SORT _headers)
   set(_complete "")
-  foreach(header IN LISTS _complete_headers)
+  foreach(header IN LISTS _headers)
     string(APPEND _complete " ${PROJECT_SOURCE_DIR}/include/${header}")
   endforeach()
   file(WRITE ${_ref}/Doxyfile.complete "@INCLUDE = ${_ref}/Doxyfile\nINPUT = ${_complete}\n"
