@@ -1,5 +1,6 @@
 # efg's API reference: Doxygen over include/efg with docs/reference.md as the main page.
-#   efg_reference   target writing <build>/reference/html (defined only when Doxygen is found)
+#   efg_reference   target writing <build>/reference/html (when Doxygen is found and efg is the
+#                   top-level project)
 #   efg_configure_doxyfile(<file> <output dir> <warn no paramdoc> <warn as error>)
 #                   configures docs/Doxyfile.in; tests/packaging uses it for packaging.reference.
 # Doxygen is optional: without it there is no target and no test, and the configure says so.
@@ -12,6 +13,9 @@ function(efg_configure_doxyfile file output warn_no_paramdoc warn_as_error)
   configure_file("${PROJECT_SOURCE_DIR}/docs/Doxyfile.in" "${file}" @ONLY)
 endfunction()
 
+if(NOT EFG_TOP_LEVEL)
+  return()  # under add_subdirectory the parent project's documentation is its own business
+endif()
 if(DOXYGEN_FOUND)
   efg_configure_doxyfile("${PROJECT_BINARY_DIR}/reference/Doxyfile" "${PROJECT_BINARY_DIR}/reference" NO NO)
   add_custom_target(efg_reference
