@@ -1,39 +1,44 @@
 #pragma once
-// ElasticityAssembler<MLS>: the EFG weak form of 2D linear elasticity (the seed's eqs. 17-23).
-//
-//   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
-//   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
-//   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20: efg::rayleigh_damping in
-//                                          efg/dynamics/second_order.hpp (K and M share one pattern)
-//   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
-//   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
-//
-// MLS is an MLSApproximant<Basis, Weight> of dimension 2. Unknowns are interleaved per node:
-// U = (u_0x, u_0y, u_1x, u_1y, ...). Each matrix is built by its own call, so a static problem
-// never evaluates or stores a mass matrix; report() counts what was built (and how often shape
-// functions and gradients were evaluated) so tests can check it.
-//
-// Layout and parallelism. The domain points' covering lists are found once (constructor) and
-// give the node-pair pattern (efg/assembly/sparsity.hpp); K and M are laid out from it, so K,
-// M and C share one pattern and C is a value-wise sum. Assembly walks the points in chunks
-// (bounded memory): shape functions of a chunk are evaluated in parallel (one MLS workspace per
-// thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
-// ranges balanced by work). Every entry is thus summed by one thread in point order: results
-// are bitwise identical for any thread count.
-//
-// Variationally consistent integration (optional; Chen, Hillman & Rueter, IJNME 2013). Gauss
-// points on background cells do not integrate MLS gradients exactly (the shape functions are
-// rational and their supports end inside cells), so the discrete divergence identity
-//   sum_q w_q grad phi_I(x_q) = sum_b w_b phi_I(x_b) n_b      (b: boundary points)
-// fails and the patch test is missed by the quadrature error. use_consistent_integration()
-// corrects the TEST-function gradients, grad~ phi_I = grad phi_I + sum_p xi_Ip p(x), with one
-// small system per node chosen so that the identity (order 1) or its first-moment version
-// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
-// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
-// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
-// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
-// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
-// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
+/// @file
+/// ElasticityAssembler<MLS>: the EFG weak form of 2D linear elasticity (the seed's eqs. 17-23).
+///
+/// ~~~
+///   K_IJ  = sum_q w_q S_I^T D S_J          stiffness, eq. 19 with S_I of eq. 23
+///   M_IJ  = sum_q w_q rho Phi_I^T Phi_J    mass, eq. 18
+///   C     = lambda_1 M + lambda_2 K        Rayleigh damping, eq. 20: efg::rayleigh_damping in
+///                                          efg/dynamics/second_order.hpp (K and M share one pattern)
+///   R_I   = sum_q w_q Phi_I^T b            body force; sum over boundary points for tractions
+///   K^b, R^b                               penalty terms, eqs. 21-22 (efg/assembly/penalty.hpp)
+/// ~~~
+///
+/// MLS is an MLSApproximant<Basis, Weight> of dimension 2. Unknowns are interleaved per node:
+/// U = (u_0x, u_0y, u_1x, u_1y, ...). Each matrix is built by its own call, so a static problem
+/// never evaluates or stores a mass matrix; report() counts what was built (and how often shape
+/// functions and gradients were evaluated) so tests can check it.
+///
+/// Layout and parallelism. The domain points' covering lists are found once (constructor) and
+/// give the node-pair pattern (efg/assembly/sparsity.hpp); K and M are laid out from it, so K,
+/// M and C share one pattern and C is a value-wise sum. Assembly walks the points in chunks
+/// (bounded memory): shape functions of a chunk are evaluated in parallel (one MLS workspace per
+/// thread), then each thread accumulates the 2x2 blocks of the matrix columns it owns (node
+/// ranges balanced by work). Every entry is thus summed by one thread in point order: results
+/// are bitwise identical for any thread count.
+///
+/// Variationally consistent integration (optional; Chen, Hillman & Rueter, IJNME 2013). Gauss
+/// points on background cells do not integrate MLS gradients exactly (the shape functions are
+/// rational and their supports end inside cells), so the discrete divergence identity
+/// ~~~
+///   sum_q w_q grad phi_I(x_q) = sum_b w_b phi_I(x_b) n_b      (b: boundary points)
+/// ~~~
+/// fails and the patch test is missed by the quadrature error. use_consistent_integration()
+/// corrects the TEST-function gradients, grad~ phi_I = grad phi_I + sum_p xi_Ip p(x), with one
+/// small system per node chosen so that the identity (order 1) or its first-moment version
+/// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
+/// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
+/// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
+/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
+/// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
+/// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
 
 #include <algorithm>
 #include <chrono>
@@ -63,13 +68,15 @@ namespace efg {
 
 /// Integration points with weights, and (boundaries only) outward unit normals.
 struct WeightedPoints2D {
-  Eigen::Matrix2Xd points;
-  Eigen::VectorXd weights;
+  Eigen::Matrix2Xd points;   ///< one column per point
+  Eigen::VectorXd weights;   ///< one finite weight >= 0 per point
   Eigen::Matrix2Xd normals;  ///< empty, or one unit normal per point
 
   Index size() const { return points.cols(); }
 
   /// Copies `points`, `weights` and, when Q has them, `normals` from any rule type.
+  /// @param q QuadraturePoints2D, BoundaryQuadrature or any type with those members.
+  /// @return the copy.
   template <class Q>
   static WeightedPoints2D from(const Q& q) {
     WeightedPoints2D w;
@@ -163,6 +170,11 @@ public:
   using Traction = std::function<Vector2d(const Vector2d& x, const Vector2d& normal)>;
 
   /// `domain` holds the integration points and weights of the domain (background cells).
+  /// @param mls the approximant (copied; cheap, the cloud is shared). Points it cannot evaluate
+  ///            raise MLSApproximant's efg::Error, naming the point, when a matrix is built.
+  /// @param material the material.
+  /// @param domain points and weights, finite, weights >= 0.
+  /// @param options threads and chunk size.
   ElasticityAssembler(const MLS& mls, Elasticity2D material, WeightedPoints2D domain, AssemblyOptions options = {})
       : mls_(mls), material_(material), domain_(std::move(domain)), options_(options) {
     options_.check();
@@ -192,6 +204,7 @@ public:
 
   /// Stiffness K (eq. 19), full storage: symmetric, or the Petrov-Galerkin matrix (rows: the
   /// corrected test functions) after use_consistent_integration().
+  /// @return K, dof_count() square.
   SparseMatrix stiffness() {
     SparseMatrix K = pattern_.block_matrix(2);
     assemble_domain(&K, nullptr);
@@ -200,6 +213,7 @@ public:
   }
 
   /// Mass M (eq. 18); evaluates shape-function values only.
+  /// @return M, on the same pattern as K.
   SparseMatrix mass() {
     SparseMatrix M = pattern_.block_matrix(2);
     assemble_domain(nullptr, &M);
@@ -208,6 +222,7 @@ public:
   }
 
   /// K and M in one pass over the points (dynamic problems).
+  /// @return (K, M).
   std::pair<SparseMatrix, SparseMatrix> stiffness_and_mass() {
     SparseMatrix K = pattern_.block_matrix(2), M = pattern_.block_matrix(2);
     assemble_domain(&K, &M);
@@ -217,6 +232,8 @@ public:
   }
 
   /// R_I = sum_q w_q phi_I(x_q) b(x_q) over the domain points.
+  /// @param b force per unit area (per volume in plane strain), finite at every point.
+  /// @return R, dof_count() entries.
   Eigen::VectorXd body_force(const BodyForce& b) {
     EFG_REQUIRE(static_cast<bool>(b), "ElasticityAssembler::body_force: empty function");
     Eigen::VectorXd R = Eigen::VectorXd::Zero(dof_count());
@@ -230,6 +247,9 @@ public:
   }
 
   /// R_I = sum_q w_q phi_I(x_q) t(x_q, n_q) over boundary points with normals.
+  /// @param boundary points, line weights and outward unit normals (boundary_quadrature).
+  /// @param t traction t(x, n), force per unit length, finite.
+  /// @return R, dof_count() entries.
   Eigen::VectorXd traction(const WeightedPoints2D& boundary, const Traction& t) {
     EFG_REQUIRE(static_cast<bool>(t), "ElasticityAssembler::traction: empty function");
     check_points(boundary, "traction boundary", true);
@@ -246,6 +266,11 @@ public:
 
   /// K^b and R^b (eqs. 21-22) for the given conditions; alpha from `penalty` (relative mode
   /// needs the stiffness K for max diag(K)). Add the result: (K + terms.K) U = R + terms.R.
+  /// @param boundaries conditions on boundary integration points.
+  /// @param points conditions at single points.
+  /// @param penalty relative (needs K) or absolute alpha.
+  /// @param K the stiffness, for a relative penalty; ignored otherwise.
+  /// @return K^b on its own pattern and R^b.
   PenaltyTerms penalty(const std::vector<DisplacementCondition>& boundaries,
                        const std::vector<PointDisplacement>& points, const Penalty& penalty,
                        const SparseMatrix& K = SparseMatrix()) {
@@ -339,6 +364,8 @@ public:
   /// loop and holes), with outward unit normals; use the rule of the traction and Nitsche terms
   /// so that the identity holds with the same points. `order`: 1 makes linear fields exact,
   /// 2 quadratic ones (needs a basis of order >= 2).
+  /// @param boundary the whole boundary's Gauss points with outward unit normals.
+  /// @param order 1 or 2.
   void use_consistent_integration(const WeightedPoints2D& boundary, int order = 1) {
     EFG_REQUIRE(order == 1 || order == 2, "ElasticityAssembler::use_consistent_integration: order = ", order,
                 ", expected 1 (linear fields) or 2 (quadratic fields)");
@@ -351,12 +378,13 @@ public:
     correction_.clear();
   }
 
-  /// 0: plain Gauss quadrature (symmetric K); 1 or 2: the consistent-integration order.
+  /// @return 0: plain Gauss quadrature (symmetric K); 1 or 2: the consistent-integration order.
   int consistency_order() const { return consistency_order_; }
   bool symmetric_stiffness() const { return consistency_order_ == 0; }
 
   /// The correction coefficients xi (computed on first use): node I, component k (0: x, 1: y),
   /// term p (1, then (x - x_I)/s_I, (y - y_I)/s_I for order 2) at index (I * 2 + k) * terms + p.
+  /// @return the coefficients (efg::Error when consistent integration is off).
   const std::vector<double>& consistency_corrections() {
     EFG_REQUIRE(consistency_order_ > 0, "ElasticityAssembler::consistency_corrections: consistent integration is "
                 "off; call use_consistent_integration() first");

@@ -1,22 +1,27 @@
 #pragma once
-// The Kalman filter (the seed's H2 filter, §3.2) for x_{k+1} = A x_k + B u_k + v_k, y_k = D_k x_k + e_k
-// (eqs. 30-31), cov(v) = Q, cov(e_k) = R_k.
-//
-// Model concept (LinearGaussianModel), met by DiscreteStateSpace (efg/dynamics/state_space.hpp)
-// and ModalStateSpace (efg/dynamics/modal.hpp):
-//   Index state_size() const;
-//   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const;                        // A x
-//   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // A x + B u
-//   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const;             // A P A^T + Q
-//   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const;       // P A^T
-//
-// Measurement updates, all with the covariance symmetrised after each update:
-//   sequential   diagonal R: one scalar update per row in Joseph form, O(n^2) per row;
-//   joseph       any R: S = D P D^T + R by Cholesky, P = (I - K D) P (I - K D)^T + K R K^T;
-//   information  P+ = (P^-1 + D^T R^-1 D)^-1: O(n^3 + p n^2), the cheapest when p > n rows;
-//   automatic    sequential (diagonal R) or joseph (full R) when p <= n, information otherwise.
-// A frame may carry any number of rows, including none (a frame without detections): missing
-// measurements are rows left out, never NaN entries (those are refused).
+/// @file
+/// The Kalman filter (the seed's H2 filter, §3.2) for x_{k+1} = A x_k + B u_k + v_k, y_k = D_k x_k + e_k
+/// (eqs. 30-31), cov(v) = Q, cov(e_k) = R_k.
+///
+/// Model concept (LinearGaussianModel), met by DiscreteStateSpace (efg/dynamics/state_space.hpp)
+/// and ModalStateSpace (efg/dynamics/modal.hpp):
+/// ~~~
+///   Index state_size() const;
+///   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const;                        // A x
+///   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // A x + B u
+///   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const;             // A P A^T + Q
+///   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const;       // P A^T
+/// ~~~
+///
+/// Measurement updates, all with the covariance symmetrised after each update:
+/// ~~~
+///   sequential   diagonal R: one scalar update per row in Joseph form, O(n^2) per row;
+///   joseph       any R: S = D P D^T + R by Cholesky, P = (I - K D) P (I - K D)^T + K R K^T;
+///   information  P+ = (P^-1 + D^T R^-1 D)^-1: O(n^3 + p n^2), the cheapest when p > n rows;
+///   automatic    sequential (diagonal R) or joseph (full R) when p <= n, information otherwise.
+/// ~~~
+/// A frame may carry any number of rows, including none (a frame without detections): missing
+/// measurements are rows left out, never NaN entries (those are refused).
 
 #include <cmath>
 #include <string>
@@ -32,8 +37,8 @@ namespace efg {
 
 /// A mean and its covariance.
 struct GaussianEstimate {
-  Eigen::VectorXd mean;
-  Eigen::MatrixXd covariance;
+  Eigen::VectorXd mean;        ///< n
+  Eigen::MatrixXd covariance;  ///< n x n, symmetric positive semidefinite
 };
 
 /// y = D x + e. Give R as `variance` (diagonal) or `covariance` (full), not both.
@@ -43,9 +48,11 @@ struct Measurement {
   Eigen::VectorXd variance;     ///< p, diagonal of R (> 0)
   Eigen::MatrixXd covariance;   ///< p x p, full R (symmetric positive definite)
 
+  /// @return p, the number of measured quantities (0: a frame without measurements).
   Index rows() const { return y.size(); }
+  /// @return whether R is given as `variance`.
   bool diagonal() const { return covariance.size() == 0; }
-  /// R as a dense matrix.
+  /// @return R as a dense matrix.
   Eigen::MatrixXd noise() const { return diagonal() ? Eigen::MatrixXd(variance.asDiagonal()) : covariance; }
 
   void check(Index states, const std::string& who) const {
@@ -69,6 +76,8 @@ struct Measurement {
   }
 };
 
+/// How a measurement update is computed (see the file comment): all give the same estimate in
+/// exact arithmetic and differ in cost and robustness.
 enum class UpdateForm { automatic, sequential, joseph, information };
 
 namespace detail {
@@ -181,6 +190,12 @@ void information_update(GaussianEstimate& e, const Measurement& z) {
 
 /// The measurement update of `prior` by `z`. (A template over Number = double only, so that
 /// including this header instantiates none of its dense kernels: see EFG_DEFERRED_DOUBLE.)
+/// @param prior the predicted estimate.
+/// @param z the frame's measurements (any number of rows, none included).
+/// @param form the update's algebra; sequential needs a diagonal R.
+/// @return the filtered estimate, its covariance symmetrised.
+/// @throws efg::Error for inconsistent sizes, non-finite values or an innovation covariance
+///         that is not positive definite.
 template <typename Number = double>
 GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement& z, UpdateForm form = UpdateForm::automatic) {
   EFG_DEFERRED_DOUBLE(Number);
@@ -203,6 +218,10 @@ GaussianEstimate kalman_update(GaussianEstimate prior, const Measurement& z, Upd
 }
 
 /// The prediction of `e` through `model` (with input u when given).
+/// @param model a LinearGaussianModel (see the file comment).
+/// @param e the filtered estimate of one frame.
+/// @param u the input driving the step, or null.
+/// @return A e.mean (+ B u) and A P A^T + Q.
 template <class Model>
 GaussianEstimate kalman_predict(const Model& model, const GaussianEstimate& e, const Eigen::VectorXd* u = nullptr) {
   detail::check_estimate(e, model.state_size(), "kalman_predict");
@@ -216,12 +235,19 @@ GaussianEstimate kalman_predict(const Model& model, const GaussianEstimate& e, c
 /// What a filter run keeps for the smoother: the predicted (before the update) and filtered
 /// estimates of every frame.
 struct FilterHistory {
-  std::vector<GaussianEstimate> predicted, filtered;
+  std::vector<GaussianEstimate> predicted, filtered;  ///< one each per frame
+  /// @return the number of frames.
   Index frames() const { return static_cast<Index>(filtered.size()); }
 };
 
 /// Runs the filter over `frames` from `prior` (the predicted estimate of frame 0); `inputs`
 /// empty, or one input u_k per frame (u_k drives frame k to k + 1; the last one is unused).
+/// @param model a LinearGaussianModel.
+/// @param prior the predicted estimate of frame 0, of the model's state size.
+/// @param frames at least one; a frame may hold no rows (a prediction only).
+/// @param inputs none, or one per frame.
+/// @param form as for kalman_update.
+/// @return the predicted and filtered estimates of every frame (rts_smooth's input).
 template <class Model>
 FilterHistory run_kalman(const Model& model, const GaussianEstimate& prior, const std::vector<Measurement>& frames,
                          const std::vector<Eigen::VectorXd>& inputs = {}, UpdateForm form = UpdateForm::automatic) {

@@ -1,20 +1,23 @@
 #pragma once
-// Point location in a FEM mesh: which element holds x, and where in its reference cell.
-//
-//   ElementLocator<Element> locator(mesh);   a bucket grid over the elements' bounding boxes
-//                                            (cells about one element across, at most about
-//                                            4 cells per element), built once in O(elements)
-//   locator.locate(x[, tolerance])           the candidates of x's cell(s), each tested by
-//                                            inverting its map (Newton; exact in one step on an
-//                                            affine element): O(1) per point on a graded mesh
-//   locate(mesh, x[, tolerance])             the same with a locator built for the one call
-//
-// A point on a side shared by two elements gets either. With tolerance > 0 a point outside
-// every element but within `tolerance` (a length) of one, measured to the polygon of its
-// vertices, gets that nearest element and its reference coordinates outside the cell (the
-// element's map extended: for P1 the linear field extrapolated), with `distance` > 0 — for
-// points of a curved domain that the mesh's straight sides cut off. Further out: efg::Error
-// naming the point.
+/// @file
+/// Point location in a FEM mesh: which element holds x, and where in its reference cell.
+///
+/// ~~~
+///   ElementLocator<Element> locator(mesh);   a bucket grid over the elements' bounding boxes
+///                                            (cells about one element across, at most about
+///                                            4 cells per element), built once in O(elements)
+///   locator.locate(x[, tolerance])           the candidates of x's cell(s), each tested by
+///                                            inverting its map (Newton; exact in one step on an
+///                                            affine element): O(1) per point on a graded mesh
+///   locate(mesh, x[, tolerance])             the same with a locator built for the one call
+/// ~~~
+///
+/// A point on a side shared by two elements gets either. With tolerance > 0 a point outside
+/// every element but within `tolerance` (a length) of one, measured to the polygon of its
+/// vertices, gets that nearest element and its reference coordinates outside the cell (the
+/// element's map extended: for P1 the linear field extrapolated), with `distance` > 0 — for
+/// points of a curved domain that the mesh's straight sides cut off. Further out: efg::Error
+/// naming the point.
 
 #include <algorithm>
 #include <array>
@@ -74,11 +77,13 @@ inline double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& 
 
 }  // namespace detail
 
+/// Finds the element holding a point, by a bucket grid over the elements' bounding boxes.
 template <class Element>
 class ElementLocator {
 public:
   /// Validates the mesh (efg::fem::validate) and buckets its elements; keeps a copy of the
   /// nodes and connectivity, so the mesh need not outlive the locator.
+  /// @param mesh a valid mesh (efg::Error naming the element that is not).
   explicit ElementLocator(const Mesh<Element>& mesh) : nodes_(mesh.nodes), elements_(mesh.elements) {
     validate(mesh);
     const Index n_elements = elements_.cols();
@@ -114,6 +119,10 @@ public:
 
   /// The element holding x (see the file comment for `tolerance`); efg::Error naming x when no
   /// element holds it or lies within `tolerance`.
+  /// @param x a finite point.
+  /// @param tolerance >= 0: how far outside the mesh a point may lie and still get its nearest
+  ///                  element (0: only points in the mesh).
+  /// @return the element, reference coordinates and distance.
   ElementPoint locate(const Eigen::Vector2d& x, double tolerance = 0) const {
     EFG_REQUIRE(x.allFinite(), "fem locate: x = (", x.x(), ", ", x.y(), "); expected a finite point");
     EFG_REQUIRE(std::isfinite(tolerance) && tolerance >= 0, "fem locate: tolerance = ", tolerance,
@@ -177,6 +186,9 @@ private:
 
 /// locate x in `mesh` with a locator built for this call (O(elements)); build an
 /// ElementLocator once to locate many points.
+/// @param mesh a valid mesh.
+/// @param x, tolerance as for ElementLocator::locate.
+/// @return as for ElementLocator::locate.
 template <class Element>
 ElementPoint locate(const Mesh<Element>& mesh, const Eigen::Vector2d& x, double tolerance = 0) {
   return ElementLocator<Element>(mesh).locate(x, tolerance);

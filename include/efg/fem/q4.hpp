@@ -1,7 +1,8 @@
 #pragma once
-// Q4: the four-node bilinear quadrilateral. Reference cell [-1, 1]^2; nodes (-1,-1), (1,-1),
-// (1,1), (-1,1), counter-clockwise. Full 2 x 2 Gauss integration (no reduced integration, so it
-// locks in bending of nearly incompressible material, like P1). See efg/fem/mesh.hpp.
+/// @file
+/// Q4: the four-node bilinear quadrilateral. Reference cell [-1, 1]^2; nodes (-1,-1), (1,-1),
+/// (1,1), (-1,1), counter-clockwise. Full 2 x 2 Gauss integration (no reduced integration, so it
+/// locks in bending of nearly incompressible material, like P1). See efg/fem/mesh.hpp.
 
 #include <array>
 
@@ -11,6 +12,7 @@
 
 namespace efg::fem {
 
+/// The bilinear quadrilateral (an Element) on [-1, 1]^2, vertices counter-clockwise from (-1, -1).
 struct Q4 {
   static constexpr const char* name = "Q4";
   static constexpr int num_nodes = 4;
@@ -35,8 +37,10 @@ struct Q4 {
         -(1 - a) / 4, -(1 + a) / 4, (1 + a) / 4, (1 - a) / 4;
     return g;
   }
-  /// 2 x 2 Gauss: exact for the stiffness of a parallelogram, the standard choice otherwise.
+  /// @return 2 x 2 Gauss: exact for the stiffness of a parallelogram, the standard choice otherwise.
   static QuadratureRule stiffness_rule(bool /*affine*/) { return square_rule(2); }
+  /// @param n Gauss points per direction, 1..64.
+  /// @return the n x n Gauss rule, exact to degree 2n - 1 per direction, for error norms.
   static QuadratureRule accurate_rule(int n) { return square_rule(n); }
 };
 

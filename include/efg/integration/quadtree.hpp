@@ -1,23 +1,26 @@
 #pragma once
-// Background cells for EFG domain integration (the seed's section 2.5.2).
-//
-// The domain's bounding box is covered by a regular grid of cells; by default the seed's rule
-// gives m_c^2 ~ n_t cells (n_t nodes), split between the axes by the box's aspect ratio so the
-// cells are nearly square (a square domain gets m_c x m_c with m_c = round(sqrt(n_t))). Then
-//  - density refinement: a cell holding more than `max_nodes_per_cell` nodes is split in four,
-//    recursively (a quadtree), up to `max_density_levels` times;
-//  - the visibility scheme: a cell the boundary passes through is split in four
-//    `boundary_subdivision_levels` times, and its leaves keep only the Gauss points inside the
-//    domain. Cells wholly outside are dropped; cells wholly inside keep every point.
-// Each leaf gets an n_Q x n_Q Gauss–Legendre rule: fixed, or the seed's n_Q = ceil(sqrt(m)) + 2
-// with m the nodes inside the leaf.
-//
-// Accuracy: a cell wholly inside is integrated with the Gauss rule's accuracy; a cut leaf
-// approximates the domain's indicator function by its surviving points, an error of the order
-// of (leaf size)^2 per cut leaf that shrinks with every subdivision level (tests state it).
-// CutCellRule::clip instead integrates a cut leaf on its exact polygon (the leaf intersected with the domain,
-// triangulated): the polygon's area to round-off with no subdivision at all, measured on the
-// plate with a hole at the accuracy the seed's scheme reaches only after ~4 levels.
+/// @file
+/// Background cells for EFG domain integration (the seed's section 2.5.2).
+///
+/// The domain's bounding box is covered by a regular grid of cells; by default the seed's rule
+/// gives m_c^2 ~ n_t cells (n_t nodes), split between the axes by the box's aspect ratio so the
+/// cells are nearly square (a square domain gets m_c x m_c with m_c = round(sqrt(n_t))). Then
+/// ~~~
+///  - density refinement: a cell holding more than `max_nodes_per_cell` nodes is split in four,
+///    recursively (a quadtree), up to `max_density_levels` times;
+///  - the visibility scheme: a cell the boundary passes through is split in four
+///    `boundary_subdivision_levels` times, and its leaves keep only the Gauss points inside the
+///    domain. Cells wholly outside are dropped; cells wholly inside keep every point.
+/// ~~~
+/// Each leaf gets an n_Q x n_Q Gauss–Legendre rule: fixed, or the seed's n_Q = ceil(sqrt(m)) + 2
+/// with m the nodes inside the leaf.
+///
+/// Accuracy: a cell wholly inside is integrated with the Gauss rule's accuracy; a cut leaf
+/// approximates the domain's indicator function by its surviving points, an error of the order
+/// of (leaf size)^2 per cut leaf that shrinks with every subdivision level (tests state it).
+/// CutCellRule::clip instead integrates a cut leaf on its exact polygon (the leaf intersected with the domain,
+/// triangulated): the polygon's area to round-off with no subdivision at all, measured on the
+/// plate with a hole at the accuracy the seed's scheme reaches only after ~4 levels.
 
 #include <algorithm>
 #include <array>
@@ -162,6 +165,9 @@ class BackgroundCells {
 public:
   /// Cells over `domain` for the cloud `nodes` (one column per node; may be empty when the cell
   /// counts are given, the Gauss order is fixed and there is no density refinement).
+  /// @param domain the domain; read during construction only, not kept.
+  /// @param nodes the cloud the cell counts and refinement follow.
+  /// @param options grid, Gauss order, refinement and cut-cell rule (checked, with the cost).
   BackgroundCells(const Domain2D& domain, const Eigen::Matrix2Xd& nodes, const BackgroundCellOptions& options = {})
       : domain_(&domain), options_(options) {
     validate(nodes);
@@ -225,12 +231,15 @@ public:
     domain_ = nullptr;
   }
 
-  /// The leaves that carry quadrature points, in the order their points appear.
+  /// @return the leaves that carry quadrature points, in the order their points appear.
   const std::vector<BackgroundCell>& cells() const { return cells_; }
+  /// @return all quadrature points, weights and the cell of each.
   const QuadraturePoints2D& quadrature() const { return quadrature_; }
-  /// The grid's cell counts along x and y (before refinement).
+  /// @return the grid's cell count along x (before refinement).
   int cells_x() const { return nx_; }
+  /// @return the grid's cell count along y (before refinement).
   int cells_y() const { return ny_; }
+  /// @return the options, as given.
   const BackgroundCellOptions& options() const { return options_; }
 
 private:
@@ -496,6 +505,8 @@ private:
 };
 
 /// The quadrature points of BackgroundCells(domain, nodes, options).
+/// @param domain, nodes, options as for BackgroundCells.
+/// @return the points (the cells are not kept).
 inline QuadraturePoints2D domain_quadrature(const Domain2D& domain, const Eigen::Matrix2Xd& nodes,
                                             const BackgroundCellOptions& options = {}) {
   return BackgroundCells(domain, nodes, options).quadrature();

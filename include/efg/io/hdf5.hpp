@@ -1,33 +1,38 @@
 #pragma once
-// HDF5 storage of node clouds and their fields (the efg::hdf5 component; HDF5 C API).
-//
-// Layout of a node file (entities are rows, components columns, as h5dump shows them):
-//   /nodes                 n x dim     node positions (dim 2 or 3)
-//   /supports              n  or n x dim   support radii, or rectangular half-widths (optional)
-//   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
-//   /points                m x dim     sample points, e.g. Gauss points (optional)
-//   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
-//   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
-// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
-// parameters, say); datasets carry "units" where NodeData::units names them.
-// write_node_data(path, data) writes it and, beside it, one XDMF file per grid (one grid per
-// file is what meshio reads): <name>.xmf for the nodes, <name>_points.xmf for the points.
-// write_time_series(path, series) writes frames of one point set (moving, with fields per
-// frame) and a temporal XDMF collection, which ParaView plays as an animation:
-//   /times  steps;  /topology/points  n;  /steps/<k>/points  n x dim;  /steps/<k>/fields/<name>
-// In memory every array is Eigen column-per-entity (components x count), like
-// NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
-//
-// Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
-// detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
-// missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
-// the file and the dataset. Before reading, the declared datatype, extent, chunk shape, stored
-// size and object header sizes are checked against the file's size on disk: libhdf5 trusts
-// them and, when they are corrupt, reads past its buffers or the values cannot be allocated.
-// HDF5's own error printing is suspended while efg calls it (and restored afterwards), so
-// errors reach the caller only as efg::Error.
-//
-// This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
+/// @file
+/// HDF5 storage of node clouds and their fields (the efg::hdf5 component; HDF5 C API).
+///
+/// Layout of a node file (entities are rows, components columns, as h5dump shows them):
+/// ~~~
+///   /nodes                 n x dim     node positions (dim 2 or 3)
+///   /supports              n  or n x dim   support radii, or rectangular half-widths (optional)
+///   /fields/<name>         n  or n x c     nodal fields, e.g. displacement (optional)
+///   /points                m x dim     sample points, e.g. Gauss points (optional)
+///   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
+///   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
+/// ~~~
+/// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
+/// parameters, say); datasets carry "units" where NodeData::units names them.
+/// write_node_data(path, data) writes it and, beside it, one XDMF file per grid (one grid per
+/// file is what meshio reads): `<name>.xmf` for the nodes, `<name>_points.xmf` for the points.
+/// write_time_series(path, series) writes frames of one point set (moving, with fields per
+/// frame) and a temporal XDMF collection, which ParaView plays as an animation:
+/// ~~~
+///   /times  steps;  /topology/points  n;  /steps/<k>/points  n x dim;  /steps/<k>/fields/<name>
+/// ~~~
+/// In memory every array is Eigen column-per-entity (components x count), like
+/// NodeCloud::Points, which is exactly HDF5's row-major count x components layout.
+///
+/// Datasets are chunked with the Fletcher-32 checksum filter, so a flipped byte in the data is
+/// detected on reading. A missing file, a file that is not HDF5 or is truncated or corrupt, a
+/// missing dataset, a non-numeric dataset, and sizes that do not agree all raise efg::Error naming
+/// the file and the dataset. Before reading, the declared datatype, extent, chunk shape, stored
+/// size and object header sizes are checked against the file's size on disk: libhdf5 trusts
+/// them and, when they are corrupt, reads past its buffers or the values cannot be allocated.
+/// HDF5's own error printing is suspended while efg calls it (and restored afterwards), so
+/// errors reach the caller only as efg::Error.
+///
+/// This and efg/io/xdmf.hpp are the only efg headers that include hdf5.h.
 
 #include <hdf5.h>
 
@@ -124,6 +129,9 @@ inline bool valid_name(const std::string& name) {
 class Hdf5File {
 public:
   /// Creates (or truncates) `path` for writing.
+  /// @param path the file; its folder must exist.
+  /// @return the open, writable file.
+  /// @throws efg::Error when the file cannot be created, with HDF5's reason.
   static Hdf5File create(const std::filesystem::path& path) {
     detail::QuietHdf5 quiet;
     Hdf5File file(path);
@@ -133,7 +141,11 @@ public:
     return file;
   }
 
-  /// Opens an existing file read-only.
+  /// Opens an existing file read-only. Sizes declared in the file are checked against its bytes
+  /// on disk, so a truncated or corrupt file is an efg::Error here or at read(), never a crash.
+  /// @param path an existing HDF5 file.
+  /// @return the open, read-only file.
+  /// @throws efg::Error for a missing, empty, non-HDF5, truncated or corrupt file.
   static Hdf5File open(const std::filesystem::path& path) {
     detail::QuietHdf5 quiet;
     std::error_code ec;
@@ -157,9 +169,11 @@ public:
     return file;
   }
 
+  /// @return the path given to create() or open().
   const std::filesystem::path& path() const { return path_; }
 
-  /// Whether an object (dataset or group) exists at the absolute path `dataset`.
+  /// @param dataset an absolute path such as "/fields/u".
+  /// @return whether an object (dataset or group) exists there.
   bool contains(const std::string& dataset) const {
     detail::QuietHdf5 quiet;
     check_path(dataset);
@@ -179,7 +193,9 @@ public:
     return true;
   }
 
-  /// Names of the members of a group ("" when the group does not exist).
+  /// @param group an absolute group path such as "/fields".
+  /// @return the names of its members; none when the group does not exist.
+  /// @throws efg::Error when `group` is not a group, or its member names are corrupt.
   std::vector<std::string> members(const std::string& group) const {
     detail::QuietHdf5 quiet;
     std::vector<std::string> names;
@@ -206,6 +222,8 @@ public:
 
   /// Writes `values` (components x count) as the dataset `dataset` (count, or count x
   /// components), creating the parent groups.
+  /// @param dataset an absolute path, e.g. "/fields/u"; not yet in the file.
+  /// @param values finite (else efg::Error: NaN is never written).
   void write(const std::string& dataset, const Eigen::MatrixXd& values) {
     EFG_REQUIRE(values.allFinite(), "hdf5: file '", path_.string(), "', dataset '", dataset,
                 "': values must be finite");
@@ -214,12 +232,17 @@ public:
 
   /// Writes `values` as a rank-1 dataset of 64-bit integers (e.g. the Polyvertex connectivity
   /// that XDMF readers such as meshio need).
+  /// @param dataset an absolute path.
+  /// @param values the integers.
   void write_integers(const std::string& dataset, const std::vector<std::int64_t>& values) {
     create_dataset(dataset, static_cast<Index>(values.size()), 1, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
   }
 
   /// Attaches the string attribute `name` = `value` to `object` ("/" for the file, or a
   /// dataset path), replacing one of the same name.
+  /// @param object "/" or an existing dataset.
+  /// @param name attribute name.
+  /// @param value attribute text.
   void set_attribute(const std::string& object, const std::string& name, const std::string& value) {
     const detail::Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
     const bool ok = type.valid() && H5Tset_size(type.get(), std::max<std::size_t>(1, value.size())) >= 0 &&
@@ -231,6 +254,9 @@ public:
   }
 
   /// Attaches the number attribute `name` = `value` to `object`.
+  /// @param object "/" or an existing dataset.
+  /// @param name attribute name.
+  /// @param value finite (else efg::Error).
   void set_attribute(const std::string& object, const std::string& name, double value) {
     EFG_REQUIRE(std::isfinite(value), "hdf5: file '", path_.string(), "': attribute '", name, "' of '", object,
                 "' = ", value, "; expected a finite value");
@@ -238,6 +264,10 @@ public:
   }
 
   /// Reads a rank-1 (count) or rank-2 (count x components) numeric dataset as components x count.
+  /// @param dataset an absolute path to a float or integer dataset, not empty.
+  /// @return components x count doubles (1 x count for rank 1).
+  /// @throws efg::Error for a missing, non-numeric, filtered-but-unavailable, wrong-rank, empty
+  ///         or corrupt dataset.
   Eigen::MatrixXd read(const std::string& dataset) const {
     detail::QuietHdf5 quiet;
     EFG_REQUIRE(contains(dataset), "hdf5: file '", path_.string(), "' has no dataset '", dataset, "'");
@@ -610,6 +640,9 @@ struct NodeData {
 
 /// Adds one scalar field per row of `values` (components x n) to `fields`, named by `names`
 /// (e.g. sigma_xx, sigma_yy, sigma_xy for a 2D Voigt stress), so every reader shows each by name.
+/// @param[in,out] fields gains one 1 x n field per row, replacing fields of the same names.
+/// @param values components x n.
+/// @param names one per row of values (else efg::Error).
 inline void add_components(std::map<std::string, Eigen::MatrixXd>& fields, const Eigen::MatrixXd& values,
                            const std::vector<std::string>& names) {
   EFG_REQUIRE(static_cast<Index>(names.size()) == values.rows(), "add_components: ", names.size(), " names for ",
@@ -619,6 +652,8 @@ inline void add_components(std::map<std::string, Eigen::MatrixXd>& fields, const
 
 /// NodeData with the positions and support radii of a node cloud (anything with size(),
 /// position(i) and support_radius(i), such as efg::NodeCloud<Dim>).
+/// @param cloud not empty.
+/// @return nodes (dim x n) and supports (1 x n, the support_radius of each node); no fields.
 template <class Cloud>
 NodeData node_data_of(const Cloud& cloud) {
   NodeData data;
@@ -634,13 +669,17 @@ NodeData node_data_of(const Cloud& cloud) {
 }
 
 /// The XDMF file of the nodes written beside an HDF5 file: same name, extension .xmf.
+/// @param h5_path the HDF5 file.
+/// @return h5_path with the extension .xmf.
 inline std::filesystem::path xdmf_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_extension(".xmf");
   return p;
 }
 
-/// The XDMF file of the sample points: <name>_points.xmf.
+/// The XDMF file of the sample points: `<name>_points.xmf`.
+/// @param h5_path the HDF5 file, `<name>.h5` say.
+/// @return `<name>_points.xmf` in the same folder.
 inline std::filesystem::path xdmf_points_path_for(const std::filesystem::path& h5_path) {
   std::filesystem::path p = h5_path;
   p.replace_filename(h5_path.stem().string() + "_points.xmf");
@@ -710,6 +749,8 @@ inline void refuse_xdmf_name(const std::filesystem::path& h5_path, const char* w
 
 /// Writes `data` to `h5_path` and its XDMF descriptions (xdmf_path_for, xdmf_points_path_for);
 /// refuses an `h5_path` ending in .xmf, whose description would overwrite the data.
+/// @param h5_path the HDF5 file, created or truncated.
+/// @param data nodes and fields with consistent sizes (else efg::Error, nothing written).
 inline void write_node_data(const std::filesystem::path& h5_path, const NodeData& data) {
   detail::refuse_xdmf_name(h5_path, "write_node_data");
   detail::check_node_data(data, "write_node_data for '" + h5_path.string() + "'");
@@ -754,8 +795,8 @@ inline void write_node_data(const std::filesystem::path& h5_path, const NodeData
 /// Frames of one point set: its positions and fields at increasing times (see the layout at
 /// the top). A single entry in `points` serves every frame (fixed points).
 struct TimeSeries {
-  std::string name = "frames";
-  std::vector<double> times;
+  std::string name = "frames";  ///< the collection's name in the XDMF file
+  std::vector<double> times;    ///< one per frame, increasing
   std::vector<Eigen::MatrixXd> points;                          ///< dim x n per frame, or one for all
   std::vector<std::map<std::string, Eigen::MatrixXd>> fields;   ///< per frame: components x n each
   std::map<std::string, std::string> attributes;                ///< of the file
@@ -763,6 +804,8 @@ struct TimeSeries {
 };
 
 /// Writes `series` to `h5_path` and its temporal XDMF collection to xdmf_path_for(h5_path).
+/// @param h5_path the HDF5 file, created or truncated; not ending in .xmf.
+/// @param series at least one frame, with consistent sizes (else efg::Error).
 inline void write_time_series(const std::filesystem::path& h5_path, const TimeSeries& series) {
   detail::refuse_xdmf_name(h5_path, "write_time_series");
   const std::string where = "write_time_series for '" + h5_path.string() + "'";
@@ -813,6 +856,9 @@ inline void write_time_series(const std::filesystem::path& h5_path, const TimeSe
 }
 
 /// Reads a node file written by write_node_data (or any file with the same layout).
+/// @param h5_path the file.
+/// @return nodes, supports, fields, points and point fields; attributes and units are not read.
+/// @throws efg::Error for a missing or corrupt file or inconsistent sizes.
 inline NodeData read_node_data(const std::filesystem::path& h5_path) {
   const Hdf5File file = Hdf5File::open(h5_path);
   NodeData data;

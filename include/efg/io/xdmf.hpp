@@ -1,19 +1,22 @@
 #pragma once
-// XDMF 3 descriptions of node clouds stored in HDF5, so ParaView (Xdmf3 reader) and meshio
-// (meshio.read, meshio.xdmf.TimeSeriesReader) open them.
-//
-// A PointGrid is an unconnected set of points (Polyvertex topology with its connectivity as an
-// explicit integer dataset, which meshio needs) with XY or XYZ geometry and attributes centred
-// on the points. Every array lives in the HDF5 file named in the XDMF file; references are
-// relative ("file.h5:/dataset") so the files move together. The attribute type follows the
-// component count c as meshio writes it for ParaView: 1 Scalar, 2 or 3 Vector, 6 Tensor6,
-// 9 Tensor, any other c Matrix (n x c); a 2D Voigt stress is better written as three named
-// scalars (efg::io::add_components), which every reader shows by name.
-//   xdmf_document          one grid per document (meshio reads exactly one)
-//   xdmf_time_series       a temporal collection: one grid per time, each with its own
-//                          geometry (e.g. the moved points), readable as an animation
-//
-// Part of the efg::hdf5 component, but free of HDF5 itself: it only writes text.
+/// @file
+/// XDMF 3 descriptions of node clouds stored in HDF5, so ParaView (Xdmf3 reader) and meshio
+/// (meshio.read, meshio.xdmf.TimeSeriesReader) open them.
+///
+/// A PointGrid is an unconnected set of points (Polyvertex topology with its connectivity as an
+/// explicit integer dataset, which meshio needs) with XY or XYZ geometry and attributes centred
+/// on the points. Every array lives in the HDF5 file named in the XDMF file; references are
+/// relative ("file.h5:/dataset") so the files move together. The attribute type follows the
+/// component count c as meshio writes it for ParaView: 1 Scalar, 2 or 3 Vector, 6 Tensor6,
+/// 9 Tensor, any other c Matrix (n x c); a 2D Voigt stress is better written as three named
+/// scalars (efg::io::add_components), which every reader shows by name.
+/// ~~~
+///   xdmf_document          one grid per document (meshio reads exactly one)
+///   xdmf_time_series       a temporal collection: one grid per time, each with its own
+///                          geometry (e.g. the moved points), readable as an animation
+/// ~~~
+///
+/// Part of the efg::hdf5 component, but free of HDF5 itself: it only writes text.
 
 #include <cmath>
 #include <filesystem>
@@ -30,27 +33,30 @@ namespace efg::io {
 /// A dataset of `rows` entities with `columns` components each (columns == 1: rank 1).
 struct XdmfArray {
   std::string dataset;  ///< absolute HDF5 path, e.g. "/fields/displacement"
-  Index rows = 0;
-  Index columns = 1;
+  Index rows = 0;       ///< entities (points)
+  Index columns = 1;    ///< components per entity
   bool integer = false;  ///< 64-bit integers (connectivity) instead of doubles
 };
 
+/// A named field of a grid, typed by its columns: Scalar (1), Vector (2, 3), Tensor6 (6),
+/// Tensor (9), else Matrix.
 struct XdmfAttribute {
-  std::string name;
-  XdmfArray data;
+  std::string name;  ///< as readers show it, e.g. sigma_xx
+  XdmfArray data;    ///< one row per point
 };
 
+/// A point set with explicit Polyvertex connectivity (what meshio and ParaView both read).
 struct XdmfPointGrid {
-  std::string name;
+  std::string name;        ///< the grid's name
   XdmfArray geometry;      ///< rows points, 2 or 3 columns
   XdmfArray connectivity;  ///< rows integers 0 .. rows - 1 (integer = true)
-  std::vector<XdmfAttribute> attributes;
+  std::vector<XdmfAttribute> attributes;  ///< fields on the points
 };
 
 /// One grid of a time series and its time.
 struct XdmfTimeStep {
-  double time = 0;
-  XdmfPointGrid grid;
+  double time = 0;     ///< strictly increasing along a series
+  XdmfPointGrid grid;  ///< complete in itself (topology, geometry, attributes)
 };
 
 namespace detail {
@@ -130,6 +136,9 @@ constexpr const char* xdmf_tail = "  </Domain>\n</Xdmf>\n";
 
 /// The XDMF document of `grid`, whose arrays are in the HDF5 file `h5_name` (a path relative
 /// to the XDMF file, normally just the file name).
+/// @param h5_name not empty (else efg::Error).
+/// @param grid the point set and its fields.
+/// @return the XML text.
 inline std::string xdmf_document(const std::string& h5_name, const XdmfPointGrid& grid) {
   detail::check_h5_name(h5_name);
   std::ostringstream out;
@@ -141,6 +150,10 @@ inline std::string xdmf_document(const std::string& h5_name, const XdmfPointGrid
 
 /// The XDMF document of a time series named `name`: a temporal collection of `steps` (times
 /// strictly increasing), each grid complete (its own topology, geometry and attributes).
+/// @param h5_name not empty.
+/// @param name the collection's name.
+/// @param steps at least one frame, finite times strictly increasing (else efg::Error).
+/// @return the XML text.
 inline std::string xdmf_time_series(const std::string& h5_name, const std::string& name,
                                     const std::vector<XdmfTimeStep>& steps) {
   detail::check_h5_name(h5_name);
@@ -162,6 +175,8 @@ inline std::string xdmf_time_series(const std::string& h5_name, const std::strin
 
 /// Writes an XDMF `text` (xdmf_document, xdmf_time_series) to `path`; a file that cannot be
 /// written raises efg::Error.
+/// @param path the .xmf file, created or truncated.
+/// @param text the document.
 inline void write_xdmf(const std::filesystem::path& path, const std::string& text) {
   std::ofstream file(path, std::ios::binary | std::ios::trunc);
   EFG_REQUIRE(file.good(), "xdmf: cannot open '", path.string(), "' for writing");

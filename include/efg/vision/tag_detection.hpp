@@ -1,44 +1,47 @@
 #pragma once
-// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
-// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
-//
-// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
-// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
-// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
-// the myocardium (from the given contours) are fitted by weighted least squares with
-//     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
-//     a = k_1·(p - x), b = k_2·(p - x),
-// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
-// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
-// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
-// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
-// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
-// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
-// in the deformed wall) on the first Newton steps.
-//
-// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
-// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
-// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
-// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
-// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
-// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
-// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
-// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
-// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
-//
-// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
-// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
-// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
-// its contours is a candidate. Later frames (track) follow each crossing from its previous
-// positions (constant-velocity prediction, then a second search from its neighbours' median
-// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
-// more than P/4 from where it was searched for or has too low a confidence is absent from that
-// frame and is searched for again in the next one.
-//
-// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
-// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
-// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
-// fading and the boundary lower it.
+/// @file
+/// Tag lines and tag crossings in tagged MRI (SPAMM grid of two orthogonal line sets), located to
+/// sub-pixel accuracy and tracked from frame to frame with their identity kept. Eigen only.
+///
+/// Method: harmonic phase (HARP, Osman et al. 1999), estimated at any sub-pixel point x by a
+/// local fit instead of a band-pass filter. For tag set j with wave vector k_j = 2π n_j / P, the
+/// pixels p of a Gaussian window (standard deviation window_periods * P) that lie wholly inside
+/// the myocardium (from the given contours) are fitted by weighted least squares with
+/// ~~~
+///     I(p) ≈ c_0 + c_1 cos a + c_2 sin a + c_3 cos b + c_4 sin b + (the four products),
+///     a = k_1·(p - x), b = k_2·(p - x),
+/// ~~~
+/// which holds the SPAMM grid of two sets exactly when the deformation is affine over the window,
+/// and φ_j(x) = atan2(c_sin, -c_cos) (tags are dark). φ_j is k_j·u_j of the material point, so the
+/// tag lines are its zero level sets (HarmonicPhase evaluates it anywhere); a tag-tag crossing is
+/// where φ_1 = φ_2 = 0, found by Newton in 2-D on the wrapped phases; a tag-boundary crossing is
+/// where φ_j = 0 on the endo- or epicardial polyline, Newton in 1-D along its arc length. The
+/// wave vectors of the fit follow the measured phase gradient (the tags' local period and angle
+/// in the deformed wall) on the first Newton steps.
+///
+/// Why: the phase is linear in position, so crossings are located at any sub-pixel point without
+/// interpolation, independently of the tag profile and of the T1 fading of the contrast, and
+/// tracking by phase keeps each crossing's identity while the motion per frame is below P/2. A
+/// band-pass (Gabor) filter mixes the blood pool, the background and the other tag set into the
+/// phase wherever the window is cut by a contour; the fit does not. Measured on the test phantom
+/// (64², P = 6.4 px, 16 frames, SNR 10, mean / p95 px): tag-tag 0.19 / 0.41 here, 0.24 / 0.48
+/// with a masked Gabor filter, 0.41 / 0.96 with a plain one; tag-endo 0.23 / 0.78, 0.38 / 0.94,
+/// 0.52 / 1.96 (docs/tagged_mri.md). Matched templates were not tried: a template must be
+/// deformed with the wall to stay unbiased, which the fit's adapted wave vectors already do.
+///
+/// Requirements. Frame 0 (given to TagTracker::start) is when the tags were laid: the tag pattern
+/// is undeformed there, so each set's phase is k_j·x + c_j, c_j is estimated from the wall, and
+/// every crossing of the ideal grid inside the wall (boundary_margin_px from its contours) and on
+/// its contours is a candidate. Later frames (track) follow each crossing from its previous
+/// positions (constant-velocity prediction, then a second search from its neighbours' median
+/// motion when it moved unlike them); one whose Newton iteration fails, leaves the wall, lands
+/// more than P/4 from where it was searched for or has too low a confidence is absent from that
+/// frame and is searched for again in the next one.
+///
+/// Confidence in [0, 1]: the fraction of the windowed image variance the grid model explains
+/// (R^2 of the fit, 1 without noise) times the fraction of the window inside the myocardium,
+/// times |sin| of the angle between tag line and contour for tag-boundary crossings. Noise, T1
+/// fading and the boundary lower it.
 
 #include <algorithm>
 #include <array>
@@ -61,12 +64,15 @@ namespace efg::vision {
 /// Tag geometry as the scanner set it: period (pixels) and the angle of set 1's normal from +x
 /// toward +y; set 2's normal is set 1's turned by +90 degrees.
 struct TagGrid {
-  double period_px = 0;
-  double angle_rad = 0;
+  double period_px = 0;  ///< tag period, px (> 0)
+  double angle_rad = 0;  ///< set 1's normal from +x toward +y
 };
 
+/// What meets at a crossing: two tag lines, or a tag line and the endo- or epicardium.
 enum class CrossingKind { tag_tag, tag_endo, tag_epi };
 
+/// @param kind the kind to name.
+/// @return "tag-tag", "tag-endo" or "tag-epi".
 inline const char* to_string(CrossingKind kind) {
   switch (kind) {
     case CrossingKind::tag_tag: return "tag-tag";
@@ -78,17 +84,19 @@ inline const char* to_string(CrossingKind kind) {
 
 /// The myocardium of one frame: two closed polylines in pixel coordinates.
 struct WallContours {
-  Contour endocardium, epicardium;
+  Contour endocardium, epicardium;  ///< the wall lies between them
 };
 
+/// One detected crossing in one frame.
 struct TagCrossing {
   int id = -1;  ///< the same crossing (material point) in every frame
-  CrossingKind kind = CrossingKind::tag_tag;
+  CrossingKind kind = CrossingKind::tag_tag;  ///< what meets there
   int set = -1;                    ///< tag set (0 or 1) whose line meets the contour; -1 for tag-tag
   Eigen::Vector2d position{0, 0};  ///< pixels
   double confidence = 0;           ///< see the header
 };
 
+/// Window, thresholds and Newton iteration of HarmonicPhase and TagTracker.
 struct TagDetectorOptions {
   double window_periods = 0.5;     ///< Gaussian window standard deviation, in tag periods (see docs/tagged_mri.md)
   double min_confidence = 0.02;    ///< weaker crossings are reported missing
@@ -199,12 +207,17 @@ class HarmonicPhase {
 public:
   using Waves = std::array<Eigen::Vector2d, 2>;
 
+  /// The phases at one point.
   struct Sample {
     std::array<double, 2> phase{0, 0};  ///< φ_1, φ_2 in [-π, π]; 0 on a tag line
     double confidence = 0;              ///< fraction of the windowed variance the grid explains, times coverage
     bool valid = false;                 ///< false where the window holds too little myocardium to fit
   };
 
+  /// @param image the frame, at least 8 x 8, finite.
+  /// @param wall the frame's wall: only pixels wholly inside it enter the fits.
+  /// @param grid the tag geometry.
+  /// @param options the window width (window_periods) among others.
   HarmonicPhase(const Eigen::ArrayXXd& image, const WallContours& wall, const TagGrid& grid,
                 const TagDetectorOptions& options = {})
       : rows_(image.rows()), cols_(image.cols()), image_(image) {
@@ -227,10 +240,11 @@ public:
 
   Index rows() const { return rows_; }
   Index cols() const { return cols_; }
-  /// The nominal (undeformed) wave vectors k_j, radians per pixel.
+  /// @return the nominal (undeformed) wave vectors k_j, radians per pixel.
   const Waves& waves() const { return wave_; }
 
-  /// The phases at x with the nominal wave vectors.
+  /// @param x point, px (x = column, y = row).
+  /// @return the phases at x with the nominal wave vectors.
   Sample operator()(const Eigen::Vector2d& x) const { return at(x, wave_); }
 
   /// The phases at x, fitting the grid with local wave vectors `waves` (the phase gradients where
@@ -239,6 +253,9 @@ public:
   ///     a = waves[0]·(p - x), b = waves[1]·(p - x),
   /// which holds the SPAMM grid exactly when the deformation is affine over the window; then
   /// φ_1 = atan2(c_sin a, -c_cos a) and likewise φ_2 (tags are dark: the fundamental is negative).
+  /// @param x point, px.
+  /// @param waves local wave vectors, radians per pixel.
+  /// @return the phases, confidence, and valid = false where the window holds too little wall.
   Sample at(const Eigen::Vector2d& x, const Waves& waves) const {
     Sample out;
     if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return out;
@@ -343,6 +360,8 @@ private:
 /// Detects the tag crossings of frame 0 and follows them through later frames (see the header).
 class TagTracker {
 public:
+  /// @param grid the tag geometry of frame 0.
+  /// @param options window, thresholds and iteration (checked: efg::Error when invalid).
   explicit TagTracker(const TagGrid& grid, const TagDetectorOptions& options = {}) : grid_(grid), options_(options) {
     detail::require_grid(grid, "TagTracker");
     detail::require_options(options, "TagTracker");
@@ -350,6 +369,9 @@ public:
 
   /// Frame 0: every crossing of the (undeformed) grid with itself inside the wall and with both
   /// contours, ids 0, 1, ... in the order found.
+  /// @param image frame 0.
+  /// @param wall frame 0's wall.
+  /// @return the crossings found.
   std::vector<TagCrossing> start(const Eigen::ArrayXXd& image, const WallContours& wall) {
     const HarmonicPhase field(image, wall, grid_, options_);
     rows_ = image.rows();
@@ -403,6 +425,10 @@ public:
   }
 
   /// The next frame: each crossing followed from its previous positions; lost ones are absent.
+  /// @param image the next frame, the size of frame 0.
+  /// @param wall that frame's wall (predicted by the caller: its window).
+  /// @return the crossings followed, with frame 0's ids.
+  /// @throws efg::Error before start(), or for an image of another size.
   std::vector<TagCrossing> track(const Eigen::ArrayXXd& image, const WallContours& wall) {
     EFG_REQUIRE(frame_ >= 0, "TagTracker::track: call start with frame 0 first");
     EFG_REQUIRE(image.rows() == rows_ && image.cols() == cols_, "TagTracker::track: image is ", image.rows(), " x ",

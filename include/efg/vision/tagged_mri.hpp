@@ -1,45 +1,54 @@
 #pragma once
-// Tagged short-axis MRI phantom of the left ventricle with exact ground truth (the seed's §3.2
-// data, which no package provides). Eigen only.
-//
-// Geometry. An annulus centred at c: endocardial radius R_endo, epicardial R_epi = R_endo + T at
-// end diastole (frame 0). Material points X are end-diastolic positions in pixels (image
-// convention of efg::vision: pixel (r, c) has its centre at x = c, y = r); R, Θ are their polar
-// coordinates about c (R in mm). Frame k of n is at t_k = k * cycle_ms / n.
-//
-// Motion, for a contraction a(t) in [0, 1] (0 at end diastole, 1 at end systole, raised-cosine
-// up to end_systole_phase of the cycle and back down, so a and a' are continuous and periodic):
-//     r_endo(t) = R_endo (1 - (1 - es_endo_fraction) a(t))
-//     J(t)      = 1 + es_wall_area_change a(t)          (area ratio of every ring of the wall)
-//     r(R, t)   = sqrt(r_endo(t)^2 + J(t) (R^2 - R_endo^2))
-//     θ(R, Θ, t) = Θ + ψ(R, t),  ψ = a(t) (φ_endo + (φ_epi - φ_endo) w(R)),
-//     w(R)      = clamp((R - R_endo) / T, 0, 1)^transmural_exponent
-// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
-// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
-//
-// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
-// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
-//     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
-//     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
-//     E_cc = ((r / R)^2 - 1) / 2
-//     E_rc = r^2 ψ_R / (2 R)
-// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
-//
-// Images. Magnetisation at the material point: proton density ρ times the SPAMM grid
-//     g(X) = s(u1) s(u2),  s(u) = (1 - cos(2π u / P)) / 2,  u_j = (X - c)·n_j - tag_offset_mm,
-// n_1 = (cos α, sin α), n_2 = (-sin α, cos α), so tag lines (s = 0, dark) lie at u_j = m P.
-// Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
-// Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
-// tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
-// (a box point-spread function). Default ss = 4, measured against 16 x 16 on the 64² test
-// phantom: pixels inside the wall within 0.002 (of ρ_myo = 1; the tag sinusoid is smooth), pixels
-// cut by a contour within 0.05 at end diastole and 0.10 at end systole, against a noise σ of
-// 0.05 at SNR 20; ss = 2 is 4x worse inside, ss = 8 costs 4x the time. The magnitude image is
-//     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
-// i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
-// deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
-// Frame k's noise comes from a stream seeded by mixing `seed` and k, so an image does not depend
-// on which frames were made before it.
+/// @file
+/// Tagged short-axis MRI phantom of the left ventricle with exact ground truth (the seed's §3.2
+/// data, which no package provides). Eigen only.
+///
+/// Geometry. An annulus centred at c: endocardial radius R_endo, epicardial R_epi = R_endo + T at
+/// end diastole (frame 0). Material points X are end-diastolic positions in pixels (image
+/// convention of efg::vision: pixel (r, c) has its centre at x = c, y = r); R, Θ are their polar
+/// coordinates about c (R in mm). Frame k of n is at t_k = k * cycle_ms / n.
+///
+/// Motion, for a contraction a(t) in [0, 1] (0 at end diastole, 1 at end systole, raised-cosine
+/// up to end_systole_phase of the cycle and back down, so a and a' are continuous and periodic):
+/// ~~~
+///     r_endo(t) = R_endo (1 - (1 - es_endo_fraction) a(t))
+///     J(t)      = 1 + es_wall_area_change a(t)          (area ratio of every ring of the wall)
+///     r(R, t)   = sqrt(r_endo(t)^2 + J(t) (R^2 - R_endo^2))
+///     θ(R, Θ, t) = Θ + ψ(R, t),  ψ = a(t) (φ_endo + (φ_epi - φ_endo) w(R)),
+///     w(R)      = clamp((R - R_endo) / T, 0, 1)^transmural_exponent
+/// ~~~
+/// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
+/// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
+///
+/// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
+/// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
+/// ~~~
+///     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
+///     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
+///     E_cc = ((r / R)^2 - 1) / 2
+///     E_rc = r^2 ψ_R / (2 R)
+/// ~~~
+/// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
+///
+/// Images. Magnetisation at the material point: proton density ρ times the SPAMM grid
+/// ~~~
+///     g(X) = s(u1) s(u2),  s(u) = (1 - cos(2π u / P)) / 2,  u_j = (X - c)·n_j - tag_offset_mm,
+/// ~~~
+/// n_1 = (cos α, sin α), n_2 = (-sin α, cos α), so tag lines (s = 0, dark) lie at u_j = m P.
+/// Tags are laid at t = 0 and relax with T1 toward untagged: m(X, t) = 1 - (1 - g(X)) e^(-t / T1).
+/// Myocardium: ρ_myo m(X(x, t), t); blood pool (r < r_endo): ρ_blood, untagged (inflow washes the
+/// tags out); outside the epicardium: ρ_background. Each pixel is the mean of ss x ss sub-samples
+/// (a box point-spread function). Default ss = 4, measured against 16 x 16 on the 64² test
+/// phantom: pixels inside the wall within 0.002 (of ρ_myo = 1; the tag sinusoid is smooth), pixels
+/// cut by a contour within 0.05 at end diastole and 0.10 at end systole, against a noise σ of
+/// 0.05 at SNR 20; ss = 2 is 4x worse inside, ss = 8 costs 4x the time. The magnitude image is
+/// ~~~
+///     |ρ m + n_re + i n_im|,  n ~ N(0, σ^2),  σ = ρ_myo / snr,
+/// ~~~
+/// i.e. Rician noise with the MRI convention snr = untagged myocardial signal / noise standard
+/// deviation per channel (linear, not the dB of add_gaussian_noise); snr = infinity is noise-free.
+/// Frame k's noise comes from a stream seeded by mixing `seed` and k, so an image does not depend
+/// on which frames were made before it.
 
 #include <algorithm>
 #include <array>
@@ -98,6 +107,7 @@ struct TrueCrossing {
 class TaggedMriPhantom {
 public:
   /// Validates every parameter (efg::Error naming the value and the expected range).
+  /// @param params geometry, motion, tags and noise; the wall must fit in the image.
   explicit TaggedMriPhantom(const TaggedMriParams& params) : p_(params) {
     validate();
     centre_ = p_.centre ? *p_.centre
@@ -118,12 +128,14 @@ public:
   const Eigen::Vector2d& centre() const { return centre_; }
   double time_ms(int frame) const { return require_frame(frame, "time_ms") * p_.cycle_ms / p_.frames; }
 
-  /// a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return a(t) in [0, 1]: 0 at end diastole, 1 at end systole.
   double contraction(int frame) const {
     return contraction_[static_cast<std::size_t>(require_frame(frame, "contraction"))];
   }
 
-  /// The tag geometry a detector is told (as a scanner would be): period in pixels and n_1's angle.
+  /// @return the tag geometry a detector is told (as a scanner would be): period in pixels and
+  ///         n_1's angle.
   TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * efg::pi / 180}; }
 
   double endo_radius_px(int frame) const { return endo_radius_mm(require_frame(frame, "endo_radius_px")) / p_.pixel_mm; }
@@ -132,6 +144,9 @@ public:
   /// x(X, t): where the material point X (end-diastolic pixel position) is at `frame`. Defined
   /// wherever r^2 > 0: the wall, everything outside it, and the cavity down to the radius that
   /// contraction closes (efg::Error below it).
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return x, px.
   Eigen::Vector2d position(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "position");
     const auto [big_r, big_theta] = polar_mm(material, "position");
@@ -141,6 +156,9 @@ public:
   }
 
   /// X(x, t): the material point that is at the spatial point x at `frame` (inverse of position).
+  /// @param spatial x, px at `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return X, px at end diastole.
   Eigen::Vector2d material_point(const Eigen::Vector2d& spatial, int frame) const {
     require_frame(frame, "material_point");
     const auto [r, theta] = polar_mm(spatial, "material_point");
@@ -151,7 +169,9 @@ public:
     return centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(big_theta), std::sin(big_theta));
   }
 
-  /// u(X, t) = x(X, t) - X, pixels.
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return u(X, t) = x(X, t) - X, pixels.
   Eigen::Vector2d displacement(const Eigen::Vector2d& material, int frame) const {
     return position(material, frame) - material;
   }
@@ -167,6 +187,9 @@ public:
   }
 
   /// The same strain as a Cartesian 2 x 2 tensor (x, y components).
+  /// @param material X, px at end diastole.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return E in x, y components.
   Eigen::Matrix2d strain_tensor(const Eigen::Vector2d& material, int frame) const {
     const PolarStrain e = strain(material, frame);
     const Eigen::Vector2d n = (material - centre_).normalized(), t(-n.y(), n.x());
@@ -174,7 +197,8 @@ public:
            e.shear * (n * t.transpose() + t * n.transpose());
   }
 
-  /// Pixels whose centre lies in the myocardium at `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the pixels whose centre lies in the myocardium at `frame`.
   Mask mask(int frame) const {
     require_frame(frame, "mask");
     const double lo = endo_radius_mm(frame), hi = epi_radius_mm(frame);
@@ -189,10 +213,14 @@ public:
 
   /// Endocardial contour at `frame`: the images of `points` material points equally spaced in Θ
   /// on the end-diastolic endocardium (vertex i is the same material point in every frame).
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @param points vertices, 8..100000.
+  /// @return the closed contour, px.
   Contour endocardium(int frame, std::size_t points = 256) const { return boundary(endo_mm(), frame, points); }
   Contour epicardium(int frame, std::size_t points = 256) const { return boundary(epi_mm(), frame, points); }
 
-  /// Noise-free image of `frame`.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the noise-free image of `frame` (supersampled, see the file comment).
   Eigen::ArrayXXd clean_image(int frame) const {
     require_frame(frame, "clean_image");
     const double r_endo = endo_radius_mm(frame), r_epi = epi_radius_mm(frame);
@@ -227,7 +255,9 @@ public:
     return img;
   }
 
-  /// Magnitude image of `frame` with Rician noise at params().snr.
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the magnitude image of `frame` with Rician noise at params().snr (reproducible
+  ///         per frame from params().seed).
   Eigen::ArrayXXd image(int frame) const {
     Eigen::ArrayXXd img = clean_image(frame);
     if (std::isinf(p_.snr)) return img;
@@ -242,6 +272,8 @@ public:
 
   /// Every crossing of the ideal tag lines with each other strictly inside the end-diastolic wall
   /// (at least `margin_px` from both boundaries) and with the two boundaries.
+  /// @param margin_px >= 0, px.
+  /// @return the crossings' material points (end diastole).
   std::vector<TrueCrossing> crossings(double margin_px = 0) const {
     EFG_REQUIRE(std::isfinite(margin_px) && margin_px >= 0, "crossings: margin_px = ", margin_px,
                 ", expected a finite value >= 0");
