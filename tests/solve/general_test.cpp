@@ -169,8 +169,8 @@ TEST(NearSymmetricSolver, SymmetricMatrixIsOneSolve) {
 }
 
 // Failure is reported: an indefinite symmetric part in info()/report() (and solve refuses); a
-// matrix far from symmetric with too few iterations allowed throws from solve(), naming the
-// residual it reached.
+// matrix far from symmetric with too few iterations allowed returns its best iterate with
+// info() = NoConvergence and report() naming the residual reached and SparseLUSolver.
 TEST(NearSymmetricSolver, ReportsFailure) {
   efg::test::FpeTrapsOff guard;
   SparseMatrix I(4, 4);
@@ -186,9 +186,51 @@ TEST(NearSymmetricSolver, ReportsFailure) {
   few.max_iterations = 2;
   efg::NearSymmetricSolver<> solver(far, few);
   ASSERT_EQ(solver.info(), Eigen::Success);
-  const std::string m = error_of([&] { solver.solve(Eigen::VectorXd::Ones(far.rows())); });
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(far.rows());
+  const Eigen::VectorXd x = solver.solve(ones);
+  EXPECT_EQ(solver.info(), Eigen::NoConvergence);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::not_converged);
+  const std::string& m = solver.report().message;
   EXPECT_NE(m.find("relative residual of"), std::string::npos) << m;
+  EXPECT_NE(m.find("after 2 iteration(s)"), std::string::npos) << m;
+  EXPECT_NE(m.find("far from symmetric"), std::string::npos) << m;
   EXPECT_NE(m.find("SparseLUSolver"), std::string::npos) << m;
+  EXPECT_TRUE(x.allFinite());
+  EXPECT_GT(solver.residual(), 1e-11);
+  // The iterate returned is no worse than the symmetric part's solution it started from.
+  EXPECT_LE((ones - far * x).norm(), (ones - far * solver.symmetric_part_solver().solve(ones)).norm() * (1 + 1e-12));
+  // The factorisation is intact: another solve with a loose enough tolerance succeeds.
+  efg::NearSymmetricOptions enough;
+  enough.max_iterations = 1000;
+  efg::NearSymmetricSolver<> patient(far, enough);
+  patient.solve(ones);
+  EXPECT_EQ(patient.info(), Eigen::Success) << patient.report().message;
+}
+
+// A nearly symmetric matrix (skewness 1e-7, as consistent integration at nu = 0.4999 gave) whose
+// tolerance is below the round-off floor stalls: the best iterate comes back, accurate to that
+// floor, with info() = NoConvergence and report() blaming the conditioning, not the asymmetry.
+TEST(NearSymmetricSolver, ReportsAStallAtTheRoundOffFloor) {
+  const SparseMatrix A = grid_matrix(20, 1e-7);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(A.rows(), 2, -1);
+  const Eigen::VectorXd b = A * x;
+  efg::NearSymmetricOptions below_round_off;
+  below_round_off.tolerance = 1e-19;
+  efg::NearSymmetricSolver<> solver(A, below_round_off);
+  const Eigen::VectorXd y = solver.solve(b);
+  EXPECT_EQ(solver.info(), Eigen::NoConvergence);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::not_converged);
+  const std::string& m = solver.report().message;
+  EXPECT_NE(m.find("nearly symmetric"), std::string::npos) << m;
+  EXPECT_NE(m.find("round-off floor"), std::string::npos) << m;
+  EXPECT_EQ(m.find("SparseLUSolver"), std::string::npos) << m;
+  EXPECT_LT(solver.skewness(), 1e-6);
+  EXPECT_LT(solver.residual(), 1e-14);
+  EXPECT_LT((y - x).norm(), 1e-12 * x.norm());
+  // A new solve at a reachable tolerance clears the report.
+  solver.compute(A);
+  EXPECT_EQ(solver.info(), Eigen::Success);
+  EXPECT_EQ(solver.report().status, efg::FactorStatus::success);
 }
 
 // Arguments after the options construct the symmetric-part solver: a singular tolerance of 0.75

@@ -316,12 +316,10 @@ public:
       out.factor.message += where_it_failed(out.factor.column);
     if (solver.info() == Eigen::Success) {
       const auto t1 = clock::now();
-      try {
-        out.U = solver.solve(b);
-        out.solved = true;
-      } catch (const Error& e) {  // an iteration that did not converge: reported, not thrown
-        out.factor.message = e.what();
-      }
+      out.U = solver.solve(b);
+      // An iterative solve that stopped short keeps its best iterate and says why in report().
+      out.solved = solver.info() == Eigen::Success;
+      if (!out.solved) out.factor = solver.report();
       times_.backsolve += seconds_since(t1);
     }
     times_.solve += seconds_since(t0);

@@ -37,13 +37,16 @@ namespace efg {
 
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 
-enum class FactorStatus { none, success, not_positive_definite, singular };
+/// not_converged: an iterative solve built on a factorisation (NearSymmetricSolver) stopped
+/// short of its tolerance.
+enum class FactorStatus { none, success, not_positive_definite, singular, not_converged };
 
 inline const char* to_string(FactorStatus s) {
   switch (s) {
     case FactorStatus::none: return "not factorized";
     case FactorStatus::success: return "success";
     case FactorStatus::not_positive_definite: return "not positive definite";
+    case FactorStatus::not_converged: return "not converged";
     default: return "singular";
   }
 }

@@ -17,9 +17,13 @@
 // docs/convergence.md). A general matrix far from symmetric is SparseLUSolver's job
 // (efg/solve/general.hpp).
 //
-// Failure is reported, not hidden: a symmetric part that is not positive definite is in info()
-// and report() (from SPDSolver); an iteration that does not reach `tolerance` within
-// `max_iterations` throws efg::Error from solve(), naming the residual reached.
+// Failure is reported, not hidden, and not thrown: a symmetric part that is not positive
+// definite is in info() and report() (from SPDSolver); a solve whose iteration stops short of
+// `tolerance` (after `max_iterations`, or stalled at a round-off floor) returns the best iterate
+// it found with info() = NoConvergence and report() naming the residual reached, the
+// iterations, the skewness and the likely cause: far from symmetric (use SparseLUSolver), or
+// nearly symmetric and ill-conditioned (nu near 0.5, a huge penalty), where the residual cannot
+// go below about eps cond(A) and only a looser tolerance helps.
 //
 // SPDSolver requirements: analyze(A), factorize(A), compute(A), info(), report(), solve(b), as
 // SparseSPDSolver has them.
@@ -83,16 +87,23 @@ public:
     M.makeCompressed();
     const double a = A_.norm();
     skew_ = a > 0 ? (A_ - At).norm() / (2 * a) : 0;
+    stalled_ = false;
     bicg_.preconditioner().spd->compute(M);
     if (bicg_.preconditioner().spd->info() == Eigen::Success) bicg_.compute(A_);
     factorized_ = bicg_.preconditioner().spd->info() == Eigen::Success;
     return *this;
   }
 
-  /// @return Success when the symmetric part is positive definite.
-  Eigen::ComputationInfo info() const { return bicg_.preconditioner().spd->info(); }
-  /// @return the symmetric part's factorisation report.
-  const FactorReport& report() const { return bicg_.preconditioner().spd->report(); }
+  /// @return Success when the symmetric part is positive definite and the last solve (if any)
+  ///         reached the tolerance; NumericalIssue from the factorisation; NoConvergence after a
+  ///         solve that stopped short.
+  Eigen::ComputationInfo info() const {
+    const Eigen::ComputationInfo factor = bicg_.preconditioner().spd->info();
+    return factor == Eigen::Success && stalled_ ? Eigen::NoConvergence : factor;
+  }
+  /// @return the symmetric part's factorisation report, or after a solve that stopped short
+  ///         status not_converged with a message naming the residual, iterations and skewness.
+  const FactorReport& report() const { return stalled_ ? solve_report_ : bicg_.preconditioner().spd->report(); }
   const SPDSolver& symmetric_part_solver() const { return *bicg_.preconditioner().spd; }
   /// @return |A - A^T|_F / (2 |A|_F): how far A is from symmetric.
   double skewness() const { return skew_; }
@@ -102,10 +113,11 @@ public:
   double residual() const { return residual_; }
 
   /// @param b right-hand side, A.rows() entries, finite.
-  /// @return x with |b - A x| <= 10 tolerance |b|.
-  /// @throws efg::Error without a successful compute(), or when BiCGSTAB does not converge,
-  ///         naming the residual reached (SparseLUSolver is then the tool).
+  /// @return x with |b - A x| <= 10 tolerance |b|; when the iteration stopped short, the iterate
+  ///         of smallest residual found, with info() = NoConvergence and report() saying why.
+  /// @throws efg::Error without a successful compute() or for a bad right-hand side.
   Eigen::VectorXd solve(const Eigen::VectorXd& b) {
+    stalled_ = false;
     EFG_REQUIRE(factorized_, "NearSymmetricSolver::solve: no successful factorisation of the symmetric part (",
                 report().status == FactorStatus::none ? std::string("none was computed") : report().message, ")");
     EFG_REQUIRE(b.size() == A_.rows(), "NearSymmetricSolver::solve: right-hand side has ", b.size(),
@@ -124,14 +136,39 @@ public:
     if (residual_ <= options_.tolerance) return x0;
     Eigen::VectorXd x = bicg_.solveWithGuess(b, x0);
     iterations_ = static_cast<int>(bicg_.iterations());
+    const double start = residual_;
     residual_ = x.allFinite() ? (b - A_ * x).norm() / bn : std::numeric_limits<double>::infinity();
-    EFG_REQUIRE(residual_ <= 10 * options_.tolerance, "NearSymmetricSolver::solve: BiCGSTAB reached a relative "
-                "residual of ", residual_, " after ", iterations_, " iteration(s), expected <= ", options_.tolerance,
-                " (skewness ", skew_, "; a matrix this far from symmetric needs SparseLUSolver)");
+    if (!(residual_ <= start)) {  // BiCGSTAB made it worse (or broke down): keep the start
+      x = x0;
+      residual_ = start;
+    }
+    if (!(residual_ <= 10 * options_.tolerance)) report_stall();
     return x;
   }
 
 private:
+  // Below this skewness the symmetric part is a near-exact preconditioner (|M^-1 S| small), so a
+  // stall is the round-off floor of an ill-conditioned A rather than the skew part.
+  static constexpr double nearly_symmetric = 1e-3;
+
+  void report_stall() {
+    stalled_ = true;
+    solve_report_ = bicg_.preconditioner().spd->report();
+    solve_report_.status = FactorStatus::not_converged;
+    const std::string cause =
+        skew_ <= nearly_symmetric
+            ? detail::concat("A is nearly symmetric (skewness ", skew_, " <= ", nearly_symmetric,
+                             "), so the residual is at the round-off floor of an ill-conditioned matrix (nu near "
+                             "0.5, a huge penalty factor): loosen the tolerance to about ", residual_,
+                             " or accept this solution")
+            : detail::concat("A is far from symmetric (skewness ", skew_, " > ", nearly_symmetric,
+                             "), so its symmetric part preconditions it poorly: use SparseLUSolver");
+    solve_report_.message = detail::concat("NearSymmetricSolver::solve: BiCGSTAB stopped at a relative residual of ",
+                                           residual_, " after ", iterations_, " iteration(s) (max_iterations ",
+                                           options_.max_iterations, "), expected <= ", options_.tolerance, "; ",
+                                           cause);
+  }
+
   // Eigen preconditioner interface around SPDSolver; the factorisation is done by compute() above.
   struct spd_tag {};
   NearSymmetricSolver(NearSymmetricOptions options, spd_tag) : options_(options) {
@@ -166,7 +203,8 @@ private:
   Eigen::BiCGSTAB<SparseMatrix, SymmetricPartPreconditioner> bicg_;
   double skew_ = 0, residual_ = 0;
   int iterations_ = 0;
-  bool factorized_ = false;
+  bool factorized_ = false, stalled_ = false;
+  FactorReport solve_report_;  // the last solve's, when it stopped short
 };
 
 }  // namespace efg
