@@ -14,6 +14,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "program_options.hpp"
+
 #include "efg/apps/annulus.hpp"
 #include "efg/vision/image.hpp"
 #include "efg/vision/ring_phantoms.hpp"
@@ -33,6 +35,8 @@ vision::Contour scaled(const vision::Contour& c, const Eigen::Vector2d& centre, 
 
 int main(int argc, char** argv) {
   CLI::App app{"Elastic annulus segmentation of a ring phantom (Liu & Shi, eq. 29)"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   std::string method = "efg", out = ".";
   double snr = 5, inner_scale = 0.85, outer_scale = 1.15, offset_x = 0;
   vision::RingShape shape;
@@ -45,7 +49,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "efg, or fem (the P1 baseline on the initial mesh, never remeshed)")
       ->check(CLI::IsMember({"efg", "fem"}))
       ->capture_default_str();
-  app.add_option("--out", out, "folder for annulus.png and annulus.csv (created if missing)")->capture_default_str();
+  efg::programs::add_output_option(app, out, "annulus.png and annulus.csv");
+  efg::programs::add_single_thread_option(app, threads, "the annulus runs on one thread");
   app.add_option("--snr", snr, "SNR of the added noise, dB (inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--inner-x", shape.inner_x, "inner semi-axis along x, px")->capture_default_str();

@@ -31,6 +31,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "program_options.hpp"
+
 #include "efg/efg.hpp"
 #include "efg/geometry/domain.hpp"
 #include "efg/integration/quadtree.hpp"
@@ -60,7 +62,7 @@ struct Settings {
   std::string integration = "plain";   // or consistent
   int gauss = 4;
   int error_gauss = 8;   // Gauss points per cell and direction for the error norms
-  int threads = 2;
+  int threads = efg::programs::default_threads;
   std::string out = ".";
   int image_width = 960;
 };
@@ -157,7 +159,6 @@ int run(const Settings& s) {
   const std::vector<efg::FieldSample> samples = field.samples(raster, s.threads);
   const std::vector<efg::FieldSample> at_nodes = field.samples(nodes, s.threads);
 
-  std::filesystem::create_directories(s.out);
   efg::io::NodeData data = efg::io::node_data_of(model.approximant().cloud());
   const Index n = nodes.cols(), m = raster.cols();
   // The file's sample points: every 4th pixel of the raster in each direction (keeps it small).
@@ -213,10 +214,11 @@ int run(const Settings& s) {
 int main(int argc, char** argv) {
   Settings s;
   CLI::App app{"EFG on the Timoshenko cantilever: errors, run time, HDF5 + XDMF and a sigma_xx image"};
+  efg::programs::show_defaults(app);
   app.add_option("--nodes-x", s.nodes_x, "nodes along the length (spacing = 48 / (nodes-x - 1))")
       ->check(CLI::Range(3, 100000))
       ->capture_default_str();
-  app.add_option("--spacing", s.spacing, "node spacing (overrides --nodes-x)")->check(CLI::PositiveNumber);
+  app.add_option("--spacing", s.spacing, "node spacing (overrides --nodes-x; 0: not given)")->check(CLI::PositiveNumber);
   app.add_option("--basis", s.basis, "MLS basis")->check(CLI::IsMember({"linear", "quadratic"}))->capture_default_str();
   app.add_option("--weight", s.weight, "weight function")->check(CLI::IsMember({"cubic", "quartic"}))->capture_default_str();
   app.add_option("--dmax", s.dmax, "support scale d_max of eq. 14")->check(CLI::Range(1.0, 10.0))->capture_default_str();
@@ -237,14 +239,13 @@ int main(int argc, char** argv) {
   app.add_option("--error-gauss", s.error_gauss, "Gauss points per cell and direction for the error norms")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
-  app.add_option("--threads", s.threads, "threads for assembly and post-processing")
-      ->check(CLI::Range(1, 64))
-      ->capture_default_str();
-  app.add_option("--out", s.out, "folder for cantilever.h5, its XDMF files and sigma_xx.png (created if missing)")->capture_default_str();
+  efg::programs::add_threads_option(app, s.threads, "threads for assembly, post-processing and OpenBLAS (CHOLMOD)");
+  efg::programs::add_output_option(app, s.out, "cantilever.h5, its XDMF files and sigma_xx.png");
   app.add_option("--image-width", s.image_width, "width of the sigma_xx image in pixels")
       ->check(CLI::Range(16, 8192))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  efg::programs::set_blas_threads(s.threads);
   try {
     const bool quartic = s.weight == "quartic";
     if (s.basis == "linear")

@@ -25,6 +25,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "program_options.hpp"
+
 #include "efg/apps/annulus.hpp"
 #include "efg/apps/lv_tracking.hpp"
 #include "efg/vision/gvf.hpp"
@@ -107,13 +109,16 @@ void write_series(const std::string& path, const Model& model, const apps::LVTra
 
 int main(int argc, char** argv) {
   CLI::App app{"Left-ventricle motion from a tagged-MRI phantom (Liu & Shi, section 3.2)"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   std::string out = ".", estimator = "smoother", model_name = "efg";
   double snr = 10;
   Index size = 128;
   bool segment = false;
   double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
   apps::LVTrackingOptions options;
-  app.add_option("--out", out, "folder for the figures, frames.csv and the series (created if missing)")->capture_default_str();
+  efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
+  efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")

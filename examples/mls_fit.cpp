@@ -7,12 +7,14 @@
 // like h^2, a quadratic basis like h^3. Times: shape_s (batch shape functions, covering search
 // included) and total_s (cloud, supports, shape functions, u^h and errors) are wall-clock;
 // cpu_s is the processor time of total_s. Run without arguments for the default study; --csv
-// writes the table for bench/plot.py.
+// also writes the table to <out>/mls_fit.csv for bench/plot.py (--out, default: the working
+// directory).
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -20,6 +22,8 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "program_options.hpp"
 
 #include "efg/efg.hpp"
 
@@ -38,10 +42,11 @@ struct Settings {
   std::string basis = "both";
   std::string weight = "cubic";
   long max_nodes = 320 * 320;
-  int threads = 1;
+  int threads = efg::programs::default_threads;
   int test_points = 100000;
   std::uint32_t seed = 2003;
-  std::string csv;
+  bool csv = false;
+  std::string out = ".";
 };
 
 struct Row {
@@ -146,6 +151,7 @@ void run_weight(const Weight& weight, const std::string& name, const efg::NodeCl
 int main(int argc, char** argv) {
   Settings settings;
   CLI::App app{"MLS fit of Franke's function on jittered nodes in the unit square: error against run time"};
+  efg::programs::show_defaults(app);
   app.add_option("--basis", settings.basis, "linear, quadratic or both")
       ->check(CLI::IsMember({"linear", "quadratic", "both"}))
       ->capture_default_str();
@@ -155,14 +161,13 @@ int main(int argc, char** argv) {
   app.add_option("--max-nodes", settings.max_nodes, "largest node count (grids of 10^2, 20^2, 40^2, ...)")
       ->check(CLI::Range(100L, 10000000L))
       ->capture_default_str();
-  app.add_option("--threads", settings.threads, "threads for the batch evaluation")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
+  efg::programs::add_threads_option(app, settings.threads, "threads for the batch evaluation");
   app.add_option("--test-points", settings.test_points, "random test points where the error is measured")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
   app.add_option("--seed", settings.seed, "seed of the node jitter and of the test points")->capture_default_str();
-  app.add_option("--csv", settings.csv, "also write the table to this CSV file");
+  app.add_flag("--csv", settings.csv, "also write the table to mls_fit.csv in --out");
+  efg::programs::add_output_option(app, settings.out, "mls_fit.csv (with --csv)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -187,8 +192,9 @@ int main(int argc, char** argv) {
       return 1;
     }
 
-    if (!settings.csv.empty()) {
-      std::ofstream csv(settings.csv);
+    if (settings.csv) {
+      const std::string path = (std::filesystem::path(settings.out) / "mls_fit.csv").string();
+      std::ofstream csv(path);
       csv << "basis,weight,nodes,h,max_err,rms_err,rate,shape_s,total_s,cpu_s,test_points,threads\n";
       csv.precision(6);
       for (const Row& r : rows)
@@ -196,10 +202,10 @@ int main(int argc, char** argv) {
             << ',' << (r.has_rate ? std::to_string(r.rate) : "") << ',' << r.shape_s << ',' << r.total_s << ','
             << r.cpu_s << ',' << settings.test_points << ',' << settings.threads << '\n';
       if (!csv) {
-        std::cerr << "mls_fit: could not write " << settings.csv << '\n';
+        std::cerr << "mls_fit: could not write " << path << '\n';
         return 1;
       }
-      std::printf("wrote %s\n", settings.csv.c_str());
+      std::printf("wrote %s\n", path.c_str());
     }
     const Row& last = rows.back();
     std::printf("mls_fit basis=%s nodes=%ld rms_err=%.3e time_s=%.3f\n", last.basis.c_str(), last.nodes,

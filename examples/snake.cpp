@@ -21,6 +21,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "program_options.hpp"
+
 #include "efg/apps/snake.hpp"
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/image.hpp"
@@ -75,6 +77,8 @@ int main(int argc, char** argv) {
   apps::EfgSnakeOptions efg_options;
 
   CLI::App app{"EFG (or finite-difference) active contour driven by gradient vector flow"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   app.add_option("--image", image_path, "image file (PNG, JPEG, PGM, TIFF); default: a synthetic phantom");
   app.add_option("--phantom", phantom, "built-in image when no --image: disk, ellipse or u")
       ->check(CLI::IsMember({"disk", "ellipse", "u"}))
@@ -101,7 +105,8 @@ int main(int argc, char** argv) {
   app.add_option("--dmax", efg_options.dmax, "EFG support scaling (eq. 14)")->capture_default_str();
   app.add_option("--sigma", sigma, "edge map blur, px")->capture_default_str();
   app.add_option("--mu", mu, "GVF regularisation")->capture_default_str();
-  app.add_option("--out", out, "folder for snake.png and snake.csv (created if missing)")->capture_default_str();
+  efg::programs::add_output_option(app, out, "snake.png and snake.csv");
+  efg::programs::add_single_thread_option(app, threads, "the snake runs on one thread");
   app.add_option("--scale", scale, "overlay magnification")->check(CLI::Range(1, 16))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
