@@ -1,4 +1,5 @@
 find_package(benchmark REQUIRED)
+find_package(CLI11 REQUIRED)
 # efg_add_bench(<name> [component...]): bench/<name>.cpp as the program bench/<name>, built only
 # when its optional components exist.
 function(efg_add_bench name)
@@ -11,9 +12,10 @@ function(efg_add_bench name)
   endif()
   add_executable(bench_${name} ${name}.cpp)
   set_target_properties(bench_${name} PROPERTIES OUTPUT_NAME ${name})
-  target_link_libraries(bench_${name} PRIVATE efg benchmark::benchmark ${libs})
-  target_compile_definitions(bench_${name} PRIVATE EFG_BENCH_RESULTS_DIR="${PROJECT_SOURCE_DIR}/bench/results"
-                                                    EFG_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(bench_${name} PRIVATE efg benchmark::benchmark CLI11::CLI11 ${CMAKE_DL_LIBS} ${libs})
+  # The options every program shares (examples/common/program_options.hpp).
+  target_include_directories(bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples/common)
+  target_compile_definitions(bench_${name} PRIVATE EFG_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   efg_strict(bench_${name})
   if(NOT EFG_OPTIMIZE_PROGRAMS)
     target_compile_options(bench_${name} PRIVATE -O0)

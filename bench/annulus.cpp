@@ -14,8 +14,8 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -48,14 +48,17 @@ double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC
 
 int run_main(int argc, char** argv) {
   CLI::App app{"Error against run time of the elastic annulus on ring phantoms"};
-  std::string out = ".";
+  efg::programs::show_defaults(app);
+  std::string out;
+  int threads = 0;
   Index size = 256;
   std::vector<double> snrs{5};
   std::vector<double> spacings{4, 6, 8, 12};
   std::vector<std::string> methods{"efg", "efg_no_refine", "efg_every_step", "fem"};
   int repeats = 3;
   bool no_plot = false;
-  app.add_option("--out", out, "folder for annulus.csv and annulus.png")->capture_default_str();
+  efg::programs::add_output_option(app, out, "annulus.csv and annulus.png");
+  efg::programs::add_single_thread_option(app, threads, "the annulus runs on one thread (CPU-time timings)");
   app.add_option("--size", size, "image side, px (the ring scales with it)")->capture_default_str();
   app.add_option("--snr", snrs, "SNRs, dB")->delimiter(',')->capture_default_str();
   app.add_option("--spacings", spacings, "node spacings, px")->delimiter(',')->capture_default_str();
@@ -69,7 +72,6 @@ int run_main(int argc, char** argv) {
     EFG_REQUIRE(m == "efg" || m == "efg_no_refine" || m == "efg_every_step" || m == "fem", "bench/annulus: method '", m,
                 "'; expected efg, efg_no_refine, efg_every_step or fem");
   EFG_REQUIRE(size >= 64, "bench/annulus: size = ", size, "; expected >= 64");
-  std::filesystem::create_directories(out);
   std::printf("annulus: %td x %td px, load average %s, one thread\n", size, size, load_average().c_str());
 
   const double scale = static_cast<double>(size) / 128;
@@ -90,6 +92,7 @@ int run_main(int argc, char** argv) {
   } scenarios[] = {{"x0.85/x1.15", 0.85, 1.15}, {"x1.6", 1.6, 1.6}};
 
   std::vector<Row> rows;
+  efg::programs::Progress progress("annulus", std::size(scenarios) * snrs.size() * spacings.size() * methods.size());
   for (const auto& scenario : scenarios)
     for (double snr : snrs) {
       const Eigen::ArrayXXd image = std::isfinite(snr) ? vision::add_gaussian_noise(phantom.image, snr, 11) : phantom.image;
@@ -99,6 +102,7 @@ int run_main(int argc, char** argv) {
       const double gvf_s = cpu_seconds() - g0;
       for (double spacing : spacings)
         for (const std::string& method : methods) {
+          const auto item = progress.item();
           apps::AnnulusOptions options;
           options.spacing = spacing;
           options.refine = method != "efg_no_refine";

@@ -1,11 +1,18 @@
 #pragma once
-// What every bench program shares: the load average it reports beside its timings, the plot
-// script it calls, and its main() that turns any exception into a message and exit status 1.
+// What every bench program shares: the command-line options of every program (--out, --threads,
+// progress lines), the load average it reports beside its timings, the plot script it calls, and
+// its main() that turns any exception into a message and exit status 1.
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <fstream>
+#include <optional>
 #include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "program_options.hpp"
 
 namespace efg::bench {
 
@@ -36,6 +43,37 @@ int guarded_main(const char* name, Run run, int argc, char** argv) {
     std::fprintf(stderr, "%s: %s\n", name, e.what());
     return 1;
   }
+}
+
+/// The command line of a Google Benchmark program: show_defaults, --out and --threads (only 1:
+/// `why_one_thread`) added to `app` and parsed first; the words they do not take (the
+/// --benchmark_* flags) go on to benchmark::Initialize. The exit status when the program stops
+/// here (--help, a rejected option or flag).
+inline std::optional<int> parse_benchmark_command_line(CLI::App& app, std::string& out, const std::string& why_one_thread,
+                                                       int argc, char** argv) {
+  static int threads = 0;
+  programs::show_defaults(app);
+  programs::add_output_option(app, out, "the CSV");
+  programs::add_single_thread_option(app, threads, why_one_thread);
+  app.allow_extras();
+  app.footer("Google Benchmark's own --benchmark_* flags (e.g. --benchmark_filter=REGEX, --benchmark_list_tests) "
+             "are passed on to it.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  // Kept for the whole run: Google Benchmark may hold on to its argv.
+  static std::vector<std::string> words;
+  static std::vector<char*> pointers;
+  words = app.remaining();
+  words.insert(words.begin(), argv[0]);
+  for (std::string& word : words) pointers.push_back(word.data());
+  pointers.push_back(nullptr);
+  int count = static_cast<int>(words.size());
+  benchmark::Initialize(&count, pointers.data());
+  if (benchmark::ReportUnrecognizedArguments(count, pointers.data())) return 1;
+  return std::nullopt;
 }
 
 }  // namespace efg::bench

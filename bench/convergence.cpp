@@ -86,16 +86,6 @@ double peak_rss_mb() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
-// OpenBLAS (CHOLMOD's BLAS on Debian) reads its thread count from its own API; looked up at run
-// time so the bench does not link OpenBLAS by name. Returns false when the symbol is absent.
-bool set_blas_threads(int threads) {
-  using SetThreads = void (*)(int);
-  void* symbol = dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-  if (!symbol) return false;
-  reinterpret_cast<SetThreads>(symbol)(threads);
-  return true;
-}
-
 // ---- one row of the CSV ---------------------------------------------------------------------
 
 struct Row {
@@ -461,7 +451,7 @@ struct Settings {
   bool quick = false;
   int depth = 0;  // ladder points per configuration; 0: all up to max_dofs
   Index max_dofs = 210000;
-  int threads = 2;
+  int threads = efg::programs::default_threads;
   std::vector<std::string> problems = {"cantilever", "plate"};
   std::vector<std::string> only;  // run only configurations whose label contains every one of these
   int first_k = 0;                // skip ladder points below this refinement parameter
@@ -487,11 +477,27 @@ public:
     return (ext ? csv.substr(0, csv.size() - 4) : csv) + "_detail.csv";
   }
 
+  // Whether --only selects the configuration labelled `what`.
+  bool selected(const std::string& what) const {
+    for (const std::string& word : s_.only)
+      if (what.find(word) == std::string::npos) return false;
+    return true;
+  }
+
+  static std::string efg_label(const std::string& problem, const EfgConfig& c) {
+    return problem + " " + c.method() + " " + (c.basis_order == 1 ? "linear" : "quadratic") + " " +
+           (c.quartic ? "quartic" : "cubic") + " " + format_dmax(c.dmax);
+  }
+
+  template <class Element>
+  static std::string fem_label(const std::string& problem) {
+    return problem + " " + Element::name;
+  }
+
   // Runs `run(k)` over the ladder while the estimated size stays within max_dofs.
   void ladder_run(const std::function<Index(int)>& dofs_of, const std::function<Row(int)>& run, const std::string& what,
                   Index max_dofs) {
-    for (const std::string& word : s_.only)
-      if (what.find(word) == std::string::npos) return;
+    if (!selected(what)) return;
     int done = 0;
     const int depth = s_.depth > 0 ? s_.depth : std::numeric_limits<int>::max();
     for (int k : ladder) {
@@ -536,7 +542,7 @@ public:
       int code = 0;
       std::string message;
       try {
-        set_blas_threads(s_.threads);
+        efg::programs::set_blas_threads(s_.threads);
         const Row row = run();
         print_row(row);
         char total[64];
@@ -577,16 +583,13 @@ public:
 
   void efg(const std::string& problem, const EfgConfig& c, Index max_dofs) {
     ladder_run([&](int k) { return efg_dofs_estimate(problem, k); },
-               [&](int k) { return run_efg(problem, k, c, s_.threads); },
-               problem + " " + c.method() + " " + (c.basis_order == 1 ? "linear" : "quadratic") + " " +
-                   (c.quartic ? "quartic" : "cubic") + " " + format_dmax(c.dmax),
-               max_dofs);
+               [&](int k) { return run_efg(problem, k, c, s_.threads); }, efg_label(problem, c), max_dofs);
   }
 
   template <class Element>
   void fem(const std::string& problem) {
     ladder_run([&](int k) { return fem_dofs_estimate<Element>(problem, k); },
-               [&](int k) { return run_fem<Element>(problem, k, Ordering::library); }, problem + " " + Element::name, s_.max_dofs);
+               [&](int k) { return run_fem<Element>(problem, k, Ordering::library); }, fem_label<Element>(problem), s_.max_dofs);
   }
 
   int failures() const { return failures_; }
@@ -602,16 +605,16 @@ private:
 int run_main(int argc, char** argv) {
   Settings s;
   CLI::App app{"EFG and FEM error against run time (Timoshenko cantilever, Kirsch plate with a hole)"};
+  efg::programs::show_defaults(app);
   app.add_flag("--quick", s.quick, "smoke run: the three coarsest ladder points, no lever study");
   app.add_option("--depth", s.depth, "ladder points per configuration (0: all up to --max-dofs)")->check(CLI::NonNegativeNumber);
   app.add_option("--max-dofs", s.max_dofs, "largest system size of the ladder")->check(CLI::PositiveNumber);
-  app.add_option("--threads", s.threads, "threads for EFG assembly and OpenBLAS")->check(CLI::Range(1, 64));
+  efg::programs::add_threads_option(app, s.threads, "threads for EFG assembly, error evaluation and OpenBLAS (CHOLMOD)");
   app.add_option("--problems", s.problems, "cantilever and/or plate")->delimiter(',')->check(CLI::IsMember({"cantilever", "plate"}));
   bool no_levers = false, no_plot = false;
   app.add_flag("--no-levers", no_levers, "skip the lever study (quadrature order, cell size) on the cantilever");
   app.add_flag("--no-plot", no_plot, "do not run bench/plot_convergence.py at the end");
-  app.add_option("--out", s.out, "folder for convergence.csv, convergence_detail.csv and the plot (created if missing)")
-      ->capture_default_str();
+  efg::programs::add_output_option(app, s.out, "convergence.csv, convergence_detail.csv and the plot");
   app.add_option("--csv", s.csv, "output CSV file (default <out>/convergence.csv; its folder is created if missing)");
   app.add_flag("--lu", use_sparse_lu, "solve consistent-integration (vci) systems by SparseLU instead of CHOLMOD-preconditioned BiCGSTAB");
   app.add_option("--only", s.only,
@@ -645,14 +648,27 @@ int run_main(int argc, char** argv) {
               load_average().c_str());
 
   Bench bench(s);
+  // The configurations (each a ladder) listed first, so the progress lines know how many are left.
+  struct Configuration {
+    std::string label;
+    std::function<void()> run;
+  };
+  std::vector<Configuration> configurations;
+  auto add_efg = [&](const std::string& problem, const EfgConfig& c) {
+    configurations.push_back({Bench::efg_label(problem, c), [&bench, &s, problem, c] { bench.efg(problem, c, s.max_dofs); }});
+  };
+  auto add_fem = [&](const std::string& problem, auto element) {
+    using Element = decltype(element);
+    configurations.push_back({Bench::fem_label<Element>(problem), [&bench, problem] { bench.fem<Element>(problem); }});
+  };
   for (const std::string& problem : s.problems) {
     if (!custom.empty()) {
-      for (const EfgConfig& c : custom) bench.efg(problem, c, s.max_dofs);
+      for (const EfgConfig& c : custom) add_efg(problem, c);
       continue;
     }
-    bench.fem<efg::fem::P1>(problem);
-    bench.fem<efg::fem::Q4>(problem);
-    bench.fem<efg::fem::P2>(problem);
+    add_fem(problem, efg::fem::P1{});
+    add_fem(problem, efg::fem::Q4{});
+    add_fem(problem, efg::fem::P2{});
     for (int order : {1, 2})
       for (bool quartic : {false, true})
         for (double dmax : {1.5, 2.0, 3.0}) {
@@ -660,11 +676,19 @@ int run_main(int argc, char** argv) {
           c.basis_order = order;
           c.quartic = quartic;
           c.dmax = dmax;
-          bench.efg(problem, c, s.max_dofs);
+          add_efg(problem, c);
         }
-    for (const char* text : consistent_configs) bench.efg(problem, parse_config(text), s.max_dofs);
+    for (const char* text : consistent_configs) add_efg(problem, parse_config(text));
     if (s.levers && problem == "cantilever")
-      for (const char* text : lever_configs) bench.efg(problem, parse_config(text), s.max_dofs);
+      for (const char* text : lever_configs) add_efg(problem, parse_config(text));
+  }
+  configurations.erase(std::remove_if(configurations.begin(), configurations.end(),
+                                      [&](const Configuration& c) { return !bench.selected(c.label); }),
+                       configurations.end());
+  efg::programs::Progress progress("convergence", configurations.size());
+  for (const Configuration& c : configurations) {
+    const auto item = progress.item();
+    c.run();
   }
 
   if (s.plot) {

@@ -19,7 +19,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -264,13 +263,16 @@ void dense_path(const Model& m, const Scene& s, std::vector<Row>& rows) {
 
 int run_main(int argc, char** argv) {
   CLI::App app{"Error against run time of the state-space estimation (eqs. 30-34) on an EFG cantilever"};
-  std::string out = ".";
+  efg::programs::show_defaults(app);
+  std::string out;
+  int threads = 0;
   std::vector<double> spacings{1.0 / 3, 1.0 / 5, 1.0 / 7, 1.0 / 10, 1.0 / 15};
   std::vector<Index> mode_counts{5, 10, 20, 40, 80, 160};
   Index dense_max_states = 520, modal_max_states = 1000;
   bool no_hinf = false;
   bool no_plot = false;
-  app.add_option("--out", out, "folder for dynamics.csv and the plots")->capture_default_str();
+  efg::programs::add_output_option(app, out, "dynamics.csv and the plots");
+  efg::programs::add_single_thread_option(app, threads, "the times are of one thread");
   app.add_option("--spacings", spacings, "node spacings of the clouds (the last one is the accuracy study)")
       ->delimiter(',')->capture_default_str();
   app.add_option("--modes", mode_counts, "mode counts of the reduced path")->delimiter(',')->capture_default_str();
@@ -280,11 +282,12 @@ int run_main(int argc, char** argv) {
   app.add_flag("--no-hinf", no_hinf, "skip the H-infinity filter (run at twice its smallest feasible bound)");
   app.add_flag("--no-plot", no_plot, "do not draw the PNGs");
   CLI11_PARSE(app, argc, argv);
-  std::filesystem::create_directories(out);
   std::printf("dynamics: load average %s, one thread\n", load_average().c_str());
 
   std::vector<Row> rows;
+  efg::programs::Progress progress("dynamics", spacings.size());
   for (std::size_t i = 0; i < spacings.size(); ++i) {
+    const auto item = progress.item();
     const bool last = i + 1 == spacings.size();
     const Model m = build_model(spacings[i]);
     const Scene s = make_scene(m, 42);

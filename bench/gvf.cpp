@@ -11,20 +11,25 @@
 // Output: the Google Benchmark table, then one line per case (median of 3 repetitions)
 //   gvf size=512 mu=0.2 solver=multigrid iterations=8 residual=6.7e-07 converged=1 time_s=0.062 cpu_s=0.060
 // (time_s wall clock, cpu_s this thread's CPU time: they differ when other processes share the
-// core) and the same figures in EFG_BENCH_RESULTS_DIR/gvf.csv. Target: 512^2 in under 0.2 s.
+// core) and the same figures in <out>/gvf.csv (--out, default: the working directory). Target:
+// 512^2 in under 0.2 s.
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
+#include <CLI/CLI.hpp>
 #include <benchmark/benchmark.h>
 #include <unistd.h>
+
+#include "bench_common.hpp"
 
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/phantoms.hpp"
@@ -182,8 +187,10 @@ public:
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  CLI::App app{"Gradient vector flow solve time on one thread (Google Benchmark): writes gvf.csv"};
+  std::string out;
+  if (const std::optional<int> status = efg::bench::parse_benchmark_command_line(app, out, "the GVF solves are timed on one thread", argc, argv))
+    return *status;
 
   for (efg::Index size : {256, 512, 1024}) register_case("multigrid", size, 0.2);
   for (double mu : {0.01, 1.0, 10.0}) register_case("multigrid", 512, mu);
@@ -197,9 +204,7 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 
-  const std::filesystem::path dir = EFG_BENCH_RESULTS_DIR;
-  std::filesystem::create_directories(dir);
-  const std::filesystem::path csv_path = dir / "gvf.csv";
+  const std::filesystem::path csv_path = std::filesystem::path(out) / "gvf.csv";
   std::ofstream csv(csv_path);
   csv << "solver,phantom,size,snr_db,sigma,mu,tolerance,iterations,residual,converged,time_s,cpu_s\n";
   for (const auto& r : reporter.results) {

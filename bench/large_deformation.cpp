@@ -11,8 +11,8 @@
 // large_deformation.png and large_deformation_map.png. --squeeze: the harder case of
 // ring_compression.hpp (the body squeezed into an oval; no map).
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -28,10 +28,13 @@ using efg::bench::load_average;
 
 int run_main(int argc, char** argv) {
   CLI::App app{"EFG with refinement against FEM on the initial mesh under large deformation (a compressed ring)"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   std::string out = ".";
   efg::apps::RingCompressionOptions o;
   bool no_plot = false;
-  app.add_option("--out", out, "folder for the CSVs and PNGs")->capture_default_str();
+  efg::programs::add_output_option(app, out, "the CSVs and PNGs");
+  efg::programs::add_single_thread_option(app, threads, "the ring compression runs on one thread");
   app.add_option("--inner", o.a, "initial inner radius")->capture_default_str();
   app.add_option("--outer", o.b, "initial outer radius")->capture_default_str();
   app.add_option("--compression", o.compression, "fraction of the inner radius removed")->capture_default_str();
@@ -48,7 +51,6 @@ int run_main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (drop) o.cut_cells = efg::CutCellRule::drop_outside_points;
   if (penalty) o.essential = efg::EssentialMethod::penalty;
-  std::filesystem::create_directories(out);
   std::printf("large_deformation: ring %g..%g, %g %% in %d increments, squeeze %g, spacing %g, load average %s, one thread\n",
               o.a, o.b, 100 * o.compression, o.increments, o.squeeze, o.spacing, load_average().c_str());
 
@@ -61,9 +63,11 @@ int run_main(int argc, char** argv) {
   for (int k = 1; k <= o.increments; ++k)
     f << k << ",lame," << radii[static_cast<std::size_t>(k - 1)].x() << ',' << radii[static_cast<std::size_t>(k - 1)].y()
       << ",0,0,0,0,0\n";
-  for (efg::apps::RingMethod method :
-       {efg::apps::RingMethod::efg_refined, efg::apps::RingMethod::efg_moved, efg::apps::RingMethod::fem_initial,
-        efg::apps::RingMethod::fem_remeshed}) {
+  const efg::apps::RingMethod methods[] = {efg::apps::RingMethod::efg_refined, efg::apps::RingMethod::efg_moved,
+                                           efg::apps::RingMethod::fem_initial, efg::apps::RingMethod::fem_remeshed};
+  efg::programs::Progress progress("large_deformation", std::size(methods));
+  for (efg::apps::RingMethod method : methods) {
+    const auto item = progress.item();
     const efg::apps::RingCompressionResult r = efg::apps::compress_ring(method, o);
     const char* name = efg::apps::to_string(method);
     for (const efg::apps::RingIncrement& i : r.increments) {

@@ -18,7 +18,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -56,7 +55,9 @@ efg::apps::LVEstimator estimator_of(const std::string& name) {
 
 int run_main(int argc, char** argv) {
   CLI::App app{"Error against run time of LV tracking on the tagged-MRI phantom"};
-  std::string out = ".";
+  efg::programs::show_defaults(app);
+  std::string out;
+  int threads = 0;
   int size = 128;
   std::vector<double> snrs{20, 10, 5};
   std::vector<double> spacings{1.5, 2, 3, 4};
@@ -64,7 +65,8 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> models{"efg", "fem"};
   double gamma = 10;
   bool no_plot = false;
-  app.add_option("--out", out, "folder for lv.csv and lv.png")->capture_default_str();
+  efg::programs::add_output_option(app, out, "lv.csv and lv.png");
+  efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--snr", snrs, "SNRs (linear)")->delimiter(',')->capture_default_str();
   app.add_option("--spacings", spacings, "node spacings, px")->delimiter(',')->capture_default_str();
@@ -76,13 +78,11 @@ int run_main(int argc, char** argv) {
   app.add_option("--gamma", gamma, "H-infinity bound")->capture_default_str();
   app.add_flag("--no-plot", no_plot, "do not draw lv.png");
   CLI11_PARSE(app, argc, argv);
-  std::filesystem::create_directories(out);
   std::printf("lv: %dx%d px, load average %s, one thread\n", size, size, load_average().c_str());
 
   std::vector<Row> rows;
   const std::size_t total = snrs.size() * spacings.size() * models.size() * estimators.size();
-  std::size_t done = 0;
-  const auto t_bench = std::chrono::steady_clock::now();
+  efg::programs::Progress progress("lv", total);
   for (double snr : snrs) {
     efg::vision::TaggedMriParams params;
     params.rows = params.cols = size;
@@ -116,6 +116,7 @@ int run_main(int argc, char** argv) {
     for (double spacing : spacings)
       for (const std::string& model_name : models)
         for (const std::string& name : estimators) {
+          const auto item = progress.item();
           Row row;
           try {
             row = model_name == "fem"
@@ -143,11 +144,8 @@ int run_main(int argc, char** argv) {
             raw.errors.radial_pp = raw.errors.circumferential_pp = std::nan("");
             rows.push_back(raw);
           }
-          ++done;
-          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_bench).count();
-          std::printf("  %zu of %zu: snr %g spacing %g %s %s: %td nodes, %.3f s, epe %.3f px (about %.0f s left)\n", done,
-                      total, snr, spacing, model_name.c_str(), name.c_str(), row.nodes, row.seconds, row.errors.epe_px,
-                      elapsed / static_cast<double>(done) * static_cast<double>(total - done));
+          std::printf("  snr %g spacing %g %s %s: %td nodes, %.3f s, epe %.3f px\n", snr, spacing, model_name.c_str(),
+                      name.c_str(), row.nodes, row.seconds, row.errors.epe_px);
           std::fflush(stdout);
         }
   }

@@ -9,19 +9,24 @@
 //
 // Output: the usual Google Benchmark table, then one line per case
 //   mls dim=2 basis=linear deriv=1 neighbours=12.4 search=0 points_per_s=5.1e+06
-// (the median over the repetitions) and the same figures in EFG_BENCH_RESULTS_DIR/mls.csv.
+// (the median over the repetitions) and the same figures in <out>/mls.csv (--out, default: the
+// working directory).
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <benchmark/benchmark.h>
 #include <unistd.h>
+
+#include "bench_common.hpp"
 
 #include "efg/efg.hpp"
 
@@ -155,8 +160,10 @@ public:
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  CLI::App app{"MLS shape-function throughput on one thread (Google Benchmark): writes mls.csv"};
+  std::string out;
+  if (const std::optional<int> status = efg::bench::parse_benchmark_command_line(app, out, "MLS throughput is measured on one thread", argc, argv))
+    return *status;
 
   std::mt19937 rng(seed);
   const Fixture<efg::LinearBasis<2>> linear(rng);
@@ -170,9 +177,7 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
 
-  const std::filesystem::path dir = EFG_BENCH_RESULTS_DIR;
-  std::filesystem::create_directories(dir);
-  const std::filesystem::path csv_path = dir / "mls.csv";
+  const std::filesystem::path csv_path = std::filesystem::path(out) / "mls.csv";
   std::ofstream csv(csv_path);
   csv << "dim,basis,weight,deriv,search,neighbours,points_per_s\n";
   for (const auto& r : reporter.results) {
