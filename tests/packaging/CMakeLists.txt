@@ -34,6 +34,36 @@ efg_doc_example(readme_example README.md)
 efg_doc_example(tutorial_elasticity docs/tutorials/elasticity.md hdf5 vision)
 efg_doc_example(tutorial_snake docs/tutorials/snake.md vision)
 
+# packaging.help_<program>: every example and bench program's --help shows --out and --threads
+# with their defaults and writes nothing; --threads 0 and an impossible --out are rejected
+# (program_help.cmake). The programs are defined after tests/ (examples/, bench/), so the tests
+# are added once the whole project has been read.
+function(efg_add_program_help_tests)
+  foreach(program mls_fit snake elasticity annulus lv_tracking)
+    if(TARGET ${program})
+      add_test(NAME packaging.help_${program}
+               COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}>
+                       -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/tests/packaging/help_${program}
+                       -P ${PROJECT_SOURCE_DIR}/tests/packaging/program_help.cmake)
+    endif()
+  endforeach()
+  foreach(bench mls snake convergence gvf dynamics lv annulus large_deformation)
+    if(TARGET bench_${bench})
+      set(benchmark_flags OFF)
+      if(bench STREQUAL "mls" OR bench STREQUAL "gvf")  # Google Benchmark programs
+        set(benchmark_flags ON)
+      endif()
+      add_test(NAME packaging.help_bench_${bench}
+               COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bench_${bench}> -DBENCHMARK_FLAGS=${benchmark_flags}
+                       -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/tests/packaging/help_bench_${bench}
+                       -P ${PROJECT_SOURCE_DIR}/tests/packaging/program_help.cmake)
+    endif()
+  endforeach()
+endfunction()
+if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.19)
+  cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL efg_add_program_help_tests)
+endif()
+
 if(EFG_PACKAGING_TESTS)
   set(_consumer_args -DEFG_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DEFG_BUILD_DIR=${PROJECT_BINARY_DIR}
                      -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
