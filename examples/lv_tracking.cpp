@@ -17,7 +17,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -142,7 +141,6 @@ int main(int argc, char** argv) {
                       : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
                                                   : apps::LVEstimator::smoother;
   try {
-    std::filesystem::create_directories(out);
     vision::TaggedMriParams params;
     params.rows = params.cols = size;
     params.snr = snr;
