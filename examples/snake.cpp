@@ -86,7 +86,10 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "phantom side in pixels")->check(CLI::Range(32, 4096))->capture_default_str();
   app.add_option("--snr", snr_db, "phantom noise, SNR in dB")->capture_default_str();
   app.add_option("--seed", seed, "phantom noise seed")->capture_default_str();
-  app.add_option("--circle", circle, "initial circle cx,cy,r (pixels)")->delimiter(',')->expected(3);
+  app.add_option("--circle", circle, "initial circle cx,cy,r (pixels); default: centred, radius 0.45 of the smaller side")
+      ->delimiter(',')
+      ->expected(3)
+      ->default_str("");
   app.add_option("--init", init_path, "initial contour as a CSV file of x,y points")->excludes("--circle");
   app.add_option("--method", method, "efg or fd")->check(CLI::IsMember({"efg", "fd"}))->capture_default_str();
   app.add_option("--ends", ends, "closed, fixed or free (open contours)")
