@@ -189,7 +189,8 @@ public:
 int main(int argc, char** argv) {
   CLI::App app{"Gradient vector flow solve time on one thread (Google Benchmark): writes gvf.csv"};
   std::string out;
-  if (const std::optional<int> status = efg::bench::parse_benchmark_command_line(app, out, "the GVF solves are timed on one thread", argc, argv))
+  if (const std::optional<int> status =
+          efg::bench::parse_benchmark_command_line(app, out, "the GVF solves are timed on one thread", argc, argv))
     return *status;
 
   for (efg::Index size : {256, 512, 1024}) register_case("multigrid", size, 0.2);

@@ -162,7 +162,8 @@ public:
 int main(int argc, char** argv) {
   CLI::App app{"MLS shape-function throughput on one thread (Google Benchmark): writes mls.csv"};
   std::string out;
-  if (const std::optional<int> status = efg::bench::parse_benchmark_command_line(app, out, "MLS throughput is measured on one thread", argc, argv))
+  if (const std::optional<int> status =
+          efg::bench::parse_benchmark_command_line(app, out, "MLS throughput is measured on one thread", argc, argv))
     return *status;
 
   std::mt19937 rng(seed);
