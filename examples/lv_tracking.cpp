@@ -17,13 +17,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+
+#include "program_options.hpp"
 
 #include "efg/apps/annulus.hpp"
 #include "efg/apps/lv_tracking.hpp"
@@ -107,13 +108,16 @@ void write_series(const std::string& path, const Model& model, const apps::LVTra
 
 int main(int argc, char** argv) {
   CLI::App app{"Left-ventricle motion from a tagged-MRI phantom (Liu & Shi, section 3.2)"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   std::string out = ".", estimator = "smoother", model_name = "efg";
   double snr = 10;
   Index size = 128;
   bool segment = false;
   double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
   apps::LVTrackingOptions options;
-  app.add_option("--out", out, "folder for the figures, frames.csv and the series (created if missing)")->capture_default_str();
+  efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
+  efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")
@@ -137,7 +141,6 @@ int main(int argc, char** argv) {
                       : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
                                                   : apps::LVEstimator::smoother;
   try {
-    std::filesystem::create_directories(out);
     vision::TaggedMriParams params;
     params.rows = params.cols = size;
     params.snr = snr;

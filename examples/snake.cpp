@@ -21,6 +21,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "program_options.hpp"
+
 #include "efg/apps/snake.hpp"
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/image.hpp"
@@ -75,6 +77,8 @@ int main(int argc, char** argv) {
   apps::EfgSnakeOptions efg_options;
 
   CLI::App app{"EFG (or finite-difference) active contour driven by gradient vector flow"};
+  efg::programs::show_defaults(app);
+  int threads = 0;
   app.add_option("--image", image_path, "image file (PNG, JPEG, PGM, TIFF); default: a synthetic phantom");
   app.add_option("--phantom", phantom, "built-in image when no --image: disk, ellipse or u")
       ->check(CLI::IsMember({"disk", "ellipse", "u"}))
@@ -82,7 +86,10 @@ int main(int argc, char** argv) {
   app.add_option("--size", size, "phantom side in pixels")->check(CLI::Range(32, 4096))->capture_default_str();
   app.add_option("--snr", snr_db, "phantom noise, SNR in dB")->capture_default_str();
   app.add_option("--seed", seed, "phantom noise seed")->capture_default_str();
-  app.add_option("--circle", circle, "initial circle cx,cy,r (pixels)")->delimiter(',')->expected(3);
+  app.add_option("--circle", circle, "initial circle cx,cy,r (pixels); default: centred, radius 0.45 of the smaller side")
+      ->delimiter(',')
+      ->expected(3)
+      ->default_str("");
   app.add_option("--init", init_path, "initial contour as a CSV file of x,y points")->excludes("--circle");
   app.add_option("--method", method, "efg or fd")->check(CLI::IsMember({"efg", "fd"}))->capture_default_str();
   app.add_option("--ends", ends, "closed, fixed or free (open contours)")
@@ -101,7 +108,8 @@ int main(int argc, char** argv) {
   app.add_option("--dmax", efg_options.dmax, "EFG support scaling (eq. 14)")->capture_default_str();
   app.add_option("--sigma", sigma, "edge map blur, px")->capture_default_str();
   app.add_option("--mu", mu, "GVF regularisation")->capture_default_str();
-  app.add_option("--out", out, "folder for snake.png and snake.csv (created if missing)")->capture_default_str();
+  efg::programs::add_output_option(app, out, "snake.png and snake.csv");
+  efg::programs::add_single_thread_option(app, threads, "the snake runs on one thread");
   app.add_option("--scale", scale, "overlay magnification")->check(CLI::Range(1, 16))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
