@@ -164,7 +164,8 @@ int run(const Settings& s) {
   // The file's sample points: every 4th pixel of the raster in each direction (keeps it small).
   constexpr int stride = 4;
   std::vector<Index> kept;
-  for (int r = stride / 2; r < height; r += stride)
+  Index kept_rows = 0;
+  for (int r = stride / 2; r < height; r += stride, ++kept_rows)
     for (int c = stride / 2; c < width; c += stride) kept.push_back(static_cast<Index>(r) * width + c);
   const Index mk = static_cast<Index>(kept.size());
   Eigen::MatrixXd parameters = Eigen::Map<const Eigen::MatrixXd>(U.data(), 2, n);
@@ -196,6 +197,10 @@ int run(const Settings& s) {
   data.point_fields["displacement"] = u_points;
   efg::io::add_components(data.point_fields, s_points, voigt);
   data.point_fields["exact_sigma_xx"] = exact_sxx;
+  if (kept_rows >= 2 && mk / kept_rows >= 2) {  // a surface in ParaView and meshio, not loose points
+    data.raster_rows = kept_rows;
+    data.raster_columns = mk / kept_rows;
+  }
   data.attributes["problem"] = "Timoshenko cantilever, L = 48, D = 12, P = 1000, plane stress E = 3e7, nu = 0.3";
   data.attributes["discretisation"] = essential + std::string(", ") + std::to_string(model.nodes().cols()) + " nodes";
   // No units: the beam is stated in consistent units of the user's choice.

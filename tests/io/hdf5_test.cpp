@@ -322,6 +322,44 @@ TEST_F(Hdf5Test, ComponentsOfATensorBecomeNamedScalars) {
             std::string::npos);
 }
 
+// Raster samples (3 rows x 4 columns) are written as 6 quadrilaterals between neighbours, so
+// readers show a surface; the shape reads back; a shape that does not fit the points is refused.
+TEST_F(Hdf5Test, RasterSamplesAreAQuadrilateralSurface) {
+  NodeData data = sample_data(9, 12);
+  data.raster_rows = 3;
+  data.raster_columns = 4;
+  efg::io::write_node_data(file("raster.h5"), data);
+  const std::string xml = slurp(file("raster_points.xmf"));
+  std::string why;
+  EXPECT_TRUE(well_formed_xml(xml, why)) << why << "\n" << xml;
+  EXPECT_NE(xml.find("<Topology TopologyType=\"Quadrilateral\" NumberOfElements=\"6\" NodesPerElement=\"4\">"),
+            std::string::npos)
+      << xml;
+  EXPECT_NE(xml.find("Dimensions=\"6 4\" NumberType=\"Int\" Precision=\"8\" Format=\"HDF\">raster.h5:/topology/points<"),
+            std::string::npos)
+      << xml;
+  const Hdf5File f = Hdf5File::open(file("raster.h5"));
+  const Eigen::MatrixXd quads = f.read("/topology/points");  // 4 x 6 in memory: a column per cell
+  ASSERT_EQ(quads.rows(), 4);
+  ASSERT_EQ(quads.cols(), 6);
+  EXPECT_EQ(quads.col(0), Eigen::Vector4d(0, 1, 5, 4));   // (r, c) = (0, 0): 0, 1, then row 1: 5, 4
+  EXPECT_EQ(quads.col(5), Eigen::Vector4d(6, 7, 11, 10));  // the last cell, (1, 2)
+  const NodeData back = efg::io::read_node_data(file("raster.h5"));
+  EXPECT_EQ(back.raster_rows, 3);
+  EXPECT_EQ(back.raster_columns, 4);
+  EXPECT_EQ(back.points, data.points);
+
+  data.raster_columns = 5;  // 15 samples for 12 points
+  EXPECT_NE(message_of([&] { efg::io::write_node_data(file("bad.h5"), data); })
+                .find("a raster of 3 x 5 samples for 12 points"),
+            std::string::npos);
+  data.raster_rows = 12;
+  data.raster_columns = 1;  // a line of samples has no cells
+  EXPECT_NE(message_of([&] { efg::io::write_node_data(file("bad.h5"), data); }).find("rows, columns >= 2"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(file("bad.h5")));
+}
+
 TEST_F(Hdf5Test, TimeSeriesIsATemporalCollection) {
   efg::io::TimeSeries series;
   series.name = "lv";

@@ -31,6 +31,13 @@ def main():
     check(np.allclose(points.points, x[:m] + 0.125), "sample points")
     check(np.allclose(np.ravel(points.point_data["von_mises"]), x[:m, 0] + 0.125), "point field")
 
+    raster = meshio.read(f"{folder}/raster_points.xmf")
+    check(len(raster.cells) == 1 and raster.cells[0].type == "quad" and len(raster.cells[0].data) == 6,
+          f"raster cells {raster.cells}")
+    check(np.array_equal(raster.cells[0].data[0], [0, 1, 5, 4]), f"first quad {raster.cells[0].data[0]}")
+    columns, rows = raster.points[:, 0], -raster.points[:, 1]
+    check(np.allclose(np.ravel(raster.point_data["f"]), columns + 10 * rows), "raster field")
+
     with h5py.File(f"{folder}/nodes.h5", "r") as f:
         def text(v):
             return v.decode() if isinstance(v, bytes) else str(v)
@@ -51,7 +58,7 @@ def main():
             check(np.allclose(np.ravel(data["e_rr"]), 0.01 * k), f"e_rr of step {k}")
     with h5py.File(f"{folder}/series.h5", "r") as f:
         check(np.allclose(f["/steps/3/points"][()], x + 0.3), "moved points of frame 3")
-    print(f"meshio {meshio.__version__}, h5py {h5py.__version__}: nodes, points and a 4-frame series read back")
+    print(f"meshio {meshio.__version__}, h5py {h5py.__version__}: nodes, points, a raster and a 4-frame series read back")
 
 
 if __name__ == "__main__":

@@ -32,6 +32,20 @@ int main(int argc, char** argv) {
     data.units["sigma_xx"] = "MPa";
     efg::io::write_node_data(out / "nodes.h5", data);
 
+    // A 3 x 4 raster of samples at (c, -r), c the column and r the row, with f = c + 10 r.
+    efg::io::NodeData raster;
+    raster.nodes = data.nodes;
+    raster.points.resize(2, 12);
+    raster.point_fields["f"].resize(1, 12);
+    for (Eigen::Index r = 0; r < 3; ++r)
+      for (Eigen::Index c = 0; c < 4; ++c) {
+        raster.points.col(4 * r + c) << static_cast<double>(c), -static_cast<double>(r);
+        raster.point_fields["f"](0, 4 * r + c) = static_cast<double>(c + 10 * r);
+      }
+    raster.raster_rows = 3;
+    raster.raster_columns = 4;
+    efg::io::write_node_data(out / "raster.h5", raster);
+
     efg::io::TimeSeries series;
     series.name = "motion";
     series.units["points"] = "px";
@@ -42,7 +56,8 @@ int main(int argc, char** argv) {
                                {"e_rr", Eigen::MatrixXd::Constant(1, n, 0.01 * k)}});
     }
     efg::io::write_time_series(out / "series.h5", series);
-    std::printf("wrote %s/nodes.{h5,xmf}, nodes_points.xmf, series.{h5,xmf}\n", out.string().c_str());
+    std::printf("wrote %s/nodes.{h5,xmf}, nodes_points.xmf, raster.{h5,xmf}, raster_points.xmf, series.{h5,xmf}\n",
+                out.string().c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "io_write_samples: %s\n", e.what());
     return 1;

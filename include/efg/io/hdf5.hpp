@@ -10,6 +10,8 @@
 ///   /points                m x dim     sample points, e.g. Gauss points (optional)
 ///   /point_fields/<name>   m  or m x c     fields at the sample points (optional)
 ///   /topology/nodes, /topology/points   n, m   Polyvertex connectivity 0.. (64-bit integers)
+///   /point_raster          2           rows, columns when the points are a raster; then
+///                                      /topology/points is (rows-1)(columns-1) x 4 quadrilaterals
 /// ~~~
 /// Attributes: the file carries efg_version, created_by and NodeData::attributes (the run's
 /// parameters, say); datasets carry "units" where NodeData::units names them.
@@ -234,8 +236,13 @@ public:
   /// that XDMF readers such as meshio need).
   /// @param dataset an absolute path.
   /// @param values the integers.
-  void write_integers(const std::string& dataset, const std::vector<std::int64_t>& values) {
-    create_dataset(dataset, static_cast<Index>(values.size()), 1, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+  /// @param columns integers per row (values.size() a multiple of it): rank 2 when > 1.
+  void write_integers(const std::string& dataset, const std::vector<std::int64_t>& values, Index columns = 1) {
+    EFG_REQUIRE(columns >= 1 && static_cast<Index>(values.size()) % columns == 0, "hdf5: file '", path_.string(),
+                "', dataset '", dataset, "': ", values.size(), " integers in rows of ", columns,
+                "; expected a whole number of rows");
+    create_dataset(dataset, static_cast<Index>(values.size()) / columns, columns, H5T_STD_I64LE, H5T_NATIVE_INT64,
+                   values.data());
   }
 
   /// Attaches the string attribute `name` = `value` to `object` ("/" for the file, or a
@@ -632,6 +639,11 @@ struct NodeData {
   std::map<std::string, Eigen::MatrixXd> fields;       ///< components x n each
   Eigen::MatrixXd points;                              ///< dim x m; 0 x 0 when absent
   std::map<std::string, Eigen::MatrixXd> point_fields; ///< components x m each
+  /// When both are > 0, the points are a raster of raster_rows x raster_columns samples stored
+  /// row by row (m = rows x columns, each at least 2): the points' XDMF file describes them as
+  /// quadrilaterals between neighbouring samples, so ParaView and meshio show a surface
+  /// coloured by the point fields. 0, 0: unconnected points.
+  Index raster_rows = 0, raster_columns = 0;
   /// String attributes of the file (written, not read back: h5py and h5dump show them).
   std::map<std::string, std::string> attributes;
   /// "units" of the datasets: keys "nodes", "points", or a field name (nodal and point field).
@@ -719,6 +731,11 @@ inline void check_node_data(const NodeData& data, const std::string& where) {
                 "' has ", values.cols(), " entries; expected ", m, " (the number of points in /points)");
     EFG_REQUIRE(values.allFinite(), where, ", dataset '/point_fields/", name, "': values must be finite");
   }
+  if (data.raster_rows != 0 || data.raster_columns != 0)
+    EFG_REQUIRE(data.raster_rows >= 2 && data.raster_columns >= 2 && data.raster_rows * data.raster_columns == m,
+                where, ", dataset '/point_raster': a raster of ", data.raster_rows, " x ", data.raster_columns,
+                " samples for ", m, " points; expected rows, columns >= 2 with rows x columns = ", m,
+                " (or 0 x 0 for unconnected points)");
 }
 
 }  // namespace detail
@@ -729,6 +746,19 @@ inline std::vector<std::int64_t> vertex_ids(Index n) {
   std::vector<std::int64_t> ids(static_cast<std::size_t>(n));
   for (Index i = 0; i < n; ++i) ids[static_cast<std::size_t>(i)] = i;
   return ids;
+}
+
+// The quadrilaterals between neighbouring samples of a row-by-row raster, each as the vertex
+// ids of (r, c), (r, c + 1), (r + 1, c + 1), (r + 1, c).
+inline std::vector<std::int64_t> raster_quads(Index rows, Index columns) {
+  std::vector<std::int64_t> quads;
+  quads.reserve(static_cast<std::size_t>(4 * (rows - 1) * (columns - 1)));
+  for (Index r = 0; r + 1 < rows; ++r)
+    for (Index c = 0; c + 1 < columns; ++c) {
+      const std::int64_t v = r * columns + c;
+      for (std::int64_t id : {v, v + 1, v + 1 + columns, v + columns}) quads.push_back(id);
+    }
+  return quads;
 }
 
 // The file's own attributes (efg_version, created_by) and the caller's.
@@ -779,7 +809,15 @@ inline void write_node_data(const std::filesystem::path& h5_path, const NodeData
   if (m > 0) {
     file.write("/points", data.points);
     units("points", "/points");
-    file.write_integers("/topology/points", detail::vertex_ids(m));
+    if (data.raster_rows > 0) {
+      file.write_integers("/point_raster", {data.raster_rows, data.raster_columns});
+      file.write_integers("/topology/points", detail::raster_quads(data.raster_rows, data.raster_columns), 4);
+      point_grid.connectivity.rows = (data.raster_rows - 1) * (data.raster_columns - 1);
+      point_grid.connectivity.columns = 4;
+      point_grid.topology = XdmfTopology::quadrilateral;
+    } else {
+      file.write_integers("/topology/points", detail::vertex_ids(m));
+    }
     for (const auto& [name, values] : data.point_fields) {
       file.write("/point_fields/" + name, values);
       units(name, "/point_fields/" + name);
@@ -868,6 +906,14 @@ inline NodeData read_node_data(const std::filesystem::path& h5_path) {
   if (file.contains("/points")) data.points = file.read("/points");
   for (const std::string& name : file.members("/point_fields"))
     data.point_fields[name] = file.read("/point_fields/" + name);
+  if (file.contains("/point_raster")) {
+    const Eigen::MatrixXd shape = file.read("/point_raster");
+    EFG_REQUIRE(shape.size() == 2 && (shape.array() >= 0).all() && (shape.array() < 1e15).all(), "hdf5: file '",
+                h5_path.string(), "', dataset '/point_raster' has ", shape.size(),
+                " entries; expected 2 (rows, columns)");
+    data.raster_rows = static_cast<Index>(shape(0));
+    data.raster_columns = static_cast<Index>(shape(1));
+  }
   detail::check_node_data(data, "hdf5: file '" + h5_path.string() + "'");
   return data;
 }

@@ -45,12 +45,18 @@ struct XdmfAttribute {
   XdmfArray data;    ///< one row per point
 };
 
-/// A point set with explicit Polyvertex connectivity (what meshio and ParaView both read).
+/// How a grid's points are connected: each point a vertex of its own, or quadrilaterals
+/// between them (a raster of samples, shown as a surface).
+enum class XdmfTopology { polyvertex, quadrilateral };
+
+/// A point set with explicit connectivity (what meshio and ParaView both read): Polyvertex, or
+/// Quadrilateral cells over the points.
 struct XdmfPointGrid {
   std::string name;        ///< the grid's name
   XdmfArray geometry;      ///< rows points, 2 or 3 columns
-  XdmfArray connectivity;  ///< rows integers 0 .. rows - 1 (integer = true)
+  XdmfArray connectivity;  ///< polyvertex: rows integers 0 .. rows - 1; quadrilateral: cells x 4
   std::vector<XdmfAttribute> attributes;  ///< fields on the points
+  XdmfTopology topology = XdmfTopology::polyvertex;
 };
 
 /// One grid of a time series and its time.
@@ -101,15 +107,18 @@ inline void write_grid(std::ostream& out, const std::string& h5_name, const Xdmf
               grid.geometry.columns, "-component geometry; expected 2 (XY) or 3 (XYZ)");
   EFG_REQUIRE(grid.geometry.rows > 0, "xdmf: grid '", grid.name, "' has no points");
   const Index n = grid.geometry.rows;
-  EFG_REQUIRE(!grid.connectivity.dataset.empty() && grid.connectivity.integer && grid.connectivity.rows == n &&
-                  grid.connectivity.columns == 1,
-              "xdmf: grid '", grid.name, "' has connectivity '", grid.connectivity.dataset, "' of ",
-              grid.connectivity.rows, " x ", grid.connectivity.columns, (grid.connectivity.integer ? "" : " doubles"),
-              "; expected ", n, " integers (one vertex per point)");
+  const bool quads = grid.topology == XdmfTopology::quadrilateral;
+  const XdmfArray& c = grid.connectivity;
+  EFG_REQUIRE(!c.dataset.empty() && c.integer && (quads ? c.rows >= 1 && c.columns == 4 : c.rows == n && c.columns == 1),
+              "xdmf: grid '", grid.name, "' has connectivity '", c.dataset, "' of ", c.rows, " x ", c.columns,
+              (c.integer ? "" : " doubles"), "; expected ",
+              quads ? std::string("cells x 4 integers (quadrilaterals)")
+                    : std::to_string(n) + " integers (one vertex per point)");
   const std::string in1 = indent + "  ", in2 = indent + "    ";
   out << indent << "<Grid Name=\"" << xml_escape(grid.name) << "\" GridType=\"Uniform\">\n";
   if (time) out << in1 << "<Time Value=\"" << *time << "\"/>\n";
-  out << in1 << "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n";
+  out << in1 << "<Topology TopologyType=\"" << (quads ? "Quadrilateral" : "Polyvertex") << "\" NumberOfElements=\""
+      << c.rows << "\" NodesPerElement=\"" << c.columns << "\">\n";
   write_data_item(out, h5_name, grid.connectivity, in2.c_str());
   out << in1 << "</Topology>\n" << in1 << "<Geometry GeometryType=\"" << (grid.geometry.columns == 2 ? "XY" : "XYZ")
       << "\">\n";
