@@ -80,19 +80,15 @@ endif()
 
 # The API reference builds without a warning (a @param naming no parameter, an unknown command,
 # broken markup: Doxygen's WARN_IF_DOC_ERROR and WARN_IF_INCOMPLETE_DOC, on by default), and the
-# documented functions of every header (but those listed below) say what each parameter and the
-# return value are (WARN_NO_PARAMDOC; run_doxygen.cmake). Not defined without Doxygen
+# documented functions of every header say what each parameter and the return value are
+# (WARN_NO_PARAMDOC; run_doxygen.cmake). Not defined without Doxygen
 # (cmake/efgReference.cmake says so at configure time), nor in sanitizer builds (no code runs).
 if(DOXYGEN_FOUND AND NOT EFG_SANITIZE)
   set(_ref ${CMAKE_CURRENT_BINARY_DIR}/reference)
   efg_configure_doxyfile(${_ref}/Doxyfile ${_ref}/all NO FAIL_ON_WARNINGS)
-  # Every header's documented functions say what each parameter and the return value are, but
-  # for these (their code is being restructured; remove a header once it is documented).
-  set(_incomplete_headers efg/dynamics/modal.hpp efg/dynamics/newmark.hpp efg/dynamics/sparse_modes.hpp
-                          efg/dynamics/state_space.hpp efg/solve/general.hpp efg/solve/linear.hpp)
+  # Every header's documented functions say what each parameter and the return value are.
   file(GLOB_RECURSE _headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
        ${PROJECT_SOURCE_DIR}/include/efg/*.hpp)
-  list(REMOVE_ITEM _headers ${_incomplete_headers})
   list(SORT _headers)
   set(_complete "")
   foreach(header IN LISTS _headers)

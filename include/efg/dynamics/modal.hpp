@@ -1,33 +1,35 @@
 #pragma once
 /// @file
-/// The modal path: eq. 17 as independent oscillators, each stepped exactly (the header's own
-/// comment has the formulas).
-// The modal path: eq. 17 decoupled into independent oscillators, each discretised exactly.
-//
-// With Rayleigh damping C = lambda_1 M + lambda_2 K (K holding K + K^b), the M-orthonormal modes
-// of K phi = omega^2 M phi (Phi^T M Phi = I, Phi^T K Phi = diag omega^2) turn eq. 17 into
-//   q_i'' + c_i q_i' + omega_i^2 q_i = phi_i^T f,   c_i = lambda_1 + lambda_2 omega_i^2,   U = Phi q.
-// Each 2 x 2 system z' = A_i z + e_2 g, A_i = [0 1; -omega_i^2 -c_i], is discretised in closed
-// form. With Z = A_i dT, whose eigenvalues z_1, z_2 have sum s = -c_i dT and product
-// p = omega_i^2 dT^2, Cayley-Hamilton gives (E[..] the divided differences of exp)
-//   e^Z = (1 - p F2) I + F1 Z,   int_0^dT e^{A_i t} dt e_2 = [dT^2 F2; dT F1],
-//   F1 = E[z_1, z_2],   F2 = E[0, z_1, z_2],
-// one formula for under-, critically and over-damped modes and rigid modes (omega = 0, p = 0).
-// F1, F2 and the diagonal of e^Z are real functions of (s, p), evaluated without cancellation:
-// a Taylor series in the complete symmetric polynomials h_k(z_1, z_2) (real recurrence
-// h_k = s h_{k-1} - p h_{k-2}) when max |z| <= 1; otherwise e^m sin(w)/w, e^m (cos w -+ m sin(w)/w)
-// for a complex pair m +- i w, and for real roots the divided-difference forms (cosh and
-// sinh(d)/d of the half gap d when nearly critical), F2 from the fast root.
-// All modes then advance in O(m) per step, and a filter's covariance in O(m^2).
-//
-// A reduced model keeps the m lowest modes (efg/dynamics/sparse_modes.hpp finds them for large
-// sparse models with Spectra); docs/dynamics.md measures its error against the full model.
-//
-// Process noise: a white modal force noise of spectral density S (m x m) gives
-// Q = int_0^dT e^{A s} G S G^T e^{A^T s} ds; it is integrated by 16-point Gauss-Legendre at
-// h = dT / 2^k (every mode's |z| <= 1 there, so the integrand is a smooth entire function and
-// the rule exact to round-off) and doubled k times, Q(2h) = Q(h) + E(h) Q(h) E(h)^T (sums of
-// PSD terms: stable at any stiffness).
+/// The modal path: eq. 17 as independent oscillators, each stepped exactly.
+///
+/// With Rayleigh damping C = lambda_1 M + lambda_2 K (K holding K + K^b), the M-orthonormal modes
+/// of K phi = omega^2 M phi (Phi^T M Phi = I, Phi^T K Phi = diag omega^2) turn eq. 17 into
+/// ~~~
+///   q_i'' + c_i q_i' + omega_i^2 q_i = phi_i^T f,   c_i = lambda_1 + lambda_2 omega_i^2,   U = Phi q.
+/// ~~~
+/// Each 2 x 2 system z' = A_i z + e_2 g, A_i = [0 1; -omega_i^2 -c_i], is discretised in closed
+/// form. With Z = A_i dT, whose eigenvalues z_1, z_2 have sum s = -c_i dT and product
+/// p = omega_i^2 dT^2, Cayley-Hamilton gives (E[..] the divided differences of exp)
+/// ~~~
+///   e^Z = (1 - p F2) I + F1 Z,   int_0^dT e^{A_i t} dt e_2 = [dT^2 F2; dT F1],
+///   F1 = E[z_1, z_2],   F2 = E[0, z_1, z_2],
+/// ~~~
+/// one formula for under-, critically and over-damped modes and rigid modes (omega = 0, p = 0).
+/// F1, F2 and the diagonal of e^Z are real functions of (s, p), evaluated without cancellation:
+/// a Taylor series in the complete symmetric polynomials h_k(z_1, z_2) (real recurrence
+/// h_k = s h_{k-1} - p h_{k-2}) when max |z| <= 1; otherwise e^m sin(w)/w, e^m (cos w -+ m sin(w)/w)
+/// for a complex pair m +- i w, and for real roots the divided-difference forms (cosh and
+/// sinh(d)/d of the half gap d when nearly critical), F2 from the fast root.
+/// All modes then advance in O(m) per step, and a filter's covariance in O(m^2).
+///
+/// A reduced model keeps the m lowest modes (efg/dynamics/sparse_modes.hpp finds them for large
+/// sparse models with Spectra); docs/dynamics.md measures its error against the full model.
+///
+/// Process noise: a white modal force noise of spectral density S (m x m) gives
+/// Q = int_0^dT e^{A s} G S G^T e^{A^T s} ds; it is integrated by 16-point Gauss-Legendre at
+/// h = dT / 2^k (every mode's |z| <= 1 there, so the integrand is a smooth entire function and
+/// the rule exact to round-off) and doubled k times, Q(2h) = Q(h) + E(h) Q(h) E(h)^T (sums of
+/// PSD terms: stable at any stiffness).
 
 #include <algorithm>
 #include <cmath>
@@ -48,7 +50,9 @@ struct Modes {
   Eigen::MatrixXd shapes;         ///< n x m, Phi^T M Phi = I
   Eigen::VectorXd omega_squared;  ///< m, >= 0
 
+  /// @return m, the number of modes.
   Index count() const { return omega_squared.size(); }
+  /// @return n, the unknowns of the system the shapes belong to.
   Index unknowns() const { return shapes.rows(); }
 };
 
@@ -69,8 +73,13 @@ inline void clamp_rigid_modes(Eigen::VectorXd& omega2, double scale, const char*
 
 /// All modes (or the `count` lowest) of a system by a dense generalized eigen-decomposition:
 /// O(n^3), for small models. The large-model path is lowest_modes (efg/dynamics/sparse_modes.hpp).
-/// `EigenSolver` is Eigen's generalized symmetric eigensolver (a template parameter also so that
-/// including this header instantiates none).
+/// @tparam EigenSolver Eigen's generalized symmetric eigensolver (a template parameter also so
+///         that including this header instantiates none).
+/// @param system K (with K^b) and M, densified; C is not used.
+/// @param count how many of the lowest modes, 1..n, or -1 for all n.
+/// @return the modes, omega^2 >= 0 ascending (round-off negatives of rigid modes clamped to 0).
+/// @throws efg::Error when the eigenproblem fails (M not positive definite) or an omega^2 is
+///         clearly negative (K indefinite).
 template <class EigenSolver = Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd>>
 Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
   system.check("dense_modes");
@@ -156,6 +165,11 @@ inline ExpDividedDifferences exp_divided_differences(double s, double p) {
 
 /// Exact discretisation of one mode over dt (see the file comment): closed form for every
 /// damping, including omega = 0 and c = 0.
+/// @param omega2 omega^2 >= 0, 1/s^2 (0: a rigid mode).
+/// @param damping c >= 0, 1/s (RayleighDamping::modal).
+/// @param dt the step > 0, s.
+/// @return the one-step map, accurate to round-off even for omega dt or c dt >> 1.
+/// @throws efg::Error for values out of range, non-finite, or c dt, omega^2 dt^2 that overflow.
 inline OscillatorStep exact_oscillator_step(double omega2, double damping, double dt) {
   EFG_REQUIRE(std::isfinite(omega2) && omega2 >= 0, "exact_oscillator_step: omega^2 = ", omega2,
               "; expected a finite non-negative value");
@@ -179,13 +193,19 @@ inline OscillatorStep exact_oscillator_step(double omega2, double damping, doubl
 /// The exact discrete system of a set of modes, state x = [q; q'] (2m entries), input the
 /// physical force f (n entries, projected as Phi^T f). Models the LinearGaussianModel concept
 /// of efg/estimation/kalman.hpp; every operation is O(m) per state vector. Use the alias
-/// ModalStateSpace (a template only to defer instantiation: EFG_DEFERRED_DOUBLE).
+/// ModalStateSpace.
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
 template <typename Number = double>
 class BasicModalStateSpace {
   EFG_DEFERRED_DOUBLE(Number);
 
 public:
   /// `modes` of a Rayleigh-damped system (modal damping c_i = damping.modal(omega_i^2)).
+  /// Without process noise until one of the set_*_noise functions is called.
+  /// @param modes M-orthonormal, at least one, finite shapes (dense_modes, lowest_modes).
+  /// @param damping lambda_1, lambda_2 (>= 0) of the system the modes belong to.
+  /// @param dt the step > 0, s.
+  /// @throws efg::Error for an invalid dt, damping or modes.
   BasicModalStateSpace(Modes modes, RayleighDamping damping, double dt) : modes_(std::move(modes)), damping_(damping), dt_(dt) {
     damping_.check();
     EFG_REQUIRE(std::isfinite(dt) && dt > 0, "ModalStateSpace: dt = ", dt, "; expected a finite positive step");
@@ -195,29 +215,44 @@ public:
     fill_steps();
   }
 
-  /// The modal state space of a system (all its modes when count = -1, dense decomposition).
+  /// The modal state space of a system by dense_modes.
+  /// @param system Rayleigh-damped (make_second_order_system); efg::Error otherwise.
+  /// @param dt the step > 0, s.
+  /// @param count the lowest modes kept, 1..n, or -1 for all.
+  /// @return the state space, without process noise.
   static BasicModalStateSpace of(const SecondOrderSystem& system, double dt, Index count = -1) {
     EFG_REQUIRE(system.rayleigh, "ModalStateSpace::of: the system's damping is not Rayleigh (C = lambda_1 M + "
                 "lambda_2 (K + K^b)); build it with make_second_order_system or use the dense path");
     return BasicModalStateSpace(dense_modes(system, count), system.damping, dt);
   }
 
+  /// @return m, the modes kept.
   Index mode_count() const { return modes_.count(); }
+  /// @return 2m, the state [q; q'].
   Index state_size() const { return 2 * mode_count(); }
+  /// @return the step, s.
   double dt() const { return dt_; }
+  /// @return the modes (shapes and omega^2).
   const Modes& modes() const { return modes_; }
   /// The exact one-step map of mode i.
+  /// @param i the mode, 0..m-1 (efg::Error otherwise).
+  /// @return its exact_oscillator_step over dt.
   OscillatorStep step(Index i) const {
     EFG_REQUIRE(i >= 0 && i < mode_count(), "ModalStateSpace::step: mode ", i, "; expected 0..", mode_count() - 1);
     return {a00_[i], a01_[i], a10_[i], a11_[i], b0_[i], b1_[i]};
   }
 
-  /// A x.
+  /// A x, in O(m).
+  /// @param x a state (2m entries; efg::Error otherwise).
+  /// @return the state one step later without input.
   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const {
     check_rows(x.rows(), "propagate");
     return apply_transition(x);
   }
-  /// A x + B f, f the physical force (n entries).
+  /// A x + B f, f the physical force held over the step.
+  /// @param x a state (2m entries).
+  /// @param f the force on the unknowns (n entries), projected as Phi^T f.
+  /// @return the state one step later.
   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& f) const {
     Eigen::VectorXd next = propagate(x);
     const Eigen::VectorXd g = modal_force(f);
@@ -226,31 +261,41 @@ public:
     next.tail(m).array() += b1_.array() * g.array();
     return next;
   }
-  /// A P A^T + Q.
+  /// A P A^T + Q, in O(m^2).
+  /// @param P a state covariance (2m x 2m).
+  /// @return the predicted covariance, symmetrised.
   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const {
     check_rows(P.rows(), "propagate_covariance");
     Eigen::MatrixXd next = apply_transition(Eigen::MatrixXd(apply_transition(P).transpose()));
     if (Q_.size() != 0) next += Q_;
     return 0.5 * (next + next.transpose());
   }
-  /// P A^T.
+  /// P A^T (the smoother's gain).
+  /// @param P any number of rows, 2m columns.
+  /// @return P A^T, of P's shape.
   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const {
     check_rows(P.cols(), "times_transition_transpose");
     return apply_transition(Eigen::MatrixXd(P.transpose())).transpose();
   }
 
   /// Phi^T f.
+  /// @param f a force on the unknowns (n entries; efg::Error otherwise).
+  /// @return the modal forces (m entries).
   Eigen::VectorXd modal_force(const Eigen::VectorXd& f) const {
     EFG_REQUIRE(f.size() == modes_.unknowns(), "ModalStateSpace: the force has ", f.size(), " entries; expected ",
                 modes_.unknowns(), " (one per unknown)");
     return modes_.shapes.transpose() * f;
   }
   /// U = Phi q of a modal state.
+  /// @param x a state (2m entries).
+  /// @return the displacements of the unknowns (n entries).
   Eigen::VectorXd displacement(const Eigen::VectorXd& x) const {
     check_rows(x.rows(), "displacement");
     return modes_.shapes * x.head(mode_count());
   }
-  /// The modal rows of a measurement y = D_U U on displacements (D_U: p x n): [D_U Phi, 0].
+  /// The modal rows of a measurement y = D_U U on displacements.
+  /// @param D_U p x n, one column per unknown (efg::Error otherwise).
+  /// @return D = [D_U Phi, 0], p x 2m, for Measurement::D.
   Eigen::MatrixXd measurement_of_displacement(const Eigen::MatrixXd& D_U) const {
     EFG_REQUIRE(D_U.cols() == modes_.unknowns(), "ModalStateSpace::measurement_of_displacement: D has ", D_U.cols(),
                 " columns; expected ", modes_.unknowns(), " (one per unknown)");
@@ -259,7 +304,9 @@ public:
     return D;
   }
 
-  /// Q for a white modal force noise of spectral density S (m x m, symmetric PSD).
+  /// Sets Q for a white modal force noise (see the file comment).
+  /// @param S the spectral density, m x m, finite, symmetric positive semidefinite.
+  /// @throws efg::Error for a wrong size, non-symmetric S, or a Q that comes out non-finite.
   void set_modal_force_noise(const Eigen::MatrixXd& S) {
     const Index m = mode_count();
     EFG_REQUIRE(S.rows() == m && S.cols() == m && S.allFinite(), "ModalStateSpace::set_modal_force_noise: S is ",
@@ -296,24 +343,30 @@ public:
     EFG_REQUIRE(Q.allFinite(), "ModalStateSpace::set_modal_force_noise: the process noise came out non-finite");
     Q_ = std::move(Q);
   }
-  /// Q for a physical white force noise of density S_force (n x n): S = Phi^T S_force Phi.
+  /// Sets Q for a physical white force noise, S = Phi^T S_force Phi.
+  /// @param S_force the spectral density on the unknowns, n x n, symmetric positive semidefinite.
   void set_force_noise(const Eigen::MatrixXd& S_force) {
     EFG_REQUIRE(S_force.rows() == modes_.unknowns() && S_force.cols() == modes_.unknowns(),
                 "ModalStateSpace::set_force_noise: S is ", S_force.rows(), " x ", S_force.cols(), "; expected ",
                 modes_.unknowns(), " x ", modes_.unknowns());
     set_modal_force_noise(modes_.shapes.transpose() * S_force * modes_.shapes);
   }
-  /// Q given directly (2m x 2m), e.g. a diagonal tuning.
+  /// Sets Q directly, e.g. a diagonal tuning.
+  /// @param Q 2m x 2m, finite (efg::Error otherwise), symmetric positive semidefinite.
   void set_process_noise(Eigen::MatrixXd Q) {
     EFG_REQUIRE(Q.rows() == state_size() && Q.cols() == state_size() && Q.allFinite(),
                 "ModalStateSpace::set_process_noise: Q is ", Q.rows(), " x ", Q.cols(), "; expected a finite ",
                 state_size(), " x ", state_size(), " matrix");
     Q_ = std::move(Q);
   }
+  /// @return Q, 2m x 2m (empty: no process noise set).
   const Eigen::MatrixXd& process_noise() const { return Q_; }
 
-  /// The transition and input matrices as dense 2m x 2m / 2m x n matrices (tests, small m).
+  /// The transition matrix as a dense matrix (tests, small m).
+  /// @return A, 2m x 2m.
   Eigen::MatrixXd transition_matrix() const { return apply_transition(Eigen::MatrixXd::Identity(state_size(), state_size())); }
+  /// The input matrix as a dense matrix (tests, small m).
+  /// @return B, 2m x n, for the physical force.
   Eigen::MatrixXd input_matrix() const {
     const Index m = mode_count();
     Eigen::MatrixXd B(2 * m, modes_.unknowns());

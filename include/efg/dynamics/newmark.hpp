@@ -1,17 +1,18 @@
 #pragma once
 /// @file
-/// NewmarkIntegrator: deterministic time stepping of eq. 17 by the Newmark-beta family (the
-/// header's own comment has the details).
-// NewmarkIntegrator: deterministic time stepping of eq. 17, M U'' + C U' + K U = f(t), by the
-// Newmark-beta family (default: average acceleration, beta = 1/4, gamma = 1/2: unconditionally
-// stable, second order, no numerical damping; for undamped free vibration it keeps the energy
-// U'^T M U' + U^T K U exactly). One sparse LDL^T of K + gamma/(beta dt) C + 1/(beta dt^2) M is
-// computed at construction and reused every step. It simulates the model the filters of
-// efg/estimation assume; tests check it against the exact discretisation (O(dt^2) apart).
-// Stiff components are neither damped nor resolved: a mode with omega dt >> 1 (the penalty
-// modes) keeps its amplitude at a wrong phase, and from a state that excites such modes the
-// error converges at less than second order (0.8-1.2 measured in tests/dynamics). The exact
-// discretisation (state_space.hpp, modal.hpp) has no such limit.
+/// NewmarkIntegrator: deterministic time stepping of eq. 17 by the Newmark-beta family.
+///
+/// M U'' + C U' + K U = f(t), by default with the average acceleration rule, beta = 1/4,
+/// gamma = 1/2: unconditionally stable, second order, no numerical damping; for undamped free
+/// vibration it keeps the energy U'^T M U' + U^T K U exactly. One sparse LDL^T of
+/// K + gamma/(beta dt) C + 1/(beta dt^2) M is computed at construction and reused every step.
+/// It simulates the model the filters of efg/estimation assume; tests check it against the
+/// exact discretisation (O(dt^2) apart).
+///
+/// Stiff components are neither damped nor resolved: a mode with omega dt >> 1 (the penalty
+/// modes) keeps its amplitude at a wrong phase, and from a state that excites such modes the
+/// error converges at less than second order (0.8-1.2 measured in tests/dynamics). The exact
+/// discretisation (state_space.hpp, modal.hpp) has no such limit.
 
 #include <cmath>
 
@@ -24,11 +25,13 @@
 
 namespace efg {
 
+/// The Newmark parameters (the default is the average acceleration rule).
 struct NewmarkOptions {
-  double beta = 0.25;
-  double gamma = 0.5;
+  double beta = 0.25;  ///< displacement weight of the new acceleration
+  double gamma = 0.5;  ///< velocity weight of the new acceleration (> 1/2 damps numerically)
 
   /// Unconditional stability for linear systems: 1/2 <= gamma <= 2 beta <= 1.
+  /// @throws efg::Error for other (or non-finite) values.
   void check() const {
     EFG_REQUIRE(std::isfinite(beta) && std::isfinite(gamma) && gamma >= 0.5 && 2 * beta >= gamma && beta <= 0.5,
                 "NewmarkOptions: beta = ", beta, ", gamma = ", gamma,
@@ -36,11 +39,18 @@ struct NewmarkOptions {
   }
 };
 
-/// Newmark time stepping of a SecondOrderSystem; `Solver` (an efg direct solver: compute, info,
-/// report, solve) factors the effective stiffness and M. Use the alias NewmarkIntegrator.
+/// Newmark time stepping of a SecondOrderSystem. Use the alias NewmarkIntegrator.
+/// @tparam Solver an efg direct solver (compute, info, report, solve) that factors the effective
+///         stiffness and M: SparseSPDSolver by default.
 template <class Solver = SparseSPDSolver>
 class BasicNewmarkIntegrator {
 public:
+  /// Factors the effective stiffness once; call initialize() before stepping.
+  /// @param system M, C, K (copied); checked by SecondOrderSystem::check.
+  /// @param dt the time step (> 0, finite), in the system's time unit.
+  /// @param options beta, gamma; checked by NewmarkOptions::check.
+  /// @throws efg::Error when the effective stiffness cannot be factored (M not positive
+  ///         definite, or K, C indefinite).
   BasicNewmarkIntegrator(const SecondOrderSystem& system, double dt, NewmarkOptions options = {})
       : system_(system), dt_(dt), options_(options) {
     options_.check();
@@ -54,7 +64,12 @@ public:
                 effective_.report().message, "); expected M positive definite and K, C positive semidefinite");
   }
 
-  /// Sets U, U' at t = 0 and solves M U'' = f - C U' - K U for the initial acceleration.
+  /// Sets U, U' at t = 0 and solves M U'' = f - C U' - K U for the initial acceleration; may
+  /// be called again to restart.
+  /// @param U the displacements at t = 0 (n entries, finite).
+  /// @param V the velocities at t = 0 (n entries, finite).
+  /// @param f the force at t = 0 (n entries, finite).
+  /// @throws efg::Error for a wrong size, non-finite entries, or M that cannot be factored.
   void initialize(const Eigen::VectorXd& U, const Eigen::VectorXd& V, const Eigen::VectorXd& f) {
     check_vector(U, "U"), check_vector(V, "V"), check_vector(f, "f");
     Solver mass(system_.M);
@@ -66,7 +81,9 @@ public:
     initialized_ = true;
   }
 
-  /// Advances by dt with the force f at the end of the step.
+  /// Advances by dt (one backsolve).
+  /// @param f_next the force at the end of the step, t + dt (n entries, finite).
+  /// @throws efg::Error before initialize() or for a wrong-sized or non-finite force.
   void step(const Eigen::VectorXd& f_next) {
     EFG_REQUIRE(initialized_, "NewmarkIntegrator::step: call initialize() first");
     check_vector(f_next, "f");
@@ -82,10 +99,15 @@ public:
     time_ += dt;
   }
 
+  /// @return U at time() (empty before initialize()).
   const Eigen::VectorXd& displacement() const { return U_; }
+  /// @return U' at time() (empty before initialize()).
   const Eigen::VectorXd& velocity() const { return V_; }
+  /// @return U'' at time() (empty before initialize()).
   const Eigen::VectorXd& acceleration() const { return A_; }
+  /// @return the time reached: 0 after initialize(), plus dt per step().
   double time() const { return time_; }
+  /// @return the time step.
   double dt() const { return dt_; }
 
 private:

@@ -1,13 +1,13 @@
 #pragma once
 /// @file
 /// lowest_modes: the lowest modes of large sparse models by Spectra's shift-invert Lanczos
-/// (component efg::spectra; the header's own comment has the details).
-// lowest_modes: the m lowest modes of K phi = omega^2 M phi for large sparse models, by Spectra's
-// shift-invert Lanczos (component efg::spectra; this is the only efg header that includes
-// Spectra). (K - sigma M)^-1 M is applied through efg's SparseSPDSolver (sparse LDL^T, factored
-// once), with sigma slightly below 0 so that K - sigma M is positive definite even when K has
-// rigid-body modes; Lanczos runs in the M inner product, so the shapes come out
-// M-orthonormal as the modal path (efg/dynamics/modal.hpp) expects.
+/// (component efg::spectra).
+///
+/// The m lowest modes of K phi = omega^2 M phi; this is the only efg header that includes
+/// Spectra. (K - sigma M)^-1 M is applied through efg's SparseSPDSolver (sparse LDL^T, factored
+/// once), with sigma slightly below 0 so that K - sigma M is positive definite even when K has
+/// rigid-body modes; Lanczos runs in the M inner product, so the shapes come out
+/// M-orthonormal as the modal path (efg/dynamics/modal.hpp) expects.
 
 #include <algorithm>
 #include <cmath>
@@ -25,15 +25,18 @@
 
 namespace efg {
 
+/// The shift and the Lanczos controls of lowest_modes.
 struct LowestModesOptions {
   /// sigma = -shift * max(diag K) / max(diag M); small enough to leave the lowest modes'
   /// separation intact, large enough that K - sigma M factors with rigid modes present.
   double shift = 1e-8;
   /// Lanczos basis size: max(2 count + 1, count + basis_extra), capped at n.
   Index basis_extra = 20;
-  Index max_iterations = 1000;
-  double tolerance = 1e-10;
+  Index max_iterations = 1000;  ///< Lanczos iterations (restarts) before giving up (>= 1)
+  double tolerance = 1e-10;     ///< relative accuracy of the eigenvalues (0 < tolerance < 1)
 
+  /// @throws efg::Error unless 0 < shift < 1, basis_extra >= 1, max_iterations >= 1 and
+  ///         0 < tolerance < 1.
   void check() const {
     EFG_REQUIRE(std::isfinite(shift) && shift > 0 && shift < 1, "LowestModesOptions: shift = ", shift,
                 "; expected 0 < shift < 1");
@@ -75,9 +78,16 @@ private:
 
 }  // namespace detail
 
-/// The `count` lowest modes (ascending omega^2), M-orthonormal; (K - sigma M) is factored by
-/// `Solver` (a template parameter also so that including this header instantiates neither it
-/// nor Spectra's solver).
+/// The `count` lowest modes (ascending omega^2), M-orthonormal, by shift-invert Lanczos.
+/// @tparam Solver an efg direct solver (compute, info, report, solve) that factors K - sigma M:
+///         SparseSPDSolver by default (a template parameter also so that including this header
+///         instantiates neither it nor Spectra's solver).
+/// @param system K (with K^b) and M; C is not used.
+/// @param count how many modes, 1..n-1 (dense_modes gives all n).
+/// @param options the shift and Lanczos controls; checked by LowestModesOptions::check.
+/// @return count modes, omega^2 >= 0 (round-off negatives of rigid modes clamped to 0).
+/// @throws efg::Error when K - sigma M cannot be factored, Lanczos does not converge in
+///         max_iterations, or an omega^2 is clearly negative (K indefinite).
 template <class Solver = SparseSPDSolver>
 Modes lowest_modes(const SecondOrderSystem& system, Index count, LowestModesOptions options = {}) {
   options.check();

@@ -1,29 +1,31 @@
 #pragma once
 /// @file
 /// The state-space form of eq. 17 on the dense path: continuous, and discretised exactly with
-/// Van Loan process noise (the header's own comment has the formulas).
-// The state-space form of eq. 17 (the seed's eqs. 30-34) on the dense path, for small models.
-//
-//   x = [U; U'],   x' = A_c x + B_c f,   A_c = [0 I; -M^-1 K  -M^-1 C],   B_c = [0; M^-1]      (33, 34)
-//   x_{k+1} = A x_k + B f_k + v_k,   A = e^{A_c dT},   B = int_0^dT e^{A_c s} ds B_c            (30)
-//
-// The input is the force f = R + R^b (n entries) held constant over a step (zero-order hold):
-// the seed's w = [0; R + R^b] with its 2n x 2n B_c gives the same B w. A and B come from ONE
-// exponential of the augmented matrix [A_c B_c; 0 0] dT = [A B; 0 I] (Van Loan 1978), never from
-// A_c^-1 (e^{A_c dT} - I) B_c as eq. 30 writes it: A_c is singular whenever K has rigid-body
-// modes (no essential conditions), and ill-conditioned when they are only weakly held.
-// M^-1 is never formed: M^-1 K, M^-1 C and M^-1 are solved with M's sparse factor.
-//
-// Process noise: Q_d = int_0^dT e^{A_c s} Q_c e^{A_c^T s} ds from a continuous Q_c by Van Loan's
-// method, exp([-A_c Q_c; 0 A_c^T] h) = [* F12; 0 F22], Q(h) = F22^T F12. At a stiff step the
-// block e^{-A_c h} overflows (dT |Re lambda| > ~700), so Q(h) is taken at h = dT / 2^k with
-// |A_c| h <= 1 and doubled k times, Q(2h) = Q(h) + A(h) Q(h) A(h)^T: sums of positive
-// semidefinite terms, no cancellation, finite for any stiffness.
-//
-// The exponentials are Eigen's (unsupported/Eigen/MatrixFunctions: Pade with scaling and
-// squaring). This path costs O(n^3) time and O(n^2) memory in n = 2 x unknowns states; the
-// modal path (efg/dynamics/modal.hpp) is the one for large models (docs/dynamics.md measures
-// where each stops being practical).
+/// Van Loan process noise.
+///
+/// The seed's eqs. 30-34, for small models:
+/// ~~~
+///   x = [U; U'],   x' = A_c x + B_c f,   A_c = [0 I; -M^-1 K  -M^-1 C],   B_c = [0; M^-1]      (33, 34)
+///   x_{k+1} = A x_k + B f_k + v_k,   A = e^{A_c dT},   B = int_0^dT e^{A_c s} ds B_c            (30)
+/// ~~~
+///
+/// The input is the force f = R + R^b (n entries) held constant over a step (zero-order hold):
+/// the seed's w = [0; R + R^b] with its 2n x 2n B_c gives the same B w. A and B come from ONE
+/// exponential of the augmented matrix [A_c B_c; 0 0] dT = [A B; 0 I] (Van Loan 1978), never from
+/// A_c^-1 (e^{A_c dT} - I) B_c as eq. 30 writes it: A_c is singular whenever K has rigid-body
+/// modes (no essential conditions), and ill-conditioned when they are only weakly held.
+/// M^-1 is never formed: M^-1 K, M^-1 C and M^-1 are solved with M's sparse factor.
+///
+/// Process noise: Q_d = int_0^dT e^{A_c s} Q_c e^{A_c^T s} ds from a continuous Q_c by Van Loan's
+/// method, exp([-A_c Q_c; 0 A_c^T] h) = [* F12; 0 F22], Q(h) = F22^T F12. At a stiff step the
+/// block e^{-A_c h} overflows (dT |Re lambda| > ~700), so Q(h) is taken at h = dT / 2^k with
+/// |A_c| h <= 1 and doubled k times, Q(2h) = Q(h) + A(h) Q(h) A(h)^T: sums of positive
+/// semidefinite terms, no cancellation, finite for any stiffness.
+///
+/// The exponentials are Eigen's (unsupported/Eigen/MatrixFunctions: Pade with scaling and
+/// squaring). This path costs O(n^3) time and O(n^2) memory in n = 2 x unknowns states; the
+/// modal path (efg/dynamics/modal.hpp) is the one for large models (docs/dynamics.md measures
+/// where each stops being practical).
 
 #include <cmath>
 #include <utility>
@@ -43,8 +45,11 @@ struct ContinuousStateSpace {
   Eigen::MatrixXd A;  ///< 2n x 2n
   Eigen::MatrixXd B;  ///< 2n x n, [0; M^-1]
 
+  /// @return 2n, the size of the state [U; U'].
   Index state_size() const { return A.rows(); }
-  /// Q_c = B S B^T of a white force noise of spectral density S (n x n, symmetric PSD).
+  /// Q_c = B S B^T of a white force noise.
+  /// @param S the spectral density, n x n (one row per unknown), finite, symmetric PSD.
+  /// @return Q_c, 2n x 2n, for discrete_process_noise.
   Eigen::MatrixXd force_noise(const Eigen::MatrixXd& S) const {
     EFG_REQUIRE(S.rows() == B.cols() && S.cols() == B.cols(), "ContinuousStateSpace::force_noise: S is ", S.rows(),
                 " x ", S.cols(), "; expected ", B.cols(), " x ", B.cols(), " (one row per unknown)");
@@ -53,13 +58,20 @@ struct ContinuousStateSpace {
   }
 };
 
+/// The size limit of the dense path.
 struct DenseStateSpaceOptions {
   /// Refuse more states than this (the exponentials hold several (2n + n)^2 dense matrices):
   /// 6000 states take about 3 GB.
   Index max_states = 6000;
 };
 
-/// Eqs. 33-34 with M^-1 applied through M's factor by `MassSolver` (sparse LDL^T by default).
+/// Eqs. 33-34 with M^-1 applied through M's factor (M^-1 is never formed).
+/// @tparam MassSolver an efg direct solver (compute, info, report, solve) that factors M:
+///         SparseSPDSolver (sparse LDL^T) by default.
+/// @param system M, C, K (K holding K + K^b).
+/// @param options the state limit: 2n above max_states is refused.
+/// @return A_c (2n x 2n) and B_c (2n x n).
+/// @throws efg::Error for too many states or an M that cannot be factored.
 template <class MassSolver = SparseSPDSolver>
 ContinuousStateSpace continuous_state_space(const SecondOrderSystem& system, DenseStateSpaceOptions options = {}) {
   system.check("continuous_state_space");
@@ -81,27 +93,37 @@ ContinuousStateSpace continuous_state_space(const SecondOrderSystem& system, Den
 }
 
 /// x_{k+1} = A x_k + B f_k + v_k, cov(v_k) = Q (eq. 30); dt the step. Models the
-/// LinearGaussianModel concept of efg/estimation/kalman.hpp.
+/// LinearGaussianModel concept of efg/estimation/kalman.hpp. A is 2n x 2n, B 2n x n and Q
+/// 2n x 2n (empty: no process noise).
 struct DiscreteStateSpace {
   Eigen::MatrixXd A, B, Q;
-  double dt = 0;
+  double dt = 0;  ///< the step, s
 
+  /// @return 2n, the size of the state [U; U'].
   Index state_size() const { return A.rows(); }
+  /// @return n, the force's entries.
   Index input_size() const { return B.cols(); }
 
+  /// @param x a state (2n entries; not checked).
+  /// @return A x.
   Eigen::VectorXd propagate(const Eigen::VectorXd& x) const { return A * x; }
+  /// @param x a state (2n entries).
+  /// @param f the force held over the step (n entries; efg::Error otherwise).
+  /// @return A x + B f.
   Eigen::VectorXd propagate(const Eigen::VectorXd& x, const Eigen::VectorXd& f) const {
     EFG_REQUIRE(f.size() == B.cols(), "DiscreteStateSpace::propagate: the input has ", f.size(), " entries; expected ",
                 B.cols());
     return A * x + B * f;
   }
-  /// A P A^T + Q.
+  /// @param P a state covariance (2n x 2n).
+  /// @return A P A^T + Q, the predicted covariance.
   Eigen::MatrixXd propagate_covariance(const Eigen::MatrixXd& P) const {
     Eigen::MatrixXd next = A * P * A.transpose();
     if (Q.size() != 0) next += Q;
     return next;
   }
-  /// P A^T (the smoother's gain).
+  /// @param P any number of rows, 2n columns.
+  /// @return P A^T (for the smoother's gain).
   Eigen::MatrixXd times_transition_transpose(const Eigen::MatrixXd& P) const { return P * A.transpose(); }
 };
 
@@ -151,8 +173,13 @@ Matrix balanced_exp(Matrix Z) {
 
 }  // namespace detail
 
-/// A and B of eq. 30 from one exponential of the augmented matrix. Q is left empty. (A template
-/// only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+/// A and B of eq. 30 from one exponential of the augmented matrix. Q is left empty.
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+/// @param cs A_c and B_c (continuous_state_space), finite.
+/// @param dt the step > 0, s.
+/// @return A, B and dt; Q empty.
+/// @throws efg::Error for mismatched or non-finite matrices, or an A or B that comes out
+///         non-finite (too stiff for the dense exponential: use the modal path).
 template <typename Number = double>
 DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt) {
   EFG_DEFERRED_DOUBLE(Number);
@@ -189,7 +216,13 @@ inline int halvings_to_unit_norm(double norm_times_dt) {
 }  // namespace detail
 
 /// Q_d = int_0^dt e^{A s} Q_c e^{A^T s} ds by Van Loan's method (with doubling at stiff steps).
-/// (A template only to defer instantiation: EFG_DEFERRED_DOUBLE.)
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+/// @param A the continuous A_c, square, finite.
+/// @param Qc the continuous noise intensity, of A's size, symmetric (ContinuousStateSpace::force_noise).
+/// @param dt the step > 0, s.
+/// @return Q_d, symmetric positive semidefinite, finite at any stiffness.
+/// @throws efg::Error for mismatched sizes, non-finite entries, a non-symmetric Q_c, or a
+///         result that comes out non-finite.
 template <typename Number = double>
 Eigen::MatrixXd discrete_process_noise(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Qc, double dt) {
   EFG_DEFERRED_DOUBLE(Number);
@@ -221,7 +254,13 @@ Eigen::MatrixXd discrete_process_noise(const Eigen::MatrixXd& A, const Eigen::Ma
   return Q;
 }
 
-/// A, B and Q of eq. 30 for a white force noise of spectral density S_force (n x n).
+/// A, B and Q of eq. 30 for a white force noise.
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+/// @param cs A_c and B_c (continuous_state_space), finite.
+/// @param dt the step > 0, s.
+/// @param S_force the force's spectral density, n x n, symmetric PSD.
+/// @return A, B, Q and dt.
+/// @throws efg::Error as discretize(cs, dt) and discrete_process_noise do.
 template <typename Number = double>
 DiscreteStateSpace discretize(const ContinuousStateSpace& cs, double dt, const Eigen::MatrixXd& S_force) {
   DiscreteStateSpace d = discretize<Number>(cs, dt);

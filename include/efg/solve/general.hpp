@@ -1,25 +1,25 @@
 #pragma once
 /// @file
 /// SparseLUSolver: sparse solves of square matrices that are not symmetric positive definite, by
-/// Eigen's SparseLU (the header's own comment has the workflow).
-// SparseLUSolver: a sparse solve for square matrices that are not symmetric positive definite
-// (the Petrov-Galerkin stiffness of consistent integration, saddle-point systems), through
-// Eigen's SparseLU with a COLAMD ordering and partial pivoting. Same workflow and failure
-// reporting as SparseSPDSolver (efg/solve/linear.hpp): analyze() once per pattern,
-// factorize() when values change, compute() re-analyses only for a new pattern; a singular
-// matrix is reported in info() / report(), misuse throws efg::Error.
-//
-// Singularity: SparseLU stops at an exactly zero pivot. A matrix singular only to working
-// precision (a free rigid-body mode lost in round-off) factors, so the factorisation is also
-// checked through the diagonal of U: a pivot |u_kk| below singular_tolerance times the smaller
-// of the largest entries of the row and the column it was eliminated from is reported as
-// singular. The scale is each pivot's own, so units do not count: diag(1e-20, 1, 1e20) is
-// regular, as in exact arithmetic, and so is a regular matrix whose rows or whose columns are
-// scaled by anything. (Equilibrating the matrix first was tried and dropped: row scaling
-// followed by column scaling made a column-scaled matrix look singular, pivot 1e-20 of its row
-// and column, and Ruiz's iteration converged to a worse-conditioned scaling of a bidiagonal-
-// dominant one.) A matrix scaled on both sides by independent factors spanning 1e30 can still
-// look singular: equilibrate it yourself.
+/// Eigen's SparseLU.
+///
+/// For the Petrov-Galerkin stiffness of consistent integration and saddle-point systems: a
+/// COLAMD ordering and partial pivoting. Same workflow and failure reporting as SparseSPDSolver
+/// (efg/solve/linear.hpp): analyze() once per pattern, factorize() when values change, compute()
+/// re-analyses only for a new pattern; a singular matrix is reported in info() / report(),
+/// misuse throws efg::Error.
+///
+/// Singularity: SparseLU stops at an exactly zero pivot. A matrix singular only to working
+/// precision (a free rigid-body mode lost in round-off) factors, so the factorisation is also
+/// checked through the diagonal of U: a pivot |u_kk| below singular_tolerance times the smaller
+/// of the largest entries of the row and the column it was eliminated from is reported as
+/// singular. The scale is each pivot's own, so units do not count: diag(1e-20, 1, 1e20) is
+/// regular, as in exact arithmetic, and so is a regular matrix whose rows or whose columns are
+/// scaled by anything. (Equilibrating the matrix first was tried and dropped: row scaling
+/// followed by column scaling made a column-scaled matrix look singular, pivot 1e-20 of its row
+/// and column, and Ruiz's iteration converged to a worse-conditioned scaling of a bidiagonal-
+/// dominant one.) A matrix scaled on both sides by independent factors spanning 1e30 can still
+/// look singular: equilibrate it yourself.
 
 #include <cmath>
 #include <cstdint>
@@ -37,25 +37,37 @@
 
 namespace efg {
 
+/// The tolerance of SparseLUSolver.
 struct LUSolverOptions {
   /// |u_kk| / min(largest of its row, largest of its column) below this counts as a zero pivot.
   double singular_tolerance = 1e-14;
 };
 
 /// A template only so that a translation unit that includes this header and never solves does
-/// not instantiate Eigen's SparseLU (compile time); `Ordering` is Eigen's column ordering
-/// (COLAMDOrdering<int> by default). Use the alias SparseLUSolver.
+/// not instantiate Eigen's SparseLU (compile time). Use the alias SparseLUSolver. compute(),
+/// info(), report(), rows() and the counters are SparseSPDSolver's.
+/// @tparam Ordering Eigen's column ordering: COLAMDOrdering<int> (default), AMDOrdering<int>
+///         or NaturalOrdering<int>.
 template <class Ordering = Eigen::COLAMDOrdering<int>>
 class BasicSparseLUSolver : public detail::DirectSolverBase<BasicSparseLUSolver<Ordering>> {
 public:
   static constexpr const char* name = "SparseLUSolver";
 
+  /// A solver with nothing analysed yet.
+  /// @param options the tolerance; efg::Error unless 0 <= singular_tolerance < 1.
   explicit BasicSparseLUSolver(LUSolverOptions options = {}) : options_(options) { check_options(); }
+  /// compute(A) at once; check info(), as a singular matrix does not throw.
+  /// @param A square, finite (any symmetry).
+  /// @param options as for the other constructor.
   explicit BasicSparseLUSolver(const SparseMatrix& A, LUSolverOptions options = {}) : options_(options) {
     check_options();
     this->compute(A);
   }
 
+  /// Column ordering and symbolic analysis of A's pattern (values ignored); forgets any earlier
+  /// factorisation.
+  /// @param A square and non-empty (efg::Error otherwise); compressed internally if it is not.
+  /// @return this solver.
   BasicSparseLUSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "SparseLUSolver::analyze");
     compressed_ = A;
@@ -65,6 +77,12 @@ public:
     return *this;
   }
 
+  /// Numeric LU factorisation of A, which must have the analysed pattern. On success,
+  /// report().relative_pivot is the smallest pivot against its row's or column's scale (see the
+  /// file comment) and report().column its input column.
+  /// @param A the analysed pattern with finite values; efg::Error otherwise.
+  /// @return this solver; info() / report() say whether A was singular (exactly, or to
+  ///         singular_tolerance); a singular matrix does not throw.
   BasicSparseLUSolver& factorize(const SparseMatrix& A) {
     this->check_factorizable(A);
     compressed_ = A;
@@ -83,8 +101,12 @@ public:
     return *this;
   }
 
-  /// On success, report().relative_pivot is the smallest pivot against its row's or column's
-  /// scale (see the file comment) and column its input column.
+  /// A^-1 b by the factorisation.
+  /// @tparam Rhs an Eigen vector or matrix expression.
+  /// @param b rows() rows, finite; any number of columns (one solve each).
+  /// @return x with A x = b, of b's shape.
+  /// @throws efg::Error without a successful factorisation or for a wrong-sized or
+  ///         non-finite b.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
     this->check_solvable(b);

@@ -1,24 +1,24 @@
 #pragma once
 /// @file
 /// SparseSPDSolver: sparse symmetric positive definite solves by Eigen's SimplicialLDLT, with
-/// failures reported, not hidden (the header's own comment has the workflow).
-// SparseSPDSolver: a sparse symmetric positive definite solve through Eigen's SimplicialLDLT.
-//
-// Workflow: analyze(A) once per sparsity pattern (fill-reducing ordering and elimination tree),
-// factorize(A) whenever the values change, solve(b) as often as needed; compute(A) does both and
-// re-analyses only when the pattern differs from the analysed one. Only the lower triangle of
-// A is read, so both full symmetric and lower-triangular storage work.
-//
-// Numerical failure is information, misuse is an error:
-//  - after factorize(), info() is Eigen::Success, or Eigen::NumericalIssue with report() naming
-//    the failure: a pivot d_k <= 0 (the matrix is not positive definite) or a pivot that is tiny
-//    against its own diagonal entry, d_k / A_kk < singular_tolerance (singular to working
-//    precision, e.g. rigid-body modes left free by missing boundary conditions);
-//  - a non-square matrix, a pattern change between analyze() and factorize(), non-finite
-//    entries, solving without a successful factorisation, or a right-hand side of the wrong size
-//    throw efg::Error.
-// The relative pivot d_k / A_kk is the fraction of the diagonal left after elimination: 1 for a
-// diagonal matrix, about 1/cond for the weakest direction of an ill-conditioned one.
+/// failures reported, not hidden.
+///
+/// Workflow: analyze(A) once per sparsity pattern (fill-reducing ordering and elimination tree),
+/// factorize(A) whenever the values change, solve(b) as often as needed; compute(A) does both and
+/// re-analyses only when the pattern differs from the analysed one. Only the lower triangle of
+/// A is read, so both full symmetric and lower-triangular storage work.
+///
+/// Numerical failure is information, misuse is an error:
+///  - after factorize(), info() is Eigen::Success, or Eigen::NumericalIssue with report() naming
+///    the failure: a pivot d_k <= 0 (the matrix is not positive definite) or a pivot that is tiny
+///    against its own diagonal entry, d_k / A_kk < singular_tolerance (singular to working
+///    precision, e.g. rigid-body modes left free by missing boundary conditions);
+///  - a non-square matrix, a pattern change between analyze() and factorize(), non-finite
+///    entries, solving without a successful factorisation, or a right-hand side of the wrong size
+///    throw efg::Error.
+///
+/// The relative pivot d_k / A_kk is the fraction of the diagonal left after elimination: 1 for a
+/// diagonal matrix, about 1/cond for the weakest direction of an ill-conditioned one.
 
 #include <algorithm>
 #include <cmath>
@@ -35,12 +35,15 @@
 
 namespace efg {
 
+/// The sparse matrix type of every efg assembler and solver (column-major, int indices).
 using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 
-/// not_converged: an iterative solve built on a factorisation (NearSymmetricSolver) stopped
-/// short of its tolerance.
+/// The outcome of a factorisation (none: not yet factorised). not_converged: an iterative
+/// solve built on a factorisation (NearSymmetricSolver) stopped short of its tolerance.
 enum class FactorStatus { none, success, not_positive_definite, singular, not_converged };
 
+/// @param s a status.
+/// @return its name for messages ("success", "not positive definite", ...); never null.
 inline const char* to_string(FactorStatus s) {
   switch (s) {
     case FactorStatus::none: return "not factorized";
@@ -60,6 +63,7 @@ struct FactorReport {
   std::string message;                ///< a sentence for a person; empty on success
 };
 
+/// The tolerances of SparseSPDSolver (and of the solvers built on it).
 struct SPDSolverOptions {
   /// Pivots with d_k / A_kk below this count as zero (singular matrix). About 100 eps: an exact
   /// null space leaves round-off of order eps there, while the stiffest penalty systems met in
@@ -185,19 +189,26 @@ template <class Derived>
 class DirectSolverBase {
 public:
   /// analyze() when the pattern is new, then factorize().
+  /// @param A square; its pattern is hashed to decide whether to re-analyse.
+  /// @return this solver; check info() (a numerical failure does not throw).
   Derived& compute(const SparseMatrix& A) {
     check_square(A, concat(Derived::name, "::compute"));
     if (!analysed_ || A.rows() != rows_ || pattern_hash(A) != pattern_) self().analyze(A);
     return self().factorize(A);
   }
 
+  /// @return Eigen::Success after a successful factorisation, Eigen::NumericalIssue otherwise
+  ///         (also before any: report() says which).
   Eigen::ComputationInfo info() const {
     return report_.status == FactorStatus::success ? Eigen::Success : Eigen::NumericalIssue;
   }
+  /// @return what the last factorisation found (status none before any).
   const FactorReport& report() const { return report_; }
+  /// @return the size of the analysed matrix (0 before analyze()).
   Index rows() const { return rows_; }
-  /// How often the pattern was analysed / the values factorised (to check analysis reuse).
+  /// @return how often a pattern was analysed (to check analysis reuse).
   int analyses() const { return analyses_; }
+  /// @return how often values were factorised, successfully or not.
   int factorizations() const { return factorizations_; }
 
 protected:
@@ -248,8 +259,10 @@ private:
 }  // namespace detail
 
 /// A template only so that a translation unit that includes this header and never solves does
-/// not instantiate SimplicialLDLT (compile time); `Ordering` is Eigen's fill-reducing ordering
-/// (AMDOrdering<int> by default, NaturalOrdering<int>). Use the alias SparseSPDSolver.
+/// not instantiate SimplicialLDLT (compile time). Use the alias SparseSPDSolver. compute(),
+/// info(), report(), rows() and the counters are as described in the file comment.
+/// @tparam Ordering Eigen's fill-reducing ordering: AMDOrdering<int> (default) or
+///         NaturalOrdering<int> (no permutation, for tests or banded matrices).
 template <class Ordering = Eigen::AMDOrdering<int>>
 class BasicSparseSPDSolver : public detail::DirectSolverBase<BasicSparseSPDSolver<Ordering>> {
   using Base = detail::DirectSolverBase<BasicSparseSPDSolver<Ordering>>;
@@ -257,13 +270,20 @@ class BasicSparseSPDSolver : public detail::DirectSolverBase<BasicSparseSPDSolve
 public:
   static constexpr const char* name = "SparseSPDSolver";
 
+  /// A solver with nothing analysed yet.
+  /// @param options tolerances; efg::Error unless 0 <= singular_tolerance < 1.
   explicit BasicSparseSPDSolver(SPDSolverOptions options = {}) : options_(options) { check_options(); }
+  /// compute(A) at once; check info(), as a failed factorisation does not throw.
+  /// @param A square, symmetric (full or lower-triangle storage), finite.
+  /// @param options as for the other constructor.
   explicit BasicSparseSPDSolver(const SparseMatrix& A, SPDSolverOptions options = {}) : options_(options) {
     check_options();
     this->compute(A);
   }
 
-  /// Symbolic analysis of A's pattern (values ignored).
+  /// Symbolic analysis of A's pattern (values ignored); forgets any earlier factorisation.
+  /// @param A square and non-empty (efg::Error otherwise).
+  /// @return this solver.
   BasicSparseSPDSolver& analyze(const SparseMatrix& A) {
     detail::check_square(A, "SparseSPDSolver::analyze");
     ldlt_.analyzePattern(A);
@@ -272,6 +292,10 @@ public:
   }
 
   /// Numeric factorisation of A, which must have the analysed pattern.
+  /// @param A the analysed pattern with finite values, symmetric to
+  ///        SPDSolverOptions::symmetry_tolerance; efg::Error otherwise.
+  /// @return this solver; info() / report() say whether A was positive definite and
+  ///         non-singular (a numerical failure does not throw).
   BasicSparseSPDSolver& factorize(const SparseMatrix& A) {
     this->check_factorizable(A);
     detail::check_symmetric(A, options_.symmetry_tolerance, "SparseSPDSolver::factorize");
@@ -295,6 +319,12 @@ public:
     return *this;
   }
 
+  /// A^-1 b by the factorisation.
+  /// @tparam Rhs an Eigen vector or matrix expression.
+  /// @param b rows() rows, finite; any number of columns (one solve each).
+  /// @return x with A x = b, of b's shape.
+  /// @throws efg::Error without a successful factorisation or for a wrong-sized or
+  ///         non-finite b.
   template <class Rhs>
   Eigen::Matrix<double, Eigen::Dynamic, Rhs::ColsAtCompileTime> solve(const Eigen::MatrixBase<Rhs>& b) const {
     this->check_solvable(b);
