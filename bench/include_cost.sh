@@ -1,29 +1,32 @@
 #!/usr/bin/env bash
 # Compile cost of each public header: a translation unit that includes it and instantiates
 # nothing, compiled with the project's Release flags (-std=c++17 -O2), one at a time. Writes
-# <out>/include_cost.csv (header, seconds, peak MiB) and prints the load average beside it.
+# <out>/include_cost.csv (header, wall seconds, CPU seconds, peak MiB) and prints the load
+# average beside it. CPU seconds (user time) move less than wall seconds on a loaded machine.
 # Usage: bench/include_cost.sh [OUT_DIR] [HEADER...]   (default: every include/efg/**/*.hpp)
+# EFG_INCLUDE_DIR=<tree>/include measures another checkout's headers (e.g. before a change).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+include=${EFG_INCLUDE_DIR:-$root/include}
 out=${1:-.}
 shift || true
 mkdir -p "$out"
-flags=(-std=c++17 -O2 -I"$root/include" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
+flags=(-std=c++17 -O2 -I"$include" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
        -isystem /usr/include/suitesparse $(pkg-config --cflags hdf5-serial 2>/dev/null || true))
 if [ $# -gt 0 ]; then headers=("$@"); else
-  mapfile -t headers < <(cd "$root/include" && find efg -name '*.hpp' | sort)
+  mapfile -t headers < <(cd "$include" && find efg -name '*.hpp' | sort)
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 csv="$out/include_cost.csv"
-echo "header,seconds,peak_mib" > "$csv"
+echo "header,seconds,cpu_seconds,peak_mib" > "$csv"
 echo "include_cost: ${#headers[@]} headers, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 for h in "${headers[@]}"; do
   printf '#include <%s>\nint main() { return 0; }\n' "$h" > "$work/tu.cpp"
-  if /usr/bin/time -f "%e %M" -o "$work/time" g++ "${flags[@]}" -c "$work/tu.cpp" -o "$work/tu.o" 2> "$work/err"; then
-    read -r seconds kib < "$work/time"
-    echo "$h,$seconds,$((kib / 1024))" >> "$csv"
-    printf '  %-40s %6.2f s %5d MiB\n' "$h" "$seconds" "$((kib / 1024))"
+  if /usr/bin/time -f "%e %U %M" -o "$work/time" g++ "${flags[@]}" -c "$work/tu.cpp" -o "$work/tu.o" 2> "$work/err"; then
+    read -r seconds cpu kib < "$work/time"
+    echo "$h,$seconds,$cpu,$((kib / 1024))" >> "$csv"
+    printf '  %-40s %6.2f s %6.2f s CPU %5d MiB\n' "$h" "$seconds" "$cpu" "$((kib / 1024))"
   else
     echo "  $h: does not compile on its own:" >&2
     head -5 "$work/err" >&2

@@ -183,8 +183,11 @@ inline vision::VectorField saturated(const vision::VectorField& v, double satura
 /// @param centre a finite point inside the inner contour (px) about which the ring is star-shaped.
 /// @param options smoothing, GVF, polarity and 0 < saturation <= 1.
 /// @return one GVF per boundary, saturated.
-inline AnnulusForces annulus_forces(const Eigen::ArrayXXd& image, const Eigen::Vector2d& centre,
-                                    const AnnulusForceOptions& options = {}) {
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+AnnulusForces annulus_forces(const Eigen::ArrayXXd& image, const Eigen::Vector2d& centre,
+                             const AnnulusForceOptions& options = {}) {
+  EFG_DEFERRED_DOUBLE(Number);
   EFG_REQUIRE(centre.allFinite(), "annulus_forces: centre (", centre.x(), ", ", centre.y(), ") is not finite");
   EFG_REQUIRE(std::isfinite(options.saturation) && options.saturation > 0 && options.saturation <= 1,
               "annulus_forces: saturation = ", options.saturation, ", expected 0 < saturation <= 1");
@@ -604,8 +607,11 @@ AnnulusResult segment_annulus(const Eigen::ArrayXXd& image, const vision::Contou
 /// mesh nodes; result.inner / outer its boundary nodes.
 /// @param forces, inner, outer, options as for segment_annulus(forces, ...).
 /// @return as for segment_annulus; refinements stays 0.
-inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const vision::Contour& inner,
-                                         const vision::Contour& outer, const AnnulusOptions& options = {}) {
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const vision::Contour& inner,
+                                  const vision::Contour& outer, const AnnulusOptions& options = {}) {
+  EFG_DEFERRED_DOUBLE(Number);
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
@@ -727,20 +733,24 @@ inline AnnulusResult segment_annulus_fem(const AnnulusForces& forces, const visi
 /// The FEM baseline with one field driving both boundaries.
 /// @param force, inner, outer, options as for segment_annulus(force, ...).
 /// @return as for segment_annulus_fem(forces, ...).
-inline AnnulusResult segment_annulus_fem(const vision::VectorField& force, const vision::Contour& inner,
-                                         const vision::Contour& outer, const AnnulusOptions& options = {}) {
-  return segment_annulus_fem(AnnulusForces{force, force}, inner, outer, options);
+/// @tparam Number double only (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+AnnulusResult segment_annulus_fem(const vision::VectorField& force, const vision::Contour& inner,
+                                  const vision::Contour& outer, const AnnulusOptions& options = {}) {
+  return segment_annulus_fem<Number>(AnnulusForces{force, force}, inner, outer, options);
 }
 
 /// The FEM baseline from the image: the same polarity-split forces as segment_annulus(image, ...).
 /// @param image, inner, outer, options, force_options as for segment_annulus(image, ...).
 /// @return as for segment_annulus_fem(forces, ...).
-inline AnnulusResult segment_annulus_fem(const Eigen::ArrayXXd& image, const vision::Contour& inner,
-                                         const vision::Contour& outer, const AnnulusOptions& options = {},
-                                         const AnnulusForceOptions& force_options = {}) {
+/// @tparam Number double only (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+AnnulusResult segment_annulus_fem(const Eigen::ArrayXXd& image, const vision::Contour& inner,
+                                  const vision::Contour& outer, const AnnulusOptions& options = {},
+                                  const AnnulusForceOptions& force_options = {}) {
   return detail::from_image(image, inner, options, force_options, "segment_annulus_fem",
                             [&](const AnnulusForces& forces, const AnnulusOptions& o) {
-                              return segment_annulus_fem(forces, inner, outer, o);
+                              return segment_annulus_fem<Number>(forces, inner, outer, o);
                             });
 }
 
