@@ -12,6 +12,8 @@ import csv
 import sys
 from collections import OrderedDict
 
+from plot_common import axis_label
+
 try:
     import matplotlib
 
@@ -43,8 +45,8 @@ def main():
     parser.add_argument("--group", default="", help="comma-separated columns that name one line each")
     parser.add_argument("--out", required=True, help="output PNG file")
     parser.add_argument("--title", default="", help="plot title")
-    parser.add_argument("--xlabel", default=None, help="axis label (default: the column name)")
-    parser.add_argument("--ylabel", default=None, help="axis label (default: the column name)")
+    parser.add_argument("--xlabel", default=None, help="axis label (default: words for known columns, e.g. cpu_s -> 'CPU time [s]')")
+    parser.add_argument("--ylabel", default=None, help="axis label (default: as --xlabel)")
     args = parser.parse_args()
 
     rows = read_rows(args.csv)
@@ -60,7 +62,7 @@ def main():
         x, y = as_positive(row[args.x]), as_positive(row[args.y])
         if x is None or y is None:
             continue
-        name = " ".join(row[g] for g in groups) if groups else args.y
+        name = " ".join(row[g] for g in groups) if groups else axis_label(args.y)
         lines.setdefault(name, []).append((x, y))
     if not lines:
         sys.exit(f"plot.py: no row of {args.csv} has positive '{args.x}' and '{args.y}'")
@@ -69,13 +71,13 @@ def main():
     for name, points in lines.items():
         points.sort()
         ax.loglog([p[0] for p in points], [p[1] for p in points], marker="o", label=name)
-    ax.set_xlabel(args.xlabel or args.x)
-    ax.set_ylabel(args.ylabel or args.y)
+    ax.set_xlabel(args.xlabel or axis_label(args.x))
+    ax.set_ylabel(args.ylabel or axis_label(args.y))
     if args.title:
         ax.set_title(args.title)
     ax.grid(True, which="both", alpha=0.3)
     if len(lines) > 1 or groups:
-        ax.legend()
+        ax.legend(fontsize=8, title=", ".join(groups) if groups else None, title_fontsize=8)
     fig.tight_layout()
     fig.savefig(args.out)
     print(f"wrote {args.out}")

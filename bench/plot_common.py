@@ -4,6 +4,36 @@ module is found next to them."""
 import csv
 import sys
 
+# Axis labels in words with units for the bench CSV columns (plot.py's defaults).
+AXIS_LABELS = {
+    "cpu_s": "CPU time [s]",
+    "time_s": "wall time [s]",
+    "gvf_s": "GVF time [s]",
+    "t_total_s": "total wall time [s]",
+    "mean_dist_px": "mean contour distance [px]",
+    "hausdorff_px": "Hausdorff distance [px]",
+    "mcd_px": "mean contour distance [px]",
+    "dice": "Dice overlap [-]",
+    "epe_px": "mean end-point error [px]",
+    "rms_err": "RMS error [-]",
+    "neighbours": "neighbours per point",
+    "points_per_s": "points per second [1/s]",
+    "spacing": "particle spacing [px]",
+    "spacing_px": "node spacing [px]",
+    "particles": "particles",
+    "iterations": "iterations",
+    "dofs": "degrees of freedom",
+    "err_energy": "relative energy-norm error [-]",
+    "err_l2": "relative L2 error [-]",
+    "residual": "GVF residual [-]",
+    "size": "image side [px]",
+}
+
+
+def axis_label(column):
+    """Words with units for a CSV column; the column name itself when it is not known."""
+    return AXIS_LABELS.get(column, column)
+
 
 def pyplot(script):
     """matplotlib.pyplot with the Agg backend, or exit naming `script` when matplotlib is missing."""

@@ -5,11 +5,15 @@ usage: /usr/bin/python3 bench/plot_convergence.py [CSV ...] [PNG]
   defaults: bench/results/convergence.csv and, for the plot, the first CSV's name with .png
   (rows of several CSVs, e.g. a later --config run, are merged)
 
-The PNG has one row per problem: relative energy error against total time (left) and against
-DOFs (middle), log-log, one line per method configuration of the standard set (including the
-variationally consistent EFG-vci* configurations, drawn dash-dotted); the right panel
-shows the lever study (EFG variants such as EFG-g6 = 6 x 6 Gauss, EFG-c2 = cells of two
-spacings, EFG-amd = AMD ordering only) against the same EFG baselines and P2. The summary printed to stdout (also
+The PNG has a few lines per panel, log-log, relative energy error against total wall time: per
+problem, FEM with EFG linear (cubic weight, dmax 1.5, 2, 3), EFG quadratic against P2, cubic
+against quartic weight at dmax 2, and consistent integration (EFG-vci*, dash-dotted) against
+the plain runs; then the lever study per basis (variants such as EFG-g6 = 6 x 6 Gauss, EFG-c2 =
+cells of two spacings, EFG-amd = AMD ordering only) against the dmax 2 baseline and P2; then
+error against DOFs per problem. One colour per method family throughout (FEM grey, brown,
+black; EFG linear blues, quadratic reds, darker for a larger dmax; consistent integration cyan
+and purple), markers by dmax, quartic dashed; legends sit below their panels. Quartic runs at
+dmax 1.5 and 3 are in the summary table only. The summary printed to stdout (also
 written beside the PNG as <png name>_summary.md) gives, per configuration, the measured rates
 (slope of log error over log h for 2k to 40k DOFs), the time to reach relative energy errors
 1e-2, 1e-3 and 1e-4 (interpolated linearly in log-log between the two ladder points that bracket the
@@ -137,15 +141,27 @@ def summary(runs):
     return "\n".join(lines)
 
 
-def style(label):
-    if not label.startswith("EFG"):
-        return dict(color={"P1": "tab:gray", "Q4": "tab:brown", "P2": "black"}.get(label, "k"), lw=2.5, ls="-",
-                    marker="s", ms=4)
-    quad = " quad " in label
-    if label.startswith("EFG-vci"):
-        return dict(lw=1.8, ls="-.", marker="D" if quad else "v", ms=4)
-    variant = label.split(" ")[0] != "EFG"
-    return dict(lw=1.2, ls=":" if variant else ("--" if quad else "-"), marker="^" if quad else "o", ms=3)
+BASIS = {"line": "linear", "quad": "quadratic"}
+WEIGHT = {"cubi": "cubic", "quar": "quartic"}
+FEM_COLOURS = {"P1": "tab:gray", "Q4": "tab:brown", "P2": "black"}
+# One hue per EFG family, darker for a larger support: the family reads at a glance, dmax within it.
+EFG_SHADES = {"linear": {"1.5": "#6baed6", "2": "#2171b5", "3": "#08306b"},
+              "quadratic": {"1.5": "#fb6a4a", "2": "#cb181d", "3": "#67000d"}}
+VCI_COLOURS = {"linear": "tab:cyan", "quadratic": "tab:purple"}
+LEVER_COLOURS = ("tab:orange", "tab:green", "tab:pink", "tab:olive", "gold", "teal", "tab:purple", "tab:cyan")
+MARKERS = {"1.5": "v", "1.7": "D", "2": "o", "3": "^"}
+LEVER_WORDS = (("-vci", "consistent integration, order {}"), ("-amd", "AMD ordering"), ("-metis", "METIS ordering"),
+               ("-g", "{0} x {0} Gauss"), ("-c", "cells of {} spacings"))
+
+
+def parts(label):
+    """(method, basis, weight, dmax) of an EFG label such as 'EFG-amd line cubi d2'."""
+    method, basis, weight, dmax = label.split(" ")
+    return method, BASIS.get(basis, basis), WEIGHT.get(weight, weight), dmax[1:]
+
+
+def is_efg(label):
+    return label.startswith("EFG")
 
 
 def is_lever(label):
@@ -153,28 +169,98 @@ def is_lever(label):
     return label.startswith("EFG-") and not label.startswith("EFG-vci")
 
 
+def legend_name(label):
+    if not is_efg(label):
+        return {"P1": "FEM P1", "Q4": "FEM Q4", "P2": "FEM P2"}.get(label, label)
+    method, basis, weight, dmax = parts(label)
+    name = "EFG %s, %s weight, dmax %s" % (basis, weight, dmax)
+    extras = []
+    rest = method[3:]
+    for key, words in LEVER_WORDS:
+        while key in rest:
+            at = rest.index(key) + len(key)
+            digits = ""
+            while at < len(rest) and rest[at].isdigit():
+                digits += rest[at]
+                at += 1
+            extras.append(words.format(digits))
+            rest = rest.replace(key + digits, "", 1)
+    return name + ("; " + ", ".join(extras) if extras else "")
+
+
+def style(label, lever_index=None):
+    if not is_efg(label):
+        return dict(color=FEM_COLOURS.get(label, "k"), lw=2.2, ls="-", marker="s", ms=4)
+    method, basis, weight, dmax = parts(label)
+    ls = "--" if weight == "quartic" else "-"
+    if lever_index is not None:
+        return dict(color=LEVER_COLOURS[lever_index % len(LEVER_COLOURS)], lw=1.3, ls=":" if lever_index >= 8 else "-",
+                    marker="^" if basis == "quadratic" else "o", ms=4)
+    if method.startswith("EFG-vci"):
+        return dict(color=VCI_COLOURS[basis], lw=1.8, ls="-.", marker=MARKERS.get(dmax, "o"), ms=5)
+    return dict(color=EFG_SHADES.get(basis, {}).get(dmax, "tab:blue"), lw=1.5, ls=ls, marker=MARKERS.get(dmax, "o"), ms=4)
+
+
+def panels_of(runs):
+    """The plot's panels: (title, x column, [(problem, label)]), a few lines each."""
+    panels = []
+    for problem, configs in runs.items():
+        have = [label for label in configs]
+
+        def pick(test, problem=problem, have=have):
+            return [(problem, label) for label in have if test(label)]
+
+        plain = lambda basis, weight=None: lambda l: (l.split(" ")[0] == "EFG" and parts(l)[1] == basis  # noqa: E731
+                                                      and (weight is None or parts(l)[2] == weight))
+        fem = pick(lambda l: not is_efg(l))
+        p2 = pick(lambda l: l == "P2")
+        d2 = lambda basis, weight="cubic": lambda l: plain(basis, weight)(l) and parts(l)[3] == "2"  # noqa: E731
+        panels.append(("%s: FEM and EFG linear (cubic weight)" % problem, "t_total_s", fem + pick(plain("linear", "cubic"))))
+        panels.append(("%s: EFG quadratic (cubic weight)" % problem, "t_total_s", p2 + pick(plain("quadratic", "cubic"))))
+        panels.append(("%s: cubic against quartic weight, dmax 2" % problem, "t_total_s",
+                       p2 + pick(d2("linear", "cubic")) + pick(d2("linear", "quartic")) + pick(d2("quadratic", "cubic"))
+                       + pick(d2("quadratic", "quartic"))))
+        panels.append(("%s: consistent integration" % problem, "t_total_s",
+                       p2 + pick(d2("linear")) + pick(d2("quadratic")) + pick(lambda l: l.startswith("EFG-vci"))))
+    for problem, configs in runs.items():
+        for basis in ("linear", "quadratic"):
+            levers = [(problem, l) for l in configs if is_lever(l) and parts(l)[1] == basis]
+            if levers:
+                base = [(problem, l) for l in configs if l in ("P2", "EFG %s cubi d2" % basis[:4])]
+                panels.append(("%s: levers, EFG %s" % (problem, basis), "t_total_s", base + levers))
+    for problem, configs in runs.items():
+        chosen = [l for l in configs if not is_efg(l) or l in ("EFG line cubi d2", "EFG quad cubi d2")
+                  or l.startswith("EFG-vci2 quad cubi d2")]
+        panels.append(("%s: error against system size" % problem, "dofs", [(problem, l) for l in chosen]))
+    return [p for p in panels if p[2]]
+
+
 def plot(runs, png):
-    problems = list(runs)
-    fig, axes = plt.subplots(len(problems), 3, figsize=(22, 6.5 * len(problems)), squeeze=False)
-    panels = (("t_total_s", "total time [s]", False), ("dofs", "DOFs", False), ("t_total_s", "total time [s]", True))
-    for row, problem in enumerate(problems):
-        for col, (xkey, xlabel, levers) in enumerate(panels):
-            ax = axes[row][col]
-            for label, rows in runs[problem].items():
-                baseline = label in ("P2", "EFG line cubi d2", "EFG quad cubi d2")
-                if is_lever(label) != levers and not (levers and baseline):
-                    continue
-                ax.loglog([r[xkey] for r in rows], [r["err_energy"] for r in rows], label=label, **style(label))
-            for t in TARGETS:
-                ax.axhline(t, color="0.7", lw=0.8, zorder=0)
-            ax.set_xlabel(xlabel)
-            ax.set_ylabel("relative energy error")
-            ax.set_title("%s: energy error against %s%s" % (problem, xlabel.split(" [")[0], " (levers)" if levers else ""))
-            ax.grid(True, which="both", alpha=0.3)
-            if col > 0 and ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=7, ncol=2, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    panels = panels_of(runs)
+    columns = 4
+    rows = (len(panels) + columns - 1) // columns
+    fig, axes = plt.subplots(rows, columns, figsize=(5.4 * columns, 6.4 * rows), squeeze=False, layout="constrained")
+    for ax, (title, xkey, lines) in zip(axes.flat, panels):
+        levers = 0
+        for problem, label in lines:
+            lever = is_lever(label)
+            data = runs[problem][label]
+            ax.loglog([r[xkey] for r in data], [r["err_energy"] for r in data], label=legend_name(label),
+                      **style(label, levers if lever else None))
+            levers += lever
+        for t in TARGETS:
+            ax.axhline(t, color="0.75", lw=0.8, zorder=0)
+        ax.set_xlabel("total wall time [s]" if xkey == "t_total_s" else "degrees of freedom")
+        ax.set_ylabel("relative energy-norm error [-]")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+        # Below the panel, never over the data.
+        ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1, frameon=False)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    fig.suptitle("Energy-norm error against run time: FEM (grey, brown, black), EFG linear (blues) and quadratic "
+                 "(reds), darker = larger support; grey lines at 1e-2, 1e-3, 1e-4", fontsize=11)
+    fig.savefig(png, dpi=100)
 
 
 def main():

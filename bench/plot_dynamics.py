@@ -35,11 +35,11 @@ def main():
             for r in rs:
                 ax.annotate(f"m={r['modes']}", (float(r["time_s"]), float(r["error"])), fontsize=7,
                             xytext=(3, 3), textcoords="offset points")
-    ax.set_xlabel("wall time of one thread, seconds (modes + discretisation + 16 frames)")
-    ax.set_ylabel("RMS displacement error / largest displacement")
+    ax.set_xlabel("wall time of one thread [s]\n(modes + discretisation + 16 frames)")
+    ax.set_ylabel("RMS displacement error / largest displacement [-]")
     ax.set_title(f"EFG cantilever, {largest} nodes: estimation error against run time")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, title="path, estimator", title_fontsize=8)
     fig.tight_layout()
     fig.savefig(f"{out}/dynamics.png", dpi=120)
 
@@ -52,7 +52,7 @@ def main():
         rs.sort(key=lambda r: int(r["model_states"]))
         ax.loglog([int(r["model_states"]) for r in rs], [float(r["time_s"]) for r in rs], "o-", label=label)
     ax.set_xlabel("states of the full model (2 x unknowns)")
-    ax.set_ylabel("seconds: set-up + Kalman + RTS smoother, 16 frames")
+    ax.set_ylabel("time of set-up + Kalman + RTS smoother [s]\n(16 frames)")
     ax.set_title("Where each path stops being practical")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)

@@ -40,7 +40,7 @@ def error_plot(rows, out):
         ax.plot([int(r["increment"]) for r in rs], [100 * float(r["rel_l2_err_rr"]) for r in rs],
                 STYLES.get(method, "o-"), label=LABELS[method])
     ax.set_xlabel("increment (inner radius driven down in equal steps)")
-    ax.set_ylabel("relative L2 error of eps_rr, %")
+    ax.set_ylabel("relative L2 error of the radial strain [%]")
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
     ax.legend()
@@ -70,15 +70,21 @@ def map_plot(samples_by_method, out):
             panels.append((title, grid_of(samples_by_method[method], "computed")))
     values = [z for _, (_, _, Z) in panels for row in Z for z in row]
     lo, hi = min(values), max(values)
+    # A signed strain gets a diverging map, white at zero and symmetric, so sign and magnitude
+    # read directly; a one-signed one keeps viridis.
+    cmap = "viridis"
+    if lo < 0 < hi:
+        cmap, bound = "RdBu_r", max(-lo, hi)
+        lo, hi = -bound, bound
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels) + 1, 4.4), squeeze=False)
     mesh = None
     for ax, (title, (X, Y, Z)) in zip(axes[0], panels):
-        mesh = ax.pcolormesh(X, Y, Z, vmin=lo, vmax=hi, cmap="viridis", shading="gouraud")
+        mesh = ax.pcolormesh(X, Y, Z, vmin=lo, vmax=hi, cmap=cmap, shading="gouraud")
         ax.set_aspect("equal")
         ax.set_title(title)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.colorbar(mesh, ax=axes[0].tolist(), label="radial strain eps_rr of the last increment")
+        ax.set_xlabel("x [length units of the radii]")
+    axes[0][0].set_ylabel("y [length units of the radii]")
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="radial strain eps_rr [-], last increment")
     fig.savefig(out + "/large_deformation_map.png", dpi=120)
 
 

@@ -27,11 +27,11 @@ def main():
     for ax, snr in zip(axes[0], snrs):
         panel = [r for r in rows if float(r["snr"]) == snr]
         spacing_lines(ax, panel, "line", "time_s", "epe_px", styles, annotated=("efg smoother", "fem smoother"))
-        ax.set_title(f"SNR {snr:g}")
-        ax.set_xlabel("seconds for 16 frames, one thread (synthesis excluded)")
+        ax.set_title(f"SNR {snr:g} dB")
+        ax.set_xlabel("time for 16 frames [s], one thread\n(synthesis excluded)")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].set_ylabel("mean end-point error over the wall, px")
-    axes[0][-1].legend(fontsize=8)
+    axes[0][0].set_ylabel("mean end-point error over the wall [px]")
+    axes[0][-1].legend(fontsize=8, title="model, estimator", title_fontsize=8)
     fig.suptitle("LV tracking on the tagged-MRI phantom: error against run time over node spacings")
     fig.tight_layout()
     fig.savefig(f"{out}/lv.png", dpi=120)
