@@ -1,8 +1,9 @@
 // The elastic annulus (efg/apps/annulus.hpp) on a ring phantom: with no arguments a 128 x 128
 // circular ring (inner radius 26 px, wall 12 px) at 5 dB, initial contours 15 % inside / outside
 // the true ones; --method fem runs the P1 baseline. Writes into --out (default: the working
-// directory) annulus.png (image, initial contours red, final ones green with their particles as
-// dots) and annulus.csv (boundary, x, y of the final particles); the last line printed is
+// directory) annulus.png (image; the true contours blue, the initial ones red, the final inner
+// green and outer orange, the nodes as yellow dots; a legend) and annulus.csv (boundary, x, y of
+// the final particles); the last line printed is
 //   annulus method=efg nodes=... iterations=... dice=... mcd_inner_px=... mcd_outer_px=... hausdorff_px=... time_s=...
 #include <cmath>
 #include <cstdio>
@@ -79,10 +80,18 @@ int main(int argc, char** argv) {
                                                   : apps::segment_annulus(image, inner, outer, options, forces);
     const apps::AnnulusMetrics m = apps::annulus_metrics(r, truth[0], truth[1], ph.mask);
 
-    std::vector<vision::OverlayCurve> curves{{inner, true, vision::Rgb{255, 40, 40}, 1, 0},
-                                             {outer, true, vision::Rgb{255, 40, 40}, 1, 0},
-                                             {r.inner, true, vision::Rgb{40, 220, 40}, 1, 3},
-                                             {r.outer, true, vision::Rgb{40, 220, 40}, 1, 3}};
+    const vision::Rgb truth_colour{0, 170, 255}, initial_colour{255, 40, 40}, inner_colour{40, 220, 40},
+        outer_colour{255, 140, 0}, node_colour{255, 230, 0};
+    // Drawn in this order: nodes under the wide result lines, the truth thin on top.
+    vision::Contour nodes;
+    for (Eigen::Index i = 0; i < r.nodes.cols(); ++i) nodes.push_back(r.nodes.col(i));
+    const std::vector<vision::OverlayCurve> curves{{inner, true, initial_colour, 1, 0, "initial contours"},
+                                                   {outer, true, initial_colour, 1, 0, "initial contours"},
+                                                   {nodes, false, node_colour, 0, 2, "nodes"},
+                                                   {r.inner, true, inner_colour, 3, 0, "inner result"},
+                                                   {r.outer, true, outer_colour, 3, 0, "outer result"},
+                                                   {truth[0], true, truth_colour, 1, 0, "ground truth"},
+                                                   {truth[1], true, truth_colour, 1, 0, "ground truth"}};
     std::filesystem::create_directories(out);
     const std::string prefix = (std::filesystem::path(out) / "annulus").string();
     vision::save_overlay(prefix + ".png", image.cwiseMax(0.0).cwiseMin(1.0), curves, 4);

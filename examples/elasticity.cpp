@@ -16,7 +16,7 @@
 //                                    raster of sample points with displacement, stress and the
 //                                    exact sigma_xx; the run's statement as attributes
 //   cantilever.xmf, cantilever_points.xmf   their XDMF grids (ParaView's Xdmf3 reader, meshio)
-//   sigma_xx.png                     the sigma_xx field over the beam, colour-mapped (blue
+//   sigma_xx.png                     the sigma_xx field over the beam with a colour bar and axes (blue
 //                                    compression, red tension, symmetric range), x to the right
 //
 // Run with no arguments; see --help for the options.
@@ -64,22 +64,6 @@ struct Settings {
   std::string out = ".";
   int image_width = 960;
 };
-
-// sigma_xx on a width x height raster of the beam as a colour PNG: values mapped to [0, 1]
-// over the symmetric range [-smax, smax] (0 in the middle) and coloured by OpenCV's JET map.
-// efg::vision::save_image writes gray only, so the colour map is applied here with OpenCV
-// (reached through efg/vision/image.hpp, the one header of efg that includes it).
-void save_colour_field(const std::string& path, const Eigen::ArrayXXd& field, double smax) {
-  cv::Mat gray(static_cast<int>(field.rows()), static_cast<int>(field.cols()), CV_8UC1);
-  for (Index r = 0; r < field.rows(); ++r)
-    for (Index c = 0; c < field.cols(); ++c) {
-      const double t = std::clamp(0.5 + 0.5 * field(r, c) / smax, 0.0, 1.0);
-      gray.at<std::uint8_t>(static_cast<int>(r), static_cast<int>(c)) = static_cast<std::uint8_t>(std::lround(255 * t));
-    }
-  cv::Mat colour;
-  cv::applyColorMap(gray, colour, cv::COLORMAP_JET);
-  EFG_REQUIRE(cv::imwrite(path, colour), "elasticity: cannot write '", path, "'");
-}
 
 template <class Basis, class Weight>
 int run(const Settings& s) {
@@ -201,7 +185,14 @@ int run(const Settings& s) {
   const std::filesystem::path h5 = std::filesystem::path(s.out) / "cantilever.h5";
   efg::io::write_node_data(h5, data);
   const std::string png = (std::filesystem::path(s.out) / "sigma_xx.png").string();
-  save_colour_field(png, sxx, smax);
+  // Symmetric range: white is zero stress (the neutral axis), blue compression, red tension.
+  efg::vision::ColourMapOptions picture;
+  picture.title = "sigma_xx [units of E]";  // the beam has no unit system of its own
+  picture.colours = efg::vision::ColourScale::diverging;
+  picture.scale = 1;
+  picture.axes = efg::vision::FieldAxes{beam.L / width, {0.5 * beam.L / width, beam.D / 2 - 0.5 * beam.D / height}, true,
+                                        "length units"};
+  efg::vision::save_colour_map(png, sxx, efg::vision::Mask::Constant(height, width, true), -smax, smax, picture);
   std::printf("  wrote %s, %s, %s and %s (sigma_xx from %.4g to %.4g, colour range +-%.4g)\n", h5.string().c_str(),
               efg::io::xdmf_path_for(h5).string().c_str(), efg::io::xdmf_points_path_for(h5).string().c_str(), png.c_str(),
               sxx.minCoeff(), sxx.maxCoeff(), smax);

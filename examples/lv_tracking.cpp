@@ -4,9 +4,11 @@
 // which does not yet find the endocardium there); tag crossings tracked; the EFG model, its modal state space and the Kalman filter + RTS smoother estimate the
 // motion (--model fem: the P1 FEM baseline LVFemModel on the same wall instead of the EFG model);
 // errors against the phantom's exact displacement and strain. Writes into --out:
-//   fig5_frame0.png            frame 0 with the segmented contours, the nodes and the crossings
+//   fig5_frame0.png            frame 0 with the wall contours, the nodes and the crossings (tag-tag,
+//                              tag-boundary), a legend
 //   fig6_displacement_KK.png   displacement from frame KK to KK+1 (arrows x 4) for KK = 1, 5, 9, 13
-//   fig6_radial_strain_KK.png  E_rr w.r.t. end diastole at frames 1, 5, 9, 13 (one colour scale)
+//   fig6_radial_strain_KK.png  E_rr w.r.t. end diastole at frames 1, 5, 9, 13 (one symmetric
+//                              blue-white-red scale, colour bar, axes in px)
 //   frames.csv                 per frame: crossings, end-point error, strain errors, raw-crossing error
 //   lv_series.h5, lv_series.xmf   (with the hdf5 component) the nodes moved to every frame with
 //                              their displacement and E_rr, E_cc, E_rc w.r.t. end diastole: a
@@ -14,6 +16,8 @@
 // The last line printed is
 //   lv frames=16 nodes=... crossings=... epe_px=... strain_err_pp=... time_s=...
 // (strain_err_pp: mean of the radial and circumferential errors, each also printed).
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -190,30 +194,59 @@ int main(int argc, char** argv) {
       }
       const apps::LVErrors& total = errors.mean;
 
-      // Fig. 5: frame 0, contours (green), nodes (yellow dots), crossings (red dots).
-      std::vector<vision::OverlayCurve> fig5{{ed.endocardium, true, {40, 220, 40}, 1, 0},
-                                             {ed.epicardium, true, {40, 220, 40}, 1, 0}};
-      for (Index i = 0; i < model.nodes().cols(); ++i) fig5.push_back({{model.nodes().col(i)}, false, {250, 220, 0}, 1, 1});
-      for (const auto& c : r.crossings[0]) fig5.push_back({{c.position}, false, {255, 40, 40}, 1, 2});
+      // Fig. 5: frame 0, nodes (small yellow dots) under the model's wall contours (green) and the
+      // true wall (blue, thin), the crossings on top (tag-tag red, tag-boundary magenta: these lie
+      // on the contours), with a legend.
+      std::vector<vision::OverlayCurve> fig5;
+      vision::Contour node_points;
+      for (Index i = 0; i < model.nodes().cols(); ++i) node_points.push_back(model.nodes().col(i));
+      fig5.push_back({node_points, false, {250, 220, 0}, 0, 1, model_name == "fem" ? "FEM nodes" : "EFG nodes"});
+      const std::string wall_label = segment ? "segmented wall" : "wall (true ED contours)";
+      fig5.push_back({ed.endocardium, true, {40, 220, 40}, 2, 0, wall_label});
+      fig5.push_back({ed.epicardium, true, {40, 220, 40}, 2, 0, wall_label});
+      if (segment)
+        for (const vision::Contour& c : {phantom.endocardium(0), phantom.epicardium(0)})
+          fig5.push_back({c, true, {0, 170, 255}, 1, 0, "true wall"});
+      for (const auto& c : r.crossings[0])
+        fig5.push_back(c.kind == vision::CrossingKind::tag_tag
+                           ? vision::OverlayCurve{{c.position}, false, {255, 40, 40}, 0, 2, "tag-tag crossings"}
+                           : vision::OverlayCurve{{c.position}, false, {230, 60, 230}, 0, 2, "tag-boundary crossings"});
       vision::save_overlay(out + "/fig5_frame0.png", frames[0].cwiseMax(0.0).cwiseMin(1.0), fig5, 4);
-      // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps.
-      for (int k : {1, 5, 9, 13}) {
+      // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps
+      // (signed, so blue-white-red with white at zero; one range for the four frames, from the
+      // largest |E_rr| among them, so that they compare).
+      const std::array<int, 4> shown{1, 5, 9, 13};
+      std::vector<Eigen::ArrayXXd> radial_maps;
+      double largest_strain = 0;
+      for (int k : shown) {
+        Eigen::ArrayXXd radial = Eigen::ArrayXXd::Constant(size, size, std::nan(""));
+        for (const Eigen::Vector2d& X : wall) {
+          const double e = model.polar_strain(r.displacement[static_cast<std::size_t>(k)], X).radial;
+          radial(static_cast<Index>(X.y()), static_cast<Index>(X.x())) = e;
+          if (std::isfinite(e)) largest_strain = std::max(largest_strain, std::abs(e));
+        }
+        radial_maps.push_back(std::move(radial));
+      }
+      const double strain_bound = std::max(0.01, std::ceil(largest_strain / 0.05) * 0.05);  // a round bound
+      for (std::size_t m = 0; m < shown.size(); ++m) {
+        const int k = shown[m];
         std::vector<vision::OverlayCurve> arrows;
         const Eigen::VectorXd step = r.displacement[static_cast<std::size_t>(k + 1)] - r.displacement[static_cast<std::size_t>(k)];
         for (Index i = 0; i < model.nodes().cols(); ++i) {
           const Eigen::Vector2d X = model.nodes().col(i);
           const Eigen::Vector2d at = X + model.displacement(r.displacement[static_cast<std::size_t>(k)], X);
-          arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0});
+          arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0,
+                            "displacement to the next frame (x 4)"});
         }
         char name[64];
         std::snprintf(name, sizeof name, "/fig6_displacement_%02d.png", k);
         vision::save_overlay(out + name, frames[static_cast<std::size_t>(k)].cwiseMax(0.0).cwiseMin(1.0), arrows, 4);
-        Eigen::ArrayXXd radial = Eigen::ArrayXXd::Constant(size, size, std::nan(""));
-        for (const Eigen::Vector2d& X : wall)
-          radial(static_cast<Index>(X.y()), static_cast<Index>(X.x())) =
-              model.polar_strain(r.displacement[static_cast<std::size_t>(k)], X).radial;
         std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
-        vision::save_colour_map(out + name, radial, truth_mask && model_mask, -0.1, 0.6, {}, 4);
+        vision::ColourMapOptions strain_map;
+        strain_map.title = "radial strain E_rr [-], frame " + std::to_string(k) + " (on the ED wall)";
+        strain_map.axes = vision::FieldAxes{};  // pixels of the ED frame
+        vision::save_colour_map(out + name, radial_maps[m], truth_mask && model_mask, -strain_bound, strain_bound,
+                                strain_map);
       }
 #ifdef EFG_EXAMPLE_HAVE_HDF5
       write_series(out + "/lv_series.h5", model, r, snr);

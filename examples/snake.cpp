@@ -6,10 +6,12 @@
 // is the gradient vector flow of the edge map |grad(G_sigma * I)|^2. The initial contour is a
 // circle (--circle cx,cy,r; default: centred, radius 0.45 of the smaller side) or a CSV file of
 // x,y points (--init). Writes into --out (default: the working directory) snake.png (image with
-// the initial contour in red, the final one in green and its particles in yellow) and snake.csv
+// the initial contour in red, the final one in green, its particles as yellow dots, the true
+// contour of a phantom in blue, and a legend) and snake.csv
 // (the final contour, x,y per line). The last line printed sums the run up, e.g.
 //   snake method=efg particles=64 iterations=120 dice=0.97 hausdorff_px=1.8 mean_dist_px=0.6 time_s=0.03
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -68,7 +70,7 @@ void write_points(const std::string& path, const Eigen::Matrix2Xd& points) {
 int main(int argc, char** argv) {
   std::string image_path, init_path, phantom = "u", method = "efg", ends = "closed", out = ".";
   std::vector<double> circle;
-  int size = 128, scale = 3;
+  int size = 128, scale = 4;
   double snr_db = 5, sigma = 2, mu = 0.2;
   std::uint64_t seed = 7;
   apps::SnakeOptions options;
@@ -145,12 +147,16 @@ int main(int argc, char** argv) {
     const bool closed = options.ends == apps::ContourEnds::closed;
     std::filesystem::create_directories(out);
     const std::string output = (std::filesystem::path(out) / "snake").string();
-    vision::save_overlay(output + ".png", image.cwiseMax(0.0).cwiseMin(1.0),
-                         std::vector<vision::OverlayCurve>{
-                             {apps::to_contour(initial), closed, vision::Rgb{255, 40, 40}, 1, 0},
-                             {apps::to_contour(result.particles), closed, vision::Rgb{255, 220, 0}, 1, 1},
-                             {apps::to_contour(result.contour), closed, vision::Rgb{40, 220, 40}, 1, 0}},
-                         scale);
+    // Drawn in this order: the truth (when known) last, as a thin line over the wider result.
+    std::vector<vision::OverlayCurve> curves{
+        {apps::to_contour(initial), closed, vision::Rgb{255, 40, 40}, 1, 0, "initial contour"},
+        {apps::to_contour(result.contour), closed, vision::Rgb{40, 220, 40}, 3, 0, "final snake"},
+        {apps::to_contour(result.particles), closed, vision::Rgb{255, 220, 0}, 0, std::clamp(scale / 2, 1, 4),
+         "particles"}};
+    if (truth)
+      for (const vision::Contour& c : truth->contours)
+        curves.push_back({c, true, vision::Rgb{0, 170, 255}, 1, 0, "ground truth"});
+    vision::save_overlay(output + ".png", image.cwiseMax(0.0).cwiseMin(1.0), curves, scale);
     write_points(output + ".csv", result.contour);
     std::printf("wrote %s.png and %s.csv; stop=%s, adaptations=%d, last movement %.3g px\n", output.c_str(),
                 output.c_str(), apps::to_string(result.stop), result.adaptations, result.movement);

@@ -282,23 +282,29 @@ TEST_F(ImageFiles, ColourMapWithBarAndBadInput) {
     for (Index c = 0; c < 6; ++c) values(r, c) = c / 5.0;
   efg::vision::Mask mask = efg::vision::Mask::Constant(4, 6, true);
   mask(0, 0) = false;
-  efg::vision::save_colour_map(path("map.png"), values, mask, 0.0, 1.0, {}, 2);
+  efg::vision::ColourMapOptions options;
+  options.scale = 2;
+  efg::vision::save_colour_map(path("map.png"), values, mask, 0.0, 1.0, options);
   const cv::Mat out = cv::imread(path("map.png"), cv::IMREAD_COLOR);
-  ASSERT_EQ(out.rows, 8);
-  EXPECT_GT(out.cols, 12 + 16) << "map and colour bar";
-  EXPECT_EQ(out.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 0)) << "masked pixel";
+  const auto layout = efg::vision::detail::colour_map_layout(4, 6, 0.0, 1.0, options);
+  ASSERT_EQ(out.rows, layout.canvas.height);
+  ASSERT_EQ(out.cols, layout.canvas.width);
+  EXPECT_EQ(layout.map.size(), cv::Size(12, 8));
+  EXPECT_GT(layout.bar.x, layout.map.x + 12) << "colour bar right of the map";
+  const cv::Mat map = out(layout.map);
+  EXPECT_EQ(map.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 0)) << "masked pixel";
   cv::Mat level(1, 2, CV_8UC1), ramp;
   level.at<std::uint8_t>(0, 0) = 0;
   level.at<std::uint8_t>(0, 1) = 255;
   cv::applyColorMap(level, ramp, cv::COLORMAP_VIRIDIS);
-  EXPECT_EQ(out.at<cv::Vec3b>(2, 0), ramp.at<cv::Vec3b>(0, 0)) << "lo end";
-  EXPECT_EQ(out.at<cv::Vec3b>(2, 11), ramp.at<cv::Vec3b>(0, 1)) << "hi end";
+  EXPECT_EQ(map.at<cv::Vec3b>(2, 0), ramp.at<cv::Vec3b>(0, 0)) << "lo end";
+  EXPECT_EQ(map.at<cv::Vec3b>(2, 11), ramp.at<cv::Vec3b>(0, 1)) << "hi end";
   EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, mask, 1.0, 1.0); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("range [1, 1]")));
   EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, efg::vision::Mask(3, 6), 0.0, 1.0); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("mask 3 x 6")));
-  EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, mask, 0.0, 1.0, {}, 0); },
+  options.scale = 0;
+  EXPECT_THAT([&] { efg::vision::save_colour_map(path("m.png"), values, mask, 0.0, 1.0, options); },
               testing::ThrowsMessage<efg::Error>(HasSubstr("scale = 0")));
 }
-
 }  // namespace

@@ -1,5 +1,6 @@
 #pragma once
-// Image files through OpenCV: grayscale loading and saving, and contour overlays for results.
+// Image files through OpenCV: grayscale loading and saving, contour overlays with legends, and
+// colour maps of fields with a colour bar, units and axes.
 // The only efg header that includes OpenCV (link efg::vision).
 //
 // Images are Eigen::ArrayXXd with rows = y and cols = x; pixel (r, c) has its centre at x = c, y = r.
@@ -12,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <string>
 #include <system_error>
@@ -39,8 +41,10 @@ struct OverlayCurve {
   Contour points;
   bool closed = true;
   Rgb colour{};
-  int thickness = 1;      ///< line width in output pixels
-  int marker_radius = 0;  ///< > 0 draws a dot of this radius (output pixels) at every point
+  int thickness = 1;      ///< line width in output pixels; 0 draws the markers only (particles, nodes)
+  int marker_radius = 0;  ///< > 0 draws a filled dot of this radius (output pixels) at every point
+  /// Shown in a legend below the picture; curves sharing a label get one entry (e.g. one per node).
+  std::string label{};
 };
 
 /// Limits of load_image.
@@ -255,32 +259,137 @@ inline Eigen::ArrayXXd load_image(const std::string& path, const ImageLoadOption
 
 namespace detail {
 
-// Draws the curves on a BGR image enlarged `scale` times from pixel coordinates: the pixel
-// centre c of the input is at scale * c + (scale - 1) / 2 in the output.
-inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves, int scale, const char* who) {
+inline cv::Scalar to_bgr(const Rgb& c) { return cv::Scalar(c.b, c.g, c.r); }
+
+// A curve's dots: filled, with a dark rim from radius 2 up so that they stand out on any
+// background and differ from a line of the same colour.
+inline void draw_marker(cv::Mat& out, cv::Point centre, int radius, const Rgb& colour, int shift) {
+  if (radius >= 2) cv::circle(out, centre, (radius + 1) << shift, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA, shift);
+  cv::circle(out, centre, radius << shift, to_bgr(colour), cv::FILLED, cv::LINE_AA, shift);
+}
+
+// Draws the curves on a BGR image enlarged `scale` times from pixel coordinates, the input's
+// pixel (0, 0) at `offset`: the pixel centre c of the input is at scale * c + (scale - 1) / 2.
+inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves, int scale, const char* who,
+                        cv::Point offset = {0, 0}) {
   constexpr int kShift = 4;  // OpenCV fixed-point fraction bits for sub-pixel drawing
   constexpr double kOne = 1 << kShift;
   for (std::size_t k = 0; k < curves.size(); ++k) {
     const OverlayCurve& curve = curves[k];
-    EFG_REQUIRE(curve.thickness >= 1 && curve.marker_radius >= 0, who, ": curve ", k, " has thickness ",
-                curve.thickness, " and marker_radius ", curve.marker_radius, ", expected >= 1 and >= 0");
+    EFG_REQUIRE(curve.thickness >= 0 && curve.marker_radius >= 0 && curve.thickness + curve.marker_radius > 0, who,
+                ": curve ", k, " has thickness ", curve.thickness, " and marker_radius ", curve.marker_radius,
+                ", expected >= 0 each and a line or markers (not both 0)");
     std::vector<cv::Point> points;
     points.reserve(curve.points.size());
     for (std::size_t i = 0; i < curve.points.size(); ++i) {
       const Eigen::Vector2d& p = curve.points[i];
       EFG_REQUIRE(p.allFinite() && std::abs(p.x()) < 1e6 && std::abs(p.y()) < 1e6, who, ": curve ", k,
                   " point ", i, " = (", p.x(), ", ", p.y(), ") is not finite or far outside the image");
-      const double x = scale * p.x() + (scale - 1) / 2.0, y = scale * p.y() + (scale - 1) / 2.0;
+      const double x = scale * p.x() + (scale - 1) / 2.0 + offset.x, y = scale * p.y() + (scale - 1) / 2.0 + offset.y;
       points.emplace_back(static_cast<int>(std::lround(x * kOne)), static_cast<int>(std::lround(y * kOne)));
     }
     if (points.empty()) continue;
-    const cv::Scalar bgr(curve.colour.b, curve.colour.g, curve.colour.r);
-    cv::polylines(colour, std::vector<std::vector<cv::Point>>{points}, curve.closed, bgr, curve.thickness, cv::LINE_AA,
-                  kShift);
+    if (curve.thickness > 0)
+      cv::polylines(colour, std::vector<std::vector<cv::Point>>{points}, curve.closed, to_bgr(curve.colour),
+                    curve.thickness, cv::LINE_AA, kShift);
     if (curve.marker_radius > 0)
-      for (const cv::Point& p : points)
-        cv::circle(colour, p, curve.marker_radius << kShift, bgr, cv::FILLED, cv::LINE_AA, kShift);
+      for (const cv::Point& p : points) draw_marker(colour, p, curve.marker_radius, curve.colour, kShift);
   }
+}
+
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr double kFontScale = 0.45;
+const cv::Scalar kInk(0, 0, 0);
+
+inline cv::Size text_size(const std::string& text) {
+  int baseline = 0;
+  return cv::getTextSize(text, kFont, kFontScale, 1, &baseline);
+}
+
+inline void put_text(cv::Mat& out, const std::string& text, cv::Point baseline_left) {
+  cv::putText(out, text, baseline_left, kFont, kFontScale, kInk, 1, cv::LINE_AA);
+}
+
+inline std::string format_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", v);
+  return text;
+}
+
+// About `target` round values (1, 2 or 5 times a power of ten apart) within [lo, hi].
+inline std::vector<double> round_ticks(double lo, double hi, int target) {
+  const double raw = (hi - lo) / std::max(1, target - 1);
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = 10 * decade;
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * decade >= raw) {
+      step = m * decade;
+      break;
+    }
+  std::vector<double> ticks;
+  for (double t = std::ceil(lo / step - 1e-9) * step; t <= hi + 1e-9 * step; t += step)
+    ticks.push_back(std::abs(t) < 1e-9 * step ? 0.0 : t);  // an exact 0, not -1e-17
+  return ticks;
+}
+
+// The entries of the legend: the first curve of each distinct non-empty label, in order.
+inline std::vector<const OverlayCurve*> legend_entries(const std::vector<OverlayCurve>& curves) {
+  std::vector<const OverlayCurve*> entries;
+  for (const OverlayCurve& c : curves)
+    if (!c.label.empty() && std::none_of(entries.begin(), entries.end(),
+                                         [&](const OverlayCurve* e) { return e->label == c.label; }))
+      entries.push_back(&c);
+  return entries;
+}
+
+// The legend as a white strip of at least `width` columns (none when no curve has a label):
+// a swatch (a line, a dot or both, as the curve is drawn) and the label per entry, wrapped
+// into rows, inside a grey frame.
+inline cv::Mat render_legend(const std::vector<OverlayCurve>& curves, int width) {
+  const std::vector<const OverlayCurve*> entries = legend_entries(curves);
+  if (entries.empty()) return {};
+  constexpr int pad = 6, swatch = 26, gap = 6, spacing = 14, row_height = 20;
+  std::vector<int> entry_width;
+  int widest = 0;
+  for (const OverlayCurve* e : entries) {
+    entry_width.push_back(swatch + gap + text_size(e->label).width);
+    widest = std::max(widest, entry_width.back());
+  }
+  width = std::max(width, widest + 4 * pad);
+  // Rows: entries placed left to right, a new row when the next does not fit.
+  std::vector<cv::Point> origin;
+  int x = 2 * pad, y = 2 * pad;
+  for (int w : entry_width) {
+    if (x > 2 * pad && x + w > width - 2 * pad) {
+      x = 2 * pad;
+      y += row_height;
+    }
+    origin.emplace_back(x, y);
+    x += w + spacing;
+  }
+  cv::Mat out(y + row_height + 2 * pad, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::rectangle(out, cv::Rect(pad, pad, width - 2 * pad, out.rows - 2 * pad), cv::Scalar(150, 150, 150), 1);
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    const OverlayCurve& e = *entries[k];
+    const int mid = origin[k].y + row_height / 2;
+    if (e.thickness > 0)
+      cv::line(out, {origin[k].x, mid}, {origin[k].x + swatch, mid}, to_bgr(e.colour), std::max(2, e.thickness),
+               cv::LINE_AA);
+    if (e.marker_radius > 0)
+      draw_marker(out, {origin[k].x + swatch / 2, mid}, std::max(2, e.marker_radius), e.colour, 0);
+    put_text(out, e.label, {origin[k].x + swatch + gap, mid + text_size(e.label).height / 2});
+  }
+  return out;
+}
+
+// `picture` with the legend of `curves` below it (both padded white to one width).
+inline cv::Mat with_legend(const cv::Mat& picture, const std::vector<OverlayCurve>& curves) {
+  const cv::Mat legend = render_legend(curves, picture.cols);
+  if (legend.empty()) return picture;
+  cv::Mat out(picture.rows + legend.rows, legend.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  picture.copyTo(out(cv::Rect(0, 0, picture.cols, picture.rows)));
+  legend.copyTo(out(cv::Rect(0, picture.rows, legend.cols, legend.rows)));
+  return out;
 }
 
 }  // namespace detail
@@ -292,7 +401,8 @@ inline void save_image(const std::string& path, const Eigen::ArrayXXd& img, BitD
 }
 
 /// Writes img (gray, clamped to [0, 1]) enlarged `scale` times with the curves drawn in colour
-/// (anti-aliased, sub-pixel positions). Throws efg::Error naming the path on failure.
+/// (anti-aliased, sub-pixel positions), and below it a legend of the labelled curves if any.
+/// Throws efg::Error naming the path on failure.
 inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, const std::vector<OverlayCurve>& curves,
                          int scale = 1) {
   EFG_REQUIRE(scale >= 1 && scale <= 16, "save_overlay: scale = ", scale, ", expected 1..16");
@@ -300,56 +410,228 @@ inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, co
   if (scale > 1) cv::resize(gray, gray, cv::Size(), scale, scale, cv::INTER_NEAREST);
   cv::cvtColor(gray, colour, cv::COLOR_GRAY2BGR);
   detail::draw_curves(colour, curves, scale, "save_overlay");
-  detail::write_cv(path, colour, "save_overlay");
+  detail::write_cv(path, detail::with_legend(colour, curves), "save_overlay");
 }
 
-/// Writes `values` as a colour map (OpenCV's viridis, `lo` dark to `hi` bright, clamped) where
-/// `mask` is set and black elsewhere, enlarged `scale` times, with a colour bar on the right
-/// labelled lo and hi, and the curves drawn on top as in save_overlay. One fixed scale across
-/// several maps is what makes them comparable (the seed's Fig. 6).
+/// How save_colour_map colours values.
+enum class ColourScale {
+  automatic,   ///< diverging when lo < 0 < hi, sequential otherwise
+  sequential,  ///< viridis, lo dark to hi bright
+  diverging,   ///< blue (negative) - white (zero) - red (positive)
+};
+
+/// Axis ticks along the bottom and left edges of a colour map, in the field's own length unit.
+struct FieldAxes {
+  double pixel_size = 1;         ///< length of one input pixel
+  Eigen::Vector2d origin{0, 0};  ///< (x, y) of the centre of pixel (row 0, col 0)
+  bool y_up = false;             ///< y grows upwards (row 0 is the largest y), as in mechanics
+  std::string unit = "px";       ///< written in the axis labels, "x [mm]"
+};
+
+/// The look of save_colour_map.
+struct ColourMapOptions {
+  std::string title;  ///< over the picture, with units: "sigma_xx [MPa]", "E_rr [-]"
+  ColourScale colours = ColourScale::automatic;
+  int scale = 4;                    ///< output pixels per input pixel
+  std::optional<FieldAxes> axes{};  ///< none: no axes
+  std::vector<OverlayCurve> curves{};  ///< drawn on top as in save_overlay (legend if labelled)
+  int bar_ticks = 5;                ///< about this many labelled values on the colour bar
+};
+
+namespace detail {
+
+// The diverging map: white at zero, so the sign reads at a glance and "no strain / no stress"
+// stands out; blue against red stays distinct for red-green colour blindness; lightness falls
+// with |value| on both sides, so magnitude reads as depth of colour. Stops in sRGB, linear between.
+inline cv::Vec3b diverging_colour(double u) {  // u in [0, 1], 0.5 = zero
+  static constexpr double stops[5][3] = {
+      {25, 55, 140}, {95, 145, 210}, {255, 255, 255}, {225, 115, 85}, {150, 20, 30}};
+  const double at = std::clamp(u, 0.0, 1.0) * 4;
+  const int k = std::min(3, static_cast<int>(at));
+  const double f = at - k;
+  double rgb[3];
+  for (int i = 0; i < 3; ++i) rgb[i] = (1 - f) * stops[k][i] + f * stops[k + 1][i];
+  return cv::Vec3b(static_cast<std::uint8_t>(std::lround(rgb[2])), static_cast<std::uint8_t>(std::lround(rgb[1])),
+                   static_cast<std::uint8_t>(std::lround(rgb[0])));
+}
+
+// Maps values to colours over [lo, hi]. The diverging scale is symmetric about zero
+// (+-max(|lo|, |hi|)) even for a lopsided range: equal magnitudes of either sign get equal
+// depth of colour, and the bar shows the part of the scale that [lo, hi] covers.
+class ColourScaleMap {
+public:
+  ColourScaleMap(double lo, double hi, ColourScale colours)
+      : lo_(lo),
+        hi_(hi),
+        diverging_(colours == ColourScale::diverging || (colours == ColourScale::automatic && lo < 0 && hi > 0)),
+        half_range_(std::max(std::abs(lo), std::abs(hi))) {
+    cv::Mat ramp(256, 1, CV_8UC1);
+    for (int i = 0; i < 256; ++i) ramp.at<std::uint8_t>(i, 0) = static_cast<std::uint8_t>(i);
+    cv::applyColorMap(ramp, viridis_, cv::COLORMAP_VIRIDIS);
+  }
+  bool diverging() const { return diverging_; }
+  cv::Vec3b operator()(double v) const {
+    v = std::clamp(v, lo_, hi_);
+    if (diverging_) return diverging_colour(0.5 + 0.5 * v / half_range_);
+    return viridis_.at<cv::Vec3b>(static_cast<int>(std::lround(255 * (v - lo_) / (hi_ - lo_))), 0);
+  }
+
+private:
+  double lo_, hi_;
+  bool diverging_;
+  double half_range_;
+  cv::Mat viridis_;
+};
+
+/// Where save_colour_map puts its parts (before the legend strip below).
+struct ColourMapLayout {
+  cv::Rect map;  ///< the enlarged field
+  cv::Rect bar;  ///< the colour bar, hi at the top row, lo at the bottom row
+  cv::Size canvas;
+};
+
+struct Tick {
+  double value;
+  int at;  ///< output pixel along the axis
+  std::string text;
+};
+
+// Round values of an axis from `first` (pixel 0's centre) by `step` per input pixel over `n`
+// pixels, at output pixel offset + scale * i + (scale - 1) / 2.
+inline std::vector<Tick> axis_ticks(double first, double step, Index n, int scale, int offset) {
+  const double a = first - 0.5 * step, b = first + (static_cast<double>(n) - 0.5) * step;
+  std::vector<Tick> ticks;
+  for (double v : round_ticks(std::min(a, b), std::max(a, b), 6)) {
+    const double i = (v - first) / step;
+    ticks.push_back({v, offset + static_cast<int>(std::lround(scale * i + (scale - 1) / 2.0)), format_number(v)});
+  }
+  return ticks;
+}
+
+inline std::vector<Tick> x_ticks(const FieldAxes& a, Index cols, int scale, int offset) {
+  return axis_ticks(a.origin.x(), a.pixel_size, cols, scale, offset);
+}
+inline std::vector<Tick> y_ticks(const FieldAxes& a, Index rows, int scale, int offset) {
+  return axis_ticks(a.origin.y(), a.y_up ? -a.pixel_size : a.pixel_size, rows, scale, offset);
+}
+
+// The colour bar's labels: lo and hi at its ends, round values between unless too close to them.
+inline std::vector<Tick> bar_ticks(double lo, double hi, int target, cv::Rect bar) {
+  auto row = [&](double v) { return bar.y + static_cast<int>(std::lround((hi - v) / (hi - lo) * (bar.height - 1))); };
+  const int min_gap = text_size("0").height + 4;
+  std::vector<Tick> ticks{{hi, row(hi), format_number(hi)}};
+  const std::vector<double> round = round_ticks(lo, hi, target);
+  for (auto v = round.rbegin(); v != round.rend(); ++v) {  // top down, as the bar is read
+    const int r = row(*v);
+    if (r - ticks.back().at >= min_gap && row(lo) - r >= min_gap)
+      ticks.push_back({*v, r, format_number(*v)});
+  }
+  if (row(lo) > ticks.back().at) ticks.push_back({lo, row(lo), format_number(lo)});
+  return ticks;
+}
+
+inline int widest(const std::vector<Tick>& ticks) {
+  int w = 0;
+  for (const Tick& t : ticks) w = std::max(w, text_size(t.text).width);
+  return w;
+}
+
+constexpr int kBarWidth = 16, kTickLength = 4, kTextGap = 4;
+
+inline ColourMapLayout colour_map_layout(Index rows, Index cols, double lo, double hi, const ColourMapOptions& o) {
+  const int text_height = text_size("0").height;
+  const cv::Size map(static_cast<int>(cols) * o.scale, static_cast<int>(rows) * o.scale);
+  const int top = (o.title.empty() ? 0 : text_height + 14) + text_height / 2 + 4;  // room for the top bar label
+  int left = 6, bottom = text_height / 2 + 4;
+  if (o.axes) {
+    left = 6 + text_height + 8 + widest(y_ticks(*o.axes, rows, o.scale, 0)) + kTextGap + kTickLength;
+    bottom = kTickLength + kTextGap + text_height + 10 + text_height + 6;
+  }
+  const cv::Rect map_rect(left, top, map.width, map.height);
+  const cv::Rect bar(map_rect.x + map.width + 12, top, kBarWidth, map.height);
+  const int right = kTickLength + kTextGap + widest(bar_ticks(lo, hi, o.bar_ticks, bar)) + 8;
+  const int width = std::max(bar.x + bar.width + right, left + text_size(o.title).width + 8);
+  return {map_rect, bar, cv::Size(width, top + map.height + bottom)};
+}
+
+}  // namespace detail
+
+/// Writes `values` as a colour map where `mask` is set (black elsewhere and at non-finite values),
+/// enlarged options.scale times: viridis (lo dark to hi bright) or, for a signed range
+/// (lo < 0 < hi, or ColourScale::diverging), blue - white at zero - red; a colour bar on the
+/// right with round values, the title above, axis ticks in the field's length unit if
+/// options.axes is set, the curves on top and their legend below. One fixed range across several
+/// maps is what makes them comparable (the seed's Fig. 6). Throws efg::Error for an empty field,
+/// a mask of another size, a range that is not finite lo < hi, or bad options.
 inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& values, const Mask& mask, double lo,
-                            double hi, const std::vector<OverlayCurve>& curves = {}, int scale = 4) {
-  EFG_REQUIRE(values.rows() == mask.rows() && values.cols() == mask.cols() && values.size() > 0, "save_colour_map: values ",
-              values.rows(), " x ", values.cols(), " and mask ", mask.rows(), " x ", mask.cols(),
-              ", expected one non-empty size");
+                            double hi, const ColourMapOptions& options = {}) {
+  EFG_REQUIRE(values.size() > 0, "save_colour_map: values are ", values.rows(), " x ", values.cols(),
+              ", expected a non-empty field");
+  EFG_REQUIRE(values.rows() == mask.rows() && values.cols() == mask.cols(), "save_colour_map: values ", values.rows(),
+              " x ", values.cols(), " and mask ", mask.rows(), " x ", mask.cols(), ", expected one size");
   EFG_REQUIRE(std::isfinite(lo) && std::isfinite(hi) && lo < hi, "save_colour_map: range [", lo, ", ", hi,
               "], expected finite lo < hi");
-  EFG_REQUIRE(scale >= 1 && scale <= 16, "save_colour_map: scale = ", scale, ", expected 1..16");
+  EFG_REQUIRE(options.scale >= 1 && options.scale <= 16, "save_colour_map: scale = ", options.scale, ", expected 1..16");
+  EFG_REQUIRE(options.bar_ticks >= 2 && options.bar_ticks <= 20, "save_colour_map: bar_ticks = ", options.bar_ticks,
+              ", expected 2..20");
+  EFG_REQUIRE(!options.axes || (std::isfinite(options.axes->pixel_size) && options.axes->pixel_size > 0 &&
+                                options.axes->origin.allFinite()),
+              "save_colour_map: axes pixel_size = ", options.axes ? options.axes->pixel_size : 0.0,
+              ", expected finite > 0 (and a finite origin)");
+  EFG_REQUIRE(values.rows() * options.scale <= 16384 && values.cols() * options.scale <= 16384, "save_colour_map: ",
+              values.rows(), " x ", values.cols(), " pixels at scale ", options.scale, " exceed 16384 a side");
+  const detail::ColourMapLayout layout = detail::colour_map_layout(values.rows(), values.cols(), lo, hi, options);
+  const detail::ColourScaleMap colour_of(lo, hi, options.colours);
   const int rows = static_cast<int>(values.rows()), cols = static_cast<int>(values.cols());
-  cv::Mat level(rows, cols, CV_8UC1);
+  cv::Mat map(rows, cols, CV_8UC3);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c) {
       const double v = values(r, c);
-      const double t = std::isfinite(v) ? std::clamp((v - lo) / (hi - lo), 0.0, 1.0) : 0.0;
-      level.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(std::lround(255 * t));
+      map.at<cv::Vec3b>(r, c) = mask(r, c) && std::isfinite(v) ? colour_of(v) : cv::Vec3b(0, 0, 0);
     }
-  cv::Mat map;
-  cv::applyColorMap(level, map, cv::COLORMAP_VIRIDIS);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c)
-      if (!mask(r, c) || !std::isfinite(values(r, c))) map.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 0);
-  if (scale > 1) cv::resize(map, map, cv::Size(), scale, scale, cv::INTER_NEAREST);
-  detail::draw_curves(map, curves, scale, "save_colour_map");
-  // Colour bar: a vertical ramp, hi at the top, with its two limits written beside it.
-  const int bar_width = 16, margin = 8, label_width = 72, height = map.rows;
-  cv::Mat out(height, map.cols + margin + bar_width + label_width, CV_8UC3, cv::Scalar(255, 255, 255));
-  map.copyTo(out(cv::Rect(0, 0, map.cols, map.rows)));
-  cv::Mat ramp(height, 1, CV_8UC1);
-  for (int r = 0; r < height; ++r)
-    ramp.at<std::uint8_t>(r, 0) = static_cast<std::uint8_t>(std::lround(255.0 * (height - 1 - r) / std::max(1, height - 1)));
-  cv::Mat ramp_colour;
-  cv::applyColorMap(ramp, ramp_colour, cv::COLORMAP_VIRIDIS);
-  cv::resize(ramp_colour, ramp_colour, cv::Size(bar_width, height), 0, 0, cv::INTER_NEAREST);
-  ramp_colour.copyTo(out(cv::Rect(map.cols + margin, 0, bar_width, height)));
-  auto label = [&](double v, int y) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3g", v);
-    cv::putText(out, text, cv::Point(map.cols + margin + bar_width + 4, y), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  };
-  label(hi, 14);
-  label(lo, height - 4);
-  detail::write_cv(path, out, "save_colour_map");
+  if (options.scale > 1) cv::resize(map, map, cv::Size(), options.scale, options.scale, cv::INTER_NEAREST);
+  cv::Mat out(layout.canvas, CV_8UC3, cv::Scalar(255, 255, 255));
+  map.copyTo(out(layout.map));
+  detail::draw_curves(out, options.curves, options.scale, "save_colour_map", layout.map.tl());
+
+  // Colour bar: one row per output pixel, hi at the top, framed, round values beside it.
+  const cv::Rect& bar = layout.bar;
+  for (int r = 0; r < bar.height; ++r)
+    out(cv::Rect(bar.x, bar.y + r, bar.width, 1)) = colour_of(hi - (hi - lo) * r / std::max(1, bar.height - 1));
+  const int text_height = detail::text_size("0").height;
+  for (const detail::Tick& t : detail::bar_ticks(lo, hi, options.bar_ticks, bar)) {
+    const int x = bar.x + bar.width;
+    cv::line(out, {x, t.at}, {x + detail::kTickLength - 1, t.at}, detail::kInk, 1);
+    detail::put_text(out, t.text, {x + detail::kTickLength + detail::kTextGap, t.at + text_height / 2});
+  }
+  if (!options.title.empty()) detail::put_text(out, options.title, {layout.map.x, text_height + 6});
+
+  if (options.axes) {
+    const FieldAxes& a = *options.axes;
+    const cv::Rect& m = layout.map;
+    const int below = m.y + m.height;
+    for (const detail::Tick& t : detail::x_ticks(a, values.cols(), options.scale, m.x)) {
+      cv::line(out, {t.at, below}, {t.at, below + detail::kTickLength - 1}, detail::kInk, 1);
+      const int w = detail::text_size(t.text).width;
+      detail::put_text(out, t.text, {t.at - w / 2, below + detail::kTickLength + detail::kTextGap + text_height});
+    }
+    const std::string x_label = "x [" + a.unit + "]", y_label = "y [" + a.unit + "]";
+    detail::put_text(out, x_label,
+                     {m.x + (m.width - detail::text_size(x_label).width) / 2, layout.canvas.height - 6});
+    for (const detail::Tick& t : detail::y_ticks(a, values.rows(), options.scale, m.y)) {
+      cv::line(out, {m.x - detail::kTickLength, t.at}, {m.x - 1, t.at}, detail::kInk, 1);
+      const int w = detail::text_size(t.text).width;
+      detail::put_text(out, t.text, {m.x - detail::kTickLength - detail::kTextGap - w, t.at + text_height / 2});
+    }
+    // The y label reads bottom to top: drawn on its own strip, then turned.
+    const cv::Size y_size = detail::text_size(y_label);
+    cv::Mat strip(y_size.height + 6, y_size.width + 2, CV_8UC3, cv::Scalar(255, 255, 255));
+    detail::put_text(strip, y_label, {1, y_size.height + 2});
+    cv::rotate(strip, strip, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const int y0 = std::max(0, m.y + (m.height - strip.rows) / 2);
+    if (y0 + strip.rows <= out.rows && strip.cols + 2 <= m.x) strip.copyTo(out(cv::Rect(2, y0, strip.cols, strip.rows)));
+  }
+  detail::write_cv(path, detail::with_legend(out, options.curves), "save_colour_map");
 }
 
 /// Convenience overload: closed[k] says whether polylines[k] is closed (all closed if empty);
@@ -361,8 +643,13 @@ inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, co
   static constexpr std::array<Rgb, 6> palette{
       {{255, 0, 0}, {0, 200, 0}, {0, 90, 255}, {255, 220, 0}, {255, 0, 255}, {0, 220, 220}}};
   std::vector<OverlayCurve> curves;
-  for (std::size_t k = 0; k < polylines.size(); ++k)
-    curves.push_back({polylines[k], closed.empty() ? true : static_cast<bool>(closed[k]), palette[k % palette.size()], 1, 0});
+  for (std::size_t k = 0; k < polylines.size(); ++k) {
+    OverlayCurve curve;
+    curve.points = polylines[k];
+    curve.closed = closed.empty() ? true : static_cast<bool>(closed[k]);
+    curve.colour = palette[k % palette.size()];
+    curves.push_back(std::move(curve));
+  }
   save_overlay(path, img, curves, scale);
 }
 
