@@ -216,12 +216,18 @@ def panels_of(runs):
         p2 = pick(lambda l: l == "P2")
         d2 = lambda basis, weight="cubic": lambda l: plain(basis, weight)(l) and parts(l)[3] == "2"  # noqa: E731
         panels.append(("%s: FEM and EFG linear (cubic weight)" % problem, "t_total_s", fem + pick(plain("linear", "cubic"))))
-        panels.append(("%s: EFG quadratic (cubic weight)" % problem, "t_total_s", p2 + pick(plain("quadratic", "cubic"))))
-        panels.append(("%s: cubic against quartic weight, dmax 2" % problem, "t_total_s",
-                       p2 + pick(d2("linear", "cubic")) + pick(d2("linear", "quartic")) + pick(d2("quadratic", "cubic"))
-                       + pick(d2("quadratic", "quartic"))))
-        panels.append(("%s: consistent integration" % problem, "t_total_s",
-                       p2 + pick(d2("linear")) + pick(d2("quadratic")) + pick(lambda l: l.startswith("EFG-vci"))))
+        # The other panels only when the runs they compare are there.
+        quadratic = pick(plain("quadratic", "cubic"))
+        if quadratic:
+            panels.append(("%s: EFG quadratic (cubic weight)" % problem, "t_total_s", p2 + quadratic))
+        if pick(plain("linear", "quartic")) + pick(plain("quadratic", "quartic")):
+            panels.append(("%s: cubic against quartic weight, dmax 2" % problem, "t_total_s",
+                           p2 + pick(d2("linear", "cubic")) + pick(d2("linear", "quartic"))
+                           + pick(d2("quadratic", "cubic")) + pick(d2("quadratic", "quartic"))))
+        consistent = pick(lambda l: l.startswith("EFG-vci"))
+        if consistent:
+            panels.append(("%s: consistent integration" % problem, "t_total_s",
+                           p2 + pick(d2("linear")) + pick(d2("quadratic")) + consistent))
     for problem, configs in runs.items():
         for basis in ("linear", "quadratic"):
             levers = [(problem, l) for l in configs if is_lever(l) and parts(l)[1] == basis]
@@ -237,7 +243,7 @@ def panels_of(runs):
 
 def plot(runs, png):
     panels = panels_of(runs)
-    columns = 4
+    columns = min(4, len(panels))
     rows = (len(panels) + columns - 1) // columns
     fig, axes = plt.subplots(rows, columns, figsize=(5.4 * columns, 6.4 * rows), squeeze=False, layout="constrained")
     for ax, (title, xkey, lines) in zip(axes.flat, panels):
@@ -258,8 +264,8 @@ def plot(runs, png):
         ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1, frameon=False)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    fig.suptitle("Energy-norm error against run time: FEM (grey, brown, black), EFG linear (blues) and quadratic "
-                 "(reds), darker = larger support; grey lines at 1e-2, 1e-3, 1e-4", fontsize=11)
+    fig.suptitle("Energy-norm error against run time\nFEM grey, brown, black; EFG linear blues, quadratic reds "
+                 "(darker: larger dmax); grey lines at 1e-2, 1e-3, 1e-4", fontsize=10)
     fig.savefig(png, dpi=100)
 
 
