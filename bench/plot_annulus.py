@@ -27,10 +27,11 @@ def main():
         ax.set_xlabel("CPU time after GVF [s], one thread")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("mean contour distance [px]\n(inner and outer averaged)")
-    axes[0][-1].legend(fontsize=8, title="method", title_fontsize=8)
+    # Outside the last panel, never over the data.
+    axes[0][-1].legend(fontsize=8, title="method", title_fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1))
     fig.suptitle("Elastic annulus on the 256 px ring phantom: error against run time over node spacings")
     fig.tight_layout()
-    fig.savefig(f"{out}/annulus.png", dpi=120)
+    fig.savefig(f"{out}/annulus.png", dpi=120, bbox_inches="tight")
     print(f"wrote {out}/annulus.png")
 
 

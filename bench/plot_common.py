@@ -57,13 +57,19 @@ def rows_and_out(usage):
 
 def spacing_lines(ax, rows, key, x, y, styles, annotated=()):
     """On log-log axes, one line per value of rows[key] through the node spacings (column
-    spacing_px, sorted), y against x; the lines named in `annotated` get an h= label per point."""
+    spacing_px, sorted), y against x; the lines named in `annotated` get an h= label per point.
+    A style is a matplotlib format string ("o-") or a dict of line properties."""
     lines = {}
     for r in rows:
         lines.setdefault(r[key], []).append(r)
     for name, rs in sorted(lines.items()):
         rs.sort(key=lambda r: float(r["spacing_px"]))
-        ax.loglog([float(r[x]) for r in rs], [float(r[y]) for r in rs], styles.get(name, "o-"), label=name)
+        style = styles.get(name, "o-")
+        xs, ys = [float(r[x]) for r in rs], [float(r[y]) for r in rs]
+        if isinstance(style, dict):
+            ax.loglog(xs, ys, label=name, **style)
+        else:
+            ax.loglog(xs, ys, style, label=name)
         if name in annotated:
             for r in rs:
                 ax.annotate(f"h={float(r['spacing_px']):g} px", (float(r[x]), float(r[y])), fontsize=7, xytext=(3, 3),

@@ -17,13 +17,17 @@ def main():
     rows, out = rows_and_out(__doc__)
     snrs = sorted({float(r["snr"]) for r in rows}, reverse=True)
     fig, axes = plt.subplots(1, len(snrs), figsize=(5 * len(snrs), 4.5), squeeze=False, sharey=True)
+    # One colour and marker per estimator, the model by line style: efg and fem of one estimator
+    # read as a pair.
     markers = {"static": "o", "kalman": "s", "smoother": "D", "h_infinity": "^", "crossings": "x"}
+    colours = {"static": "tab:blue", "kalman": "tab:green", "smoother": "tab:red", "h_infinity": "tab:orange",
+               "crossings": "tab:gray"}
     lines = {"efg": "-", "fem": "--"}
     for r in rows:
         r["line"] = f'{r.get("model", "efg")} {r["estimator"]}'
-    styles = {f"{m} {e}": marker + (":" if e == "crossings" else line)
+    styles = {f"{m} {e}": dict(color=colours[e], marker=marker, ls=":" if e == "crossings" else line)
               for m, line in lines.items() for e, marker in markers.items()}
-    styles["fem crossings"] = "+:"
+    styles["fem crossings"] = dict(color="tab:gray", marker="+", ls=":")
     for ax, snr in zip(axes[0], snrs):
         panel = [r for r in rows if float(r["snr"]) == snr]
         spacing_lines(ax, panel, "line", "time_s", "epe_px", styles, annotated=("efg smoother", "fem smoother"))
@@ -31,10 +35,12 @@ def main():
         ax.set_xlabel("time for 16 frames [s], one thread\n(synthesis excluded)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("mean end-point error over the wall [px]")
-    axes[0][-1].legend(fontsize=8, title="model, estimator", title_fontsize=8)
+    # Outside the last panel, never over the data.
+    axes[0][-1].legend(fontsize=8, title="model, estimator", title_fontsize=8, loc="upper left",
+                       bbox_to_anchor=(1.02, 1))
     fig.suptitle("LV tracking on the tagged-MRI phantom: error against run time over node spacings")
     fig.tight_layout()
-    fig.savefig(f"{out}/lv.png", dpi=120)
+    fig.savefig(f"{out}/lv.png", dpi=120, bbox_inches="tight")
     print(f"wrote {out}/lv.png")
 
 
