@@ -29,8 +29,10 @@ def main():
         rs.sort(key=lambda r: float(r["time_s"]))
         t = [float(r["time_s"]) for r in rs]
         e = [float(r["error"]) for r in rs]
-        style = {"hinf": "^--", "kalman": "o-", "smoother": "s-", "known-force": "d:"}.get(estimator, "o-")
-        ax.loglog(t, e, style, label=f"{path}, {estimator}")
+        # Colour by estimator, line and marker by path: the two paths of one estimator pair up.
+        colour = {"hinf": "tab:orange", "kalman": "tab:blue", "smoother": "tab:red", "known-force": "tab:green"}
+        ax.loglog(t, e, color=colour.get(estimator, "k"), ls="-" if path == "full" else "--",
+                  marker="s" if path == "full" else "o", label=f"{path}, {estimator}")
         if path == "reduced":
             for r in rs:
                 ax.annotate(f"m={r['modes']}", (float(r["time_s"]), float(r["error"])), fontsize=7,
@@ -39,9 +41,9 @@ def main():
     ax.set_ylabel("RMS displacement error / largest displacement [-]")
     ax.set_title(f"EFG cantilever, {largest} nodes: estimation error against run time")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, title="path, estimator", title_fontsize=8)
+    ax.legend(fontsize=8, title="path, estimator", title_fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1))
     fig.tight_layout()
-    fig.savefig(f"{out}/dynamics.png", dpi=120)
+    fig.savefig(f"{out}/dynamics.png", dpi=120, bbox_inches="tight")
 
     fig, ax = plt.subplots(figsize=(7, 5))
     scaling = defaultdict(list)
