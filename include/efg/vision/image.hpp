@@ -38,9 +38,9 @@ struct Rgb {
 
 /// One curve of an overlay: a polyline in pixel coordinates (x, y) and how to draw it.
 struct OverlayCurve {
-  Contour points;
-  bool closed = true;
-  Rgb colour{};
+  Contour points;         ///< pixel coordinates of the input image (x = column, y = row)
+  bool closed = true;     ///< draw the closing segment
+  Rgb colour{};           ///< line and marker colour
   int thickness = 1;      ///< line width in output pixels; 0 draws the markers only (particles, nodes)
   int marker_radius = 0;  ///< > 0 draws a filled dot of this radius (output pixels) at every point
   /// Shown in a legend below the picture; curves sharing a label get one entry (e.g. one per node).
@@ -403,6 +403,10 @@ inline void save_image(const std::string& path, const Eigen::ArrayXXd& img, BitD
 /// Writes img (gray, clamped to [0, 1]) enlarged `scale` times with the curves drawn in colour
 /// (anti-aliased, sub-pixel positions), and below it a legend of the labelled curves if any.
 /// Throws efg::Error naming the path on failure.
+/// @param path output file (PNG, say).
+/// @param img gray background.
+/// @param curves drawn in order, later ones on top; labelled ones listed in the legend.
+/// @param scale 1..16 output pixels per image pixel.
 inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, const std::vector<OverlayCurve>& curves,
                          int scale = 1) {
   EFG_REQUIRE(scale >= 1 && scale <= 16, "save_overlay: scale = ", scale, ", expected 1..16");
@@ -431,7 +435,7 @@ struct FieldAxes {
 /// The look of save_colour_map.
 struct ColourMapOptions {
   std::string title;  ///< over the picture, with units: "sigma_xx [MPa]", "E_rr [-]"
-  ColourScale colours = ColourScale::automatic;
+  ColourScale colours = ColourScale::automatic;  ///< automatic: diverging when lo < 0 < hi
   int scale = 4;                    ///< output pixels per input pixel
   std::optional<FieldAxes> axes{};  ///< none: no axes
   std::vector<OverlayCurve> curves{};  ///< drawn on top as in save_overlay (legend if labelled)
@@ -563,6 +567,11 @@ inline ColourMapLayout colour_map_layout(Index rows, Index cols, double lo, doub
 /// options.axes is set, the curves on top and their legend below. One fixed range across several
 /// maps is what makes them comparable (the seed's Fig. 6). Throws efg::Error for an empty field,
 /// a mask of another size, a range that is not finite lo < hi, or bad options.
+/// @param path output file.
+/// @param values the field per pixel, the size of `mask`.
+/// @param mask where to colour.
+/// @param lo, hi the colour bar's ends, finite, lo < hi; values outside are clamped.
+/// @param options title, colour scale, magnification, axes, curves and bar ticks.
 inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& values, const Mask& mask, double lo,
                             double hi, const ColourMapOptions& options = {}) {
   EFG_REQUIRE(values.size() > 0, "save_colour_map: values are ", values.rows(), " x ", values.cols(),
@@ -636,6 +645,11 @@ inline void save_colour_map(const std::string& path, const Eigen::ArrayXXd& valu
 
 /// Convenience overload: closed[k] says whether polylines[k] is closed (all closed if empty);
 /// colours cycle through red, green, blue, yellow, magenta, cyan.
+/// @param path output file.
+/// @param img gray background.
+/// @param polylines curves in pixel coordinates.
+/// @param closed one flag per polyline, or none (all closed).
+/// @param scale 1..16 output pixels per image pixel.
 inline void save_overlay(const std::string& path, const Eigen::ArrayXXd& img, const std::vector<Contour>& polylines,
                          const std::vector<bool>& closed = {}, int scale = 1) {
   EFG_REQUIRE(closed.empty() || closed.size() == polylines.size(), "save_overlay: ", closed.size(),
