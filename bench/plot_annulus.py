@@ -24,13 +24,14 @@ def main():
         ax.axvline(0.05, color="grey", lw=0.8, ls="--")
         ax.text(0.05, ax.get_ylim()[1], " 50 ms", fontsize=7, va="top", color="grey")
         ax.set_title(f"start {scenario}, SNR {snr:g} dB")
-        ax.set_xlabel("CPU seconds after GVF, one thread")
+        ax.set_xlabel("CPU time after GVF [s], one thread")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].set_ylabel("mean contour distance (inner, outer averaged), px")
-    axes[0][-1].legend(fontsize=8)
+    axes[0][0].set_ylabel("mean contour distance [px]\n(inner and outer averaged)")
+    # Outside the last panel, never over the data.
+    axes[0][-1].legend(fontsize=8, title="method", title_fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1))
     fig.suptitle("Elastic annulus on the 256 px ring phantom: error against run time over node spacings")
     fig.tight_layout()
-    fig.savefig(f"{out}/annulus.png", dpi=120)
+    fig.savefig(f"{out}/annulus.png", dpi=120, bbox_inches="tight")
     print(f"wrote {out}/annulus.png")
 
 
