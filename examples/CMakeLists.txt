@@ -22,6 +22,11 @@ efg_add_example(snake vision)
 efg_add_example(elasticity cholmod hdf5 vision)
 efg_add_example(annulus vision)
 efg_add_example(lv_tracking vision)
+# The demo finds its modes by Spectra's Lanczos when the spectra component exists (else dense).
+if(TARGET lv_tracking AND TARGET efg_spectra)
+  target_link_libraries(lv_tracking PRIVATE efg_spectra)
+  target_compile_definitions(lv_tracking PRIVATE EFG_EXAMPLE_HAVE_SPECTRA=1)
+endif()
 # The demo writes its HDF5 + XDMF time series when the hdf5 component exists, and runs without it.
 if(TARGET lv_tracking AND TARGET efg_hdf5)
   target_link_libraries(lv_tracking PRIVATE efg_hdf5)

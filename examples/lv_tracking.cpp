@@ -35,6 +35,9 @@
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/image.hpp"
 #include "efg/vision/tagged_mri.hpp"
+#ifdef EFG_EXAMPLE_HAVE_SPECTRA
+#include "efg/dynamics/sparse_modes.hpp"
+#endif
 #ifdef EFG_EXAMPLE_HAVE_HDF5
 #include "efg/io/hdf5.hpp"
 #endif
@@ -115,6 +118,11 @@ int main(int argc, char** argv) {
   efg::programs::show_defaults(app);
   int threads = 0;
   std::string out = ".", estimator = "smoother", model_name = "efg";
+#ifdef EFG_EXAMPLE_HAVE_SPECTRA
+  std::string modes_by = "lanczos";
+#else
+  std::string modes_by = "dense";
+#endif
   double snr = 10;
   Index size = 128;
   bool segment = false;
@@ -133,6 +141,11 @@ int main(int argc, char** argv) {
   app.add_option("--gamma", options.h_infinity_gamma, "H-infinity bound (--estimator h_infinity)")->capture_default_str();
   app.add_option("--spacing", options.model.spacing, "node spacing, px")->capture_default_str();
   app.add_option("--modes", options.model.modes, "modes of the reduced model")->capture_default_str();
+  app.add_option("--modes-by", modes_by,
+                 "dense (Eigen's generalized eigensolver, O(n^3)) | lanczos (Spectra's shift-invert Lanczos; "
+                 "needs the spectra component)")
+      ->check(CLI::IsMember({"dense", "lanczos"}))
+      ->capture_default_str();
   app.add_option("--force-noise", options.force_noise, "modal force noise density")->capture_default_str();
   app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
@@ -144,6 +157,15 @@ int main(int argc, char** argv) {
                       : estimator == "kalman"     ? apps::LVEstimator::kalman
                       : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
                                                   : apps::LVEstimator::smoother;
+  if (modes_by == "lanczos") {
+#ifdef EFG_EXAMPLE_HAVE_SPECTRA
+    options.modes_of = [](const efg::SecondOrderSystem& system, Index count) { return efg::lowest_modes(system, count); };
+#else
+    std::fprintf(stderr, "lv_tracking: --modes-by lanczos needs the spectra component (Debian: libspectra-dev), "
+                         "which this build lacks; use --modes-by dense\n");
+    return 2;
+#endif
+  }
   try {
     vision::TaggedMriParams params;
     params.rows = params.cols = size;

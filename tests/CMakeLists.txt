@@ -71,6 +71,11 @@ foreach(entry IN LISTS EFG_TEST_AREAS)
   endif()
   efg_add_test_area(${area} ${libs})
 endforeach()
+# tests/lv also checks Spectra's modes against the dense ones when the spectra component exists.
+if(TARGET lv_tests AND TARGET efg_spectra)
+  target_link_libraries(lv_tests PRIVATE efg_spectra)
+  target_compile_definitions(lv_tests PRIVATE EFG_TEST_HAVE_SPECTRA=1)
+endif()
 
 # What efg writes opens in the tools people use: meshio and h5py read back a node file and a time
 # series (a small writer, then tests/io/meshio_round_trip.py in a venv made once in the build).

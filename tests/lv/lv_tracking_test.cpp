@@ -13,6 +13,9 @@
 #include <gtest/gtest.h>
 
 #include "efg/apps/lv_tracking.hpp"
+#ifdef EFG_TEST_HAVE_SPECTRA
+#include "efg/dynamics/sparse_modes.hpp"
+#endif
 #include "efg/vision/tagged_mri.hpp"
 #include "support/error_of.hpp"
 
@@ -105,6 +108,37 @@ TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
   EXPECT_LT(penalty.epe, 0.78);
   EXPECT_GT(penalty.epe, 1.5 * e.epe) << "the modal prior is what makes the estimate";
 }
+
+#ifdef EFG_TEST_HAVE_SPECTRA
+// The lowest modes by Spectra's shift-invert Lanczos (LVTrackingOptions::modes_of) instead of
+// the dense decomposition: the same 20 modes up to the eigensolvers' accuracy, so the same
+// estimate (the free body's three rigid modes are among them: Lanczos must find them too).
+TEST(LVTracking, LanczosModesGiveTheDenseEstimate) {
+  const Scene& s = snr10();
+  LVModel<> model(s.ed, {});
+  LVTrackingOptions options;
+  const LVTrackingResult dense = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  int calls = 0;
+  options.modes_of = [&calls](const efg::SecondOrderSystem& system, Index count) {
+    ++calls;
+    return efg::lowest_modes(system, count);
+  };
+  const LVTrackingResult lanczos = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  EXPECT_EQ(calls, 1);
+  ASSERT_EQ(lanczos.modes, dense.modes);
+  double largest = 0, difference = 0;
+  for (std::size_t k = 0; k < dense.displacement.size(); ++k) {
+    largest = std::max(largest, dense.displacement[k].cwiseAbs().maxCoeff());
+    difference = std::max(difference, (lanczos.displacement[k] - dense.displacement[k]).cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(largest, 1.0);
+  EXPECT_LT(difference, 1e-7 * largest);  // measured: 2e-11 of the largest (4.9 px)
+  // A modes_of that returns the wrong count is named, not used.
+  options.modes_of = [](const efg::SecondOrderSystem& system, Index count) { return efg::lowest_modes(system, count - 1); };
+  EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
+              HasSubstr("modes_of gave 19 modes"));
+}
+#endif
 
 // Frame 7 without tags (an empty image): no crossing there, the estimate comes from the
 // dynamics alone and stays finite; the tracker finds the crossings again in frame 8.

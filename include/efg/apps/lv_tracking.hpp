@@ -10,7 +10,8 @@
 ///   model      the wall between the end-diastolic (ED) endo- and epicardial contours as an
 ///              ElasticityProblem (plane strain, so nu -> 0.5 conserves the wall's area in-plane as
 ///              the myocardium does; free body), nodes at `spacing`; K and the
-///              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition).
+///              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition,
+///              or LVTrackingOptions::modes_of, e.g. Spectra's Lanczos for large models).
 ///   crossings  TagTracker: frame 0 fixes each crossing's material point X_i (its ED position);
 ///              in frame k the crossing at x_i^k measures the displacement d_i^k = x_i^k - X_i.
 ///   measure    d_i^k = u(X_i) + e,  u(X) = sum_J phi_J(X) U_J: two rows of shape functions at the
@@ -58,6 +59,7 @@
 /// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -117,6 +119,11 @@ struct LVTrackingOptions {
   /// normalised, px sqrt(density px^2)); gamma -> infinity is the Kalman filter.
   double h_infinity_gamma = 10;
   vision::TagDetectorOptions detector;  ///< tag-crossing detection and tracking
+  /// The lowest `count` modes of the model's system (count < unknowns): empty is dense_modes
+  /// (Eigen only, O(n^3)); efg::lowest_modes (efg/dynamics/sparse_modes.hpp, component spectra)
+  /// finds them by shift-invert Lanczos at a fraction of the cost for hundreds of nodes. All
+  /// modes (count = unknowns) always come from dense_modes.
+  std::function<Modes(const SecondOrderSystem& system, Index count)> modes_of;
 };
 
 namespace detail {
@@ -509,8 +516,11 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
   std::unique_ptr<ModalStateSpace> dynamics;
   if (options.estimator != LVEstimator::static_penalty) {
     const SecondOrderSystem system = model.system();
-    dynamics = std::make_unique<ModalStateSpace>(dense_modes(system, std::min(options.model.modes, n)),
-                                                 system.damping, 1.0);
+    const Index count = std::min(options.model.modes, n);
+    Modes modes = options.modes_of && count < n ? options.modes_of(system, count) : dense_modes(system, count);
+    EFG_REQUIRE(modes.count() == count && modes.unknowns() == n, "track_lv: modes_of gave ", modes.count(),
+                " modes of ", modes.unknowns(), " unknowns; expected ", count, " of ", n);
+    dynamics = std::make_unique<ModalStateSpace>(std::move(modes), system.damping, 1.0);
     const Index m = dynamics->mode_count();
     dynamics->set_modal_force_noise(options.force_noise * Eigen::MatrixXd::Identity(m, m));
     result.modes = m;
