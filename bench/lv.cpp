@@ -12,7 +12,8 @@
 // Output: <out>/lv.csv (a row per SNR, spacing, model, estimator; a run that stopped with an
 // efg::Error, e.g. an infeasible H-infinity bound, has NaN errors and the message in `failure`)
 // and lv.png (end-point error against seconds, one line per model and estimator over the
-// spacings, one panel per SNR).
+// spacings, one panel per SNR). --modes-by: dense (Eigen) or lanczos (Spectra, the default when the
+// spectra component exists) for the lowest modes.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,6 +30,9 @@
 #include "efg/apps/lv_tracking.hpp"
 #include "efg/vision/metrics.hpp"
 #include "efg/vision/tagged_mri.hpp"
+#ifdef EFG_BENCH_HAVE_SPECTRA
+#include "efg/dynamics/sparse_modes.hpp"
+#endif
 
 namespace {
 
@@ -77,8 +81,20 @@ int run_main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--gamma", gamma, "H-infinity bound")->capture_default_str();
   app.add_flag("--no-plot", no_plot, "do not draw lv.png");
+#ifdef EFG_BENCH_HAVE_SPECTRA
+  std::string modes_by = "lanczos";
+#else
+  std::string modes_by = "dense";
+#endif
+  app.add_option("--modes-by", modes_by, "dense (Eigen) | lanczos (Spectra; needs the spectra component)")
+      ->check(CLI::IsMember({"dense", "lanczos"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  std::printf("lv: %dx%d px, load average %s, one thread\n", size, size, load_average().c_str());
+#ifndef EFG_BENCH_HAVE_SPECTRA
+  EFG_REQUIRE(modes_by == "dense", "bench/lv: --modes-by lanczos needs the spectra component, which this build lacks");
+#endif
+  std::printf("lv: %dx%d px, modes by %s, load average %s, one thread\n", size, size, modes_by.c_str(),
+              load_average().c_str());
 
   std::vector<Row> rows;
   const std::size_t total = snrs.size() * spacings.size() * models.size() * estimators.size();
@@ -104,6 +120,10 @@ int run_main(int argc, char** argv) {
       options.model.spacing = spacing;
       options.estimator = estimator_of(name);
       options.h_infinity_gamma = gamma;
+#ifdef EFG_BENCH_HAVE_SPECTRA
+      if (modes_by == "lanczos")
+        options.modes_of = [](const efg::SecondOrderSystem& system, Index count) { return efg::lowest_modes(system, count); };
+#endif
       const auto t0 = std::chrono::steady_clock::now();
       auto model = make_model(options.model);
       const efg::apps::LVTrackingResult r = efg::apps::track_lv(model, frames, ed, phantom.tag_grid(), options);
