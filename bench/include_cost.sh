@@ -4,14 +4,18 @@
 # <out>/include_cost.csv (header, wall seconds, CPU seconds, peak MiB) and prints the load
 # average beside it. CPU seconds (user time) move less than wall seconds on a loaded machine.
 # Usage: bench/include_cost.sh [OUT_DIR] [HEADER...]   (default: every include/efg/**/*.hpp)
-# EFG_INCLUDE_DIR=<tree>/include measures another checkout's headers (e.g. before a change).
+# EFG_INCLUDE_DIR=<tree>/include measures another checkout's headers (e.g. before a change);
+# EFG_SYNTAX_ONLY=1 compiles with -fsyntax-only (the front end, where the cost is; faster), as
+# the suite's packaging.headers_self_contained does to prove each header compiles on its own.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 include=${EFG_INCLUDE_DIR:-$root/include}
 out=${1:-.}
 shift || true
 mkdir -p "$out"
-flags=(-std=c++17 -O2 -I"$include" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
+mode=(-O2 -c)
+[ "${EFG_SYNTAX_ONLY:-0}" = 1 ] && mode=(-fsyntax-only)
+flags=(-std=c++17 -I"$include" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
        -isystem /usr/include/suitesparse $(pkg-config --cflags hdf5-serial 2>/dev/null || true))
 if [ $# -gt 0 ]; then headers=("$@"); else
   mapfile -t headers < <(cd "$include" && find efg -name '*.hpp' | sort)
@@ -23,7 +27,7 @@ echo "header,seconds,cpu_seconds,peak_mib" > "$csv"
 echo "include_cost: ${#headers[@]} headers, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 for h in "${headers[@]}"; do
   printf '#include <%s>\nint main() { return 0; }\n' "$h" > "$work/tu.cpp"
-  if /usr/bin/time -f "%e %U %M" -o "$work/time" g++ "${flags[@]}" -c "$work/tu.cpp" -o "$work/tu.o" 2> "$work/err"; then
+  if /usr/bin/time -f "%e %U %M" -o "$work/time" g++ "${flags[@]}" "${mode[@]}" "$work/tu.cpp" -o "$work/tu.o" 2> "$work/err"; then
     read -r seconds cpu kib < "$work/time"
     echo "$h,$seconds,$cpu,$((kib / 1024))" >> "$csv"
     printf '  %-40s %6.2f s %6.2f s CPU %5d MiB\n' "$h" "$seconds" "$cpu" "$((kib / 1024))"

@@ -4,12 +4,13 @@
 #   core  compiler, CMake, Eigen, nanoflann, GoogleTest, Google Benchmark, CLI11
 #   all   core + the optional components (CHOLMOD, OpenCV, HDF5, Spectra), matplotlib for plots,
 #         h5py and venv for the meshio round-trip test (meshio itself comes from PyPI in a venv),
-#         Doxygen for the API reference (target efg_reference; no graphviz: HAVE_DOT = NO)
+#         Doxygen for the API reference (target efg_reference; no graphviz: HAVE_DOT = NO), GNU
+#         time for bench/include_cost.sh (peak memory; packaging.headers_self_contained runs it)
 set -euo pipefail
 set_name=${1:-all}
 core=(g++ cmake ninja-build pkg-config libeigen3-dev libnanoflann-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev)
 optional=(libsuitesparse-dev libopenblas-dev libopencv-dev libhdf5-dev libspectra-dev python3-matplotlib
-          python3-h5py python3-venv doxygen)
+          python3-h5py python3-venv doxygen time)
 case "$set_name" in
   core) wanted=("${core[@]}") ;;
   all) wanted=("${core[@]}" "${optional[@]}") ;;

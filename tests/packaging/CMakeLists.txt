@@ -34,6 +34,15 @@ efg_doc_example(readme_example README.md)
 efg_doc_example(tutorial_elasticity docs/tutorials/elasticity.md hdf5 vision)
 efg_doc_example(tutorial_snake docs/tutorials/snake.md vision)
 
+# Every public header compiles on its own (it includes what it uses): bench/include_cost.sh at
+# -fsyntax-only over all of include/efg, where every optional component's dependency is present.
+find_program(EFG_BASH bash)
+if(EFG_BASH AND TARGET efg_vision AND TARGET efg_hdf5 AND TARGET efg_cholmod AND TARGET efg_spectra)
+  add_test(NAME packaging.headers_self_contained
+           COMMAND ${EFG_BASH} ${PROJECT_SOURCE_DIR}/bench/include_cost.sh ${CMAKE_CURRENT_BINARY_DIR}/headers)
+  set_tests_properties(packaging.headers_self_contained PROPERTIES ENVIRONMENT "EFG_SYNTAX_ONLY=1" TIMEOUT 900)
+endif()
+
 # packaging.help_<program>: every example and bench program's --help shows --out and --threads
 # with their defaults and writes nothing; --threads 0 and an impossible --out are rejected
 # (program_help.cmake). The programs are defined after tests/ (examples/, bench/), so the tests

@@ -362,7 +362,10 @@ inline Eigen::Matrix<Index, 2, 1> ring_cells(const RingCompressionOptions& o, do
   return {std::max<Index>(1, std::lround((b - a) / o.spacing)), std::max<Index>(8, std::lround(pi * (a + b) / o.spacing))};
 }
 
-inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, bool remesh) {
+// The two runs are templates over Number = double only, to defer instantiation (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, bool remesh) {
+  EFG_DEFERRED_DOUBLE(Number);
   RingCompressionResult out;
   out.method = remesh ? RingMethod::fem_remeshed : RingMethod::fem_initial;
   const Eigen::Matrix<Index, 2, 1> cells = ring_cells(o, o.a, o.b);
@@ -407,7 +410,9 @@ inline RingCompressionResult compress_ring_fem(const RingCompressionOptions& o, 
   return out;
 }
 
-inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, bool refine) {
+template <typename Number = double>
+RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, bool refine) {
+  EFG_DEFERRED_DOUBLE(Number);
   RingCompressionResult out;
   out.method = refine ? RingMethod::efg_refined : RingMethod::efg_moved;
   const Index vertices =
@@ -472,11 +477,13 @@ inline RingCompressionResult compress_ring_efg(const RingCompressionOptions& o, 
 /// @param options the experiment.
 /// @return per-increment errors against the Lamé sequence and the eps_rr map of the last one
 ///         (empty when options.map_radial is 0).
-inline RingCompressionResult compress_ring(RingMethod method, const RingCompressionOptions& options) {
+/// @tparam Number double only: a template just to defer instantiation (EFG_DEFERRED_DOUBLE).
+template <typename Number = double>
+RingCompressionResult compress_ring(RingMethod method, const RingCompressionOptions& options) {
   detail::check_ring_options(options);
   if (method == RingMethod::fem_initial || method == RingMethod::fem_remeshed)
-    return detail::compress_ring_fem(options, method == RingMethod::fem_remeshed);
-  return detail::compress_ring_efg(options, method == RingMethod::efg_refined);
+    return detail::compress_ring_fem<Number>(options, method == RingMethod::fem_remeshed);
+  return detail::compress_ring_efg<Number>(options, method == RingMethod::efg_refined);
 }
 
 }  // namespace efg::apps
