@@ -27,6 +27,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
 
 #include "program_options.hpp"
 
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
 #endif
   double snr = 10;
   Index size = 128;
-  bool segment = false;
+  bool segment = false, full_frame = false;
   double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
   apps::LVTrackingOptions options;
   efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
@@ -151,6 +152,7 @@ int main(int argc, char** argv) {
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
   app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();
   app.add_option("--blur", blur, "Gaussian blur after the closing, px")->capture_default_str();
+  app.add_flag("--full-frame", full_frame, "draw the figures on the whole frame (default: cropped to the heart)");
   app.add_flag("--segment", segment, "segment the ED wall with the elastic annulus (not yet reliable on tagged frames: see docs/lv_tracking.md) instead of taking the phantom's contours");
   CLI11_PARSE(app, argc, argv);
   options.estimator = estimator == "static"       ? apps::LVEstimator::static_penalty
@@ -219,6 +221,34 @@ int main(int argc, char** argv) {
       }
       const apps::LVErrors& total = errors.mean;
 
+      // The panels show the heart: the box around every frame's true epicardium and the model's,
+      // plus a margin, enlarged 6 times (the whole frame at 4 with --full-frame). Axes and
+      // arrows stay in the frame's pixel coordinates.
+      Index c0 = 0, r0 = 0, width = size, height = size;
+      if (!full_frame) {
+        Eigen::AlignedBox2d box;
+        for (int k = 0; k < phantom.frames(); ++k)
+          for (const Eigen::Vector2d& p : phantom.epicardium(k)) box.extend(p);
+        for (const Eigen::Vector2d& p : ed.epicardium) box.extend(p);
+        constexpr double margin = 6;
+        const auto clamp_to_frame = [&](double v) { return std::clamp<Index>(static_cast<Index>(v), 0, size); };
+        c0 = clamp_to_frame(std::floor(box.min().x() - margin));
+        r0 = clamp_to_frame(std::floor(box.min().y() - margin));
+        width = std::max<Index>(1, clamp_to_frame(std::ceil(box.max().x() + margin)) + 1 - c0);
+        height = std::max<Index>(1, clamp_to_frame(std::ceil(box.max().y() + margin)) + 1 - r0);
+        width = std::min(width, size - c0);
+        height = std::min(height, size - r0);
+      }
+      const int panel_scale = full_frame ? 4 : 6;
+      const auto panel = [&](const Eigen::ArrayXXd& frame) {
+        return Eigen::ArrayXXd(frame.block(r0, c0, height, width).cwiseMax(0.0).cwiseMin(1.0));
+      };
+      const auto in_panel = [&](std::vector<vision::OverlayCurve> curves) {
+        for (vision::OverlayCurve& c : curves)
+          for (Eigen::Vector2d& p : c.points) p -= Eigen::Vector2d(static_cast<double>(c0), static_cast<double>(r0));
+        return curves;
+      };
+
       // Fig. 5: frame 0, nodes (small yellow dots) under the model's wall contours (green) and the
       // true wall (blue, thin), the crossings on top (tag-tag red, tag-boundary magenta: these lie
       // on the contours), with a legend.
@@ -236,7 +266,7 @@ int main(int argc, char** argv) {
         fig5.push_back(c.kind == vision::CrossingKind::tag_tag
                            ? vision::OverlayCurve{{c.position}, false, {255, 40, 40}, 0, 2, "tag-tag crossings"}
                            : vision::OverlayCurve{{c.position}, false, {230, 60, 230}, 0, 2, "tag-boundary crossings"});
-      vision::save_overlay(out + "/fig5_frame0.png", frames[0].cwiseMax(0.0).cwiseMin(1.0), fig5, 4);
+      vision::save_overlay(out + "/fig5_frame0.png", panel(frames[0]), in_panel(fig5), panel_scale);
       // Fig. 6: frame-to-frame displacement (arrows at the nodes, x 4) and radial strain maps
       // (signed, so blue-white-red with white at zero; one range for the four frames, from the
       // largest |E_rr| among them, so that they compare).
@@ -261,17 +291,20 @@ int main(int argc, char** argv) {
           const Eigen::Vector2d X = model.nodes().col(i);
           const Eigen::Vector2d at = X + model.displacement(r.displacement[static_cast<std::size_t>(k)], X);
           arrows.push_back({{at, at + 4 * model.displacement(step, X)}, false, {255, 60, 60}, 1, 0,
-                            "displacement to the next frame (x 4)"});
+                            "displacement to the next frame (x 4)", true});
         }
         char name[64];
         std::snprintf(name, sizeof name, "/fig6_displacement_%02d.png", k);
-        vision::save_overlay(out + name, frames[static_cast<std::size_t>(k)].cwiseMax(0.0).cwiseMin(1.0), arrows, 4);
+        vision::save_overlay(out + name, panel(frames[static_cast<std::size_t>(k)]), in_panel(arrows), panel_scale);
         std::snprintf(name, sizeof name, "/fig6_radial_strain_%02d.png", k);
         vision::ColourMapOptions strain_map;
         strain_map.title = "radial strain E_rr [-], frame " + std::to_string(k) + " (on the ED wall)";
         strain_map.axes = vision::FieldAxes{};  // pixels of the ED frame
-        vision::save_colour_map(out + name, radial_maps[m], truth_mask && model_mask, -strain_bound, strain_bound,
-                                strain_map);
+        strain_map.axes->origin = Eigen::Vector2d(static_cast<double>(c0), static_cast<double>(r0));
+        strain_map.scale = panel_scale;
+        const vision::Mask shown_wall = (truth_mask && model_mask).block(r0, c0, height, width);
+        vision::save_colour_map(out + name, Eigen::ArrayXXd(radial_maps[m].block(r0, c0, height, width)), shown_wall,
+                                -strain_bound, strain_bound, strain_map);
       }
 #ifdef EFG_EXAMPLE_HAVE_HDF5
       write_series(out + "/lv_series.h5", model, r, snr);

@@ -237,4 +237,26 @@ TEST_F(Pictures, ColourMapCarriesCurvesAndTheirLegend) {
   EXPECT_LT(sum(out(layout.map).at<cv::Vec3b>(4 * 4 + 1, 4 * 10 + 1)), 400) << "curve drawn at the map's offset";
 }
 
+// A displacement arrow has a head: pixels beside the line just behind its tip are lit, and
+// they are dark for the same curve without `arrow`; a zero-length arrow draws no head.
+TEST_F(Pictures, ArrowsHaveAHeadAtTheirLastPoint) {
+  const auto draw = [](bool arrow, const Eigen::Vector2d& to) {
+    cv::Mat canvas(40, 40, CV_8UC3, cv::Scalar(0, 0, 0));
+    vision::OverlayCurve c{{Eigen::Vector2d(5, 20), to}, false, {255, 255, 255}, 1, 0, ""};
+    c.arrow = arrow;
+    vision::detail::draw_curves(canvas, {c}, 1, "test");
+    return canvas;
+  };
+  const auto beside_tip = [](const cv::Mat& m) {  // rows 16-18 and 22-24 at columns 30-33
+    int lit = 0;
+    for (int x = 30; x <= 33; ++x)
+      for (int y : {16, 17, 18, 22, 23, 24}) lit += sum(m.at<cv::Vec3b>(y, x)) > 150;
+    return lit;
+  };
+  EXPECT_GE(beside_tip(draw(true, {35, 20})), 4);
+  EXPECT_EQ(beside_tip(draw(false, {35, 20})), 0);
+  const cv::Mat dot = draw(true, {5, 20});
+  EXPECT_EQ(cv::countNonZero(dot.reshape(1) > 150), cv::countNonZero(draw(false, {5, 20}).reshape(1) > 150));
+}
+
 }  // namespace

@@ -48,6 +48,7 @@ struct OverlayCurve {
   int marker_radius = 0;  ///< > 0 draws a filled dot of this radius (output pixels) at every point
   /// Shown in a legend below the picture; curves sharing a label get one entry (e.g. one per node).
   std::string label{};
+  bool arrow = false;  ///< an arrow head at the last point (open curves with a line: displacements)
 };
 
 /// Limits of load_image.
@@ -276,6 +277,20 @@ inline void draw_marker(cv::Mat& out, cv::Point centre, int radius, const Rgb& c
 
 // Draws the curves on a BGR image enlarged `scale` times from pixel coordinates, the input's
 // pixel (0, 0) at `offset`: the pixel centre c of the input is at scale * c + (scale - 1) / 2.
+// Two barbs at the end b of the segment a -> b (fixed-point coordinates with `shift` fraction
+// bits), a third of its length, between 3 and 8 output pixels, 25 degrees off the line.
+inline void draw_arrow_head(cv::Mat& colour, cv::Point a, cv::Point b, const OverlayCurve& curve, int shift) {
+  const double one = 1 << shift, dx = b.x - a.x, dy = b.y - a.y, length = std::hypot(dx, dy);
+  if (length < one) return;  // shorter than a pixel: no direction to show
+  const double head = std::clamp(length / 3, 3 * one, 8 * one), ux = -dx / length, uy = -dy / length;
+  for (double angle : {0.436, -0.436}) {
+    const double c = std::cos(angle), s = std::sin(angle);
+    const cv::Point barb(b.x + static_cast<int>(std::lround(head * (c * ux - s * uy))),
+                         b.y + static_cast<int>(std::lround(head * (s * ux + c * uy))));
+    cv::line(colour, b, barb, to_bgr(curve.colour), curve.thickness, cv::LINE_AA, shift);
+  }
+}
+
 inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves, int scale, const char* who,
                         cv::Point offset = {0, 0}) {
   constexpr int kShift = 4;  // OpenCV fixed-point fraction bits for sub-pixel drawing
@@ -298,6 +313,8 @@ inline void draw_curves(cv::Mat& colour, const std::vector<OverlayCurve>& curves
     if (curve.thickness > 0)
       cv::polylines(colour, std::vector<std::vector<cv::Point>>{points}, curve.closed, to_bgr(curve.colour),
                     curve.thickness, cv::LINE_AA, kShift);
+    if (curve.arrow && curve.thickness > 0 && points.size() >= 2)
+      draw_arrow_head(colour, points[points.size() - 2], points.back(), curve, kShift);
     if (curve.marker_radius > 0)
       for (const cv::Point& p : points) draw_marker(colour, p, curve.marker_radius, curve.colour, kShift);
   }
