@@ -227,7 +227,7 @@ TEST(NearSymmetricSolver, ReportsAStallAtTheRoundOffFloor) {
   EXPECT_LT(solver.skewness(), 1e-6);
   EXPECT_LT(solver.residual(), 1e-14);
   EXPECT_LT((y - x).norm(), 1e-12 * x.norm());
-  // A new solve at a reachable tolerance clears the report.
+  // A new compute() clears the report.
   solver.compute(A);
   EXPECT_EQ(solver.info(), Eigen::Success);
   EXPECT_EQ(solver.report().status, efg::FactorStatus::success);

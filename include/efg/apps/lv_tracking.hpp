@@ -59,9 +59,9 @@
 /// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
 
 #include <algorithm>
-#include <functional>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <vector>
 

@@ -428,7 +428,7 @@ inline Eigen::ArrayXXd edge_map(const Eigen::ArrayXXd& img, double sigma) {
 /// @return the field, its residual, iterations and whether both components converged.
 template <class EdgeMap>
 GVFResult gradient_vector_flow(const Eigen::ArrayBase<EdgeMap>& edges, const GVFOptions& options = {}) {
-  const Eigen::ArrayXXd f = edges;
+  const auto& f = edges.eval();  // the array itself, or the expression's value: no copy of an array
   detail::require_image(f, "gradient_vector_flow");
   EFG_REQUIRE(std::isfinite(options.mu) && options.mu > 0, "gradient_vector_flow: mu = ", options.mu,
               ", expected a finite value > 0");
