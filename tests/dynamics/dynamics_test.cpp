@@ -375,6 +375,77 @@ TEST(ModalPath, BadInput) {
   EXPECT_THAT(error_of([&] { efg::lowest_modes(s, 2, bad); }), HasSubstr("shift = 0"));
 }
 
+// ---- Ritz vectors and static corrections of a truncated modal basis ---------------------------
+
+// The M-orthogonal projector's residual: how much of v the shapes do not hold (M-norm ratio).
+double outside_span(const efg::Modes& modes, const efg::SparseMatrix& M, const VectorXd& v) {
+  const VectorXd rest = v - modes.shapes * (modes.shapes.transpose() * (M * v));
+  return std::sqrt(rest.dot(M * rest) / v.dot(M * v));
+}
+
+// Added vectors join the span; the result is M-orthonormal and K-diagonal (so a ModalStateSpace
+// steps each shape exactly), its omega^2 ascending and bracketed by the full spectrum (Ritz
+// values are upper bounds of the eigenvalues), and a vector already in the span is dropped.
+TEST(RitzVectors, AddedVectorsJoinAnOrthonormalDiagonalBasis) {
+  const efg::SecondOrderSystem s = beam_system(small_beam(), {});
+  const efg::Modes all = efg::dense_modes(s);
+  const efg::Modes low = efg::dense_modes(s, 4);
+  const Index n = s.size();
+  MatrixXd added(n, 3);
+  added.col(0) = VectorXd::LinSpaced(n, -1, 1).array().square();
+  added.col(1) = VectorXd::LinSpaced(n, 0, 3).array().sin();
+  added.col(2) = low.shapes.col(1) - 2 * low.shapes.col(3);  // in the span already
+  const efg::Modes ritz = efg::with_ritz_vectors(s, low, added);
+  ASSERT_EQ(ritz.count(), 6);
+  const MatrixXd M(s.M), K(s.K);
+  EXPECT_LT(relative(ritz.shapes.transpose() * M * ritz.shapes, MatrixXd::Identity(6, 6)), 1e-12);
+  const MatrixXd reduced = ritz.shapes.transpose() * K * ritz.shapes;
+  EXPECT_LT(relative(reduced, MatrixXd(ritz.omega_squared.asDiagonal())), 1e-10);
+  for (Index i = 0; i + 1 < ritz.count(); ++i) EXPECT_LE(ritz.omega_squared[i], ritz.omega_squared[i + 1]);
+  for (Index i = 0; i < ritz.count(); ++i) EXPECT_GE(ritz.omega_squared[i], all.omega_squared[i] * (1 - 1e-10)) << i;
+  for (Index j = 0; j < 2; ++j) EXPECT_LT(outside_span(ritz, s.M, added.col(j)), 1e-10) << j;
+  for (Index i = 0; i < 4; ++i) EXPECT_LT(outside_span(ritz, s.M, low.shapes.col(i)), 1e-10) << i;
+}
+
+// The static correction holds the exact static response of a free body to a self-equilibrated
+// load (the dense pseudo-inverse of K on the flexible modes), which the lowest modes miss.
+TEST(RitzVectors, StaticCorrectionHoldsTheStaticResponseOfAFreeBody) {
+  const Beam& b = small_beam();
+  const efg::SecondOrderSystem s = efg::make_second_order_system(b.M, b.K, {}, {});
+  const efg::Modes all = efg::dense_modes(s);
+  const efg::Modes low = efg::dense_modes(s, 5);  // 3 rigid + 2 bending modes
+  const Index n = s.size();
+  // A load with no work on the rigid modes: f = M (v - R R^T M v).
+  const MatrixXd R = all.shapes.leftCols(3), M(s.M);
+  VectorXd v = VectorXd::LinSpaced(n, -1, 1).array().cube();
+  v -= R * (R.transpose() * (M * v));
+  const VectorXd f = M * v;
+  // The exact response on the flexible modes: u = sum_i phi_i (phi_i^T f) / omega_i^2.
+  VectorXd u = VectorXd::Zero(n);
+  for (Index i = 3; i < n; ++i) u += all.shapes.col(i) * (all.shapes.col(i).dot(f) / all.omega_squared[i]);
+  EXPECT_GT(outside_span(low, s.M, u), 0.1) << "the lowest modes should miss it for the test to mean anything";
+  const efg::Modes corrected = efg::with_static_corrections(s, low, f);
+  ASSERT_EQ(corrected.count(), 6);
+  EXPECT_LT(outside_span(corrected, s.M, u), 1e-5);  // the shift 1e-6 omega_max^2 leaves O(1e-6)
+  for (Index i = 0; i < 3; ++i) EXPECT_LT(corrected.omega_squared[i], 1e-9 * corrected.omega_squared[5]) << i;
+}
+
+TEST(RitzVectors, BadInput) {
+  const efg::SecondOrderSystem s = beam_system(small_beam(), {});
+  const efg::Modes low = efg::dense_modes(s, 3);
+  EXPECT_THAT(error_of([&] { efg::with_ritz_vectors(s, low, MatrixXd::Ones(5, 1)); }),
+              testing::AllOf(HasSubstr("with_ritz_vectors: the vectors are 5 x 1"), HasSubstr("expected 54")));
+  MatrixXd nan = MatrixXd::Ones(s.size(), 1);
+  nan(3, 0) = std::nan("");
+  EXPECT_THAT(error_of([&] { efg::with_ritz_vectors(s, low, nan); }), HasSubstr("non-finite"));
+  EXPECT_THAT(error_of([&] { efg::with_static_corrections(s, low, nan); }),
+              testing::AllOf(HasSubstr("with_static_corrections: loads are 54 x 1"), HasSubstr("non-finite")));
+  efg::Modes wrong = low;
+  wrong.shapes = MatrixXd::Zero(10, 3);
+  EXPECT_THAT(error_of([&] { efg::with_ritz_vectors(s, wrong, MatrixXd::Ones(s.size(), 1)); }),
+              HasSubstr("3 modes of 10 unknowns; expected at least one mode of the system's 54"));
+}
+
 // ---- Newmark ----------------------------------------------------------------------------------
 
 TEST(Newmark, SecondOrderAgainstTheExactDiscretisation) {

@@ -24,6 +24,10 @@
 ///
 /// A reduced model keeps the m lowest modes (efg/dynamics/sparse_modes.hpp finds them for large
 /// sparse models with Spectra); docs/dynamics.md measures its error against the full model.
+/// The lowest modes miss the quasi-static response to loads whose shape they do not hold (a
+/// ring's response to its inner pressure lies hundreds of modes up); with_static_corrections
+/// adds the static responses K^+ f of given loads to the basis (load-dependent Ritz vectors, the
+/// idea of the mode-acceleration method) and returns M-orthonormal, K-diagonal shapes again.
 ///
 /// Process noise: a white modal force noise of spectral density S (m x m) gives
 /// Q = int_0^dT e^{A s} G S G^T e^{A^T s} ds; it is integrated by 16-point Gauss-Legendre at
@@ -34,9 +38,11 @@
 #include <algorithm>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
 
 #include "efg/config.hpp"
 #include "efg/dynamics/second_order.hpp"
@@ -95,6 +101,96 @@ Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
   modes.shapes = eig.eigenvectors().leftCols(m);
   detail::clamp_rigid_modes(modes.omega_squared, std::abs(eig.eigenvalues()[n - 1]), "dense_modes");
   return modes;
+}
+
+/// `modes` with the vectors `added` in their span: each added vector is M-orthogonalised
+/// against the basis so far (twice) and kept unless the basis already holds it (M-norm below
+/// 1e-8 of its norm before); Rayleigh-Ritz on the enlarged basis B, the small problem
+/// B^T K B v = omega^2 B^T M B v, gives the returned shapes B v, M-orthonormal with B^T K B
+/// diagonal, so ModalStateSpace steps each exactly as a mode (the Ritz values as omega^2). (A
+/// template over Number = double only, so that including this header instantiates none of its
+/// dense kernels: see EFG_DEFERRED_DOUBLE.)
+/// @param system M and K (the damping is not used).
+/// @param modes M-orthonormal shapes of the system (dense_modes, lowest_modes), at least one.
+/// @param added n x l, one vector per column, finite (e.g. kinematic fields the lowest modes miss).
+/// @return at most m + l shapes and their omega^2, ascending.
+/// @throws efg::Error for sizes that do not match or non-finite vectors.
+template <typename Number = double>
+Modes with_ritz_vectors(const SecondOrderSystem& system, const Modes& modes, const Eigen::MatrixXd& added) {
+  EFG_DEFERRED_DOUBLE(Number);
+  system.check("with_ritz_vectors");
+  const Index n = system.size(), m = modes.count();
+  EFG_REQUIRE(m >= 1 && modes.unknowns() == n && modes.shapes.cols() == m, "with_ritz_vectors: ", m, " modes of ",
+              modes.unknowns(), " unknowns; expected at least one mode of the system's ", n);
+  EFG_REQUIRE(added.rows() == n && added.allFinite(), "with_ritz_vectors: the vectors are ", added.rows(), " x ",
+              added.cols(), (added.allFinite() ? "" : " with non-finite entries"), "; expected ", n,
+              " finite rows (one per unknown)");
+  Eigen::MatrixXd basis(n, m + added.cols());
+  basis.leftCols(m) = modes.shapes;
+  Index size = m;
+  for (Index l = 0; l < added.cols(); ++l) {
+    Eigen::VectorXd u = added.col(l);
+    const double before = std::sqrt(std::max(0.0, u.dot(system.M * u)));
+    if (!(before > 0)) continue;
+    for (int sweep = 0; sweep < 2; ++sweep) {
+      const Eigen::VectorXd Mu = system.M * u;
+      u -= basis.leftCols(size) * (basis.leftCols(size).transpose() * Mu);
+    }
+    const double after = std::sqrt(std::max(0.0, u.dot(system.M * u)));
+    if (!(after > 1e-8 * before)) continue;
+    basis.col(size++) = u / after;
+  }
+  const Eigen::MatrixXd B = basis.leftCols(size);
+  Eigen::MatrixXd K_r = B.transpose() * (system.K * B), M_r = B.transpose() * (system.M * B);
+  K_r = (0.5 * (K_r + K_r.transpose())).eval();
+  M_r = (0.5 * (M_r + M_r.transpose())).eval();
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ritz(K_r, M_r);
+  EFG_REQUIRE(ritz.info() == Eigen::Success, "with_ritz_vectors: the Rayleigh-Ritz problem failed; expected M "
+              "positive definite on the basis");
+  Modes out;
+  out.omega_squared = ritz.eigenvalues();
+  out.shapes = B * ritz.eigenvectors();
+  detail::clamp_rigid_modes(out.omega_squared, std::abs(out.omega_squared[size - 1]), "with_ritz_vectors");
+  return out;
+}
+
+/// `modes` with the static responses of `loads` added (see the file comment): each load's part
+/// that works on the rigid modes (omega^2 <= 1e-8 of the largest) is removed, u = (K + s M)^-1 f
+/// with the shift s = 1e-6 of the largest omega^2 of `modes` (K of a free body is singular),
+/// and the responses join the basis by with_ritz_vectors.
+/// @tparam Solver a sparse symmetric positive definite factorisation with Eigen's interface
+///         (compute, info, solve); the default is Eigen's simplicial LDL^T.
+/// @param system M and K (the damping is not used).
+/// @param modes M-orthonormal shapes of the system (dense_modes, lowest_modes), at least one.
+/// @param loads n x l, one load per column, finite.
+/// @return at most m + l shapes and their omega^2 (the Ritz values), ascending.
+/// @throws efg::Error for sizes that do not match, non-finite loads or K + s M not positive definite.
+template <class Solver = Eigen::SimplicialLDLT<SparseMatrix>>
+Modes with_static_corrections(const SecondOrderSystem& system, const Modes& modes, const Eigen::MatrixXd& loads) {
+  system.check("with_static_corrections");
+  const Index n = system.size(), m = modes.count();
+  EFG_REQUIRE(m >= 1 && modes.unknowns() == n && modes.shapes.cols() == m, "with_static_corrections: ", m,
+              " modes of ", modes.unknowns(), " unknowns; expected at least one mode of the system's ", n);
+  EFG_REQUIRE(loads.rows() == n && loads.allFinite(), "with_static_corrections: loads are ", loads.rows(), " x ",
+              loads.cols(), (loads.allFinite() ? "" : " with non-finite entries"), "; expected ", n,
+              " finite rows (one per unknown)");
+  const double largest = modes.omega_squared.maxCoeff();
+  std::vector<Index> rigid;
+  for (Index i = 0; i < m; ++i)
+    if (modes.omega_squared[i] <= 1e-8 * largest) rigid.push_back(i);
+  const Eigen::MatrixXd R = modes.shapes(Eigen::all, rigid);
+  const double shift = largest > 0 ? 1e-6 * largest : 1e-6;
+  Solver solver;
+  solver.compute(SparseMatrix(system.K + shift * system.M));
+  EFG_REQUIRE(solver.info() == Eigen::Success, "with_static_corrections: K + ", shift,
+              " M is not positive definite; expected K positive semidefinite and M positive definite");
+  Eigen::MatrixXd responses(n, loads.cols());
+  for (Index l = 0; l < loads.cols(); ++l) {
+    Eigen::VectorXd f = loads.col(l);
+    if (R.cols() > 0) f -= system.M * (R * (R.transpose() * f));
+    responses.col(l) = solver.solve(f);
+  }
+  return with_ritz_vectors(system, modes, responses);
 }
 
 /// The exact one-step map of q'' + c q' + omega^2 q = g (g constant over the step):
