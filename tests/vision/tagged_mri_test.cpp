@@ -384,6 +384,60 @@ TEST(TagDetection, CrossingsLostInAFrameAreAbsentAndComeBack) {
   }
 }
 
+// At end systole without noise, a fit whose carriers follow the true motion (HarmonicPhase::at
+// with CarrierPhases) recovers each material point's reference phase; the affine fit with the
+// exact local waves F^-T k_j averages the motion's curvature over its window into a bias. Errors
+// along the tag normals in px, over the wall points at least 2 px inside both contours.
+TEST(TagDetection, CarriersThatFollowTheMotionRemoveTheWindowBias) {
+  const TaggedMriPhantom ph(small_params());
+  constexpr int frame = 6;
+  TagTracker tracker(ph.tag_grid());
+  ASSERT_FALSE(tracker.start(ph.image(0), WallContours{ph.endocardium(0), ph.epicardium(0)}).empty());
+  const WallContours wall{ph.endocardium(frame), ph.epicardium(frame)};
+  const efg::vision::HarmonicPhase field(ph.image(frame), wall, ph.tag_grid());
+  efg::vision::CarrierPhases carriers = efg::vision::CarrierPhases::unknown(field.rows(), field.cols());
+  for (Index c = 0; c < field.cols(); ++c)
+    for (Index r = 0; r < field.rows(); ++r) {
+      const Eigen::Vector2d pixel(static_cast<double>(c), static_cast<double>(r));
+      if ((pixel - ph.centre()).norm() > 1) carriers.set(r, c, tracker.reference_phase(ph.material_point(pixel, frame)));
+    }
+  double followed = 0, affine = 0;
+  int count = 0;
+  const efg::vision::Mask mask = ph.mask(0);
+  for (Index r = 0; r < mask.rows(); ++r)
+    for (Index c = 0; c < mask.cols(); ++c) {
+      const Eigen::Vector2d X(static_cast<double>(c), static_cast<double>(r));
+      if (!mask(r, c) || efg::vision::distance_to_contour(X, ph.endocardium(0)) < 2 ||
+          efg::vision::distance_to_contour(X, ph.epicardium(0)) < 2)
+        continue;
+      const Eigen::Vector2d x = ph.position(X, frame);
+      Eigen::Matrix2d F;  // dx/dX by central differences
+      for (int axis = 0; axis < 2; ++axis) {
+        const Eigen::Vector2d h = 1e-4 * Eigen::Vector2d::Unit(axis);
+        F.col(axis) = (ph.position(X + h, frame) - ph.position(X - h, frame)) / 2e-4;
+      }
+      const Eigen::Matrix2d F_inv_T = F.inverse().transpose();
+      const auto& k0 = tracker.reference_waves();
+      const std::array<double, 2> target = tracker.reference_phase(X);
+      const auto with_carriers = field.at(x, carriers, target);
+      const auto with_waves = field.at(x, {F_inv_T * k0[0], F_inv_T * k0[1]});
+      ASSERT_TRUE(with_carriers.valid && with_waves.valid);
+      for (std::size_t j = 0; j < 2; ++j) {
+        const double g = (F_inv_T * k0[j]).norm();
+        followed += std::abs(efg::vision::detail::wrap_phase(with_carriers.phase[j] - target[j])) / g;
+        affine += std::abs(efg::vision::detail::wrap_phase(with_waves.phase[j] - target[j])) / g;
+        ++count;
+      }
+    }
+  ASSERT_GT(count, 100);
+  followed /= count;
+  affine /= count;
+  std::printf("  mean phase error along the tag normals at end systole: carriers %.4f px, affine %.4f px (%d)\n",
+              followed, affine, count);
+  EXPECT_LT(followed, 0.005);  // measured 0.0010 px
+  EXPECT_GT(affine, 0.05);     // measured 0.098 px
+}
+
 TEST(TaggedMri, RejectsInvalidParameters) {
   efg::test::FpeTrapsOff traps_off;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -470,6 +524,10 @@ TEST(TagDetection, RejectsBadInput) {
 
   TagTracker tracker(ph.tag_grid());
   EXPECT_THAT(error_of([&] { tracker.track(img, wall); }), HasSubstr("call start"));
+  EXPECT_THAT(error_of([&] { tracker.reference_phase({30, 30}); }), HasSubstr("reference_phase: call start"));
+  const efg::vision::HarmonicPhase field(img, wall, ph.tag_grid());
+  EXPECT_THAT(error_of([&] { field.at({30, 30}, efg::vision::CarrierPhases::unknown(10, 64), {0, 0}); }),
+              HasSubstr("carriers are 10 x 64, expected the image's 64 x 64"));
   EXPECT_THAT(error_of([&] { tracker.start(Eigen::ArrayXXd(4, 4), wall); }), HasSubstr("4 x 4"));
   Eigen::ArrayXXd bad = img;
   bad(10, 10) = std::nan("");

@@ -202,6 +202,41 @@ inline void require_wall(const WallContours& wall, const char* who) {
 
 }  // namespace detail
 
+/// Per-pixel carrier phases psi_j (as cosine and sine) of both tag sets, for
+/// HarmonicPhase::at with carriers: what a motion estimate predicts at each pixel of a frame.
+struct CarrierPhases {
+  std::array<Eigen::ArrayXXd, 2> cosine, sine;  ///< cos psi_j, sin psi_j, the frame's size
+  Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic> known;  ///< pixels that have carriers
+
+  /// @param rows the frame's rows.
+  /// @param cols the frame's columns.
+  /// @return carriers of that size, none known.
+  static CarrierPhases unknown(Index rows, Index cols) {
+    CarrierPhases c;
+    for (std::size_t j = 0; j < 2; ++j) {
+      c.cosine[j] = Eigen::ArrayXXd::Zero(rows, cols);
+      c.sine[j] = Eigen::ArrayXXd::Zero(rows, cols);
+    }
+    c.known = Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(rows, cols, false);
+    return c;
+  }
+  /// Sets pixel (row, col)'s carriers to the phases psi.
+  /// @param row the pixel's row.
+  /// @param col the pixel's column.
+  /// @param psi psi_1, psi_2 there.
+  void set(Index row, Index col, const std::array<double, 2>& psi) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      cosine[j](row, col) = std::cos(psi[j]);
+      sine[j](row, col) = std::sin(psi[j]);
+    }
+    known(row, col) = true;
+  }
+  /// @return the rows.
+  Index rows() const { return known.rows(); }
+  /// @return the columns.
+  Index cols() const { return known.cols(); }
+};
+
 /// Harmonic phase of both tag sets of one frame, evaluable at any sub-pixel point (see the header).
 class HarmonicPhase {
 public:
@@ -257,35 +292,97 @@ public:
   /// @param waves local wave vectors, radians per pixel.
   /// @return the phases, confidence, and valid = false where the window holds too little wall.
   Sample at(const Eigen::Vector2d& x, const Waves& waves) const {
-    Sample out;
-    if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return out;
-    const double fx = std::floor(x.x()), fy = std::floor(x.y());
-    if (fx < -static_cast<double>(radius_) || fy < -static_cast<double>(radius_) ||
-        fx > static_cast<double>(cols_ + radius_) || fy > static_cast<double>(rows_ + radius_))
-      return out;
-    const Index c0 = std::max<Index>(0, static_cast<Index>(fx) - radius_);
-    const Index c1 = std::min<Index>(cols_ - 1, static_cast<Index>(fx) + 1 + radius_);
-    const Index r0 = std::max<Index>(0, static_cast<Index>(fy) - radius_);
-    const Index r1 = std::min<Index>(rows_ - 1, static_cast<Index>(fy) + 1 + radius_);
-    if (c0 > c1 || r0 > r1) return out;
-    const double inv2 = 1 / (2 * sigma_ * sigma_);
-    // Separable window and carriers: exp(i k·(p - x)) = exp(i k_x (c - x)) exp(i k_y (r - y)).
-    const auto nc = static_cast<std::size_t>(c1 - c0 + 1), nr = static_cast<std::size_t>(r1 - r0 + 1);
-    std::vector<double> wx(nc), wy(nr);
+    if (!x.allFinite() || !waves[0].allFinite() || !waves[1].allFinite()) return {};
+    Window w;
+    if (!window(x, w)) return {};
+    // Separable carriers: exp(i k·(p - x)) = exp(i k_x (c - x)) exp(i k_y (r - y)).
+    const auto nc = static_cast<std::size_t>(w.c1 - w.c0 + 1), nr = static_cast<std::size_t>(w.r1 - w.r0 + 1);
     std::array<std::vector<std::complex<double>>, 2> ex, ey;
     for (std::size_t j = 0; j < 2; ++j) {
       ex[j].resize(nc);
       ey[j].resize(nr);
+      for (std::size_t i = 0; i < nc; ++i)
+        ex[j][i] = std::polar(1.0, waves[j].x() * (static_cast<double>(w.c0) + static_cast<double>(i) - x.x()));
+      for (std::size_t i = 0; i < nr; ++i)
+        ey[j][i] = std::polar(1.0, waves[j].y() * (static_cast<double>(w.r0) + static_cast<double>(i) - x.y()));
     }
+    return fit(w, [&](std::size_t ic, std::size_t ir, Index) {
+      // cos and sin of a and b by the angle-sum formulas (std::complex products would go
+      // through the NaN-checking __muldc3).
+      const std::complex<double>&ax = ex[0][ic], &ay = ey[0][ir], &bx = ex[1][ic], &by = ey[1][ir];
+      return std::array<double, 4>{ax.real() * ay.real() - ax.imag() * ay.imag(),
+                                   ax.real() * ay.imag() + ax.imag() * ay.real(),
+                                   bx.real() * by.real() - bx.imag() * by.imag(),
+                                   bx.real() * by.imag() + bx.imag() * by.real()};
+    });
+  }
+
+  /// The phases at x, fitting the grid with carriers that follow a given motion instead of an
+  /// affine one: a = psi_1(p) - psi_1(x), b = psi_2(p) - psi_2(x), where psi_j(p) is the phase
+  /// the motion predicts at pixel p (e.g. the reference phase of p's estimated material point).
+  /// The fit then removes the motion's own curvature of the phase over the window, which an
+  /// affine fit averages into a bias (about 5 percentage points of radial strain on the LV
+  /// phantom); what it measures is the phase the motion misses.
+  /// @param x point, px.
+  /// @param carriers cos psi_j, sin psi_j per pixel and which pixels have them, the image's size.
+  /// @param phase_at_x psi_1(x), psi_2(x).
+  /// @return the phases, confidence, and valid = false where the window holds too little wall.
+  /// @throws efg::Error for carriers of another size than the image.
+  Sample at(const Eigen::Vector2d& x, const CarrierPhases& carriers, const std::array<double, 2>& phase_at_x) const {
+    EFG_REQUIRE(carriers.rows() == rows_ && carriers.cols() == cols_, "HarmonicPhase::at: carriers are ",
+                carriers.rows(), " x ", carriers.cols(), ", expected the image's ", rows_, " x ", cols_);
+    if (!x.allFinite() || !std::isfinite(phase_at_x[0]) || !std::isfinite(phase_at_x[1])) return {};
+    Window w;
+    if (!window(x, w)) return {};
+    const std::array<double, 2> cx{std::cos(phase_at_x[0]), std::cos(phase_at_x[1])},
+        sx{std::sin(phase_at_x[0]), std::sin(phase_at_x[1])};
+    return fit(
+        w,
+        [&](std::size_t, std::size_t, Index at) {
+          const double c1 = carriers.cosine[0](at), s1 = carriers.sine[0](at);
+          const double c2 = carriers.cosine[1](at), s2 = carriers.sine[1](at);
+          return std::array<double, 4>{c1 * cx[0] + s1 * sx[0], s1 * cx[0] - c1 * sx[0], c2 * cx[1] + s2 * sx[1],
+                                       s2 * cx[1] - c2 * sx[1]};
+        },
+        carriers.known.data());
+  }
+
+private:
+  // The pixels of the Gaussian window about x (clipped to the image).
+  struct Window {
+    Eigen::Vector2d x;
+    Index c0 = 0, c1 = -1, r0 = 0, r1 = -1;
+  };
+
+  bool window(const Eigen::Vector2d& x, Window& w) const {
+    const double fx = std::floor(x.x()), fy = std::floor(x.y());
+    if (fx < -static_cast<double>(radius_) || fy < -static_cast<double>(radius_) ||
+        fx > static_cast<double>(cols_ + radius_) || fy > static_cast<double>(rows_ + radius_))
+      return false;
+    w.x = x;
+    w.c0 = std::max<Index>(0, static_cast<Index>(fx) - radius_);
+    w.c1 = std::min<Index>(cols_ - 1, static_cast<Index>(fx) + 1 + radius_);
+    w.r0 = std::max<Index>(0, static_cast<Index>(fy) - radius_);
+    w.r1 = std::min<Index>(rows_ - 1, static_cast<Index>(fy) + 1 + radius_);
+    return w.c0 <= w.c1 && w.r0 <= w.r1;
+  }
+
+  // The weighted least-squares fit of the grid over the window; carrier(ic, ir, pixel) gives
+  // cos a, sin a, cos b, sin b at window column ic, row ir (pixel: its column-major index);
+  // `known` (optional, per pixel) masks pixels without carriers.
+  template <class Carrier>
+  Sample fit(const Window& win, Carrier&& carrier, const bool* known = nullptr) const {
+    Sample out;
+    const double inv2 = 1 / (2 * sigma_ * sigma_);
+    const auto nc = static_cast<std::size_t>(win.c1 - win.c0 + 1), nr = static_cast<std::size_t>(win.r1 - win.r0 + 1);
+    std::vector<double> wx(nc), wy(nr);
     for (std::size_t i = 0; i < nc; ++i) {
-      const double d = static_cast<double>(c0) + static_cast<double>(i) - x.x();
+      const double d = static_cast<double>(win.c0) + static_cast<double>(i) - win.x.x();
       wx[i] = std::exp(-d * d * inv2);
-      for (std::size_t j = 0; j < 2; ++j) ex[j][i] = std::polar(1.0, waves[j].x() * d);
     }
     for (std::size_t i = 0; i < nr; ++i) {
-      const double d = static_cast<double>(r0) + static_cast<double>(i) - x.y();
+      const double d = static_cast<double>(win.r0) + static_cast<double>(i) - win.x.y();
       wy[i] = std::exp(-d * d * inv2);
-      for (std::size_t j = 0; j < 2; ++j) ey[j][i] = std::polar(1.0, waves[j].y() * d);
     }
     using Vector9 = Eigen::Matrix<double, 9, 1>;
     using Matrix9 = Eigen::Matrix<double, 9, 9>;
@@ -295,25 +392,20 @@ public:
     double total = 0, mass = 0, first = 0, second = 0;
     for (std::size_t ic = 0; ic < nc; ++ic) {
       // Column c of the window, by pointer: this loop is the detector's cost.
-      const Index column = (c0 + static_cast<Index>(ic)) * rows_ + r0;
+      const Index column = (win.c0 + static_cast<Index>(ic)) * rows_ + win.r0;
       const double* cover = cover_.data() + column;
       const double* image = image_.data() + column;
       for (std::size_t ir = 0; ir < nr; ++ir) {
         const double window = wx[ic] * wy[ir];
         total += window;
-        const double w = window * cover[ir];
+        const Index pixel = column + static_cast<Index>(ir);
+        const double w = (known == nullptr || known[pixel]) ? window * cover[ir] : 0.0;
         if (w <= 0) continue;
         const double v = image[ir];
         mass += w;
         first += w * v;
         second += w * v * v;
-        // cos and sin of a and b by the angle-sum formulas (std::complex products would go
-        // through the NaN-checking __muldc3).
-        const std::complex<double> &ax = ex[0][ic], &ay = ey[0][ir], &bx = ex[1][ic], &by = ey[1][ir];
-        const double cos_a = ax.real() * ay.real() - ax.imag() * ay.imag();
-        const double sin_a = ax.real() * ay.imag() + ax.imag() * ay.real();
-        const double cos_b = bx.real() * by.real() - bx.imag() * by.imag();
-        const double sin_b = bx.real() * by.imag() + bx.imag() * by.real();
+        const auto [cos_a, sin_a, cos_b, sin_b] = carrier(ic, ir, pixel);
         const std::array<double, kBasis> basis{
             1, cos_a, sin_a, cos_b, sin_b, cos_a * cos_b, cos_a * sin_b, sin_a * cos_b, sin_a * sin_b};
         std::size_t at = 0;
@@ -348,7 +440,6 @@ public:
     return out;
   }
 
-private:
   Index rows_, cols_;
   Eigen::ArrayXXd image_;
   double sigma_ = 0;
@@ -378,7 +469,9 @@ public:
     cols_ = image.cols();
     tracks_.clear();
     frame_ = 0;
-    const std::array<double, 2> offset = phase_offsets(field, wall);
+    offset_ = estimate_phase_offsets(field, wall);
+    waves_ = field.waves();
+    const std::array<double, 2>& offset = offset_;
     const double k = wave_number();
     std::array<int, 2> lo{}, hi{};
     for (std::size_t j = 0; j < 2; ++j) {
@@ -476,6 +569,20 @@ public:
     }
     return found;
   }
+
+  /// The harmonic phases that material point X carries through the cycle: those of the
+  /// undeformed grid laid at frame 0, phi_j^0(X) = k_j . X + c_j, with the offsets c_j that
+  /// start() measured over frame 0's wall (so the detector's own phase convention holds).
+  /// @param X material point (its frame-0 position), px.
+  /// @return phi_1^0, phi_2^0, wrapped to [-pi, pi].
+  /// @throws efg::Error before start().
+  std::array<double, 2> reference_phase(const Eigen::Vector2d& X) const {
+    EFG_REQUIRE(frame_ >= 0, "TagTracker::reference_phase: call start with frame 0 first");
+    return {detail::wrap_phase(waves_[0].dot(X) + offset_[0]), detail::wrap_phase(waves_[1].dot(X) + offset_[1])};
+  }
+  /// @return the nominal wave vectors k_j of the grid, radians per pixel (the phase gradients
+  ///         with respect to the material point).
+  const HarmonicPhase::Waves& reference_waves() const { return waves_; }
 
 private:
   // Newton adapts the fit's wave vectors on its first iterations only; after that the phase
@@ -593,7 +700,7 @@ private:
   }
 
   // Phase offsets c_j of frame 0: circular mean of φ_j(p) - k_j·p over the wall's pixels.
-  std::array<double, 2> phase_offsets(const HarmonicPhase& field, const WallContours& wall) const {
+  std::array<double, 2> estimate_phase_offsets(const HarmonicPhase& field, const WallContours& wall) const {
     std::array<std::complex<double>, 2> sum{};
     for (Index c = 0; c < cols_; ++c)
       for (Index r = 0; r < rows_; ++r) {
@@ -672,6 +779,8 @@ private:
   Index rows_ = 0, cols_ = 0;
   int frame_ = -1;
   std::vector<Track> tracks_;
+  std::array<double, 2> offset_{0, 0};  // frame 0's phase offsets c_j
+  HarmonicPhase::Waves waves_{};       // the grid's wave vectors k_j
 };
 
 }  // namespace efg::vision
