@@ -4,8 +4,9 @@
     python3 bench/plot_lv.py LV_CSV OUT_DIR
 
 Writes OUT_DIR/lv.png: one panel per SNR, one line per model (efg solid, fem dashed: the P1
-baseline) and estimator through the node spacings (labelled), mean end-point error (px) against
-seconds for 16 frames. A CSV without a model column is read as all efg.
+baseline), estimator and measurements (the crossings alone: hollow markers, faded) through the
+node spacings (labelled), mean end-point error (px) against seconds for 16 frames. A CSV without
+a model or measurements column is read as efg with dense phases.
 Needs matplotlib (Debian: python3-matplotlib); no display is used (Agg backend).
 """
 from plot_common import pyplot, rows_and_out, spacing_lines
@@ -23,15 +24,20 @@ def main():
     colours = {"static": "tab:blue", "kalman": "tab:green", "smoother": "tab:red", "h_infinity": "tab:orange",
                "crossings": "tab:gray"}
     lines = {"efg": "-", "fem": "--"}
+    alone = " (crossings alone)"
     for r in rows:
-        r["line"] = f'{r.get("model", "efg")} {r["estimator"]}'
+        only = r.get("measurements", "phase") == "crossings" and r["estimator"] != "crossings"
+        r["line"] = f'{r.get("model", "efg")} {r["estimator"]}' + (alone if only else "")
     styles = {f"{m} {e}": dict(color=colours[e], marker=marker, ls=":" if e == "crossings" else line)
               for m, line in lines.items() for e, marker in markers.items()}
+    for m, line in lines.items():
+        for e, marker in markers.items():
+            styles[f"{m} {e}{alone}"] = dict(color=colours[e], marker=marker, ls=line, alpha=0.45, mfc="none")
     styles["fem crossings"] = dict(color="tab:gray", marker="+", ls=":")
     for ax, snr in zip(axes[0], snrs):
         panel = [r for r in rows if float(r["snr"]) == snr]
         spacing_lines(ax, panel, "line", "time_s", "epe_px", styles, annotated=("efg smoother", "fem smoother"))
-        ax.set_title(f"SNR {snr:g} dB")
+        ax.set_title(f"SNR {snr:g} (linear)")
         ax.set_xlabel("time for 16 frames [s], one thread\n(synthesis excluded)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("mean end-point error over the wall [px]")

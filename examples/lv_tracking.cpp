@@ -148,6 +148,17 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"dense", "lanczos"}))
       ->capture_default_str();
   app.add_option("--force-noise", options.force_noise, "modal force noise density")->capture_default_str();
+  std::string ritz = apps::to_string(options.ritz);
+  app.add_option("--ritz", ritz,
+                 "added to the lowest modes: none | wall_loads (static responses to wall pressure and traction) | "
+                 "wall_kinematics (thick-walled cylinder fields)")
+      ->check(CLI::IsMember({"none", "wall_loads", "wall_kinematics"}))
+      ->capture_default_str();
+  bool no_phase = false, affine_phase = false;
+  app.add_flag("--no-phase", no_phase, "the tag crossings alone (no dense harmonic-phase measurements)");
+  app.add_flag("--affine-phase", affine_phase, "fit the phases with affine carriers instead of the estimated motion");
+  app.add_option("--phase-sigma", options.phase.sigma_px, "error of one phase measurement at confidence 1, px")
+      ->capture_default_str();
   app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
   app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();
@@ -159,6 +170,11 @@ int main(int argc, char** argv) {
                       : estimator == "kalman"     ? apps::LVEstimator::kalman
                       : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
                                                   : apps::LVEstimator::smoother;
+  options.ritz = ritz == "none" ? apps::LVRitzVectors::none
+                 : ritz == "wall_loads" ? apps::LVRitzVectors::wall_loads
+                                        : apps::LVRitzVectors::wall_kinematics;
+  options.phase.enabled = !no_phase;
+  options.phase.follow_motion = !affine_phase;
   if (modes_by == "lanczos") {
 #ifdef EFG_EXAMPLE_HAVE_SPECTRA
     options.modes_of = [](const efg::SecondOrderSystem& system, Index count) { return efg::lowest_modes(system, count); };
@@ -211,12 +227,13 @@ int main(int argc, char** argv) {
       const apps::LVErrorReport errors = apps::lv_errors(phantom, model, r, wall);
       std::ofstream csv(out + "/frames.csv");
       EFG_REQUIRE(csv.good(), "lv_tracking: cannot write '", out, "/frames.csv'");
-      csv << "frame,crossings,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
+      csv << "frame,crossings,phase_rows,epe_px,radial_strain_err_pp,circumferential_strain_err_pp,raw_crossings_epe_px\n";
       std::size_t crossings = 0;
       for (int k = 1; k < phantom.frames(); ++k) {
         const apps::LVErrors& f = errors.frames[static_cast<std::size_t>(k)];
         crossings += r.crossings[static_cast<std::size_t>(k)].size();
-        csv << k << ',' << r.crossings[static_cast<std::size_t>(k)].size() << ',' << f.epe_px << ',' << f.radial_pp << ','
+        csv << k << ',' << r.crossings[static_cast<std::size_t>(k)].size() << ','
+            << r.phase_rows[static_cast<std::size_t>(k)] << ',' << f.epe_px << ',' << f.radial_pp << ','
             << f.circumferential_pp << ',' << f.raw_epe_px << '\n';
       }
       const apps::LVErrors& total = errors.mean;

@@ -77,11 +77,10 @@ const Scene& snr10() {
   return scene;
 }
 
-// SNR 10 (measured: smoother 0.314 px, E_cc 1.12 pp, E_rr 5.27 pp; Kalman 0.316 px; static
-// penalty 0.659 px, E_cc 6.7 pp). The radial strain is limited by the data, not the estimator:
-// with an 8 mm tag period the 10 mm wall holds one row of tag-tag crossings, so E_rr, which
-// falls from 0.5 at the endocardium to 0.15 at the epicardium at end systole, is seen mostly as
-// its mean across the wall.
+// SNR 10 at the defaults (crossings and dense phases, 12 modes + 2 wall fields; measured:
+// smoother 0.117 px, E_rr 1.65 pp, E_cc 0.33 pp; Kalman 0.131 px; static penalty 0.320 px).
+// The targets are 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.65,
+// 2.4 on another noise seed of the 128^2 scene: docs/lv_tracking.md).
 TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -90,28 +89,66 @@ TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
   ASSERT_EQ(smoothed.displacement.size(), 16u);
   ASSERT_TRUE(all_finite(smoothed));
   EXPECT_EQ(smoothed.frames_without_crossings, 0);
-  EXPECT_EQ(smoothed.modes, 20);
+  EXPECT_EQ(smoothed.modes, 14) << "12 modes and the two wall fields";
   EXPECT_GT(smoothed.reference.size(), 50u);
+  EXPECT_GT(smoothed.phase_points, 500);
+  ASSERT_EQ(smoothed.phase_rows.size(), 16u);
+  EXPECT_EQ(smoothed.phase_rows[0], 0) << "frame 0 is the reference: no phase rows";
+  for (int k = 1; k < 16; ++k) EXPECT_GT(smoothed.phase_rows[static_cast<std::size_t>(k)], smoothed.phase_points) << k;
   EXPECT_TRUE(smoothed.displacement[0].isZero(1e-2)) << "end diastole is the reference";
   const Errors e = errors_of(s, model, smoothed);
-  EXPECT_LT(e.epe, 0.36);
-  EXPECT_LT(e.circumferential_pp, 1.4);
-  EXPECT_LT(e.radial_pp, 6.0);
+  std::printf("  smoother: epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n", e.epe, e.radial_pp, e.circumferential_pp);
+  EXPECT_LT(e.epe, 0.15);
+  EXPECT_LT(e.circumferential_pp, 0.5);
+  EXPECT_LT(e.radial_pp, 2.0);
 
   options.estimator = LVEstimator::kalman;
   const Errors kalman = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
-  EXPECT_LT(kalman.epe, 0.36);
-  EXPECT_LE(e.epe, kalman.epe + 0.005) << "the smoother uses every frame's crossings";
+  EXPECT_LT(kalman.epe, 0.17);
+  EXPECT_LE(e.epe, kalman.epe + 0.005) << "the smoother uses every frame's measurements";
 
   options.estimator = LVEstimator::static_penalty;
   const Errors penalty = errors_of(s, model, efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options));
-  EXPECT_LT(penalty.epe, 0.78);
+  EXPECT_LT(penalty.epe, 0.42);
   EXPECT_GT(penalty.epe, 1.5 * e.epe) << "the modal prior is what makes the estimate";
+}
+
+// Each lever of the defaults, removed alone on the SNR 10 scene, costs what was measured
+// (smoother; defaults 0.117 px, E_rr 1.65 pp): the crossings without the dense phases 0.207 px,
+// 5.48 pp; the lowest modes without the wall fields 0.253 px, 4.98 pp; the affine phase fit
+// instead of carriers that follow the motion 0.126 px, 2.55 pp; the wall loads' static
+// responses instead of the wall fields 0.113 px, 3.50 pp.
+TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
+  const Scene& s = snr10();
+  LVModel<> model(s.ed, {});
+  const auto run = [&](auto change) {
+    LVTrackingOptions options;
+    change(options);
+    const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+    EXPECT_TRUE(all_finite(r));
+    return errors_of(s, model, r);
+  };
+  const Errors full = run([](LVTrackingOptions&) {});
+  const Errors crossings = run([](LVTrackingOptions& o) { o.phase.enabled = false; });
+  const Errors lowest = run([](LVTrackingOptions& o) { o.ritz = efg::apps::LVRitzVectors::none; });
+  const Errors affine = run([](LVTrackingOptions& o) { o.phase.follow_motion = false; });
+  const Errors loads = run([](LVTrackingOptions& o) { o.ritz = efg::apps::LVRitzVectors::wall_loads; });
+  std::printf("  epe px / E_rr pp: defaults %.4f / %.2f, crossings only %.4f / %.2f, lowest modes only %.4f / %.2f, "
+              "affine fit %.4f / %.2f, wall loads %.4f / %.2f\n",
+              full.epe, full.radial_pp, crossings.epe, crossings.radial_pp, lowest.epe, lowest.radial_pp, affine.epe,
+              affine.radial_pp, loads.epe, loads.radial_pp);
+  EXPECT_GT(crossings.epe, 1.4 * full.epe);
+  EXPECT_GT(crossings.radial_pp, 2 * full.radial_pp);
+  EXPECT_GT(lowest.epe, 1.5 * full.epe);
+  EXPECT_GT(lowest.radial_pp, 2 * full.radial_pp);
+  EXPECT_GT(affine.radial_pp, full.radial_pp + 0.5);
+  EXPECT_GT(loads.radial_pp, full.radial_pp + 0.8);
+  EXPECT_LT(std::abs(loads.epe - full.epe), 0.03);
 }
 
 #ifdef EFG_TEST_HAVE_SPECTRA
 // The lowest modes by Spectra's shift-invert Lanczos (LVTrackingOptions::modes_of) instead of
-// the dense decomposition: the same 20 modes up to the eigensolvers' accuracy, so the same
+// the dense decomposition: the same 12 modes up to the eigensolvers' accuracy, so the same
 // estimate (the free body's three rigid modes are among them: Lanczos must find them too).
 TEST(LVTracking, LanczosModesGiveTheDenseEstimate) {
   const Scene& s = snr10();
@@ -136,12 +173,13 @@ TEST(LVTracking, LanczosModesGiveTheDenseEstimate) {
   // A modes_of that returns the wrong count is named, not used.
   options.modes_of = [](const efg::SecondOrderSystem& system, Index count) { return efg::lowest_modes(system, count - 1); };
   EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
-              HasSubstr("modes_of gave 19 modes"));
+              HasSubstr("modes_of gave 11 modes"));
 }
 #endif
 
-// Frame 7 without tags (an empty image): no crossing there, the estimate comes from the
-// dynamics alone and stays finite; the tracker finds the crossings again in frame 8.
+// Frame 7 without tags (an empty image): no crossing and no phase there, the estimate comes from
+// the dynamics alone and stays finite; the tracker finds the crossings again in frame 8. The
+// cycle's error barely moves (measured 0.118 px against 0.117 with every frame).
 TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
   Scene s = snr10();
   s.frames[7].setZero();
@@ -152,13 +190,14 @@ TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
   EXPECT_GT(r.crossings[8].size(), r.reference.size() / 2);
   ASSERT_TRUE(all_finite(r));
   const Errors e = errors_of(s, model, r);
-  EXPECT_LT(e.epe, 0.6);
+  std::printf("  frame 7 blank: epe %.4f px\n", e.epe);
+  EXPECT_LT(e.epe, 0.16);
 }
 
-// Crossings on one side only (the left half of every frame blanked): the observed half is
-// estimated about as well as with all crossings (below 0.45 px; all crossings: 0.314); the other
-// half is extrapolated by the modes and poorly determined (a plane-stress model of the same
-// scene reached 17 px against a true 5 px there), but finite.
+// Measurements on one side only (the left half of every frame blanked): the observed half is
+// estimated nearly as well as with the whole wall (measured 0.175 px; the whole wall 0.117); the
+// other half is extrapolated by the modes and poorly determined (a plane-stress model of the
+// same scene reached 17 px against a true 5 px there), but finite.
 TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
   Scene s = snr10();
   for (auto& f : s.frames) f.leftCols(f.cols() / 2).setZero();
@@ -175,11 +214,13 @@ TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
         observed += (model.displacement(r.displacement[k], X) - s.phantom.displacement(X, k)).norm();
         ++count;
       }
-  EXPECT_LT(observed / count, 0.45);
+  std::printf("  one-sided: epe on the observed side %.4f px\n", observed / count);
+  EXPECT_LT(observed / count, 0.25);
 }
 
 // E x 1e6 with the same force noise: the elastic modes barely move, so the estimate is close to
-// the rigid motion (between 1 and 3 px mean end-point error); bounded, not NaN.
+// the rigid motion (measured 2.04 px mean end-point error, asserted between 1 and 3 px); bounded,
+// not NaN.
 TEST(LVTracking, AVeryStiffModelGivesABoundedRigidEstimate) {
   const Scene& s = snr10();
   efg::apps::LVModelOptions stiff;
@@ -190,25 +231,28 @@ TEST(LVTracking, AVeryStiffModelGivesABoundedRigidEstimate) {
   const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
   ASSERT_TRUE(all_finite(r));
   const Errors e = errors_of(s, model, r);
+  std::printf("  E x 1e6: epe %.4f px\n", e.epe);
   EXPECT_GT(e.epe, 1.0);
   EXPECT_LT(e.epe, 3.0);
 }
 
-// 0 dB (SNR 1): most crossings are lost or wrong; the run finishes with a finite estimate.
+// 0 dB (SNR 1): most crossings are lost or wrong and the phases mostly left out (residuals over
+// the bound); the run finishes with a finite estimate (measured 4.59 px, asserted below 8).
 TEST(LVTracking, ZeroDecibelsFinishesWithAFiniteEstimate) {
   const Scene s(1.0);
   LVModel<> model(s.ed, {});
   const LVTrackingResult r = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid());
   ASSERT_TRUE(all_finite(r));
   const Errors e = errors_of(s, model, r);
+  std::printf("  SNR 1: epe %.4f px\n", e.epe);
   EXPECT_LT(e.epe, 8.0);
 }
 
 // The H-infinity filter on the modal displacements: as gamma -> inf it is the Kalman filter (same
 // errors up to round-off of the information form); at the default bound it stays within a
 // stated margin of the Kalman filter; a bound below what the data allow is an efg::Error
-// naming gamma and the frame, never a NaN estimate. (Measured at SNR 10: Kalman 0.3158 px,
-// gamma = inf 0.3158, gamma = 10 0.3124.)
+// naming gamma and the frame, never a NaN estimate. (Measured at SNR 10: Kalman 0.1309 px,
+// gamma = inf 0.1309, gamma = 10 0.1310.)
 TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -225,7 +269,7 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
   std::printf("  epe px: kalman %.4f, h_infinity gamma=inf %.4f, gamma=10 %.4f\n", kalman.epe, unbounded.epe,
               bounded.epe);
   EXPECT_NEAR(unbounded.epe, kalman.epe, 1e-4);
-  EXPECT_LT(bounded.epe, kalman.epe + 0.02);  // measured 0.3124 against 0.3158
+  EXPECT_LT(bounded.epe, kalman.epe + 0.02);  // measured 0.1310 against 0.1309
   options.h_infinity_gamma = 1e-3;
   EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
               testing::AllOf(HasSubstr("gamma = 0.001"), HasSubstr("raise gamma"), HasSubstr("frame")));
@@ -234,7 +278,7 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
 // The FEM baseline (P1 ring mesh, same material, modes, measurements and smoother) on the SNR 10
 // scene: its node count is comparable to the EFG model's at the same spacing (measured 375
 // against 322 at 2 px), and its errors are at the measured level with the margins of the EFG
-// test (smoother 0.311 px, E_rr 5.30 pp, E_cc 1.26 pp; static penalty 0.603 px).
+// test (smoother 0.118 px, E_rr 1.60 pp, E_cc 0.62 pp; static penalty 0.303 px).
 TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   const Scene& s = snr10();
   LVFemModel fem(s.ed, {});
@@ -246,7 +290,7 @@ TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   const LVTrackingResult r = efg::apps::track_lv(fem, s.frames, s.ed, s.phantom.tag_grid(), options);
   ASSERT_EQ(r.displacement.size(), 16u);
   ASSERT_TRUE(all_finite(r));
-  EXPECT_EQ(r.modes, 20);
+  EXPECT_EQ(r.modes, 14);
   const Errors e = errors_of(s, fem, r);
   options.estimator = LVEstimator::static_penalty;
   const LVTrackingResult penalty_run = efg::apps::track_lv(fem, s.frames, s.ed, s.phantom.tag_grid(), options);
@@ -255,10 +299,10 @@ TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   std::printf("  fem: %td nodes (efg %td); smoother epe %.4f px, E_rr %.2f pp, E_cc %.2f pp, raw %.4f; static %.4f\n",
               fem.nodes().cols(), efg_model.nodes().cols(), e.epe, e.radial_pp, e.circumferential_pp, e.raw_epe,
               penalty.epe);
-  EXPECT_LT(e.epe, 0.36);  // measured 0.311 (EFG 0.314)
-  EXPECT_LT(e.circumferential_pp, 1.5);  // 1.26 (EFG 1.12)
-  EXPECT_LT(e.radial_pp, 6.0);  // 5.30 (EFG 5.27)
-  EXPECT_LT(penalty.epe, 0.70);  // 0.603 (EFG 0.659)
+  EXPECT_LT(e.epe, 0.15);  // measured 0.118 (EFG 0.117)
+  EXPECT_LT(e.circumferential_pp, 0.8);  // 0.62 (EFG 0.33)
+  EXPECT_LT(e.radial_pp, 2.0);  // 1.60 (EFG 1.65)
+  EXPECT_LT(penalty.epe, 0.40);  // 0.303 (EFG 0.320)
 }
 
 TEST(LVTracking, FemBaselineBadInput) {
@@ -308,6 +352,12 @@ TEST(LVTracking, BadInput) {
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.h_infinity_gamma = -2; }, s.frames), HasSubstr("h_infinity_gamma = -2"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.initial_velocity_sigma = std::nan(""); }, s.frames),
               HasSubstr("initial_velocity_sigma = nan"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.phase.stride_px = 0; }, s.frames), HasSubstr("phase.stride_px = 0"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.phase.inset_px = -1; }, s.frames), HasSubstr("phase.inset_px = -1"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.phase.sigma_px = std::nan(""); }, s.frames), HasSubstr("phase.sigma_px = nan"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.phase.max_residual_rad = 4; }, s.frames),
+              HasSubstr("phase.max_residual_rad = 4"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.phase.window_periods = 3; }, s.frames), HasSubstr("phase.window_periods = 3"));
   std::vector<Eigen::ArrayXXd> mixed = {s.frames[0], Eigen::ArrayXXd::Zero(32, 32)};
   EXPECT_THAT(run(none, mixed), HasSubstr("32 x 32"));
 

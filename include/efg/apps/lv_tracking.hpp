@@ -11,13 +11,19 @@
 ///              ElasticityProblem (plane strain, so nu -> 0.5 conserves the wall's area in-plane as
 ///              the myocardium does; free body), nodes at `spacing`; K and the
 ///              consistent M; Rayleigh damping; the lowest `modes` modes (dense decomposition,
-///              or LVTrackingOptions::modes_of, e.g. Spectra's Lanczos for large models).
+///              or LVTrackingOptions::modes_of, e.g. Spectra's Lanczos for large models), with
+///              the wall's thickening and twist added (LVRitzVectors, with_ritz_vectors).
 ///   crossings  TagTracker: frame 0 fixes each crossing's material point X_i (its ED position);
 ///              in frame k the crossing at x_i^k measures the displacement d_i^k = x_i^k - X_i.
 ///   measure    d_i^k = u(X_i) + e,  u(X) = sum_J phi_J(X) U_J: two rows of shape functions at the
 ///              ED point (Lagrangian description, so D is the same matrix in every frame), with
 ///              variance sigma^2 / confidence: the seed's penalty factor alpha of eq. 22 following
 ///              each crossing's reliability is this weight, alpha = 1 / variance.
+///   phases     from the second pass of a frame on (LVPhaseOptions): at every ED wall pixel X_p,
+///              the harmonic phases phi_j^0(X_p) laid at frame 0 are sought near the last
+///              estimate x_p = X_p + u(X_p) by a fit whose carriers follow the estimated motion;
+///              the residual r_j, over the phase gradient g_j = F^-T k_j, is one displacement
+///              component: n_j . u(X_p) = n_j . u_p + r_j / |g_j|, n_j = g_j / |g_j|.
 ///   estimate   static:   per frame, (K + K^b) U = R^b with K^b = D^T W D, R^b = D^T W d (the
 ///                        seed's penalty constraints, no dynamics; W = R^-1);
 ///              kalman:   the modal state space (exact step of each mode) driven by white modal
@@ -53,15 +59,19 @@
 ///   SparseMatrix displacement_rows(const std::vector<Eigen::Vector2d>& X) const
 ///                                          D with u(X_i) = (D U)[2i, 2i + 1]
 ///   Eigen::Vector2d displacement(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
+///   const Eigen::Matrix2Xd& nodes() const  node positions (ED), one per 2 unknowns
+///                                          (LVRitzVectors::wall_kinematics)
 ///   vision::PolarStrain polar_strain(const Eigen::VectorXd& U, const Eigen::Vector2d& X) const
 ///                                          (lv_errors)
 /// ~~~
-/// Both also offer nodes(), centre() and strain(U, X) (the example's figures).
+/// Both also offer centre() and strain(U, X) (the example's figures).
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -103,7 +113,59 @@ struct LVModelOptions {
   double nu = 0.45;       ///< near-incompressible myocardium (the phantom conserves wall area)
   double density = 1.0;   ///< mass per px^2 (> 0): scales the modes' frequencies with E
   RayleighDamping damping{0.5, 0.0};  ///< lambda_1 per frame, lambda_2 in frames
-  Index modes = 20;       ///< lowest modes of the reduced model (clamped to the unknowns); see docs/lv_tracking.md
+  Index modes = 12;       ///< lowest modes of the reduced model (clamped to the unknowns), before the Ritz vectors; see docs/lv_tracking.md
+};
+
+/// Vectors added to the lowest modes (track_lv), measured in docs/lv_tracking.md. The lowest
+/// modes of a free ring are rigid motions and bending; a contracting wall thickens and twists,
+/// motions that lie hundreds of modes up, so a reduced model of the lowest modes alone
+/// misses them (on the phantom: 11 pp of radial strain at end systole with the best fit
+/// of 20 or even 160 modes).
+///   none             the lowest modes alone;
+///   wall_loads       the static responses to pressure and to tangential traction on the
+///                    endocardium and on the epicardium (with_static_corrections): the model's
+///                    own answer to cavity pressure and twist;
+///   wall_kinematics  the kinematics of a thick-walled incompressible cylinder about the
+///                    endocardium's centre, u_r = R_endo / R (thickening at constant area) and
+///                    u_theta = R_endo / R (twist falling off across the wall), as nodal fields
+///                    (with_ritz_vectors): the static responses of a circular wall to pressure
+///                    and torque, without the discrete loads' boundary layer. They fit a wall
+///                    that is nearly circular, as a short-axis ventricle is (the phantom is
+///                    exactly). A dilation u_r = R was measured as a third field and left out:
+///                    the near-incompressible model resists it and the estimate got noisier.
+enum class LVRitzVectors { none, wall_loads, wall_kinematics };
+
+/// @param r the choice to name.
+/// @return "none", "wall_loads" or "wall_kinematics" (the example's option values).
+inline const char* to_string(LVRitzVectors r) {
+  switch (r) {
+    case LVRitzVectors::none: return "none";
+    case LVRitzVectors::wall_loads: return "wall_loads";
+    case LVRitzVectors::wall_kinematics: return "wall_kinematics";
+  }
+  return "unknown";
+}
+
+/// Dense harmonic-phase measurements (docs/lv_tracking.md): at material points on a grid over
+/// the ED wall, the phases each point carries from frame 0 (TagTracker::reference_phase) are
+/// matched in every later frame. Each point and tag set gives one displacement component, along
+/// the tag's local normal, linearised at the previous pass's estimate: so they enter from the
+/// second pass of a frame on, after the crossings have put the estimate within a fraction of a
+/// tag period (a phase wraps every period).
+struct LVPhaseOptions {
+  bool enabled = true;      ///< false: the crossings alone (the seed's measurements)
+  double stride_px = 1;     ///< pitch of the grid of material points, px (1: every pixel centre)
+  double inset_px = 0.5;    ///< points at least this far inside both ED contours, px
+  /// Error of one point's displacement along a tag normal at confidence 1, px. Neighbouring
+  /// points share most of their fit window, so this is larger than one fit's error.
+  double sigma_px = 0.35;
+  double max_residual_rad = 1.5;  ///< larger phase residuals are left out (a slip to the next tag)
+  /// true: each fit's carriers follow the estimated motion over the window
+  /// (HarmonicPhase::at with CarrierPhases), so only the motion the estimate misses is averaged;
+  /// false: the affine fit with the estimate's local waves F^-T k_j.
+  bool follow_motion = true;
+  /// Gaussian window of the phase fits, in tag periods (the crossings keep the detector's).
+  double window_periods = 0.4;
 };
 
 /// What track_lv does with the model: estimator, noise model, passes and the tag detector.
@@ -112,13 +174,17 @@ struct LVTrackingOptions {
   LVEstimator estimator = LVEstimator::smoother;  ///< smoother: uses every frame for each one
   double measurement_sigma_px = 0.25;  ///< crossing localisation error at confidence 1
   double min_confidence = 0.05;        ///< confidences below are raised to this (variance bounded)
-  double force_noise = 1000;           ///< spectral density of the white modal force (mass-normalised modes)
+  double force_noise = 10;             ///< spectral density of the white modal force (mass-normalised modes)
   double initial_velocity_sigma = 0.5; ///< px per frame, of every mode at ED
-  int passes = 2;                      ///< tracking passes per frame (each with the wall of the last estimate)
+  int passes = 4;                      ///< tracking passes per frame (each with the wall and phases of the last estimate)
   /// h_infinity: the bound gamma on the worst-case error of the modal displacements (mass-
   /// normalised, px sqrt(density px^2)); gamma -> infinity is the Kalman filter.
   double h_infinity_gamma = 10;
   vision::TagDetectorOptions detector;  ///< tag-crossing detection and tracking
+  LVPhaseOptions phase;                 ///< dense harmonic-phase measurements besides the crossings
+  /// What joins the lowest modes in the reduced basis: the contraction's thickening and twist,
+  /// which the lowest modes of a free ring do not hold (see LVRitzVectors).
+  LVRitzVectors ritz = LVRitzVectors::wall_kinematics;
   /// The lowest `count` modes of the model's system (count < unknowns): empty is dense_modes
   /// (Eigen only, O(n^3)); efg::lowest_modes (efg/dynamics/sparse_modes.hpp, component spectra)
   /// finds them by shift-invert Lanczos at a fraction of the cost for hundreds of nodes. All
@@ -430,6 +496,8 @@ struct LVTrackingResult {
   std::vector<Eigen::Vector2d> reference;              ///< ED position X_i of crossing id i
   std::vector<vision::WallContours> walls;             ///< the contours each frame was tracked with
   int frames_without_crossings = 0;                    ///< frames in which no crossing was found
+  Index phase_points = 0;                              ///< material points of the dense phase measurements
+  std::vector<Index> phase_rows;                       ///< phase measurements used per frame (last pass)
   Index modes = 0;                                     ///< modes of the reduced model (0 for static)
   LVTimes times;                                       ///< wall time per phase
 };
@@ -452,6 +520,217 @@ inline void check_tracking_options(const LVTrackingOptions& o) {
               "track_lv: initial_velocity_sigma = ", o.initial_velocity_sigma, "; expected a finite positive value");
   EFG_REQUIRE(o.h_infinity_gamma > 0, "track_lv: h_infinity_gamma = ", o.h_infinity_gamma,
               "; expected a positive bound (inf: the Kalman filter)");
+}
+
+/// Nodal loads (columns) of unit pressure and unit tangential traction on the ED endocardium and
+/// on the epicardium, radial and tangential about the endocardium's vertex mean, each applied at the segments'
+/// midpoints a quarter pixel inside the wall (where every model covers): the shapes of the
+/// cavity pressure and twist whose static responses track_lv adds to the modes.
+template <class Model>
+Eigen::MatrixXd wall_loads(const Model& model, const vision::WallContours& wall) {
+  const Eigen::Vector2d centre = vertex_mean(wall.endocardium);
+  Eigen::MatrixXd loads(model.unknowns(), 4);
+  int column = 0;
+  for (const auto& [contour, inward] : {std::pair{&wall.endocardium, 1.0}, std::pair{&wall.epicardium, -1.0}}) {
+    const std::size_t count = contour->size();
+    std::vector<Eigen::Vector2d> points(count);
+    Eigen::VectorXd normal(static_cast<Index>(2 * count)), tangential(static_cast<Index>(2 * count));
+    for (std::size_t i = 0; i < count; ++i) {
+      const Eigen::Vector2d a = (*contour)[i], b = (*contour)[(i + 1) % count], mid = 0.5 * (a + b);
+      const Eigen::Vector2d radial = (mid - centre).normalized();
+      const double length = (b - a).norm();
+      points[i] = mid + 0.25 * inward * radial;
+      normal.segment<2>(static_cast<Index>(2 * i)) = length * radial;
+      tangential.segment<2>(static_cast<Index>(2 * i)) = length * Eigen::Vector2d(-radial.y(), radial.x());
+    }
+    const SparseMatrix D = model.displacement_rows(points);
+    loads.col(column++) = D.transpose() * normal;
+    loads.col(column++) = D.transpose() * tangential;
+  }
+  return loads;
+}
+
+/// LVRitzVectors::wall_kinematics: the two fields at every node (the nodal parameters of an
+/// MLS model, which does not interpolate, approximate them; a P1 model's are exact), radial and
+/// tangential about the endocardium's vertex mean, with R_endo its mean radius.
+template <class Model>
+Eigen::MatrixXd wall_kinematics(const Model& model, const vision::Contour& endocardium) {
+  const Eigen::Vector2d centre = vertex_mean(endocardium);
+  double r_endo = 0;
+  for (const auto& p : endocardium) r_endo += (p - centre).norm();
+  r_endo /= static_cast<double>(endocardium.size());
+  const Eigen::Matrix2Xd& X = model.nodes();
+  Eigen::MatrixXd fields(model.unknowns(), 2);
+  for (Index i = 0; i < X.cols(); ++i) {
+    const Eigen::Vector2d d = X.col(i) - centre;
+    const double R = d.norm();
+    EFG_REQUIRE(R > 0, "track_lv: node ", i, " is the wall's centre; expected the nodes in the wall");
+    const Eigen::Vector2d radial = d / R, tangential(-radial.y(), radial.x());
+    fields.col(0).segment<2>(2 * i) = (r_endo / R) * radial;
+    fields.col(1).segment<2>(2 * i) = (r_endo / R) * tangential;
+  }
+  return fields;
+}
+
+inline void check_phase_options(const LVPhaseOptions& o) {
+  EFG_REQUIRE(std::isfinite(o.stride_px) && o.stride_px >= 0.25 && o.stride_px <= 50, "track_lv: phase.stride_px = ",
+              o.stride_px, "; expected 0.25..50 px");
+  EFG_REQUIRE(std::isfinite(o.inset_px) && o.inset_px >= 0, "track_lv: phase.inset_px = ", o.inset_px,
+              "; expected a finite length >= 0");
+  EFG_REQUIRE(std::isfinite(o.sigma_px) && o.sigma_px > 0, "track_lv: phase.sigma_px = ", o.sigma_px,
+              "; expected a finite positive length");
+  EFG_REQUIRE(o.max_residual_rad > 0 && o.max_residual_rad <= efg::pi, "track_lv: phase.max_residual_rad = ",
+              o.max_residual_rad, "; expected 0 < max_residual_rad <= pi");
+  EFG_REQUIRE(std::isfinite(o.window_periods) && o.window_periods >= 0.2 && o.window_periods <= 2,
+              "track_lv: phase.window_periods = ", o.window_periods, "; expected 0.2..2 (as the detector's)");
+}
+
+/// One frame's dense phase measurements (LVPhaseOptions): for each accepted point p and tag set,
+/// normal . u(X_p) = y with the given variance, `normal` the tag's unit normal in that frame.
+struct PhaseRows {
+  std::vector<Index> point;
+  std::vector<Eigen::Vector2d> normal;
+  std::vector<double> y, variance;
+};
+
+/// The material points of the dense phase measurements and their fixed model rows: u(X_p) and,
+/// by central differences (h = 1/4 px, so the model needs no gradient rows of its own), grad u.
+template <class Model>
+class PhasePoints {
+public:
+  PhasePoints(const Model& model, const vision::WallContours& ed_wall, const LVPhaseOptions& options)
+      : options_(options) {
+    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+    for (const auto& q : ed_wall.epicardium) {
+      x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
+      y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+    }
+    const double h = options.stride_px;
+    for (double y = h * std::ceil(y0 / h); y <= y1; y += h)
+      for (double x = h * std::ceil(x0 / h); x <= x1; x += h) {
+        const Eigen::Vector2d X(x, y);
+        if (!vision::detail::inside_polygon(X, ed_wall.epicardium) || vision::detail::inside_polygon(X, ed_wall.endocardium))
+          continue;
+        if (vision::distance_to_contour(X, ed_wall.endocardium) < options.inset_px ||
+            vision::distance_to_contour(X, ed_wall.epicardium) < options.inset_px)
+          continue;
+        points_.push_back(X);
+      }
+    rows_ = model.displacement_rows(points_);
+    constexpr double step = 0.25;
+    for (int axis = 0; axis < 2; ++axis) {
+      std::vector<Eigen::Vector2d> plus = points_, minus = points_;
+      for (std::size_t p = 0; p < points_.size(); ++p) {
+        plus[p][axis] += step;
+        minus[p][axis] -= step;
+      }
+      gradient_rows_[static_cast<std::size_t>(axis)] =
+          (model.displacement_rows(plus) - model.displacement_rows(minus)) / (2 * step);
+    }
+  }
+
+  /// @return the material points, px.
+  const std::vector<Eigen::Vector2d>& points() const { return points_; }
+  /// @return u(X_p) = rows() U: two rows per point.
+  const SparseMatrix& rows() const { return rows_; }
+
+  /// The phase of each point in `field` near X + u_lin(X), fitted with the waves the estimate's
+  /// deformation gives (F^-T k_j), against its reference phase, linearised about u_lin.
+  PhaseRows measure(const vision::HarmonicPhase& field, const vision::TagTracker& tracker,
+                    const Eigen::VectorXd& U_lin, double min_confidence) const {
+    const Eigen::VectorXd u = rows_ * U_lin, du_dx = gradient_rows_[0] * U_lin, du_dy = gradient_rows_[1] * U_lin;
+    const vision::HarmonicPhase::Waves& k = tracker.reference_waves();
+    const std::size_t count = points_.size();
+    std::vector<Eigen::Vector2d> position(count);
+    std::vector<Eigen::Matrix2d> F(count);  // F(i, j) = d x_i / d X_j
+    for (std::size_t p = 0; p < count; ++p) {
+      const Index r = static_cast<Index>(2 * p);
+      position[p] = points_[p] + u.segment<2>(r);
+      F[p] = Eigen::Matrix2d::Identity();
+      F[p].col(0) += du_dx.segment<2>(r);
+      F[p].col(1) += du_dy.segment<2>(r);
+    }
+    vision::CarrierPhases carriers;  // GCC 12 fails (internal error) on this as a conditional expression
+    if (options_.follow_motion) carriers = carriers_of(field.rows(), field.cols(), position, F, tracker);
+    PhaseRows out;
+    for (std::size_t p = 0; p < count; ++p) {
+      if (!(F[p].determinant() > 0.25)) continue;  // an estimate folding the wall here: no reliable waves
+      const Eigen::Matrix2d F_inv_T = F[p].inverse().transpose();
+      const vision::HarmonicPhase::Waves waves{F_inv_T * k[0], F_inv_T * k[1]};
+      const std::array<double, 2> target = tracker.reference_phase(points_[p]);
+      const vision::HarmonicPhase::Sample sample =
+          options_.follow_motion ? field.at(position[p], carriers, target) : field.at(position[p], waves);
+      if (!sample.valid) continue;
+      for (std::size_t j = 0; j < 2; ++j) {
+        const double residual = vision::detail::wrap_phase(target[j] - sample.phase[j]);
+        if (std::abs(residual) > options_.max_residual_rad) continue;
+        const double g = waves[j].norm();
+        const Eigen::Vector2d normal = waves[j] / g;
+        out.point.push_back(static_cast<Index>(p));
+        out.normal.push_back(normal);
+        out.y.push_back(normal.dot(position[p] - points_[p]) + residual / g);
+        out.variance.push_back(options_.sigma_px * options_.sigma_px / std::max(sample.confidence, min_confidence));
+      }
+    }
+    return out;
+  }
+
+private:
+  // The reference phases of each pixel's estimated material point: from the nearest point's
+  // position x_p (within 1.5 px or the stride), X = X_p + F_p^-1 (pixel - x_p), first order in
+  // a distance under a pixel. Pixels with no point near stay unknown (outside the fits).
+  vision::CarrierPhases carriers_of(Index rows, Index cols, const std::vector<Eigen::Vector2d>& position,
+                                    const std::vector<Eigen::Matrix2d>& F, const vision::TagTracker& tracker) const {
+    vision::CarrierPhases carriers = vision::CarrierPhases::unknown(rows, cols);
+    std::vector<std::vector<std::size_t>> bucket(static_cast<std::size_t>(rows * cols));
+    const auto cell = [&](double v, Index size) { return std::clamp<Index>(static_cast<Index>(std::floor(v)), 0, size - 1); };
+    for (std::size_t p = 0; p < position.size(); ++p) {
+      if (!position[p].allFinite()) continue;
+      bucket[static_cast<std::size_t>(cell(position[p].x(), cols) * rows + cell(position[p].y(), rows))].push_back(p);
+    }
+    const double reach = std::max(1.5, options_.stride_px);
+    const auto span = static_cast<Index>(std::ceil(reach));
+    for (Index c = 0; c < cols; ++c)
+      for (Index r = 0; r < rows; ++r) {
+        const Eigen::Vector2d pixel(static_cast<double>(c), static_cast<double>(r));
+        double best = reach * reach;
+        std::size_t nearest = position.size();
+        for (Index bc = std::max<Index>(0, c - span); bc <= std::min(cols - 1, c + span); ++bc)
+          for (Index br = std::max<Index>(0, r - span); br <= std::min(rows - 1, r + span); ++br)
+            for (const std::size_t p : bucket[static_cast<std::size_t>(bc * rows + br)]) {
+              const double d = (position[p] - pixel).squaredNorm();
+              if (d < best) best = d, nearest = p;
+            }
+        if (nearest == position.size() || !(F[nearest].determinant() > 0.25)) continue;
+        const Eigen::Vector2d X = points_[nearest] + F[nearest].inverse() * (pixel - position[nearest]);
+        carriers.set(r, c, tracker.reference_phase(X));
+      }
+    return carriers;
+  }
+
+  LVPhaseOptions options_;
+  std::vector<Eigen::Vector2d> points_;
+  SparseMatrix rows_;
+  std::array<SparseMatrix, 2> gradient_rows_;
+};
+
+/// z with the phase rows appended: row = normal^T (the point's two rows of `point_rows`).
+inline void append_phase_rows(Measurement& z, const PhaseRows& rows, const Eigen::MatrixXd& point_rows) {
+  const Index old = z.rows(), added = static_cast<Index>(rows.y.size());
+  if (added == 0) return;
+  const Index cols = point_rows.cols();
+  Eigen::MatrixXd D(old + added, cols);
+  if (old > 0) D.topRows(old) = z.D;
+  z.y.conservativeResize(old + added);
+  z.variance.conservativeResize(old + added);
+  for (Index i = 0; i < added; ++i) {
+    const auto a = static_cast<std::size_t>(i);
+    const Index p = rows.point[a];
+    D.row(old + i) = rows.normal[a].x() * point_rows.row(2 * p) + rows.normal[a].y() * point_rows.row(2 * p + 1);
+    z.y[old + i] = rows.y[a];
+    z.variance[old + i] = rows.variance[a];
+  }
+  z.D = std::move(D);
 }
 
 inline vision::Contour moved(const vision::Contour& c, const std::vector<Eigen::Vector2d>& u) {
@@ -507,6 +786,7 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   detail::check_tracking_options(options);
+  detail::check_phase_options(options.phase);
   EFG_REQUIRE(frames.size() >= 2, "track_lv: ", frames.size(), " frames; expected at least 2 (ED and one more)");
   LVTrackingResult result;
   const Index n = model.unknowns();
@@ -520,6 +800,10 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
     Modes modes = options.modes_of && count < n ? options.modes_of(system, count) : dense_modes(system, count);
     EFG_REQUIRE(modes.count() == count && modes.unknowns() == n, "track_lv: modes_of gave ", modes.count(),
                 " modes of ", modes.unknowns(), " unknowns; expected ", count, " of ", n);
+    if (count < n && options.ritz == LVRitzVectors::wall_kinematics)
+      modes = with_ritz_vectors(system, modes, detail::wall_kinematics(model, ed_wall.endocardium));
+    else if (count < n && options.ritz == LVRitzVectors::wall_loads)
+      modes = with_static_corrections(system, modes, detail::wall_loads(model, ed_wall));
     dynamics = std::make_unique<ModalStateSpace>(std::move(modes), system.damping, 1.0);
     const Index m = dynamics->mode_count();
     dynamics->set_modal_force_noise(options.force_noise * Eigen::MatrixXd::Identity(m, m));
@@ -532,6 +816,16 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
     bound.L = Eigen::MatrixXd::Identity(result.modes, 2 * result.modes);
     h_infinity_penalty = std::isinf(bound.gamma) ? Eigen::MatrixXd::Zero(2 * result.modes, 2 * result.modes)
                                                  : bound.penalty(2 * result.modes);
+  }
+
+  // The dense phase points and their rows are fixed (Lagrangian): built once.
+  std::unique_ptr<detail::PhasePoints<Model>> phase;
+  Eigen::MatrixXd phase_point_rows;  // two rows per point, modal (dynamics) or nodal (static)
+  if (options.phase.enabled) {
+    phase = std::make_unique<detail::PhasePoints<Model>>(model, ed_wall, options.phase);
+    result.phase_points = static_cast<Index>(phase->points().size());
+    const Eigen::MatrixXd nodal(phase->rows());
+    phase_point_rows = dynamics ? dynamics->measurement_of_displacement(nodal) : nodal;
   }
   result.times.model = detail::lv_seconds_since(t0);
 
@@ -560,6 +854,7 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
     // again with the wall of its own estimate (`passes` times), from the same tracker state.
     vision::WallContours wall;
     std::vector<vision::TagCrossing> found;
+    Index last_phase_rows = 0;
     const vision::TagTracker before = tracker;
     const int passes = k == 0 ? 1 : options.passes;
     for (int pass = 0; pass < passes; ++pass) {
@@ -580,11 +875,24 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
       }
       result.times.detection += detail::lv_seconds_since(t0);
 
+      // From the second pass on, the dense phases, linearised at the last pass's estimate.
+      detail::PhaseRows phase_rows;
+      if (phase && k > 0 && pass > 0) {
+        t0 = clock::now();
+        vision::TagDetectorOptions fit = options.detector;
+        fit.window_periods = options.phase.window_periods;
+        const vision::HarmonicPhase field(frames[k], wall, grid, fit);
+        phase_rows = phase->measure(field, tracker, U_guess, options.min_confidence);
+        last_phase_rows = static_cast<Index>(phase_rows.y.size());
+        result.times.detection += detail::lv_seconds_since(t0);
+      }
+
       t0 = clock::now();
       Measurement z = lv_measurement(model, found, result.reference, options);
       if (dynamics) {
         Measurement modal = z;
         modal.D = dynamics->measurement_of_displacement(z.D);
+        detail::append_phase_rows(modal, phase_rows, phase_point_rows);
         try {
           filtered = options.estimator == LVEstimator::h_infinity
                          ? h_infinity_update(state, modal, h_infinity_penalty, options.h_infinity_gamma,
@@ -594,19 +902,24 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
           throw Error(efg::detail::concat("efg: track_lv: frame ", k, ": ", e.what()));
         }
         U_guess = dynamics->displacement(filtered.mean);
-      } else if (z.rows() > 0) {
-        // (K + D^T W D) U = D^T W d: the crossings as point penalty constraints.
-        const SparseMatrix D = z.D.sparseView();
-        const SparseMatrix W = SparseMatrix(z.variance.cwiseInverse().asDiagonal());
-        const SparseMatrix A = model.stiffness() + SparseMatrix(D.transpose() * W * D);
-        solver.compute(A);
-        EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: frame ", k, ": K + K^b is singular with ", found.size(),
-                    " crossings (", solver.report().message, "); expected crossings that fix the rigid motion");
-        U_guess = solver.solve(Eigen::VectorXd(D.transpose() * (W * z.y)));
+      } else {
+        detail::append_phase_rows(z, phase_rows, phase_point_rows);
+        if (z.rows() > 0) {
+          // (K + D^T W D) U = D^T W d: the crossings (and phases) as point penalty constraints.
+          const SparseMatrix D = z.D.sparseView();
+          const SparseMatrix W = SparseMatrix(z.variance.cwiseInverse().asDiagonal());
+          const SparseMatrix A = model.stiffness() + SparseMatrix(D.transpose() * W * D);
+          solver.compute(A);
+          EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: frame ", k, ": K + K^b is singular with ",
+                      found.size(), " crossings (", solver.report().message,
+                      "); expected crossings that fix the rigid motion");
+          U_guess = solver.solve(Eigen::VectorXd(D.transpose() * (W * z.y)));
+        }
       }
       result.times.estimation += detail::lv_seconds_since(t0);
     }
     if (found.empty()) ++result.frames_without_crossings;
+    result.phase_rows.push_back(last_phase_rows);
     if (dynamics) {
       history.predicted.push_back(state);
       history.filtered.push_back(filtered);
