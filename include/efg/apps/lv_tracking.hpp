@@ -714,8 +714,10 @@ private:
   std::array<SparseMatrix, 2> gradient_rows_;
 };
 
-/// z with the phase rows appended: row = normal^T (the point's two rows of `point_rows`).
-inline void append_phase_rows(Measurement& z, const PhaseRows& rows, const Eigen::MatrixXd& point_rows) {
+/// z with the phase rows appended: row = normal^T (the point's two rows of `point_rows`). (A
+/// template only to defer its dense kernels to the translation units that call it.)
+template <class PointRows>
+void append_phase_rows(Measurement& z, const PhaseRows& rows, const PointRows& point_rows) {
   const Index old = z.rows(), added = static_cast<Index>(rows.y.size());
   if (added == 0) return;
   const Index cols = point_rows.cols();

@@ -42,12 +42,12 @@
 
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCholesky>
 
 #include "efg/config.hpp"
 #include "efg/dynamics/second_order.hpp"
 #include "efg/error.hpp"
 #include "efg/integration/gauss.hpp"
+#include "efg/solve/linear.hpp"  // Eigen/SparseCholesky: with_static_corrections' default solver
 
 namespace efg {
 
@@ -107,17 +107,16 @@ Modes dense_modes(const SecondOrderSystem& system, Index count = -1) {
 /// against the basis so far (twice) and kept unless the basis already holds it (M-norm below
 /// 1e-8 of its norm before); Rayleigh-Ritz on the enlarged basis B, the small problem
 /// B^T K B v = omega^2 B^T M B v, gives the returned shapes B v, M-orthonormal with B^T K B
-/// diagonal, so ModalStateSpace steps each exactly as a mode (the Ritz values as omega^2). (A
-/// template over Number = double only, so that including this header instantiates none of its
-/// dense kernels: see EFG_DEFERRED_DOUBLE.)
+/// diagonal, so ModalStateSpace steps each exactly as a mode (the Ritz values as omega^2).
+/// @tparam EigenSolver a dense generalized symmetric eigensolver with Eigen's interface, as for
+///         dense_modes.
 /// @param system M and K (the damping is not used).
 /// @param modes M-orthonormal shapes of the system (dense_modes, lowest_modes), at least one.
 /// @param added n x l, one vector per column, finite (e.g. kinematic fields the lowest modes miss).
 /// @return at most m + l shapes and their omega^2, ascending.
 /// @throws efg::Error for sizes that do not match or non-finite vectors.
-template <typename Number = double>
+template <class EigenSolver = Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd>>
 Modes with_ritz_vectors(const SecondOrderSystem& system, const Modes& modes, const Eigen::MatrixXd& added) {
-  EFG_DEFERRED_DOUBLE(Number);
   system.check("with_ritz_vectors");
   const Index n = system.size(), m = modes.count();
   EFG_REQUIRE(m >= 1 && modes.unknowns() == n && modes.shapes.cols() == m, "with_ritz_vectors: ", m, " modes of ",
@@ -144,7 +143,7 @@ Modes with_ritz_vectors(const SecondOrderSystem& system, const Modes& modes, con
   Eigen::MatrixXd K_r = B.transpose() * (system.K * B), M_r = B.transpose() * (system.M * B);
   K_r = (0.5 * (K_r + K_r.transpose())).eval();
   M_r = (0.5 * (M_r + M_r.transpose())).eval();
-  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ritz(K_r, M_r);
+  const EigenSolver ritz(K_r, M_r, Eigen::ComputeEigenvectors | Eigen::Ax_lBx);
   EFG_REQUIRE(ritz.info() == Eigen::Success, "with_ritz_vectors: the Rayleigh-Ritz problem failed; expected M "
               "positive definite on the basis");
   Modes out;
