@@ -34,6 +34,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "efg/approx/basis.hpp"
+#include "efg/approx/mls_lanes.hpp"
 #include "efg/approx/node_cloud.hpp"
 #include "efg/approx/shape_functions.hpp"
 #include "efg/approx/weight.hpp"
@@ -51,11 +52,25 @@
 
 namespace efg {
 
+/// How MLSApproximant obtains the reciprocal condition number it guards with min_rcond.
+enum class RcondMethod {
+  /// 1 / (|S|_1 |S^{-1}|_1) with S^{-1} formed column by column (basis_size solves).
+  exact,
+  /// The same quantity with |S^{-1}|_1 estimated from two solves (LINPACK's +-1 right-hand
+  /// side, then one Hager step). The estimate bounds |S^{-1}|_1 from below, so the reported
+  /// rcond is never below the exact one and may exceed it (by a small factor in practice; for
+  /// adversarial matrices by more): a cover slightly worse than min_rcond can pass. Singular
+  /// and collinear covers are still rejected by the pivots.
+  estimate
+};
+
 /// Numerical guards of MLSApproximant.
 struct MLSOptions {
   /// Smallest accepted estimate of the reciprocal condition number of the equilibrated moment
   /// matrix. Below it the nodes around the point are degenerate (too few, collinear, ...).
   double min_rcond = 1e-12;
+  /// How the rcond compared with min_rcond is obtained (exact by default).
+  RcondMethod rcond = RcondMethod::exact;
 };
 
 /// Scratch space for one thread of evaluation.
@@ -75,6 +90,10 @@ struct is_basis : std::false_type {};
 template <class T>
 struct is_basis<T, std::void_t<decltype(T::dim), decltype(T::size), decltype(T::order),
                                decltype(T::linear_term(0)), decltype(T::quadratic_term(0, 0))>> : std::true_type {};
+template <class T, class = void>
+struct has_exponents : std::false_type {};
+template <class T>
+struct has_exponents<T, std::void_t<decltype(T::exponents()[0][0])>> : std::true_type {};
 template <class T, class = void>
 struct has_singular_factor : std::false_type {};
 template <class T>
@@ -156,6 +175,9 @@ public:
                 " nodes");
     EFG_REQUIRE(options_.min_rcond >= 0 && options_.min_rcond < 1, "MLSApproximant: min_rcond = ",
                 options_.min_rcond, ", expected 0 <= min_rcond < 1");
+    EFG_REQUIRE(options_.rcond == RcondMethod::exact || options_.rcond == RcondMethod::estimate,
+                "MLSApproximant: rcond method ", static_cast<int>(options_.rcond),
+                ", expected RcondMethod::exact or RcondMethod::estimate");
   }
 
   /// @return the nodes, as given.
@@ -229,32 +251,38 @@ public:
   }
 
   /// Shape functions at many points (one column each), split over `threads` threads
-  /// (1..1024, as AssemblyOptions::threads) in contiguous blocks; the result does not depend on
-  /// the thread count.
+  /// (1..1024, as AssemblyOptions::threads) in contiguous blocks. Orders 0 and 1 run the batch
+  /// kernel, four points at a time in SIMD lanes (see the file comment); it performs the scalar
+  /// kernel's operations lane by lane, so the table equals pointwise evaluate() to round-off
+  /// (bit for bit unless the compiler contracts scalar and vector code differently) and does
+  /// not depend on the thread count. Order 2 runs the scalar kernel point by point.
   /// @param points one column per point.
   /// @param order 0, 1 or 2.
   /// @param threads 1..1024 (else efg::Error).
   /// @return the table of all points, in column order.
+  /// @throws efg::Error as evaluate() for the first point (in column order) it rejects.
   Table evaluate_batch(const Points& points, int order, int threads = 1) const {
     detail::require_threads(threads, "MLSApproximant::evaluate_batch");
     EFG_REQUIRE(order >= 0 && order <= 2, "MLSApproximant: derivative order ", order, ", expected 0, 1 or 2");
-    const Index count = points.cols();
-    const Index blocks = std::max<Index>(1, std::min<Index>(threads, count));
-    std::vector<Table> parts(static_cast<std::size_t>(blocks));
-    detail::parallel_blocks(count, static_cast<int>(blocks), [&](Index first, Index last, Index b) {
-      Table& part = parts[static_cast<std::size_t>(b)];
-      part.order = order;
-      Shape shape;
-      Workspace ws;
-      for (Index p = first; p < last; ++p) {
-        evaluate(points.col(p), order, shape, ws);
-        part.append(shape);
-      }
-    });
-    Table table = std::move(parts[0]);
-    table.order = order;
-    for (std::size_t b = 1; b < parts.size(); ++b) table.append(parts[b]);
-    return table;
+    return batch_table(points, nullptr, order, threads);
+  }
+
+  /// As evaluate_batch(points, order, threads) with the covering lists already known (the
+  /// neighbour search excluded), as evaluate_nodes() is to evaluate().
+  /// @param points one column per point.
+  /// @param nodes one node list per point (nodes[p] for column p), each as evaluate_nodes()
+  ///              takes it: at least basis_size valid indices; non-covering ones contribute zero.
+  /// @param order 0, 1 or 2.
+  /// @param threads 1..1024 (else efg::Error).
+  /// @return the table of all points, in column order, entries in the order of each list.
+  /// @throws efg::Error when nodes.size() != points.cols(), and as evaluate_nodes().
+  Table evaluate_batch(const Points& points, const std::vector<std::vector<Index>>& nodes, int order,
+                       int threads = 1) const {
+    detail::require_threads(threads, "MLSApproximant::evaluate_batch");
+    EFG_REQUIRE(order >= 0 && order <= 2, "MLSApproximant: derivative order ", order, ", expected 0, 1 or 2");
+    EFG_REQUIRE(static_cast<Index>(nodes.size()) == points.cols(), "MLSApproximant::evaluate_batch: ", nodes.size(),
+                " node lists for ", points.cols(), " points; expected one list per point");
+    return batch_table(points, &nodes, order, threads);
   }
 
   /// 2-norm condition number of the (equilibrated) moment matrix at x, from its eigenvalues.
@@ -438,56 +466,24 @@ private:
     if (v.size() < size) v.resize(size);
   }
 
-  // Root-free Cholesky (L D L^T) factor of the equilibrated moment matrix, fixed size and fully
-  // unrolled by the compiler (Eigen's LLT runs generic blocked loops, slow at this size). Without
-  // square roots, the chain of dependent operations per column is one division.
-  struct Factor {
-    double L[basis_size][basis_size];  // strictly lower triangle of the unit lower factor
-    double inv_pivot[basis_size];      // 1 / pivot; pivot_j = (Cholesky diagonal)_j^2
-    BasisVector D;                     // equilibration: S = D A D has a unit diagonal
+  using Factor = detail::EquilibratedLdlt<basis_size, double>;
 
-    double inverse[basis_size][basis_size];  // S^{-1}, filled by invert()
+  // A^{-1} rhs with the factor (solves, not products with an explicit inverse, which lose digits
+  // when S is ill-conditioned: measured on singular-weight Hessians, 5e-9 instead of 2e-10).
+  static BasisVector solve(const Factor& F, const BasisVector& rhs) {
+    double r[basis_size], u[basis_size];
+    for (int i = 0; i < basis_size; ++i) r[i] = rhs[i];
+    F.solve(r, u);
+    return Eigen::Map<const BasisVector>(u);
+  }
 
-    // S^{-1} from the factor, one column per unit vector, for the condition number; column 0
-    // also gives gamma. Later solves still use the triangular factors: products with an
-    // explicit inverse lose digits when S is ill-conditioned (measured on singular-weight
-    // Hessians: 5e-9 instead of 2e-10 relative).
-    void invert() {
-      for (int j = 0; j < basis_size; ++j) {
-        BasisVector e = BasisVector::Zero();
-        e[j] = 1.0;
-        const BasisVector column = solve_equilibrated(e);
-        for (int i = 0; i < basis_size; ++i) inverse[i][j] = column[i];
-      }
-    }
-
-    // A^{-1} rhs = D S^{-1} D rhs.
-    BasisVector solve(const BasisVector& rhs) const { return D.cwiseProduct(solve_equilibrated(D.cwiseProduct(rhs))); }
-
-    // A^{-1} e_0 = D S^{-1} e_0 D_0, from the inverse.
-    BasisVector solve_e0() const {
-      BasisVector u;
-      for (int i = 0; i < basis_size; ++i) u[i] = D[i] * inverse[i][0] * D[0];
-      return u;
-    }
-
-    // S^{-1} rhs.
-    BasisVector solve_equilibrated(const BasisVector& rhs) const {
-      double z[basis_size];
-      for (int i = 0; i < basis_size; ++i) {
-        double v = rhs[i];
-        for (int k = 0; k < i; ++k) v -= L[i][k] * z[k];
-        z[i] = v;
-      }
-      BasisVector u;
-      for (int i = basis_size - 1; i >= 0; --i) {
-        double v = z[i] * inv_pivot[i];
-        for (int k = i + 1; k < basis_size; ++k) v -= L[k][i] * u[k];
-        u[i] = v;
-      }
-      return u;
-    }
-  };
+  // a . b summed in index order, the same order as the batch kernel's lanes.
+  template <class T>
+  static T dot(const T* a, const T* b) {
+    T sum = a[0] * b[0];
+    for (int i = 1; i < basis_size; ++i) sum += a[i] * b[i];
+    return sum;
+  }
 
   // Per covering node: the weight and its derivatives in the local coordinates x / s
   // (ws.weights), p_I = p((x_I - x) / s) (ws.p), and A += w_I p_I p_I^T (lower triangle). Zero
@@ -521,6 +517,287 @@ private:
     for (int t = 0; t < Triangle::size; ++t) A[Triangle::entries.row[t]][Triangle::entries.col[t]] = acc[t];
   }
 
+  // ---- Batch kernel: batch_lanes points at once, one per lane -------------------------------
+  // Every lane performs the scalar kernel's operations in the same order (compute<Order,
+  // Circular> with T = Lanes instead of double). Lanes run the longest covering list of the
+  // group; a lane past the end of its own list sees a padding node at distance 2 s with support
+  // s, whose weight is exactly 0, so its sums gain exact zeros and its results are unchanged.
+  static constexpr int batch_lanes = 4;
+  using Lane = detail::Lanes<batch_lanes>;
+
+  struct LaneWorkspace {
+    std::vector<Index> nodes[batch_lanes];  // covering lists (when searched here)
+    CoverQueryBuffer cover;
+    std::vector<Lane> p;           // per node slot: p(y_I), basis_size lanes
+    std::vector<Lane> weights;     // per node slot: w, dw/dy_i
+    std::vector<Lane> dots;        // per node slot: p_I . gamma
+    std::vector<double> results;   // per node slot: phi, dphi/dx_i, batch_lanes doubles each
+  };
+
+  // p(y) in every lane: the exponent table of a Monomial basis, else Basis::eval lane by lane.
+  static void basis_lanes(const Lane (&y)[dim], Lane* p) {
+    if constexpr (detail::has_exponents<Basis>::value) {
+      Lane powers[dim][Basis::order + 1];
+      for (int d = 0; d < dim; ++d) {
+        powers[d][0] = Lane::fill(1.0);
+        for (int e = 1; e <= Basis::order; ++e) powers[d][e] = powers[d][e - 1] * y[d];
+      }
+      for (int k = 0; k < basis_size; ++k) {
+        Lane term = powers[0][Basis::exponents()[k][0]];
+        for (int d = 1; d < dim; ++d) term = term * powers[d][Basis::exponents()[k][d]];
+        p[k] = term;
+      }
+    } else {
+      double values[basis_size][batch_lanes];
+      for (int l = 0; l < batch_lanes; ++l) {
+        Point yl;
+        for (int d = 0; d < dim; ++d) yl[d] = y[d][l];
+        BasisVector pl;
+        Basis::eval(yl, pl);
+        for (int k = 0; k < basis_size; ++k) values[k][l] = pl[k];
+      }
+      for (int k = 0; k < basis_size; ++k) p[k] = Lane::load(values[k]);
+    }
+  }
+
+  // As circular_weight<Order> (Order 0 or 1) in every lane; a lane at a node itself (rho d
+  // underflows) takes the scalar limit formulas.
+  template <int Order>
+  Lane circular_weight_lanes(const Lane (&y)[dim], const Lane& d, Lane* o) const {
+    Lane rho2 = y[0] * y[0];
+    for (int i = 1; i < dim; ++i) rho2 += y[i] * y[i];
+    const Lane rho = detail::lane_sqrt(rho2);
+    Lane w, dw;
+    if (Order == 0) {
+      detail::weight_lanes(weight_, rho / d, w, dw);
+      o[0] = w;
+      return w;
+    }
+    const Lane rd = rho * d;
+    const detail::LaneMask<batch_lanes> regular = detail::lane_greater_equal(rd, Lane::fill(std::numeric_limits<double>::min()));
+    const Lane inv_rd = 1.0 / detail::lane_select(regular, rd, Lane::fill(1.0));  // never divides by 0
+    detail::weight_lanes(weight_, rho2 * inv_rd, w, dw);
+    const Lane g = dw * inv_rd;
+    o[0] = w;
+    for (int i = 0; i < dim; ++i) o[1 + i] = g * y[i];
+    if (!detail::lane_all(regular))
+      for (int l = 0; l < batch_lanes; ++l) {
+        if (detail::lane_holds(regular, l)) continue;
+        Point yl;
+        for (int i = 0; i < dim; ++i) yl[i] = y[i][l];
+        double buf[weight_stride];
+        circular_weight<Order>(yl, d[l], buf);
+        for (int c = 0; c <= dim; ++c) o[c].set(l, buf[c]);
+      }
+    return o[0];
+  }
+
+  // The shape functions of batch_lanes points at once, appended to `table` for the first
+  // `active` lanes (the others repeat a point and are discarded). Returns false, leaving the
+  // table as it was, whenever some lane would make the scalar kernel raise an error (too few or
+  // invalid nodes, a degenerate cover, overflowing derivatives): the caller then reruns those
+  // points with the scalar kernel, which raises exactly its usual error.
+  template <int Order, bool Circular>
+  EFG_MLS_FLATTEN bool compute_lanes(const Point (&x)[batch_lanes], const std::vector<Index>* const (&nodes)[batch_lanes],
+                                     int active, Table& table, LaneWorkspace& ws) const {
+    static_assert(Order <= 1, "compute_lanes: values and gradients only");
+    constexpr int slot = 1 + dim;  // weights and results per node slot
+    std::size_t n[batch_lanes], n_max = 0;
+    double inv_s_lane[batch_lanes];
+    for (int l = 0; l < batch_lanes; ++l) {
+      n[l] = nodes[l]->size();
+      if (n[l] < static_cast<std::size_t>(basis_size)) return false;
+      double s = 0;
+      for (const Index I : *nodes[l]) {
+        if (I < 0 || I >= cloud_.size()) return false;
+        s = std::max(s, cloud_.support_radius(I));
+      }
+      inv_s_lane[l] = 1.0 / s;
+      n_max = std::max(n_max, n[l]);
+    }
+    const Lane inv_s = Lane::load(inv_s_lane);
+    grow(ws.p, n_max * basis_size);
+    grow(ws.weights, n_max * slot);
+    grow(ws.dots, n_max);
+    grow(ws.results, n_max * slot * batch_lanes);
+
+    const double* positions = cloud_.positions().data();
+    const double* sizes = cloud_.support_sizes().data();
+    using Triangle = detail::LowerTriangle<basis_size>;
+    Lane acc[Triangle::size];
+    for (Lane& a : acc) a = Lane::fill(0.0);
+    for (std::size_t k = 0; k < n_max; ++k) {
+      double y_lane[dim][batch_lanes], d_lane[batch_lanes], w_lane[slot][batch_lanes];
+      for (int l = 0; l < batch_lanes; ++l) {
+        const bool padding = k >= n[l];
+        const Index I = padding ? 0 : (*nodes[l])[k];
+        for (int d = 0; d < dim; ++d)
+          y_lane[d][l] = padding ? (d == 0 ? 2.0 : 0.0) : (x[l][d] - positions[I * dim + d]) * inv_s_lane[l];
+        d_lane[l] = padding ? 1.0 : sizes[I * dim] * inv_s_lane[l];
+        if (!Circular) {
+          double buf[weight_stride] = {};
+          if (!padding) weight_at<Order>(x[l], I, inv_s_lane[l], buf);
+          for (int c = 0; c < slot; ++c) w_lane[c][l] = buf[c];
+        }
+      }
+      Lane y[dim], minus_y[dim];
+      for (int d = 0; d < dim; ++d) {
+        y[d] = Lane::load(y_lane[d]);
+        minus_y[d] = -y[d];
+      }
+      Lane* wk = &ws.weights[k * slot];
+      if constexpr (Circular) {
+        circular_weight_lanes<Order>(y, Lane::load(d_lane), wk);
+      } else {
+        for (int c = 0; c < slot; ++c) wk[c] = Lane::load(w_lane[c]);
+      }
+      Lane* p = &ws.p[k * basis_size];
+      basis_lanes(minus_y, p);
+      Lane wp[basis_size];
+      for (int b = 0; b < basis_size; ++b) wp[b] = wk[0] * p[b];
+      detail::unroll(std::make_integer_sequence<int, Triangle::size>{}, [&](auto t) {
+        constexpr int a = Triangle::entries.row[decltype(t)::value], b = Triangle::entries.col[decltype(t)::value];
+        acc[t] += wp[b] * p[a];
+      });
+    }
+    Lane A[basis_size][basis_size];
+    for (int t = 0; t < Triangle::size; ++t) A[Triangle::entries.row[t]][Triangle::entries.col[t]] = acc[t];
+
+    detail::EquilibratedLdlt<basis_size, Lane> F;
+    if (!F.factor(A)) return false;
+    const Lane pivot_ratio = F.min_pivot / F.max_pivot;
+    if (!detail::lane_all(detail::lane_greater_equal(pivot_ratio, Lane::fill(options_.min_rcond))) ||
+        !detail::lane_all(detail::lane_greater(pivot_ratio, Lane::fill(0.0))))
+      return false;
+    Lane e0[basis_size], column0[basis_size];
+    for (int i = 0; i < basis_size; ++i) e0[i] = Lane::fill(i == 0 ? 1.0 : 0.0);
+    F.solve_equilibrated(e0, column0);
+    const Lane rcond = options_.rcond == RcondMethod::exact ? F.exact_rcond(A, column0) : F.estimated_rcond(A);
+    if (!detail::lane_all(detail::lane_greater_equal(rcond, Lane::fill(options_.min_rcond)))) return false;
+    Lane gamma[basis_size];
+    for (int i = 0; i < basis_size; ++i) gamma[i] = F.D[i] * column0[i] * F.D[0];
+
+    // phi_I = w_I p_I . gamma and the right-hand sides of A gamma_,i = p_,i - A_,i gamma, as
+    // in compute().
+    Lane rhs[dim][basis_size];
+    for (int i = 0; i < dim; ++i)
+      for (int b = 0; b < basis_size; ++b) rhs[i][b] = Lane::fill(b == Basis::linear_term(i) ? 1.0 : 0.0);
+    double* results = ws.results.data();
+    for (std::size_t k = 0; k < n_max; ++k) {
+      const Lane* wk = &ws.weights[k * slot];
+      const Lane* p = &ws.p[k * basis_size];
+      const Lane gp = dot(p, gamma);
+      ws.dots[k] = gp;
+      (wk[0] * gp).store(&results[k * slot * batch_lanes]);
+      if (Order >= 1)
+        for (int i = 0; i < dim; ++i) {
+          const Lane c = wk[1 + i] * gp;
+          for (int b = 0; b < basis_size; ++b) rhs[i][b] -= c * p[b];
+        }
+    }
+    if (Order >= 1) {
+      Lane gamma_d[dim][basis_size];
+      for (int i = 0; i < dim; ++i) F.solve(rhs[i], gamma_d[i]);
+      for (std::size_t k = 0; k < n_max; ++k) {
+        const Lane* wk = &ws.weights[k * slot];
+        const Lane* p = &ws.p[k * basis_size];
+        for (int i = 0; i < dim; ++i) {
+          const Lane grad = wk[1 + i] * ws.dots[k] + wk[0] * dot(p, gamma_d[i]);
+          (grad * inv_s).store(&results[(k * slot + 1 + i) * batch_lanes]);
+        }
+      }
+    }
+    return append_lanes(nodes, n, active, Order, rcond, table, ws);
+  }
+
+  // Appends the first `active` lanes' results to the table, or leaves it unchanged and returns
+  // false when a gradient is not finite (the scalar kernel's overflow error).
+  bool append_lanes(const std::vector<Index>* const (&nodes)[batch_lanes], const std::size_t (&n)[batch_lanes],
+                    int active, int order, const Lane& rcond, Table& table, const LaneWorkspace& ws) const {
+    constexpr int slot = 1 + dim;
+    const double* results = ws.results.data();
+    for (int l = 0; l < active && order >= 1; ++l)
+      for (std::size_t k = 0; k < n[l]; ++k)
+        for (int i = 0; i < dim; ++i)
+          if (!std::isfinite(results[(k * slot + 1 + i) * batch_lanes + l])) return false;
+    for (int l = 0; l < active; ++l) {
+      const std::size_t first = table.nodes.size();
+      table.nodes.insert(table.nodes.end(), nodes[l]->begin(), nodes[l]->end());
+      table.values.resize(first + n[l]);
+      for (std::size_t k = 0; k < n[l]; ++k) table.values[first + k] = results[k * slot * batch_lanes + l];
+      if (order >= 1) {
+        table.gradients.resize((first + n[l]) * dim);
+        for (std::size_t k = 0; k < n[l]; ++k)
+          for (int i = 0; i < dim; ++i)
+            table.gradients[(first + k) * dim + i] = results[(k * slot + 1 + i) * batch_lanes + l];
+      }
+      table.rconds.push_back(rcond[l]);
+      table.offsets.push_back(static_cast<Index>(table.nodes.size()));
+    }
+    return true;
+  }
+
+  // Points first .. first + active - 1 (active <= batch_lanes) through the batch kernel, with
+  // the given covering lists or (lists == nullptr) the cloud's. False: see compute_lanes.
+  bool batch_group(const Points& points, const std::vector<std::vector<Index>>* lists, Index first, int active,
+                   int order, Table& table, LaneWorkspace& ws) const {
+    Point x[batch_lanes];
+    const std::vector<Index>* nodes[batch_lanes];
+    for (int l = 0; l < batch_lanes; ++l) {
+      if (l >= active) {  // repeat the last point; its results are discarded
+        x[l] = x[active - 1];
+        nodes[l] = nodes[active - 1];
+        continue;
+      }
+      x[l] = points.col(first + l);
+      if (!x[l].allFinite()) return false;
+      if (lists) {
+        nodes[l] = &(*lists)[static_cast<std::size_t>(first + l)];
+      } else {
+        cloud_.covering(x[l], ws.nodes[l], ws.cover);
+        nodes[l] = &ws.nodes[l];
+      }
+    }
+    const bool circular = cloud_.shape() == SupportShape::circular;
+    if (order == 0)
+      return circular ? compute_lanes<0, true>(x, nodes, active, table, ws)
+                      : compute_lanes<0, false>(x, nodes, active, table, ws);
+    return circular ? compute_lanes<1, true>(x, nodes, active, table, ws)
+                    : compute_lanes<1, false>(x, nodes, active, table, ws);
+  }
+
+  // evaluate_batch with optional covering lists: blocks over threads; within a block, groups of
+  // batch_lanes points through the batch kernel (orders 0 and 1), any group it declines and
+  // order 2 through the scalar kernel.
+  Table batch_table(const Points& points, const std::vector<std::vector<Index>>* lists, int order, int threads) const {
+    const Index count = points.cols();
+    const Index blocks = std::max<Index>(1, std::min<Index>(threads, count));
+    std::vector<Table> parts(static_cast<std::size_t>(blocks));
+    detail::parallel_blocks(count, static_cast<int>(blocks), [&](Index first, Index last, Index b) {
+      Table& part = parts[static_cast<std::size_t>(b)];
+      part.order = order;
+      Shape shape;
+      Workspace ws;
+      LaneWorkspace lanes;
+      const auto scalar = [&](Index p) {
+        if (lists)
+          evaluate_nodes(points.col(p), (*lists)[static_cast<std::size_t>(p)], order, shape, ws);
+        else
+          evaluate(points.col(p), order, shape, ws);
+        part.append(shape);
+      };
+      for (Index p = first; p < last; p += batch_lanes) {
+        const int active = static_cast<int>(std::min<Index>(batch_lanes, last - p));
+        if (order == 2 || !batch_group(points, lists, p, active, order, part, lanes))
+          for (Index q = p; q < p + active; ++q) scalar(q);
+      }
+    });
+    Table table = std::move(parts[0]);
+    table.order = order;
+    for (std::size_t b = 1; b < parts.size(); ++b) table.append(parts[b]);
+    return table;
+  }
+
   template <int Order, bool Circular>
   void compute(const Point& x, const std::vector<Index>& nodes, double s, Shape& out, Workspace& ws) const {
     const Index n = static_cast<Index>(nodes.size());
@@ -532,50 +809,23 @@ private:
 
     double A[basis_size][basis_size] = {};
     accumulate_moments<Order, Circular>(x, nodes, inv_s, ws, A);
-    // Jacobi equilibration, then Cholesky of the unit-diagonal matrix S = D A D.
+    // Jacobi equilibration, then L D L^T of the unit-diagonal matrix S = D A D.
     Factor F;
-    for (int a = 0; a < basis_size; ++a) {
-      if (!(A[a][a] > 0)) singular(x, n, 0.0);
-      F.D[a] = 1.0 / std::sqrt(A[a][a]);
-    }
-    double min_pivot = std::numeric_limits<double>::infinity(), max_pivot = 0;
-    double scaled[basis_size][basis_size];  // row j: L_jk * pivot_k, k < j
-    for (int j = 0; j < basis_size; ++j) {
-      double pivot = A[j][j] * F.D[j] * F.D[j];
-      for (int k = 0; k < j; ++k) pivot -= F.L[j][k] * scaled[j][k];
-      if (!(pivot > 0)) singular(x, n, 0.0);
-      F.inv_pivot[j] = 1.0 / pivot;
-      min_pivot = std::min(min_pivot, pivot);
-      max_pivot = std::max(max_pivot, pivot);
-      for (int i = j + 1; i < basis_size; ++i) {
-        double v = A[i][j] * F.D[i] * F.D[j];
-        for (int k = 0; k < j; ++k) v -= F.L[i][k] * scaled[j][k];
-        scaled[i][j] = v;
-        F.L[i][j] = v * F.inv_pivot[j];
-      }
-    }
+    if (!F.factor(A)) singular(x, n, 0.0);
     // The ratio of the extreme pivots bounds the reciprocal condition number from above, so a
-    // small ratio rejects at once; otherwise the exact 1-norm value 1 / (|S|_1 |S^{-1}|_1) is
-    // computed from S^{-1} (basis_size solves, cheap next to the per-node work), because the
-    // pivot ratio can overestimate it by orders of magnitude.
-    const double pivot_ratio = min_pivot / max_pivot;
+    // small ratio rejects at once; otherwise the 1-norm value 1 / (|S|_1 |S^{-1}|_1) is computed
+    // (RcondMethod::exact, from S^{-1}) or estimated, because the pivot ratio can overestimate
+    // it by orders of magnitude.
+    const double pivot_ratio = F.min_pivot / F.max_pivot;
     if (!(pivot_ratio >= options_.min_rcond) || !(pivot_ratio > 0)) singular(x, n, pivot_ratio);
-    F.invert();
-    double norm_s = 0, norm_inv = 0;
-    for (int j = 0; j < basis_size; ++j) {
-      double column = 0, inverse_column = 0;
-      for (int i = 0; i < basis_size; ++i) {
-        column += std::abs((i >= j ? A[i][j] : A[j][i]) * F.D[i] * F.D[j]);
-        inverse_column += std::abs(F.inverse[i][j]);
-      }
-      norm_s = std::max(norm_s, column);
-      norm_inv = std::max(norm_inv, inverse_column);
-    }
-    const double rcond = 1.0 / (norm_s * norm_inv);
+    double e0[basis_size] = {1.0}, column0[basis_size];
+    F.solve_equilibrated(e0, column0);
+    const double rcond = options_.rcond == RcondMethod::exact ? F.exact_rcond(A, column0) : F.estimated_rcond(A);
     if (!(rcond >= options_.min_rcond)) singular(x, n, rcond);
 
-    // gamma = A^{-1} p(x), where p(x) = p(0) = e_0 in local coordinates.
-    const BasisVector gamma = F.solve_e0();
+    // gamma = A^{-1} p(x), where p(x) = p(0) = e_0 in local coordinates: D S^{-1} e_0 D_0.
+    BasisVector gamma;
+    for (int i = 0; i < basis_size; ++i) gamma[i] = F.D[i] * column0[i] * F.D[0];
 
     out.mutable_nodes().assign(nodes.begin(), nodes.end());
     out.resize(n, Order);
@@ -593,7 +843,7 @@ private:
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
       const BasisVector& p = ws.p[k];
-      const double gp = p.dot(gamma);
+      const double gp = dot(p.data(), gamma.data());
       ws.dots[k * (1 + dim)] = gp;
       phi[k] = wk[0] * gp;
       if (Order >= 1)
@@ -602,7 +852,7 @@ private:
     if (Order == 0) return;
 
     BasisVector gamma_d[dim];
-    for (int i = 0; i < dim; ++i) gamma_d[i] = F.solve(rhs[i]);
+    for (int i = 0; i < dim; ++i) gamma_d[i] = solve(F, rhs[i]);
     // Gradients; with them the right-hand sides of
     // A gamma_,ij = p_,ij - A_,ij gamma - A_,i gamma_,j - A_,j gamma_,i.
     BasisVector rhs2[hsize];
@@ -620,7 +870,7 @@ private:
       double* dk = &ws.dots[k * (1 + dim)];
       const BasisVector& p = ws.p[k];
       for (int i = 0; i < dim; ++i) {
-        dk[1 + i] = p.dot(gamma_d[i]);
+        dk[1 + i] = dot(p.data(), gamma_d[i].data());
         grad[k * dim + i] = wk[1 + i] * dk[0] + wk[0] * dk[1 + i];
       }
       if (Order >= 2)
@@ -637,7 +887,7 @@ private:
     }
 
     BasisVector gamma_dd[hsize];
-    for (int h = 0; h < hsize; ++h) gamma_dd[h] = F.solve(rhs2[h]);
+    for (int h = 0; h < hsize; ++h) gamma_dd[h] = solve(F, rhs2[h]);
     double* hess = out.hessian_data();
     for (std::size_t k = 0; k < un; ++k) {
       const double* wk = &ws.weights[k * weight_stride];
@@ -647,7 +897,7 @@ private:
         for (int j = i; j < dim; ++j) {
           const int h = hessian_index(dim, i, j);
           hess[k * hsize + h] = wk[1 + dim + h] * dk[0] + wk[1 + i] * dk[1 + j] + wk[1 + j] * dk[1 + i] +
-                                wk[0] * p.dot(gamma_dd[h]);
+                                wk[0] * dot(p.data(), gamma_dd[h].data());
         }
     }
     scale_derivatives(x, out, inv_s, 2);
