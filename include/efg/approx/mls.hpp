@@ -628,7 +628,8 @@ private:
     for (Lane& a : acc) a = Lane::fill(0.0);
     for (std::size_t k = 0; k < n_max; ++k) {
       double y_lane[dim][batch_lanes], d_lane[batch_lanes], w_lane[slot][batch_lanes];
-      for (int l = 0; l < batch_lanes; ++l) {
+      detail::unroll(std::make_integer_sequence<int, batch_lanes>{}, [&](auto lane) {
+        constexpr int l = decltype(lane)::value;
         const bool padding = k >= n[l];
         const Index I = padding ? 0 : (*nodes[l])[k];
         for (int d = 0; d < dim; ++d)
@@ -639,17 +640,17 @@ private:
           if (!padding) weight_at<Order>(x[l], I, inv_s_lane[l], buf);
           for (int c = 0; c < slot; ++c) w_lane[c][l] = buf[c];
         }
-      }
+      });
       Lane y[dim], minus_y[dim];
       for (int d = 0; d < dim; ++d) {
-        y[d] = Lane::load(y_lane[d]);
+        y[d] = Lane::gather(y_lane[d]);
         minus_y[d] = -y[d];
       }
       Lane* wk = &ws.weights[k * slot];
       if constexpr (Circular) {
-        circular_weight_lanes<Order>(y, Lane::load(d_lane), wk);
+        circular_weight_lanes<Order>(y, Lane::gather(d_lane), wk);
       } else {
-        for (int c = 0; c < slot; ++c) wk[c] = Lane::load(w_lane[c]);
+        for (int c = 0; c < slot; ++c) wk[c] = Lane::gather(w_lane[c]);
       }
       Lane* p = &ws.p[k * basis_size];
       basis_lanes(minus_y, p);

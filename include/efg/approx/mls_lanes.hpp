@@ -42,6 +42,8 @@ inline LaneChunk chunk_select(const LaneChunkMask& m, const LaneChunk& a, const 
   return reinterpret_bits<LaneChunk>((m & reinterpret_bits<LaneChunkMask>(a)) | (~m & reinterpret_bits<LaneChunkMask>(b)));
 }
 
+inline LaneChunk make_chunk(const double* a) { return LaneChunk{a[0], a[1]}; }
+
 inline LaneChunk chunk_sqrt(const LaneChunk& a) {
 #if defined(__SSE2__)
   return _mm_sqrt_pd(a);
@@ -59,6 +61,7 @@ typedef bool LaneChunkMask;
 inline bool chunk_mask_holds(LaneChunkMask m, int) { return m; }
 inline LaneChunk chunk_select(LaneChunkMask m, LaneChunk a, LaneChunk b) { return m ? a : b; }
 inline LaneChunk chunk_sqrt(LaneChunk a) { return std::sqrt(a); }
+inline LaneChunk make_chunk(const double* a) { return a[0]; }
 #endif
 
 /// Lane-wise comparison result of Lanes<W>.
@@ -85,6 +88,13 @@ struct Lanes {
   static Lanes load(const double* a) {
     Lanes r;
     std::memcpy(r.v, a, sizeof r.v);
+    return r;
+  }
+  /// @param a W doubles, typically held in registers: built element by element, which avoids
+  ///          the store-forwarding stall of a vector load right after scalar stores.
+  static Lanes gather(const double (&a)[W]) {
+    Lanes r;
+    for (int c = 0; c < chunks; ++c) r.v[c] = make_chunk(&a[c * lane_chunk_width]);
     return r;
   }
   /// @param[out] a W doubles (any alignment).
