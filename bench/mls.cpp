@@ -11,6 +11,15 @@
 //   mls dim=2 basis=linear deriv=1 neighbours=12.4 search=0 points_per_s=5.1e+06
 // (the median over the repetitions) and the same figures in <out>/mls.csv (--out, default: the
 // working directory).
+//
+// The batch comparison (cases mls2d_batch/..., the work): 101^2 jittered nodes, 160k
+// interior points, phi + grad phi, linear and quadratic basis, exact and estimated rcond, one
+// thread. Each iteration evaluates all points into a ShapeTable twice over: "scalar" as
+// evaluate_batch did before the batch kernel (evaluate or evaluate_nodes per point, appended),
+// "batch" by evaluate_batch (the lanes kernel). search=1 includes the covering search,
+// search=0 takes precomputed covering lists. One line per pair with the ratio,
+//   mls_batch basis=linear rcond=exact search=0 scalar_points_per_s=... batch_points_per_s=... ratio=...
+// and the same in <out>/mls_batch.csv, with the load average.
 
 #include <cstdio>
 #include <filesystem>
@@ -49,6 +58,8 @@ struct Case {
   int deriv = 0;
   bool search = false;
   double neighbours = 0;
+  std::string kernel;  // batch comparison only: "scalar" or "batch"
+  std::string rcond;   // batch comparison only: "exact" or "estimate"
 };
 
 std::map<std::string, Case>& cases() {
@@ -56,20 +67,21 @@ std::map<std::string, Case>& cases() {
   return registry;
 }
 
-efg::NodeCloud<2>::Points jittered_grid(std::mt19937& rng) {
-  const double h = 1.0 / (grid_side - 1);
+efg::NodeCloud<2>::Points jittered_grid(std::mt19937& rng, int side = grid_side) {
+  const double h = 1.0 / (side - 1);
   std::uniform_real_distribution<double> jitter(-0.3 * h, 0.3 * h);
-  efg::NodeCloud<2>::Points nodes(2, grid_side * grid_side);
-  for (int j = 0; j < grid_side; ++j)
-    for (int i = 0; i < grid_side; ++i) {
-      const efg::Index c = j * grid_side + i;
+  efg::NodeCloud<2>::Points nodes(2, side * side);
+  for (int j = 0; j < side; ++j)
+    for (int i = 0; i < side; ++i) {
+      const efg::Index c = j * side + i;
       nodes(0, c) = i * h + jitter(rng);
       nodes(1, c) = j * h + jitter(rng);
     }
   return nodes;
 }
 
-/// Everything one basis needs: the approximant, interior points and their covering lists.
+/// Everything one basis needs: the approximant, interior points and their covering lists
+/// (a side x side jittered grid and `count` points).
 template <class Basis>
 struct Fixture {
   using MLS = efg::MLSApproximant<Basis, efg::CubicSpline>;
@@ -78,23 +90,27 @@ struct Fixture {
   std::vector<std::vector<efg::Index>> covering;
   double mean_neighbours = 0;
 
-  static MLS make(std::mt19937& rng) {
+  static MLS make(std::mt19937& rng, int side, efg::RcondMethod rcond) {
     efg::SupportRule rule;
     rule.dmax = bench_dmax<Basis>();
     rule.neighbours = Basis::size;
-    return MLS(efg::make_node_cloud<2>(jittered_grid(rng), rule));
+    efg::MLSOptions options;
+    options.rcond = rcond;
+    return MLS(efg::make_node_cloud<2>(jittered_grid(rng, side), rule), efg::CubicSpline{}, options);
   }
 
-  explicit Fixture(std::mt19937& rng) : mls(make(rng)), points(2, point_count) {
+  explicit Fixture(std::mt19937& rng, int side = grid_side, int count = point_count,
+                   efg::RcondMethod rcond = efg::RcondMethod::exact)
+      : mls(make(rng, side, rcond)), points(2, count) {
     std::uniform_real_distribution<double> inside(0.1, 0.9);  // away from the boundary
-    covering.resize(point_count);
-    for (int p = 0; p < point_count; ++p) {
+    covering.resize(static_cast<std::size_t>(count));
+    for (int p = 0; p < count; ++p) {
       points(0, p) = inside(rng);
       points(1, p) = inside(rng);
       covering[static_cast<std::size_t>(p)] = mls.cloud().covering(points.col(p));
       mean_neighbours += static_cast<double>(covering[static_cast<std::size_t>(p)].size());
     }
-    mean_neighbours /= point_count;
+    mean_neighbours /= count;
   }
 };
 
@@ -123,11 +139,79 @@ void register_basis(const char* basis_name, const Fixture<Basis>& fx) {
     for (int deriv = 0; deriv <= 2; ++deriv) {
       const std::string name = std::string("mls2d/") + basis_name + "/deriv:" + std::to_string(deriv) +
                                "/search:" + std::to_string(search);
-      cases()[name] = Case{basis_name, efg::CubicSpline::name, deriv, search == 1, fx.mean_neighbours};
+      cases()[name] = Case{basis_name, efg::CubicSpline::name, deriv, search == 1, fx.mean_neighbours, "", ""};
       benchmark::RegisterBenchmark(name.c_str(),
                                    [&fx, deriv, search](benchmark::State& st) { run_case(st, fx, deriv, search == 1); })
           ->MinTime(0.15)
           ->Repetitions(3)
+          ->DisplayAggregatesOnly(true);
+    }
+}
+
+constexpr int batch_grid_side = 101;     // the 101^2 nodes
+constexpr int batch_point_count = 160000;  // and 160k points
+
+/// The batch comparison's Fixture, built on first use (160k covering lists), so that a run filtered to other
+/// cases does not pay for it; every fixture draws the same cloud and points.
+template <class Basis>
+class LazyBatchFixture {
+public:
+  explicit LazyBatchFixture(efg::RcondMethod rcond) : rcond_(rcond) {}
+  const Fixture<Basis>& get() const {
+    if (!fixture_) {
+      std::mt19937 rng(seed);
+      fixture_.emplace(rng, batch_grid_side, batch_point_count, rcond_);
+    }
+    return *fixture_;
+  }
+
+private:
+  efg::RcondMethod rcond_;
+  mutable std::optional<Fixture<Basis>> fixture_;
+};
+
+// All points, phi + grad phi, into one table: the scalar kernel point by point as
+// evaluate_batch ran it before the batch kernel, or evaluate_batch itself.
+template <class Basis>
+void run_batch_case(benchmark::State& state, const Fixture<Basis>& fx, bool batch, bool search) {
+  state.counters["neighbours"] = fx.mean_neighbours;
+  for (auto _ : state) {
+    efg::ShapeTable<2> table;
+    if (batch) {
+      table = search ? fx.mls.evaluate_batch(fx.points, 1) : fx.mls.evaluate_batch(fx.points, fx.covering, 1);
+    } else {
+      table.order = 1;
+      typename Fixture<Basis>::MLS::Workspace ws;
+      efg::ShapeFunctions<2> shape;
+      for (efg::Index p = 0; p < fx.points.cols(); ++p) {
+        if (search)
+          fx.mls.evaluate(fx.points.col(p), 1, shape, ws);
+        else
+          fx.mls.evaluate_nodes(fx.points.col(p), fx.covering[static_cast<std::size_t>(p)], 1, shape, ws);
+        table.append(shape);
+      }
+    }
+    benchmark::DoNotOptimize(table.values.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * batch_point_count,
+                                                      benchmark::Counter::kIsRate);
+}
+
+template <class Basis>
+void register_batch(const char* basis_name, const char* rcond_name, const LazyBatchFixture<Basis>& lazy) {
+  for (int search = 1; search >= 0; --search)
+    for (const bool batch : {false, true}) {
+      const std::string kernel = batch ? "batch" : "scalar";
+      const std::string name = std::string("mls2d_batch/") + basis_name + "/rcond:" + rcond_name +
+                               "/search:" + std::to_string(search) + "/" + kernel;
+      cases()[name] = Case{basis_name, efg::CubicSpline::name, 1, search == 1, 0.0, kernel, rcond_name};
+      benchmark::RegisterBenchmark(name.c_str(), [&lazy, batch, search](benchmark::State& st) {
+        run_batch_case(st, lazy.get(), batch, search == 1);
+      })
+          ->Iterations(1)
+          ->Repetitions(5)
+          ->Unit(benchmark::kMillisecond)
           ->DisplayAggregatesOnly(true);
     }
 }
@@ -151,7 +235,10 @@ public:
       const auto it = cases().find(run.run_name.function_name);
       const auto rate = run.counters.find("points_per_s");
       if (it == cases().end() || rate == run.counters.end()) continue;
-      results.push_back({it->second, rate->second.value});
+      Case what = it->second;
+      const auto neighbours = run.counters.find("neighbours");
+      if (neighbours != run.counters.end()) what.neighbours = neighbours->second.value;
+      results.push_back({what, rate->second.value});
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -171,6 +258,14 @@ int main(int argc, char** argv) {
   const Fixture<efg::QuadraticBasis<2>> quadratic(rng);
   register_basis("linear", linear);
   register_basis("quadratic", quadratic);
+  const LazyBatchFixture<efg::LinearBasis<2>> linear_exact{efg::RcondMethod::exact},
+      linear_estimate{efg::RcondMethod::estimate};
+  const LazyBatchFixture<efg::QuadraticBasis<2>> quadratic_exact{efg::RcondMethod::exact},
+      quadratic_estimate{efg::RcondMethod::estimate};
+  register_batch("linear", "exact", linear_exact);
+  register_batch("linear", "estimate", linear_estimate);
+  register_batch("quadratic", "exact", quadratic_exact);
+  register_batch("quadratic", "estimate", quadratic_estimate);
 
   // Colours only on a terminal, so that a log file stays plain text.
   CollectingReporter reporter(isatty(STDOUT_FILENO) ? benchmark::ConsoleReporter::OO_ColorTabular
@@ -181,7 +276,36 @@ int main(int argc, char** argv) {
   const std::filesystem::path csv_path = std::filesystem::path(out) / "mls.csv";
   std::ofstream csv(csv_path);
   csv << "dim,basis,weight,deriv,search,neighbours,points_per_s\n";
+  // Batch comparison: pair each scalar case with its batch case.
+  const std::string load = efg::bench::load_average();
+  const std::filesystem::path batch_path = std::filesystem::path(out) / "mls_batch.csv";
+  std::ofstream batch_csv;
   for (const auto& r : reporter.results) {
+    if (r.what.kernel != "scalar") continue;
+    for (const auto& b : reporter.results) {
+      if (b.what.kernel != "batch" || b.what.basis != r.what.basis || b.what.rcond != r.what.rcond ||
+          b.what.search != r.what.search)
+        continue;
+      if (!batch_csv.is_open()) {
+        batch_csv.open(batch_path);
+        batch_csv << "basis,rcond,search,neighbours,scalar_points_per_s,batch_points_per_s,ratio,load\n";
+      }
+      char line[320];
+      std::snprintf(line, sizeof line,
+                    "mls_batch basis=%s rcond=%s search=%d neighbours=%.1f scalar_points_per_s=%.3g "
+                    "batch_points_per_s=%.3g ratio=%.2f",
+                    r.what.basis.c_str(), r.what.rcond.c_str(), r.what.search ? 1 : 0, r.what.neighbours,
+                    r.points_per_s, b.points_per_s, b.points_per_s / r.points_per_s);
+      std::cout << line << '\n';
+      std::snprintf(line, sizeof line, "%s,%s,%d,%.2f,%.4g,%.4g,%.3f,%s", r.what.basis.c_str(), r.what.rcond.c_str(),
+                    r.what.search ? 1 : 0, r.what.neighbours, r.points_per_s, b.points_per_s,
+                    b.points_per_s / r.points_per_s, load.c_str());
+      batch_csv << line << '\n';
+    }
+  }
+  if (batch_csv.is_open()) std::cout << "load average " << load << "; wrote " << batch_path.string() << '\n';
+  for (const auto& r : reporter.results) {
+    if (!r.what.kernel.empty()) continue;
     char line[256];
     std::snprintf(line, sizeof line, "mls dim=2 basis=%s deriv=%d neighbours=%.1f search=%d points_per_s=%.3g",
                   r.what.basis.c_str(), r.what.deriv, r.what.neighbours, r.what.search ? 1 : 0, r.points_per_s);

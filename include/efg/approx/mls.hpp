@@ -767,6 +767,26 @@ private:
                     : compute_lanes<1, false>(x, nodes, active, table, ws);
   }
 
+  // Capacity for a block of `count` points (growing the table by doubling copies it and
+  // touches fresh pages each time: as much time as the linear kernel itself, measured): the
+  // exact entry count when the lists are given, else the first group's mean plus a quarter.
+  static void reserve_like_first_group(Table& part, int order, Index count,
+                                       const std::vector<std::vector<Index>>* lists, Index first) {
+    std::size_t entries = 0;
+    if (lists) {
+      for (Index p = first; p < first + count; ++p) entries += (*lists)[static_cast<std::size_t>(p)].size();
+    } else {
+      const double mean = static_cast<double>(part.nodes.size()) / static_cast<double>(part.point_count());
+      entries = static_cast<std::size_t>(1.25 * mean * static_cast<double>(count)) + 64;
+    }
+    part.nodes.reserve(entries);
+    part.values.reserve(entries);
+    if (order >= 1) part.gradients.reserve(entries * dim);
+    if (order >= 2) part.hessians.reserve(entries * hsize);
+    part.rconds.reserve(static_cast<std::size_t>(count));
+    part.offsets.reserve(static_cast<std::size_t>(count) + 1);
+  }
+
   // evaluate_batch with optional covering lists: blocks over threads; within a block, groups of
   // batch_lanes points through the batch kernel (orders 0 and 1), any group it declines and
   // order 2 through the scalar kernel.
@@ -791,6 +811,7 @@ private:
         const int active = static_cast<int>(std::min<Index>(batch_lanes, last - p));
         if (order == 2 || !batch_group(points, lists, p, active, order, part, lanes))
           for (Index q = p; q < p + active; ++q) scalar(q);
+        if (p == first) reserve_like_first_group(part, order, last - first, lists, first);
       }
     });
     Table table = std::move(parts[0]);
