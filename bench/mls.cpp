@@ -16,9 +16,11 @@
 // interior points, phi + grad phi, linear and quadratic basis, exact and estimated rcond, one
 // thread. Each iteration evaluates all points into a ShapeTable twice over: "scalar" as
 // evaluate_batch did before the batch kernel (evaluate or evaluate_nodes per point, appended),
-// "batch" by evaluate_batch (the lanes kernel). search=1 includes the covering search,
-// search=0 takes precomputed covering lists. One line per pair with the ratio,
-//   mls_batch basis=linear rcond=exact search=0 scalar_points_per_s=... batch_points_per_s=... ratio=...
+// "batch" by evaluate_batch (the lanes kernel, AVX2 when the CPU has it), "batch_baseline"
+// by evaluate_batch held to the baseline two-double vectors (detail::mls_batch_allow_wide
+// off; only where the AVX2 variant is built). search=1 includes the covering search, search=0
+// takes precomputed covering lists. One line per pair with the ratio,
+//   mls_batch basis=linear rcond=exact search=0 kernel=batch scalar_points_per_s=... batch_points_per_s=... ratio=...
 // and the same in <out>/mls_batch.csv, with the load average.
 
 #include <cstdio>
@@ -58,7 +60,7 @@ struct Case {
   int deriv = 0;
   bool search = false;
   double neighbours = 0;
-  std::string kernel;  // batch comparison only: "scalar" or "batch"
+  std::string kernel;  // batch comparison only: "scalar", "batch" or "batch_baseline"
   std::string rcond;   // batch comparison only: "exact" or "estimate"
 };
 
@@ -201,13 +203,21 @@ void run_batch_case(benchmark::State& state, const Fixture<Basis>& fx, bool batc
 template <class Basis>
 void register_batch(const char* basis_name, const char* rcond_name, const LazyBatchFixture<Basis>& lazy) {
   for (int search = 1; search >= 0; --search)
-    for (const bool batch : {false, true}) {
-      const std::string kernel = batch ? "batch" : "scalar";
+    for (const std::string kernel : {"scalar", "batch", "batch_baseline"}) {
+#if !EFG_MLS_AVX2
+      if (kernel == "batch_baseline") continue;  // "batch" is the baseline already
+#endif
       const std::string name = std::string("mls2d_batch/") + basis_name + "/rcond:" + rcond_name +
                                "/search:" + std::to_string(search) + "/" + kernel;
       cases()[name] = Case{basis_name, efg::CubicSpline::name, 1, search == 1, 0.0, kernel, rcond_name};
-      benchmark::RegisterBenchmark(name.c_str(), [&lazy, batch, search](benchmark::State& st) {
-        run_batch_case(st, lazy.get(), batch, search == 1);
+      benchmark::RegisterBenchmark(name.c_str(), [&lazy, kernel, search](benchmark::State& st) {
+#if EFG_MLS_AVX2
+        efg::detail::mls_batch_allow_wide = kernel != "batch_baseline";
+#endif
+        run_batch_case(st, lazy.get(), kernel != "scalar", search == 1);
+#if EFG_MLS_AVX2
+        efg::detail::mls_batch_allow_wide = true;
+#endif
       })
           ->Iterations(1)
           ->Repetitions(5)
@@ -283,22 +293,23 @@ int main(int argc, char** argv) {
   for (const auto& r : reporter.results) {
     if (r.what.kernel != "scalar") continue;
     for (const auto& b : reporter.results) {
-      if (b.what.kernel != "batch" || b.what.basis != r.what.basis || b.what.rcond != r.what.rcond ||
+      if (b.what.kernel.rfind("batch", 0) != 0 || b.what.basis != r.what.basis || b.what.rcond != r.what.rcond ||
           b.what.search != r.what.search)
         continue;
       if (!batch_csv.is_open()) {
         batch_csv.open(batch_path);
-        batch_csv << "basis,rcond,search,neighbours,scalar_points_per_s,batch_points_per_s,ratio,load\n";
+        batch_csv << "basis,rcond,search,kernel,neighbours,scalar_points_per_s,batch_points_per_s,ratio,load\n";
       }
       char line[320];
       std::snprintf(line, sizeof line,
-                    "mls_batch basis=%s rcond=%s search=%d neighbours=%.1f scalar_points_per_s=%.3g "
+                    "mls_batch basis=%s rcond=%s search=%d kernel=%s neighbours=%.1f scalar_points_per_s=%.3g "
                     "batch_points_per_s=%.3g ratio=%.2f",
-                    r.what.basis.c_str(), r.what.rcond.c_str(), r.what.search ? 1 : 0, r.what.neighbours,
+                    r.what.basis.c_str(), r.what.rcond.c_str(), r.what.search ? 1 : 0, b.what.kernel.c_str(),
+                    r.what.neighbours,
                     r.points_per_s, b.points_per_s, b.points_per_s / r.points_per_s);
       std::cout << line << '\n';
-      std::snprintf(line, sizeof line, "%s,%s,%d,%.2f,%.4g,%.4g,%.3f,%s", r.what.basis.c_str(), r.what.rcond.c_str(),
-                    r.what.search ? 1 : 0, r.what.neighbours, r.points_per_s, b.points_per_s,
+      std::snprintf(line, sizeof line, "%s,%s,%d,%s,%.2f,%.4g,%.4g,%.3f,%s", r.what.basis.c_str(),
+                    r.what.rcond.c_str(), r.what.search ? 1 : 0, b.what.kernel.c_str(), r.what.neighbours, r.points_per_s, b.points_per_s,
                     b.points_per_s / r.points_per_s, load.c_str());
       batch_csv << line << '\n';
     }

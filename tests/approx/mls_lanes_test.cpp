@@ -87,15 +87,45 @@ bool groups_mix_covering_counts(const MLS& mls, const typename MLS::Points& poin
   return false;
 }
 
+// The vector widths the batch kernel can run with on this machine: the AVX2 one (when built
+// and the CPU has it) and the baseline one, which an AVX2 CPU would otherwise never test.
+std::vector<bool> batch_widths() {
+#if EFG_MLS_AVX2
+  return {true, false};
+#else
+  return {false};
+#endif
+}
+
+// Selects the baseline or the AVX2 batch kernel for a scope.
+class BatchWidth {
+public:
+  explicit BatchWidth([[maybe_unused]] bool wide) {
+#if EFG_MLS_AVX2
+    efg::detail::mls_batch_allow_wide = wide;
+#endif
+  }
+  ~BatchWidth() {
+#if EFG_MLS_AVX2
+    efg::detail::mls_batch_allow_wide = true;
+#endif
+  }
+  BatchWidth(const BatchWidth&) = delete;
+  BatchWidth& operator=(const BatchWidth&) = delete;
+};
+
 template <class MLS>
 void expect_batch_equals_scalar(const MLS& mls, const typename MLS::Points& points) {
   ASSERT_NE(points.cols() % 4, 0) << "the point count should not be a multiple of the lane count";
   EXPECT_TRUE(groups_mix_covering_counts(mls, points, 4));
-  for (int order : {0, 1}) {
-    SCOPED_TRACE("order " + std::to_string(order));
-    const Difference d = batch_against_scalar(mls, points, order);
-    testing::Test::RecordProperty("max_relative_difference_order" + std::to_string(order),
-                                  efg::detail::concat(std::max(d.values, d.gradients)));
+  for (const bool wide : batch_widths()) {
+    const BatchWidth width(wide);
+    for (int order : {0, 1}) {
+      SCOPED_TRACE("order " + std::to_string(order) + (wide ? ", AVX2" : ", baseline"));
+      const Difference d = batch_against_scalar(mls, points, order);
+      testing::Test::RecordProperty("max_relative_difference_order" + std::to_string(order) + (wide ? "_avx2" : ""),
+                                    efg::detail::concat(std::max(d.values, d.gradients)));
+    }
   }
 }
 
@@ -134,9 +164,12 @@ TEST(BatchKernel, CoveringListsGivenEqualEvaluateNodes) {
       for (Index extra : {Index(0), cloud.size() - 1})
         if (std::find(list.begin(), list.end(), extra) == list.end()) list.push_back(extra);
   }
-  for (int order : {0, 1}) {
-    SCOPED_TRACE("order " + std::to_string(order));
-    batch_against_scalar(mls, points, order, &lists);
+  for (const bool wide : batch_widths()) {
+    const BatchWidth width(wide);
+    for (int order : {0, 1}) {
+      SCOPED_TRACE("order " + std::to_string(order) + (wide ? ", AVX2" : ", baseline"));
+      batch_against_scalar(mls, points, order, &lists);
+    }
   }
   EFG_EXPECT_ERROR(mls.evaluate_batch(points, std::vector<std::vector<Index>>(29), 1), "29 node lists for 30 points");
   auto bad = lists;

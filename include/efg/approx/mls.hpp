@@ -23,6 +23,7 @@
 /// is immutable, so one instance serves any number of threads, each with its own workspace.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <type_traits>
@@ -48,6 +49,16 @@
 #define EFG_MLS_FLATTEN __attribute__((flatten))
 #else
 #define EFG_MLS_FLATTEN
+#endif
+
+// The batch kernel's AVX2 variant (x86-64 with GCC or Clang; define EFG_MLS_NO_AVX2 to leave it
+// out): compiled by a target attribute and chosen at run time, never by the consumer's flags.
+#if !defined(EFG_MLS_AVX2)
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(EFG_MLS_NO_AVX2)
+#define EFG_MLS_AVX2 1
+#else
+#define EFG_MLS_AVX2 0
+#endif
 #endif
 
 namespace efg {
@@ -107,6 +118,18 @@ struct is_weight<T, std::enable_if_t<std::is_same<decltype(std::declval<const T&
 }  // namespace detail
 
 namespace detail {
+#if EFG_MLS_AVX2
+/// Off: evaluate_batch keeps the baseline two-double vectors even on an AVX2 CPU (to compare
+/// the two, or to test the baseline path there). On by default.
+inline std::atomic<bool> mls_batch_allow_wide{true};
+/// @return true when evaluate_batch uses the AVX2 batch kernel: the CPU has AVX2 and
+///         mls_batch_allow_wide is on.
+inline bool mls_batch_wide() {
+  static const bool cpu_has_avx2 = __builtin_cpu_supports("avx2");
+  return cpu_has_avx2 && mls_batch_allow_wide.load(std::memory_order_relaxed);
+}
+#endif
+
 // Calls f(std::integral_constant<int, I>{}) for I = 0, 1, ...: loops of a compile-time length
 // fully unrolled, so that small accumulators live in registers.
 template <class F, int... I>
@@ -523,8 +546,12 @@ private:
   // group; a lane past the end of its own list sees a padding node at distance 2 s with support
   // s, whose weight is exactly 0, so its sums gain exact zeros and its results are unchanged.
   static constexpr int batch_lanes = 4;
-  using Lane = detail::Lanes<batch_lanes>;
+  using BaselineLane = detail::Lanes<batch_lanes>;  // two vectors of two doubles
+#if EFG_MLS_AVX2
+  using WideLane = detail::Lanes<batch_lanes, detail::WideChunks>;  // one vector of four doubles
+#endif
 
+  template <class Lane>
   struct LaneWorkspace {
     std::vector<Index> nodes[batch_lanes];  // covering lists (when searched here)
     CoverQueryBuffer cover;
@@ -535,6 +562,7 @@ private:
   };
 
   // p(y) in every lane: the exponent table of a Monomial basis, else Basis::eval lane by lane.
+  template <class Lane>
   static void basis_lanes(const Lane (&y)[dim], Lane* p) {
     if constexpr (detail::has_exponents<Basis>::value) {
       Lane powers[dim][Basis::order + 1];
@@ -562,7 +590,7 @@ private:
 
   // As circular_weight<Order> (Order 0 or 1) in every lane; a lane at a node itself (rho d
   // underflows) takes the scalar limit formulas.
-  template <int Order>
+  template <int Order, class Lane>
   Lane circular_weight_lanes(const Lane (&y)[dim], const Lane& d, Lane* o) const {
     Lane rho2 = y[0] * y[0];
     for (int i = 1; i < dim; ++i) rho2 += y[i] * y[i];
@@ -574,7 +602,7 @@ private:
       return w;
     }
     const Lane rd = rho * d;
-    const detail::LaneMask<batch_lanes> regular = detail::lane_greater_equal(rd, Lane::fill(std::numeric_limits<double>::min()));
+    const typename Lane::Mask regular = detail::lane_greater_equal(rd, Lane::fill(std::numeric_limits<double>::min()));
     const Lane inv_rd = 1.0 / detail::lane_select(regular, rd, Lane::fill(1.0));  // never divides by 0
     detail::weight_lanes(weight_, rho2 * inv_rd, w, dw);
     const Lane g = dw * inv_rd;
@@ -582,7 +610,7 @@ private:
     for (int i = 0; i < dim; ++i) o[1 + i] = g * y[i];
     if (!detail::lane_all(regular))
       for (int l = 0; l < batch_lanes; ++l) {
-        if (detail::lane_holds(regular, l)) continue;
+        if (regular.holds(l)) continue;
         Point yl;
         for (int i = 0; i < dim; ++i) yl[i] = y[i][l];
         double buf[weight_stride];
@@ -597,9 +625,9 @@ private:
   // table as it was, whenever some lane would make the scalar kernel raise an error (too few or
   // invalid nodes, a degenerate cover, overflowing derivatives): the caller then reruns those
   // points with the scalar kernel, which raises exactly its usual error.
-  template <int Order, bool Circular>
+  template <int Order, bool Circular, class Lane>
   EFG_MLS_FLATTEN bool compute_lanes(const Point (&x)[batch_lanes], const std::vector<Index>* const (&nodes)[batch_lanes],
-                                     int active, Table& table, LaneWorkspace& ws) const {
+                                     int active, Table& table, LaneWorkspace<Lane>& ws) const {
     static_assert(Order <= 1, "compute_lanes: values and gradients only");
     constexpr int slot = 1 + dim;  // weights and results per node slot
     std::size_t n[batch_lanes], n_max = 0;
@@ -713,8 +741,9 @@ private:
 
   // Appends the first `active` lanes' results to the table, or leaves it unchanged and returns
   // false when a gradient is not finite (the scalar kernel's overflow error).
+  template <class Lane>
   bool append_lanes(const std::vector<Index>* const (&nodes)[batch_lanes], const std::size_t (&n)[batch_lanes],
-                    int active, int order, const Lane& rcond, Table& table, const LaneWorkspace& ws) const {
+                    int active, int order, const Lane& rcond, Table& table, const LaneWorkspace<Lane>& ws) const {
     constexpr int slot = 1 + dim;
     const double* results = ws.results.data();
     for (int l = 0; l < active && order >= 1; ++l)
@@ -740,8 +769,9 @@ private:
 
   // Points first .. first + active - 1 (active <= batch_lanes) through the batch kernel, with
   // the given covering lists or (lists == nullptr) the cloud's. False: see compute_lanes.
+  template <class Lane>
   bool batch_group(const Points& points, const std::vector<std::vector<Index>>* lists, Index first, int active,
-                   int order, Table& table, LaneWorkspace& ws) const {
+                   int order, Table& table, LaneWorkspace<Lane>& ws) const {
     Point x[batch_lanes];
     const std::vector<Index>* nodes[batch_lanes];
     for (int l = 0; l < batch_lanes; ++l) {
@@ -760,12 +790,34 @@ private:
       }
     }
     const bool circular = cloud_.shape() == SupportShape::circular;
+#if EFG_MLS_AVX2
+    if constexpr (std::is_same<Lane, WideLane>::value) {
+      if (order == 0)
+        return circular ? compute_lanes_avx2<0, true>(x, nodes, active, table, ws)
+                        : compute_lanes_avx2<0, false>(x, nodes, active, table, ws);
+      return circular ? compute_lanes_avx2<1, true>(x, nodes, active, table, ws)
+                      : compute_lanes_avx2<1, false>(x, nodes, active, table, ws);
+    }
+#endif
     if (order == 0)
       return circular ? compute_lanes<0, true>(x, nodes, active, table, ws)
                       : compute_lanes<0, false>(x, nodes, active, table, ws);
     return circular ? compute_lanes<1, true>(x, nodes, active, table, ws)
                     : compute_lanes<1, false>(x, nodes, active, table, ws);
   }
+
+#if EFG_MLS_AVX2
+  // compute_lanes on four-double vectors, compiled for AVX2 (everything inlined into it) and
+  // called only when the CPU has AVX2: consumers' flags stay as they are. Not FMA: contracting
+  // a * b + c would round differently from the scalar kernel.
+  template <int Order, bool Circular>
+  __attribute__((target("avx2"), flatten)) bool compute_lanes_avx2(const Point (&x)[batch_lanes],
+                                                                    const std::vector<Index>* const (&nodes)[batch_lanes],
+                                                                    int active, Table& table,
+                                                                    LaneWorkspace<WideLane>& ws) const {
+    return compute_lanes<Order, Circular, WideLane>(x, nodes, active, table, ws);
+  }
+#endif
 
   // Capacity for a block of `count` points (growing the table by doubling copies it and
   // touches fresh pages each time: as much time as the linear kernel itself, measured): the
@@ -799,7 +851,6 @@ private:
       part.order = order;
       Shape shape;
       Workspace ws;
-      LaneWorkspace lanes;
       const auto scalar = [&](Index p) {
         if (lists)
           evaluate_nodes(points.col(p), (*lists)[static_cast<std::size_t>(p)], order, shape, ws);
@@ -807,12 +858,23 @@ private:
           evaluate(points.col(p), order, shape, ws);
         part.append(shape);
       };
-      for (Index p = first; p < last; p += batch_lanes) {
-        const int active = static_cast<int>(std::min<Index>(batch_lanes, last - p));
-        if (order == 2 || !batch_group(points, lists, p, active, order, part, lanes))
-          for (Index q = p; q < p + active; ++q) scalar(q);
-        if (p == first) reserve_like_first_group(part, order, last - first, lists, first);
+      const auto groups = [&](auto&& lanes) {
+        for (Index p = first; p < last; p += batch_lanes) {
+          const int active = static_cast<int>(std::min<Index>(batch_lanes, last - p));
+          if (order == 2 || !batch_group(points, lists, p, active, order, part, lanes))
+            for (Index q = p; q < p + active; ++q) scalar(q);
+          if (p == first) reserve_like_first_group(part, order, last - first, lists, first);
+        }
+      };
+#if EFG_MLS_AVX2
+      if (detail::mls_batch_wide()) {
+        LaneWorkspace<WideLane> lanes;
+        groups(lanes);
+        return;
       }
+#endif
+      LaneWorkspace<BaselineLane> lanes;
+      groups(lanes);
     });
     Table table = std::move(parts[0]);
     table.order = order;

@@ -23,78 +23,79 @@
 
 namespace efg::detail {
 
-template <class To, class From>
-inline To reinterpret_bits(const From& from) {
-  static_assert(sizeof(To) == sizeof(From), "reinterpret_bits: sizes differ");
-  To to;
-  std::memcpy(&to, &from, sizeof to);
-  return to;
-}
-
+// The vector types a Lanes is made of. Raw vectors never cross a function boundary by value
+// (only inside a Lanes struct), so a 32-byte vector in a translation unit without AVX raises no
+// ABI question; its code is meant to run only inlined into a target("avx2") function.
 #if defined(__GNUC__) || defined(__clang__)
-typedef double LaneChunk __attribute__((vector_size(16)));
-constexpr int lane_chunk_width = 2;
-using LaneChunkMask = decltype(LaneChunk{} < LaneChunk{});
-
-inline bool chunk_mask_holds(const LaneChunkMask& m, int i) { return m[i] != 0; }
-
-inline LaneChunk chunk_select(const LaneChunkMask& m, const LaneChunk& a, const LaneChunk& b) {
-  return reinterpret_bits<LaneChunk>((m & reinterpret_bits<LaneChunkMask>(a)) | (~m & reinterpret_bits<LaneChunkMask>(b)));
-}
-
-inline LaneChunk make_chunk(const double* a) { return LaneChunk{a[0], a[1]}; }
-
-inline LaneChunk chunk_sqrt(const LaneChunk& a) {
-#if defined(__SSE2__)
-  return _mm_sqrt_pd(a);
+/// Two doubles: SSE2 on x86-64, NEON on AArch64, generic code elsewhere.
+struct BaselineChunks {
+  typedef double Chunk __attribute__((vector_size(16)));
+  static constexpr int width = 2;
+};
+/// Four doubles, for code compiled with target("avx2") (see EFG_MLS_AVX2).
+struct WideChunks {
+  typedef double Chunk __attribute__((vector_size(32)));
+  static constexpr int width = 4;
+};
 #else
-  LaneChunk r = a;
-  for (int i = 0; i < lane_chunk_width; ++i) r[i] = std::sqrt(a[i]);
-  return r;
-#endif
-}
-#else
-// Without vector extensions: one double per chunk (the compiler may still vectorise the loops).
-typedef double LaneChunk;
-constexpr int lane_chunk_width = 1;
-typedef bool LaneChunkMask;
-inline bool chunk_mask_holds(LaneChunkMask m, int) { return m; }
-inline LaneChunk chunk_select(LaneChunkMask m, LaneChunk a, LaneChunk b) { return m ? a : b; }
-inline LaneChunk chunk_sqrt(LaneChunk a) { return std::sqrt(a); }
-inline LaneChunk make_chunk(const double* a) { return a[0]; }
+/// Without vector extensions: one double per chunk (the compiler may still vectorise the loops).
+struct BaselineChunks {
+  typedef double Chunk;
+  static constexpr int width = 1;
+};
 #endif
 
-/// Lane-wise comparison result of Lanes<W>.
-template <int W>
-struct LaneMask {
-  static constexpr int chunks = W / lane_chunk_width;
-  LaneChunkMask m[chunks];
+/// Lane-wise comparison result of Lanes<W, Kind>.
+template <int W, class Kind>
+struct alignas(sizeof(typename Kind::Chunk)) LaneMask {
+  using Chunk = typename Kind::Chunk;
+  using ChunkMask = decltype(Chunk{} < Chunk{});
+  static constexpr int chunks = W / Kind::width;
+  ChunkMask m[chunks];
+
+  bool holds(int lane) const {
+    if constexpr (Kind::width == 1) {
+      return m[lane];
+    } else {
+      return m[lane / Kind::width][lane % Kind::width] != 0;
+    }
+  }
 };
 
 /// W doubles, one per point of a batch, with element-wise arithmetic.
-template <int W>
-struct Lanes {
-  static_assert(W % lane_chunk_width == 0, "Lanes: W must be a multiple of the vector width");
+// alignas: without AVX enabled, GCC aligns a 32-byte vector type to 16 bytes only, while code
+// compiled for AVX2 expects 32 (aligned loads).
+template <int W, class Kind = BaselineChunks>
+struct alignas(sizeof(typename Kind::Chunk)) Lanes {
+  static_assert(W % Kind::width == 0, "Lanes: W must be a multiple of the vector width");
+  using Chunk = typename Kind::Chunk;
+  using Mask = LaneMask<W, Kind>;
   static constexpr int width = W;
-  static constexpr int chunks = W / lane_chunk_width;
-  LaneChunk v[chunks];
+  static constexpr int chunks = W / Kind::width;
+  Chunk v[chunks];
 
   static Lanes fill(double a) {
     Lanes r;
-    for (int c = 0; c < chunks; ++c) r.v[c] = a - LaneChunk{};
-    return r;
-  }
-  /// @param a W doubles (any alignment).
-  static Lanes load(const double* a) {
-    Lanes r;
-    std::memcpy(r.v, a, sizeof r.v);
+    for (int c = 0; c < chunks; ++c) r.v[c] = a - Chunk{};
     return r;
   }
   /// @param a W doubles, typically held in registers: built element by element, which avoids
   ///          the store-forwarding stall of a vector load right after scalar stores.
   static Lanes gather(const double (&a)[W]) {
     Lanes r;
-    for (int c = 0; c < chunks; ++c) r.v[c] = make_chunk(&a[c * lane_chunk_width]);
+    for (int c = 0; c < chunks; ++c) {
+      if constexpr (Kind::width == 1) {
+        r.v[c] = a[c];
+      } else {
+        for (int i = 0; i < Kind::width; ++i) r.v[c][i] = a[c * Kind::width + i];
+      }
+    }
+    return r;
+  }
+  /// @param a W doubles (any alignment).
+  static Lanes load(const double* a) {
+    Lanes r;
+    std::memcpy(r.v, a, sizeof r.v);
     return r;
   }
   /// @param[out] a W doubles (any alignment).
@@ -121,19 +122,19 @@ struct Lanes {
 };
 
 #define EFG_LANES_BINARY(op)                                                                \
-  template <int W>                                                                          \
-  inline Lanes<W> operator op(const Lanes<W>& a, const Lanes<W>& b) {                       \
-    Lanes<W> r;                                                                             \
-    for (int c = 0; c < Lanes<W>::chunks; ++c) r.v[c] = a.v[c] op b.v[c];                   \
+  template <int W, class K>                                                                 \
+  inline Lanes<W, K> operator op(const Lanes<W, K>& a, const Lanes<W, K>& b) {              \
+    Lanes<W, K> r;                                                                          \
+    for (int c = 0; c < Lanes<W, K>::chunks; ++c) r.v[c] = a.v[c] op b.v[c];                \
     return r;                                                                               \
   }                                                                                         \
-  template <int W>                                                                          \
-  inline Lanes<W> operator op(double a, const Lanes<W>& b) {                                \
-    return Lanes<W>::fill(a) op b;                                                          \
+  template <int W, class K>                                                                 \
+  inline Lanes<W, K> operator op(double a, const Lanes<W, K>& b) {                          \
+    return Lanes<W, K>::fill(a) op b;                                                       \
   }                                                                                         \
-  template <int W>                                                                          \
-  inline Lanes<W> operator op(const Lanes<W>& a, double b) {                                \
-    return a op Lanes<W>::fill(b);                                                          \
+  template <int W, class K>                                                                 \
+  inline Lanes<W, K> operator op(const Lanes<W, K>& a, double b) {                          \
+    return a op Lanes<W, K>::fill(b);                                                       \
   }
 EFG_LANES_BINARY(+)
 EFG_LANES_BINARY(-)
@@ -142,10 +143,10 @@ EFG_LANES_BINARY(/)
 #undef EFG_LANES_BINARY
 
 #define EFG_LANES_COMPARE(name, op)                                                         \
-  template <int W>                                                                          \
-  inline LaneMask<W> name(const Lanes<W>& a, const Lanes<W>& b) {                           \
-    LaneMask<W> r;                                                                          \
-    for (int c = 0; c < Lanes<W>::chunks; ++c) r.m[c] = a.v[c] op b.v[c];                   \
+  template <int W, class K>                                                                 \
+  inline LaneMask<W, K> name(const Lanes<W, K>& a, const Lanes<W, K>& b) {                  \
+    LaneMask<W, K> r;                                                                       \
+    for (int c = 0; c < Lanes<W, K>::chunks; ++c) r.m[c] = a.v[c] op b.v[c];                \
     return r;                                                                               \
   }                                                                                         \
   inline bool name(double a, double b) { return a op b; }
@@ -154,48 +155,64 @@ EFG_LANES_COMPARE(lane_greater, >)
 EFG_LANES_COMPARE(lane_greater_equal, >=)
 #undef EFG_LANES_COMPARE
 
-template <int W>
-inline Lanes<W> operator-(const Lanes<W>& a) {
-  Lanes<W> r;
-  for (int c = 0; c < Lanes<W>::chunks; ++c) r.v[c] = -a.v[c];
+template <int W, class K>
+inline Lanes<W, K> operator-(const Lanes<W, K>& a) {
+  Lanes<W, K> r;
+  for (int c = 0; c < Lanes<W, K>::chunks; ++c) r.v[c] = -a.v[c];
   return r;
 }
 
 /// True when the comparison holds in every lane (false for a NaN, like the scalar test).
-template <int W>
-inline bool lane_all(const LaneMask<W>& mask) {
-  for (int c = 0; c < LaneMask<W>::chunks; ++c)
-    for (int i = 0; i < lane_chunk_width; ++i)
-      if (!chunk_mask_holds(mask.m[c], i)) return false;
+template <int W, class K>
+inline bool lane_all(const LaneMask<W, K>& mask) {
+  for (int l = 0; l < W; ++l)
+    if (!mask.holds(l)) return false;
   return true;
 }
 inline bool lane_all(bool holds) { return holds; }
 
-/// True when the comparison holds in lane `lane`.
-template <int W>
-inline bool lane_holds(const LaneMask<W>& mask, int lane) {
-  return chunk_mask_holds(mask.m[lane / lane_chunk_width], lane % lane_chunk_width);
-}
-
-template <int W>
-inline Lanes<W> lane_select(const LaneMask<W>& mask, const Lanes<W>& a, const Lanes<W>& b) {
-  Lanes<W> r;
-  for (int c = 0; c < Lanes<W>::chunks; ++c) r.v[c] = chunk_select(mask.m[c], a.v[c], b.v[c]);
+template <int W, class K>
+inline Lanes<W, K> lane_select(const LaneMask<W, K>& mask, const Lanes<W, K>& a, const Lanes<W, K>& b) {
+  Lanes<W, K> r;
+  for (int c = 0; c < Lanes<W, K>::chunks; ++c) {
+    if constexpr (K::width == 1) {
+      r.v[c] = mask.m[c] ? a.v[c] : b.v[c];
+    } else {
+      using Bits = typename LaneMask<W, K>::ChunkMask;
+      Bits a_bits, b_bits;
+      std::memcpy(&a_bits, &a.v[c], sizeof a_bits);
+      std::memcpy(&b_bits, &b.v[c], sizeof b_bits);
+      const Bits bits = (mask.m[c] & a_bits) | (~mask.m[c] & b_bits);
+      std::memcpy(&r.v[c], &bits, sizeof bits);
+    }
+  }
   return r;
 }
 inline double lane_select(bool mask, double a, double b) { return mask ? a : b; }
 
-template <int W>
-inline Lanes<W> lane_sqrt(const Lanes<W>& a) {
-  Lanes<W> r;
-  for (int c = 0; c < Lanes<W>::chunks; ++c) r.v[c] = chunk_sqrt(a.v[c]);
+template <int W, class K>
+inline Lanes<W, K> lane_sqrt(const Lanes<W, K>& a) {
+  Lanes<W, K> r;
+  for (int c = 0; c < Lanes<W, K>::chunks; ++c) {
+    if constexpr (K::width == 1) {
+      r.v[c] = std::sqrt(a.v[c]);
+    } else {
+#if defined(__SSE2__) && (defined(__GNUC__) || defined(__clang__))
+      if constexpr (K::width == 2) {
+        r.v[c] = _mm_sqrt_pd(a.v[c]);
+        continue;
+      }
+#endif
+      for (int i = 0; i < K::width; ++i) r.v[c][i] = std::sqrt(a.v[c][i]);
+    }
+  }
   return r;
 }
 inline double lane_sqrt(double a) { return std::sqrt(a); }
 
-template <int W>
-inline Lanes<W> lane_abs(const Lanes<W>& a) {
-  return lane_select(lane_less(a, Lanes<W>::fill(0.0)), -a, a);
+template <int W, class K>
+inline Lanes<W, K> lane_abs(const Lanes<W, K>& a) {
+  return lane_select(lane_less(a, Lanes<W, K>::fill(0.0)), -a, a);
 }
 inline double lane_abs(double a) { return std::abs(a); }
 
@@ -341,8 +358,8 @@ struct EquilibratedLdlt {
 };
 
 /// w(r) and dw/dr in every lane, for any WeightFunction: its scalar operator() lane by lane.
-template <class Weight, int W>
-inline void weight_lanes(const Weight& weight, const Lanes<W>& r, Lanes<W>& w, Lanes<W>& dw) {
+template <class Weight, int W, class K>
+inline void weight_lanes(const Weight& weight, const Lanes<W, K>& r, Lanes<W, K>& w, Lanes<W, K>& dw) {
   double rs[W], ws[W], dws[W];
   r.store(rs);
   for (int l = 0; l < W; ++l) {
@@ -350,19 +367,19 @@ inline void weight_lanes(const Weight& weight, const Lanes<W>& r, Lanes<W>& w, L
     ws[l] = d.w;
     dws[l] = d.dw;
   }
-  w = Lanes<W>::load(ws);
-  dw = Lanes<W>::load(dws);
+  w = Lanes<W, K>::load(ws);
+  dw = Lanes<W, K>::load(dws);
 }
 
 /// The cubic spline without branches (an unpredictable branch per node in the scalar code):
 /// both pieces in every lane, then selected; the same operations as CubicSpline::operator().
-template <int W>
-inline void weight_lanes(const CubicSpline&, const Lanes<W>& r_given, Lanes<W>& w, Lanes<W>& dw) {
-  using L = Lanes<W>;
+template <int W, class K>
+inline void weight_lanes(const CubicSpline&, const Lanes<W, K>& r_given, Lanes<W, K>& w, Lanes<W, K>& dw) {
+  using L = Lanes<W, K>;
   // r >= 1 becomes r = 1, where the outer piece is exactly 0 (dw = -0, which adds nothing).
   const L r = lane_min(r_given, L::fill(1.0));
   const L s = 1.0 - r;
-  const LaneMask<W> inner = lane_greater_equal(L::fill(0.5), r);
+  const LaneMask<W, K> inner = lane_greater_equal(L::fill(0.5), r);
   w = lane_select(inner, 2.0 / 3.0 - 4.0 * r * r + 4.0 * r * r * r, 4.0 / 3.0 * s * s * s);
   dw = lane_select(inner, -8.0 * r + 12.0 * r * r, -4.0 * s * s);
 }
