@@ -18,6 +18,12 @@
 /// (reciprocal condition number of the equilibrated matrix below MLSOptions::min_rcond), raises
 /// efg::Error that names the point, the node count and the condition: never a silent NaN.
 ///
+/// Batch kernel: evaluate_batch runs orders 0 and 1 four points at a time, one per SIMD lane
+/// (detail::Lanes, efg/approx/mls_lanes.hpp; AVX2 chosen at run time on x86-64, never forced by
+/// flags), with the scalar kernel's operations lane by lane, so the tables agree with evaluate()
+/// to round-off (bit for bit in a build without FMA contraction). docs/approximation.md explains
+/// the padding of shorter covering lists and the fallback to the scalar kernel on errors.
+///
 /// Cost: only the requested derivative order is computed. evaluate() with a caller-owned
 /// MLSWorkspace and ShapeFunctions does not allocate once the buffers are warm; the approximant
 /// is immutable, so one instance serves any number of threads, each with its own workspace.

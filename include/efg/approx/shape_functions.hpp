@@ -46,7 +46,8 @@ public:
   /// @return the highest derivative order held (0: values, 1: + gradients, 2: + Hessians).
   int order() const { return order_; }
   /// @return the reciprocal 1-norm condition number 1 / (|S|_1 |S^{-1}|_1) of the
-  ///         equilibrated moment matrix S at the point (exact, not an estimate).
+  ///         equilibrated moment matrix S at the point: exact by default, an estimate (never
+  ///         below the exact value) with MLSOptions::rcond = RcondMethod::estimate.
   double rcond() const { return rcond_; }
 
   const std::vector<Index>& nodes() const { return nodes_; }
