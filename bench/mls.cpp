@@ -14,16 +14,18 @@
 //
 // The batch comparison (cases mls2d_batch/..., the work): 101^2 jittered nodes, 160k
 // interior points, phi + grad phi, linear and quadratic basis, exact and estimated rcond, one
-// thread. Each iteration evaluates all points into a ShapeTable twice over: "scalar" as
-// evaluate_batch did before the batch kernel (evaluate or evaluate_nodes per point, appended),
-// "batch" by evaluate_batch (the lanes kernel, AVX2 when the CPU has it), "batch_baseline"
-// by evaluate_batch held to the baseline two-double vectors (detail::mls_batch_allow_wide
-// off; only where the AVX2 variant is built). search=1 includes the covering search, search=0
+// thread. Each iteration evaluates all points into a ShapeTable three times, back to back
+// (thread CPU time each, 5 repetitions, medians): "scalar" as evaluate_batch did before the
+// batch kernel (evaluate or evaluate_nodes per point, appended), "batch" by evaluate_batch
+// (the lanes kernel, AVX2 when the CPU has it), "batch_baseline" by evaluate_batch held to the
+// baseline two-double vectors (detail::mls_batch_allow_wide off; only where the AVX2 variant
+// is built). search=1 includes the covering search, search=0
 // takes precomputed covering lists. One line per pair with the ratio,
 //   mls_batch basis=linear rcond=exact search=0 kernel=batch scalar_points_per_s=... batch_points_per_s=... ratio=...
 // and the same in <out>/mls_batch.csv, with the load average.
 
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -172,58 +174,88 @@ private:
   mutable std::optional<Fixture<Basis>> fixture_;
 };
 
+// Thread CPU seconds of f().
+template <class F>
+double cpu_seconds(F&& f) {
+  timespec start{}, stop{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &start);
+  f();
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &stop);
+  return static_cast<double>(stop.tv_sec - start.tv_sec) + 1e-9 * static_cast<double>(stop.tv_nsec - start.tv_nsec);
+}
+
 // All points, phi + grad phi, into one table: the scalar kernel point by point as
-// evaluate_batch ran it before the batch kernel, or evaluate_batch itself.
+// evaluate_batch ran it before the batch kernel.
 template <class Basis>
-void run_batch_case(benchmark::State& state, const Fixture<Basis>& fx, bool batch, bool search) {
-  state.counters["neighbours"] = fx.mean_neighbours;
-  for (auto _ : state) {
-    efg::ShapeTable<2> table;
-    if (batch) {
-      table = search ? fx.mls.evaluate_batch(fx.points, 1) : fx.mls.evaluate_batch(fx.points, fx.covering, 1);
-    } else {
-      table.order = 1;
-      typename Fixture<Basis>::MLS::Workspace ws;
-      efg::ShapeFunctions<2> shape;
-      for (efg::Index p = 0; p < fx.points.cols(); ++p) {
-        if (search)
-          fx.mls.evaluate(fx.points.col(p), 1, shape, ws);
-        else
-          fx.mls.evaluate_nodes(fx.points.col(p), fx.covering[static_cast<std::size_t>(p)], 1, shape, ws);
-        table.append(shape);
-      }
-    }
-    benchmark::DoNotOptimize(table.values.data());
-    benchmark::ClobberMemory();
+efg::ShapeTable<2> scalar_table(const Fixture<Basis>& fx, bool search) {
+  efg::ShapeTable<2> table;
+  table.order = 1;
+  typename Fixture<Basis>::MLS::Workspace ws;
+  efg::ShapeFunctions<2> shape;
+  for (efg::Index p = 0; p < fx.points.cols(); ++p) {
+    if (search)
+      fx.mls.evaluate(fx.points.col(p), 1, shape, ws);
+    else
+      fx.mls.evaluate_nodes(fx.points.col(p), fx.covering[static_cast<std::size_t>(p)], 1, shape, ws);
+    table.append(shape);
   }
-  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * batch_point_count,
-                                                      benchmark::Counter::kIsRate);
+  return table;
+}
+
+// The same table by evaluate_batch, with the AVX2 variant allowed (wide) or not.
+template <class Basis>
+efg::ShapeTable<2> batch_table(const Fixture<Basis>& fx, bool search, [[maybe_unused]] bool wide) {
+#if EFG_MLS_AVX2
+  efg::detail::mls_batch_allow_wide = wide;
+#endif
+  efg::ShapeTable<2> table =
+      search ? fx.mls.evaluate_batch(fx.points, 1) : fx.mls.evaluate_batch(fx.points, fx.covering, 1);
+#if EFG_MLS_AVX2
+  efg::detail::mls_batch_allow_wide = true;
+#endif
+  return table;
+}
+
+// One iteration runs the scalar kernel, the batch kernel and (with AVX2 built) the baseline
+// batch kernel back to back on all points, so that the ratios compare runs under the same load.
+template <class Basis>
+void run_batch_case(benchmark::State& state, const Fixture<Basis>& fx, bool search) {
+  double scalar_s = 0, batch_s = 0, baseline_s = 0;
+  for (auto _ : state) {
+    const auto timed = [](auto make) {
+      efg::ShapeTable<2> table;
+      const double seconds = cpu_seconds([&] { table = make(); });
+      benchmark::DoNotOptimize(table.values.data());
+      return seconds;
+    };
+    scalar_s += timed([&] { return scalar_table(fx, search); });
+    batch_s += timed([&] { return batch_table(fx, search, true); });
+    if (EFG_MLS_AVX2) baseline_s += timed([&] { return batch_table(fx, search, false); });
+  }
+  const double points = static_cast<double>(state.iterations()) * batch_point_count;
+  state.counters["neighbours"] = fx.mean_neighbours;
+  state.counters["scalar_points_per_s"] = points / scalar_s;
+  state.counters["batch_points_per_s"] = points / batch_s;
+  state.counters["ratio"] = scalar_s / batch_s;
+  if (EFG_MLS_AVX2) {
+    state.counters["baseline_points_per_s"] = points / baseline_s;
+    state.counters["baseline_ratio"] = scalar_s / baseline_s;
+  }
 }
 
 template <class Basis>
 void register_batch(const char* basis_name, const char* rcond_name, const LazyBatchFixture<Basis>& lazy) {
-  for (int search = 1; search >= 0; --search)
-    for (const std::string kernel : {"scalar", "batch", "batch_baseline"}) {
-#if !EFG_MLS_AVX2
-      if (kernel == "batch_baseline") continue;  // "batch" is the baseline already
-#endif
-      const std::string name = std::string("mls2d_batch/") + basis_name + "/rcond:" + rcond_name +
-                               "/search:" + std::to_string(search) + "/" + kernel;
-      cases()[name] = Case{basis_name, efg::CubicSpline::name, 1, search == 1, 0.0, kernel, rcond_name};
-      benchmark::RegisterBenchmark(name.c_str(), [&lazy, kernel, search](benchmark::State& st) {
-#if EFG_MLS_AVX2
-        efg::detail::mls_batch_allow_wide = kernel != "batch_baseline";
-#endif
-        run_batch_case(st, lazy.get(), kernel != "scalar", search == 1);
-#if EFG_MLS_AVX2
-        efg::detail::mls_batch_allow_wide = true;
-#endif
-      })
-          ->Iterations(1)
-          ->Repetitions(5)
-          ->Unit(benchmark::kMillisecond)
-          ->DisplayAggregatesOnly(true);
-    }
+  for (int search = 1; search >= 0; --search) {
+    const std::string name =
+        std::string("mls2d_batch/") + basis_name + "/rcond:" + rcond_name + "/search:" + std::to_string(search);
+    cases()[name] = Case{basis_name, efg::CubicSpline::name, 1, search == 1, 0.0, "batch", rcond_name};
+    benchmark::RegisterBenchmark(name.c_str(),
+                                 [&lazy, search](benchmark::State& st) { run_batch_case(st, lazy.get(), search == 1); })
+        ->Iterations(1)
+        ->Repetitions(5)
+        ->Unit(benchmark::kMillisecond)
+        ->DisplayAggregatesOnly(true);
+  }
 }
 
 /// The console table as usual, and the median of each case kept for the summary.
@@ -231,7 +263,8 @@ class CollectingReporter : public benchmark::ConsoleReporter {
 public:
   struct Result {
     Case what;
-    double points_per_s;
+    double points_per_s;  // the scalar kernel's in a batch comparison
+    double batch_points_per_s, baseline_points_per_s;  // batch comparison only
   };
   std::vector<Result> results;
 
@@ -243,12 +276,18 @@ public:
       const bool median = run.run_type == Run::RT_Aggregate && run.aggregate_name == "median";
       if (run.error_occurred || !(single || median)) continue;
       const auto it = cases().find(run.run_name.function_name);
-      const auto rate = run.counters.find("points_per_s");
-      if (it == cases().end() || rate == run.counters.end()) continue;
+      const auto counter = [&run](const char* key) {
+        const auto found = run.counters.find(key);
+        return found == run.counters.end() ? 0.0 : found->second.value;
+      };
+      if (it == cases().end()) continue;
       Case what = it->second;
-      const auto neighbours = run.counters.find("neighbours");
-      if (neighbours != run.counters.end()) what.neighbours = neighbours->second.value;
-      results.push_back({what, rate->second.value});
+      what.neighbours = counter("neighbours");
+      if (what.kernel.empty())
+        results.push_back({what, counter("points_per_s"), 0, 0});
+      else
+        results.push_back({what, counter("scalar_points_per_s"), counter("batch_points_per_s"),
+                           counter("baseline_points_per_s")});
     }
     ConsoleReporter::ReportRuns(runs);
   }
@@ -286,31 +325,30 @@ int main(int argc, char** argv) {
   const std::filesystem::path csv_path = std::filesystem::path(out) / "mls.csv";
   std::ofstream csv(csv_path);
   csv << "dim,basis,weight,deriv,search,neighbours,points_per_s\n";
-  // Batch comparison: pair each scalar case with its batch case.
+  // Batch comparison: one line per case and kernel, with the ratio to the scalar kernel.
   const std::string load = efg::bench::load_average();
   const std::filesystem::path batch_path = std::filesystem::path(out) / "mls_batch.csv";
   std::ofstream batch_csv;
   for (const auto& r : reporter.results) {
-    if (r.what.kernel != "scalar") continue;
-    for (const auto& b : reporter.results) {
-      if (b.what.kernel.rfind("batch", 0) != 0 || b.what.basis != r.what.basis || b.what.rcond != r.what.rcond ||
-          b.what.search != r.what.search)
-        continue;
-      if (!batch_csv.is_open()) {
-        batch_csv.open(batch_path);
-        batch_csv << "basis,rcond,search,kernel,neighbours,scalar_points_per_s,batch_points_per_s,ratio,load\n";
-      }
+    if (r.what.kernel.empty()) continue;
+    if (!batch_csv.is_open()) {
+      batch_csv.open(batch_path);
+      batch_csv << "basis,rcond,search,kernel,neighbours,scalar_points_per_s,batch_points_per_s,ratio,load\n";
+    }
+    for (const bool baseline : {false, true}) {
+      const double rate = baseline ? r.baseline_points_per_s : r.batch_points_per_s;
+      if (!(rate > 0)) continue;
+      const char* kernel = baseline ? "batch_baseline" : "batch";
       char line[320];
       std::snprintf(line, sizeof line,
                     "mls_batch basis=%s rcond=%s search=%d kernel=%s neighbours=%.1f scalar_points_per_s=%.3g "
                     "batch_points_per_s=%.3g ratio=%.2f",
-                    r.what.basis.c_str(), r.what.rcond.c_str(), r.what.search ? 1 : 0, b.what.kernel.c_str(),
-                    r.what.neighbours,
-                    r.points_per_s, b.points_per_s, b.points_per_s / r.points_per_s);
+                    r.what.basis.c_str(), r.what.rcond.c_str(), r.what.search ? 1 : 0, kernel, r.what.neighbours,
+                    r.points_per_s, rate, rate / r.points_per_s);
       std::cout << line << '\n';
       std::snprintf(line, sizeof line, "%s,%s,%d,%s,%.2f,%.4g,%.4g,%.3f,%s", r.what.basis.c_str(),
-                    r.what.rcond.c_str(), r.what.search ? 1 : 0, b.what.kernel.c_str(), r.what.neighbours, r.points_per_s, b.points_per_s,
-                    b.points_per_s / r.points_per_s, load.c_str());
+                    r.what.rcond.c_str(), r.what.search ? 1 : 0, kernel, r.what.neighbours, r.points_per_s, rate,
+                    rate / r.points_per_s, load.c_str());
       batch_csv << line << '\n';
     }
   }
