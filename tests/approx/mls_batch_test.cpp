@@ -1,6 +1,8 @@
 // Batch evaluation: evaluate_batch with 1 and 3 threads equals pointwise evaluate bit for bit
-// (same arithmetic per point, whichever thread runs it), the workspace overloads equal the
-// allocating ones, and an error inside a worker thread reaches the caller as efg::Error.
+// (same arithmetic per point, whichever thread runs it; the batch kernel of orders 0 and 1
+// performs the scalar kernel's operations lane by lane, see mls_lanes_test.cpp), the workspace
+// overloads equal the allocating ones, and an error inside a worker thread reaches the caller
+// as efg::Error.
 #include <sys/resource.h>
 #include <unistd.h>
 
