@@ -1,7 +1,8 @@
 // Left-ventricle motion from tagged MRI, end to end (efg/apps/lv_tracking.hpp, the seed's §3.2):
 // with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10 and its exact
-// end-diastolic contours (--segment: the elastic annulus on the tag-suppressed frame 0 instead,
-// which does not yet find the endocardium there); tag crossings tracked; the EFG model, its modal state space and the Kalman filter + RTS smoother estimate the
+// end-diastolic contours (--segment: the elastic annulus on the harmonic magnitude of frame 0
+// instead, Dice about 0.89); tag crossings and dense harmonic phases tracked; the EFG model, its
+// modal state space and the Kalman filter + RTS smoother estimate the
 // motion (--model fem: the P1 FEM baseline LVFemModel on the same wall instead of the EFG model);
 // errors against the phantom's exact displacement and strain. Writes into --out:
 //   fig5_frame0.png            frame 0 with the wall contours, the nodes and the crossings (tag-tag,
@@ -58,30 +59,6 @@ vision::Contour circle(const Eigen::Vector2d& c, double radius, int points) {
   return out;
 }
 
-// Grey-scale closing (max then min over a square window of side 2 radius + 1): removes dark
-// lines thinner than the window (the tags) and keeps the edges of the bright wall in place.
-Eigen::ArrayXXd grey_closing(const Eigen::ArrayXXd& img, Index radius) {
-  auto filter = [&](const Eigen::ArrayXXd& in, bool take_max) {
-    Eigen::ArrayXXd rows_done(in.rows(), in.cols()), out(in.rows(), in.cols());
-    auto pick = [&](double a, double b) { return take_max ? std::max(a, b) : std::min(a, b); };
-    for (Index r = 0; r < in.rows(); ++r)
-      for (Index c = 0; c < in.cols(); ++c) {
-        double v = in(r, c);
-        for (Index d = std::max<Index>(0, c - radius); d <= std::min<Index>(in.cols() - 1, c + radius); ++d) v = pick(v, in(r, d));
-        rows_done(r, c) = v;
-      }
-    for (Index r = 0; r < in.rows(); ++r)
-      for (Index c = 0; c < in.cols(); ++c) {
-        double v = rows_done(r, c);
-        for (Index d = std::max<Index>(0, r - radius); d <= std::min<Index>(in.rows() - 1, r + radius); ++d)
-          v = pick(v, rows_done(d, c));
-        out(r, c) = v;
-      }
-    return out;
-  };
-  return filter(filter(img, true), false);
-}
-
 #ifdef EFG_EXAMPLE_HAVE_HDF5
 // Frame k of the series: the model's nodes at X + u_k(X), u_k and the polar Green strain there.
 template <class Model>
@@ -127,7 +104,7 @@ int main(int argc, char** argv) {
   double snr = 10;
   Index size = 128;
   bool segment = false, full_frame = false;
-  double init_inner = -0.25, init_outer = 0.25, blur = 1.0;
+  double init_inner = -0.25, init_outer = 0.25, magnitude_window = 0.4;
   apps::LVTrackingOptions options;
   efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
   efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
@@ -162,9 +139,13 @@ int main(int argc, char** argv) {
   app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
   app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();
-  app.add_option("--blur", blur, "Gaussian blur after the closing, px")->capture_default_str();
+  app.add_option("--magnitude-window", magnitude_window,
+                 "--segment: window of the harmonic magnitude, tag periods (0.2..2)")
+      ->capture_default_str();
   app.add_flag("--full-frame", full_frame, "draw the figures on the whole frame (default: cropped to the heart)");
-  app.add_flag("--segment", segment, "segment the ED wall with the elastic annulus (not yet reliable on tagged frames: see docs/lv_tracking.md) instead of taking the phantom's contours");
+  app.add_flag("--segment", segment,
+               "segment the ED wall with the elastic annulus on frame 0's harmonic magnitude instead of taking the "
+               "phantom's contours (docs/lv_tracking.md)");
   CLI11_PARSE(app, argc, argv);
   options.estimator = estimator == "static"       ? apps::LVEstimator::static_penalty
                       : estimator == "kalman"     ? apps::LVEstimator::kalman
@@ -194,15 +175,15 @@ int main(int argc, char** argv) {
     for (int k = 0; k < phantom.frames(); ++k) frames.push_back(phantom.image(k));
     const auto t_start = std::chrono::steady_clock::now();
 
-    // End diastole: the elastic annulus on frame 0 with the tags suppressed (a grey closing over
-    // one tag period, then a light blur: fresh tags average the wall down to the blood's level,
-    // so a plain low-pass leaves no inner edge), from circles a quarter of the wall
-    // outside the true wall (in the blood pool and the background), as a user would place them.
+    // End diastole: the elastic annulus on frame 0's harmonic magnitude (the tags' contrast:
+    // bright in the tagged wall, dark in the untagged blood and the background; the mean
+    // intensity has no inner edge, fresh tags average the wall down to the blood's level), from
+    // circles a quarter of the wall outside the true wall (in the blood pool and the
+    // background), as a user would place them.
     vision::WallContours ed{phantom.endocardium(0), phantom.epicardium(0)};
     double dice = 1;
     if (segment) {
-      const double period = phantom.tag_grid().period_px;
-      const Eigen::ArrayXXd suppressed = vision::gaussian_blur(grey_closing(frames[0], static_cast<Index>(std::ceil(period / 2))), blur);
+      const Eigen::ArrayXXd suppressed = vision::harmonic_magnitude(frames[0], phantom.tag_grid(), magnitude_window);
       const double r_in = phantom.endo_radius_px(0), r_out = phantom.epi_radius_px(0), wall = r_out - r_in;
       const apps::AnnulusResult seg =
           apps::segment_annulus(suppressed, circle(phantom.centre(), r_in + init_inner * wall, 48),

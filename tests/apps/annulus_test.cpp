@@ -11,6 +11,8 @@
 
 #include "efg/apps/annulus.hpp"
 #include "efg/vision/ring_phantoms.hpp"
+#include "efg/vision/tag_detection.hpp"
+#include "efg/vision/tagged_mri.hpp"
 #include "support/error_of.hpp"
 
 namespace {
@@ -84,6 +86,38 @@ void expect_issue_targets(const Segmentation& r) {
 }
 
 TEST(Annulus, CircularRingAt5dBMeetsTheIssueTargets) { expect_issue_targets(segment(circular(), 5, 0.85, 1.15)); }
+
+// The end-diastolic wall of the tagged-MRI phantom (issue 11): fresh tags average the wall down
+// to the blood's level, so the annulus runs on frame 0's harmonic magnitude (bright where the
+// tissue is tagged), from circles a quarter of the wall outside the true wall. Measured Dice at
+// 128 x 128 (the demo's scene): 0.898 at SNR 10, 0.889 at SNR 5 (the grey closing of the frame
+// used before reached 0.63-0.68, its inner boundary collapsing). At 64 x 64 the wall comes
+// within 6 px of the border, inside the band-pass window, and SNR 5 did not converge.
+TEST(Annulus, TaggedEndDiastolicWallOnItsHarmonicMagnitude) {
+  for (const double snr : {10.0, 5.0}) {
+    vision::TaggedMriParams p;
+    p.rows = p.cols = 128;
+    p.snr = snr;
+    p.tag_offset_mm = 1.7;
+    const vision::TaggedMriPhantom ph(p);
+    const Eigen::ArrayXXd magnitude = vision::harmonic_magnitude(ph.image(0), ph.tag_grid());
+    const double r_in = ph.endo_radius_px(0), r_out = ph.epi_radius_px(0), wall = r_out - r_in;
+    const auto circle = [&](double radius, int points) {
+      vision::Contour c;
+      for (int i = 0; i < points; ++i) {
+        const double t = 2 * efg::pi * i / points;
+        c.push_back(ph.centre() + radius * Eigen::Vector2d(std::cos(t), std::sin(t)));
+      }
+      return c;
+    };
+    const AnnulusResult r = apps::segment_annulus(magnitude, circle(r_in - 0.25 * wall, 48), circle(r_out + 0.25 * wall, 64));
+    const double dice = vision::dice(r.mask(128, 128), ph.mask(0));
+    std::printf("  tagged ED wall, SNR %g: %s after %d iterations, dice %.4f\n", snr, apps::to_string(r.stop),
+                r.iterations, dice);
+    EXPECT_EQ(r.stop, AnnulusStop::converged) << snr;
+    EXPECT_GT(dice, 0.86) << snr;
+  }
+}
 
 TEST(Annulus, ThinWallEachBoundaryOnItsOwnEdge) {
   // 3 px wall: both initial contours start outside the wall's own side by 4 px.

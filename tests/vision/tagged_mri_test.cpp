@@ -438,6 +438,43 @@ TEST(TagDetection, CarriersThatFollowTheMotionRemoveTheWindowBias) {
   EXPECT_GT(affine, 0.05);     // measured 0.098 px
 }
 
+// The harmonic magnitude at end diastole without noise is the tags' contrast: high in the wall,
+// near zero in the untagged blood pool and in the background (pixels at least 8 px, about
+// 3 sigma of the window, from both contours, so the window sees one region).
+TEST(TagDetection, HarmonicMagnitudeIsBrightInTheTaggedWallOnly) {
+  const TaggedMriPhantom ph(small_params());
+  const Eigen::ArrayXXd m = efg::vision::harmonic_magnitude(ph.image(0), ph.tag_grid());
+  ASSERT_EQ(m.rows(), 64);
+  ASSERT_EQ(m.cols(), 64);
+  double wall = 0, blood = 0, background = 0;
+  int n_wall = 0, n_blood = 0, n_background = 0;
+  const double r_endo = ph.endo_radius_px(0), r_epi = ph.epi_radius_px(0);
+  for (Index r = 0; r < m.rows(); ++r)
+    for (Index c = 0; c < m.cols(); ++c) {
+      const double radius = (Eigen::Vector2d(static_cast<double>(c), static_cast<double>(r)) - ph.centre()).norm();
+      if (radius > r_endo + 3 && radius < r_epi - 3) wall += m(r, c), ++n_wall;
+      if (radius < r_endo - 8) blood += m(r, c), ++n_blood;
+      if (radius > r_epi + 8 && c >= 4 && r >= 4 && c < 60 && r < 60) background += m(r, c), ++n_background;
+    }
+  ASSERT_GT(n_wall, 20);
+  ASSERT_GT(n_blood, 20);
+  ASSERT_GT(n_background, 20);
+  wall /= n_wall;
+  blood /= n_blood;
+  background /= n_background;
+  std::printf("  harmonic magnitude: wall %.4f, blood %.4f, background %.4f\n", wall, blood, background);
+  EXPECT_GT(wall, 100 * blood);  // measured 0.197 against 0.0002 and 0.0002; a constant's leak
+  EXPECT_GT(wall, 100 * background);  // through the band-pass (without the mean removed) was 0.022
+  EXPECT_THAT(error_of([&] { efg::vision::harmonic_magnitude(ph.image(0), ph.tag_grid(), 5); }),
+              HasSubstr("harmonic_magnitude: window_periods = 5"));
+  EXPECT_THAT(error_of([&] { efg::vision::harmonic_magnitude(Eigen::ArrayXXd::Zero(4, 4), ph.tag_grid()); }),
+              HasSubstr("4 x 4"));
+  Eigen::ArrayXXd bad = ph.image(0);
+  bad(3, 3) = std::nan("");
+  EXPECT_THAT(error_of([&] { efg::vision::harmonic_magnitude(bad, ph.tag_grid()); }), HasSubstr("non-finite"));
+  EXPECT_THAT(error_of([&] { efg::vision::harmonic_magnitude(ph.image(0), {2.0, 0}); }), HasSubstr("period_px = 2"));
+}
+
 TEST(TaggedMri, RejectsInvalidParameters) {
   efg::test::FpeTrapsOff traps_off;
   const double nan = std::numeric_limits<double>::quiet_NaN();

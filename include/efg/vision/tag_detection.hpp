@@ -202,6 +202,78 @@ inline void require_wall(const WallContours& wall, const char* who) {
 
 }  // namespace detail
 
+/// The harmonic (HARP) magnitude of a frame: at every pixel, the amplitude of each tag set's
+/// first harmonic, a complex Gaussian band-pass at the wave vector k_j (standard deviation
+/// window_periods * P, separable, truncated at 3 sigma and renormalised at the image border),
+/// summed over both sets, after the local mean (the same Gaussian) is removed. It is the tags'
+/// own contrast: high where the tissue is tagged (the myocardium at frame 0), near zero in
+/// untagged blood and in the background. A tag-suppressed image for segmenting the wall at end
+/// diastole, where the mean intensity has no inner edge (fresh tags average the wall down to
+/// the blood's level).
+/// @param image the frame, at least 8 x 8, finite.
+/// @param grid the tag geometry.
+/// @param window_periods the Gaussian's standard deviation in tag periods, 0.2..2.
+/// @return the magnitude per pixel, the image's size.
+/// @throws efg::Error for an invalid image, grid or window.
+inline Eigen::ArrayXXd harmonic_magnitude(const Eigen::ArrayXXd& image, const TagGrid& grid,
+                                          double window_periods = 0.4) {
+  detail::require_grid(grid, "harmonic_magnitude");
+  EFG_REQUIRE(std::isfinite(window_periods) && window_periods >= 0.2 && window_periods <= 2,
+              "harmonic_magnitude: window_periods = ", window_periods, ", expected 0.2..2");
+  EFG_REQUIRE(image.rows() >= 8 && image.cols() >= 8, "harmonic_magnitude: image is ", image.rows(), " x ",
+              image.cols(), ", expected at least 8 x 8");
+  EFG_REQUIRE(image.allFinite(), "harmonic_magnitude: image has non-finite pixels");
+  const Index rows = image.rows(), cols = image.cols();
+  const double sigma = window_periods * grid.period_px, k = 2 * efg::pi / grid.period_px;
+  const auto radius = static_cast<Index>(std::ceil(3 * sigma));
+  const auto tap = [&](Index d) { return static_cast<std::size_t>(d + radius); };
+  std::vector<double> gauss(static_cast<std::size_t>(2 * radius + 1)), zero(gauss.size(), 0.0);
+  for (Index d = -radius; d <= radius; ++d) gauss[tap(d)] = std::exp(-0.5 * static_cast<double>(d * d) / (sigma * sigma));
+  struct Complex {
+    Eigen::ArrayXXd re, im;
+  };
+  // One separable pass of the complex kernel (k_re + i k_im)(d) along x (the columns, axis 0)
+  // or y (the rows, axis 1), renormalised by the Gaussian weight inside the image.
+  const auto pass = [&](const Complex& in, int axis, const std::vector<double>& k_re, const std::vector<double>& k_im) {
+    Complex out{Eigen::ArrayXXd(rows, cols), Eigen::ArrayXXd(rows, cols)};
+    const Index length = axis == 0 ? cols : rows;
+    for (Index c = 0; c < cols; ++c)
+      for (Index r = 0; r < rows; ++r) {
+        const Index at = axis == 0 ? c : r;
+        double re = 0, im = 0, weight = 0;
+        for (Index d = std::max(-radius, -at); d <= std::min(radius, length - 1 - at); ++d) {
+          const Index rr = axis == 0 ? r : r + d, cc = axis == 0 ? c + d : c;
+          re += k_re[tap(d)] * in.re(rr, cc) - k_im[tap(d)] * in.im(rr, cc);
+          im += k_re[tap(d)] * in.im(rr, cc) + k_im[tap(d)] * in.re(rr, cc);
+          weight += gauss[tap(d)];
+        }
+        out.re(r, c) = re / weight;
+        out.im(r, c) = im / weight;
+      }
+    return out;
+  };
+  // The local mean removed first: a constant would leak through the band-pass as
+  // exp(-(k sigma)^2 / 2) of itself per set (4 % at 0.4 P), as bright as faint tags.
+  const Complex plain{image, Eigen::ArrayXXd::Zero(rows, cols)};
+  const Complex mean = pass(pass(plain, 0, gauss, zero), 1, gauss, zero);
+  const Complex detail{image - mean.re, Eigen::ArrayXXd::Zero(rows, cols)};
+  Eigen::ArrayXXd magnitude = Eigen::ArrayXXd::Zero(rows, cols);
+  for (int j = 0; j < 2; ++j) {
+    const double angle = grid.angle_rad + j * efg::pi / 2;
+    const std::array<double, 2> wave{k * std::cos(angle), k * std::sin(angle)};
+    std::array<std::vector<double>, 2> k_re, k_im;  // g(d) e^{-i k_x d}, g(d) e^{-i k_y d}
+    for (std::size_t axis = 0; axis < 2; ++axis)
+      for (Index d = -radius; d <= radius; ++d) {
+        const double phase = wave[axis] * static_cast<double>(d);
+        k_re[axis].push_back(gauss[tap(d)] * std::cos(phase));
+        k_im[axis].push_back(-gauss[tap(d)] * std::sin(phase));
+      }
+    const Complex band = pass(pass(detail, 0, k_re[0], k_im[0]), 1, k_re[1], k_im[1]);
+    magnitude += (band.re.square() + band.im.square()).sqrt();
+  }
+  return magnitude;
+}
+
 /// Per-pixel carrier phases psi_j (as cosine and sine) of both tag sets, for
 /// HarmonicPhase::at with carriers: what a motion estimate predicts at each pixel of a frame.
 struct CarrierPhases {
