@@ -215,8 +215,11 @@ inline void require_wall(const WallContours& wall, const char* who) {
 /// @param window_periods the Gaussian's standard deviation in tag periods, 0.2..2.
 /// @return the magnitude per pixel, the image's size.
 /// @throws efg::Error for an invalid image, grid or window.
-inline Eigen::ArrayXXd harmonic_magnitude(const Eigen::ArrayXXd& image, const TagGrid& grid,
-                                          double window_periods = 0.4) {
+/// (A template over Number = double only, so that including this header instantiates none of
+/// its kernels: see EFG_DEFERRED_DOUBLE.)
+template <typename Number = double>
+Eigen::ArrayXXd harmonic_magnitude(const Eigen::ArrayXXd& image, const TagGrid& grid, double window_periods = 0.4) {
+  EFG_DEFERRED_DOUBLE(Number);
   detail::require_grid(grid, "harmonic_magnitude");
   EFG_REQUIRE(std::isfinite(window_periods) && window_periods >= 0.2 && window_periods <= 2,
               "harmonic_magnitude: window_periods = ", window_periods, ", expected 0.2..2");
@@ -395,12 +398,15 @@ public:
   /// The fit then removes the motion's own curvature of the phase over the window, which an
   /// affine fit averages into a bias (about 5 percentage points of radial strain on the LV
   /// phantom); what it measures is the phase the motion misses.
+  /// @tparam Carriers CarrierPhases (a template only so that including this header does not
+  ///         instantiate a second fit: include cost, see EFG_DEFERRED_DOUBLE).
   /// @param x point, px.
   /// @param carriers cos psi_j, sin psi_j per pixel and which pixels have them, the image's size.
   /// @param phase_at_x psi_1(x), psi_2(x).
   /// @return the phases, confidence, and valid = false where the window holds too little wall.
   /// @throws efg::Error for carriers of another size than the image.
-  Sample at(const Eigen::Vector2d& x, const CarrierPhases& carriers, const std::array<double, 2>& phase_at_x) const {
+  template <class Carriers = CarrierPhases>
+  Sample at(const Eigen::Vector2d& x, const Carriers& carriers, const std::array<double, 2>& phase_at_x) const {
     EFG_REQUIRE(carriers.rows() == rows_ && carriers.cols() == cols_, "HarmonicPhase::at: carriers are ",
                 carriers.rows(), " x ", carriers.cols(), ", expected the image's ", rows_, " x ", cols_);
     if (!x.allFinite() || !std::isfinite(phase_at_x[0]) || !std::isfinite(phase_at_x[1])) return {};
