@@ -118,7 +118,7 @@ struct LVModelOptions {
 
 /// Vectors added to the lowest modes (track_lv), measured in docs/lv_tracking.md. The lowest
 /// modes of a free ring are rigid motions and bending; a contracting wall thickens and twists,
-/// motions that lie hundreds of modes up, so a reduced model of the lowest modes alone
+/// motions beyond the 160 lowest modes, so a reduced model of the lowest modes alone
 /// misses them (on the phantom: 11 pp of radial strain at end systole with the best fit
 /// of 20 or even 160 modes).
 ///   none             the lowest modes alone;

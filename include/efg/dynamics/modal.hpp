@@ -25,7 +25,7 @@
 /// A reduced model keeps the m lowest modes (efg/dynamics/sparse_modes.hpp finds them for large
 /// sparse models with Spectra); docs/dynamics.md measures its error against the full model.
 /// The lowest modes miss the quasi-static response to loads whose shape they do not hold (a
-/// ring's response to its inner pressure lies hundreds of modes up); with_static_corrections
+/// ring's thickening under inner pressure lies beyond its 160 lowest modes); with_static_corrections
 /// adds the static responses K^+ f of given loads to the basis (load-dependent Ritz vectors, the
 /// idea of the mode-acceleration method) and returns M-orthonormal, K-diagonal shapes again.
 ///
