@@ -1,7 +1,7 @@
 // Left-ventricle motion from tagged MRI, end to end (efg/apps/lv_tracking.hpp, the seed's §3.2):
 // with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10 and its exact
-// end-diastolic contours (--segment: the elastic annulus on the harmonic magnitude of frame 0
-// instead, Dice about 0.89); tag crossings and dense harmonic phases tracked; the EFG model, its
+// end-diastolic contours (--segment: the elastic annulus on the harmonic magnitude of frame 0,
+// refined on the blurred wall's profile, instead: Dice 0.92); tag crossings and dense harmonic phases tracked; the EFG model, its
 // modal state space and the Kalman filter + RTS smoother estimate the
 // motion (--model fem: the P1 FEM baseline LVFemModel on the same wall instead of the EFG model);
 // errors against the phantom's exact displacement and strain. Writes into --out:
@@ -37,6 +37,7 @@
 #include "efg/vision/gvf.hpp"
 #include "efg/vision/image.hpp"
 #include "efg/vision/tagged_mri.hpp"
+#include "efg/vision/wall_edges.hpp"
 #ifdef EFG_EXAMPLE_HAVE_SPECTRA
 #include "efg/dynamics/sparse_modes.hpp"
 #endif
@@ -188,9 +189,15 @@ int main(int argc, char** argv) {
       const apps::AnnulusResult seg =
           apps::segment_annulus(suppressed, circle(phantom.centre(), r_in + init_inner * wall, 48),
                                 circle(phantom.centre(), r_out + init_outer * wall, 64));
-      dice = vision::dice(seg.mask(size, size), phantom.mask(0));
-      ed = {seg.inner, seg.outer};
-      std::printf("segmentation: %s after %d iterations, dice %.4f\n", apps::to_string(seg.stop), seg.iterations, dice);
+      // The annulus stops short of the edges the window blurs (the wall ~2 px too thick): both
+      // contours are refined on the blurred wall's own profile (the window's sigma).
+      const double annulus_dice = vision::dice(seg.mask(size, size), phantom.mask(0));
+      vision::BlurredWallOptions refine;
+      refine.blur_sigma_px = magnitude_window * phantom.tag_grid().period_px;
+      ed = vision::fit_blurred_wall(suppressed, {seg.inner, seg.outer}, refine).wall;
+      dice = vision::dice(vision::rasterize({ed.epicardium, ed.endocardium}, size, size), phantom.mask(0));
+      std::printf("segmentation: %s after %d iterations, dice %.4f (annulus %.4f, then refined on the blurred wall)\n",
+                  apps::to_string(seg.stop), seg.iterations, dice, annulus_dice);
     }
 
     // Tracking, errors and figures: the same code for either model.

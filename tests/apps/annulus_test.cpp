@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "efg/apps/annulus.hpp"
+#include "efg/vision/wall_edges.hpp"
 #include "efg/vision/ring_phantoms.hpp"
 #include "efg/vision/tag_detection.hpp"
 #include "efg/vision/tagged_mri.hpp"
@@ -116,6 +117,23 @@ TEST(Annulus, TaggedEndDiastolicWallOnItsHarmonicMagnitude) {
                 r.iterations, dice);
     EXPECT_EQ(r.stop, AnnulusStop::converged) << snr;
     EXPECT_GT(dice, 0.86) << snr;
+    // The annulus stops where its image force balances, about 1.5 px into the blood and 0.7 px
+    // into the background on the blurred magnitude; fitting the blurred wall's profile along
+    // each normal (vision::fit_blurred_wall, the window's sigma) brings the edges back.
+    vision::BlurredWallOptions refine;
+    refine.blur_sigma_px = 0.4 * ph.tag_grid().period_px;  // harmonic_magnitude's default window
+    const vision::BlurredWallFit fit = vision::fit_blurred_wall(magnitude, {r.inner, r.outer}, refine);
+    const double refined = vision::dice(vision::rasterize({fit.wall.epicardium, fit.wall.endocardium}, 128, 128), ph.mask(0));
+    std::printf("  refined on the blurred wall's profile: dice %.4f (%zu + %zu vertices unfitted)\n", refined,
+                fit.unfitted_inner, fit.unfitted_outer);
+    // Measured: SNR 10 0.898 -> 0.920, SNR 5 0.889 -> 0.877: at SNR 5 the rays' noise outweighs
+    // the annulus's bias, and the refinement does not help.
+    if (snr >= 10) {
+      EXPECT_GT(refined, dice + 0.015) << snr;
+      EXPECT_GT(refined, 0.91) << snr;
+    } else {
+      EXPECT_GT(refined, dice - 0.03) << snr;
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "support/circle.hpp"
 #include "support/fpe_guard.hpp"
 
 namespace {
@@ -16,15 +17,7 @@ using efg::vision::Closure;
 using efg::vision::Contour;
 using efg::vision::Mask;
 using ::testing::HasSubstr;
-
-Contour circle(const Eigen::Vector2d& centre, double radius, int points) {
-  Contour c;
-  for (int k = 0; k < points; ++k) {
-    const double t = 2 * M_PI * k / points;
-    c.push_back(centre + radius * Eigen::Vector2d(std::cos(t), std::sin(t)));
-  }
-  return c;
-}
+using efg::test::circle_contour;
 
 TEST(Dice, KnownOverlaps) {
   // Identical masks 1, disjoint 0, half-overlapping strips 2*1/(2+2) = 0.5, both empty 1.
@@ -44,8 +37,8 @@ TEST(Dice, TwoOffsetDisksMatchTheLensArea) {
   // 2 R^2 acos(d / 2R) - (d / 2) sqrt(4 R^2 - d^2). Rasterised at pixel centres the areas are off
   // by the lattice-point error (a few pixels out of ~5000; Dice off by 4e-5 here); tolerance 1e-3.
   const double R = 40, d = 30;
-  const Mask a = efg::vision::rasterize(circle({60.3, 70.1}, R, 4000), 140, 160);
-  const Mask b = efg::vision::rasterize(circle({90.3, 70.1}, R, 4000), 140, 160);
+  const Mask a = efg::vision::rasterize(circle_contour({60.3, 70.1}, R, 4000), 140, 160);
+  const Mask b = efg::vision::rasterize(circle_contour({90.3, 70.1}, R, 4000), 140, 160);
   const double lens = 2 * R * R * std::acos(d / (2 * R)) - d / 2 * std::sqrt(4 * R * R - d * d);
   EXPECT_NEAR(efg::vision::dice(a, b), lens / (M_PI * R * R), 1e-3);
 }
@@ -130,7 +123,7 @@ TEST(Rasterize, HugeCoordinatesAreRefusedOrExact) {
 TEST(ContourDistance, ConcentricCirclesAreTheRadiusDifferenceApart) {
   // Every point of one circle is |R1 - R2| from the other; the polylines deviate from the
   // circles by the sagitta (spacing^2 / 8R < 1e-4 px with 2000 points), hence 1e-3.
-  const Contour a = circle({50, 40}, 20, 2000), b = circle({50, 40}, 25, 2000);
+  const Contour a = circle_contour({50, 40}, 20, 2000), b = circle_contour({50, 40}, 25, 2000);
   EXPECT_NEAR(efg::vision::hausdorff_distance(a, b), 5.0, 1e-3);
   EXPECT_NEAR(efg::vision::hausdorff_distance(b, a), 5.0, 1e-3);
   EXPECT_NEAR(efg::vision::mean_contour_distance(a, b), 5.0, 1e-3);
@@ -143,7 +136,7 @@ TEST(ContourDistance, ShiftedCircle) {
   // |delta cos t| + O(delta^2 / R) from the other circle, so Hausdorff = delta (at t = 0, pi)
   // and the mean is 2 delta / pi; the O(delta^2 / 2R) = 0.0025 term bounds the tolerance.
   const double delta = 0.5;
-  const Contour a = circle({60, 60}, 50, 4000), b = circle({60 + delta, 60}, 50, 4000);
+  const Contour a = circle_contour({60, 60}, 50, 4000), b = circle_contour({60 + delta, 60}, 50, 4000);
   EXPECT_NEAR(efg::vision::hausdorff_distance(a, b), delta, 1e-3);
   EXPECT_NEAR(efg::vision::mean_contour_distance(a, b), 2 * delta / M_PI, 3e-3);
 }

@@ -26,6 +26,12 @@ using Mask = Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>;
 /// the first point.
 using Contour = std::vector<Eigen::Vector2d>;
 
+/// A wall between two closed contours, e.g. the myocardium of one frame (the inner contour, the
+/// endocardium, inside the outer one, the epicardium).
+struct WallContours {
+  Contour endocardium, epicardium;  ///< the wall lies between them
+};
+
 /// Whether a contour's last point joins its first.
 enum class Closure { closed, open };
 

@@ -82,11 +82,6 @@ inline const char* to_string(CrossingKind kind) {
   return "?";
 }
 
-/// The myocardium of one frame: two closed polylines in pixel coordinates.
-struct WallContours {
-  Contour endocardium, epicardium;  ///< the wall lies between them
-};
-
 /// One detected crossing in one frame.
 struct TagCrossing {
   int id = -1;  ///< the same crossing (material point) in every frame
