@@ -78,9 +78,9 @@ const Scene& snr10() {
 }
 
 // SNR 10 at the defaults (crossings and dense phases, 12 modes + 2 wall fields; measured:
-// smoother 0.117 px, E_rr 1.65 pp, E_cc 0.33 pp; Kalman 0.131 px; static penalty 0.320 px).
-// The targets are 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.65,
-// 2.4 on another noise seed of the 128^2 scene: docs/lv_tracking.md).
+// smoother 0.125 px, E_rr 1.41 pp, E_cc 0.35 pp; Kalman 0.133 px). The targets are
+// 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.41 here; 1.5-2.5 over six
+// noise seeds of the 128^2 scene, mean 1.91: docs/lv_tracking.md).
 TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -114,10 +114,10 @@ TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
 }
 
 // Each lever of the defaults, removed alone on the SNR 10 scene, costs what was measured
-// (smoother; defaults 0.117 px, E_rr 1.65 pp): the crossings without the dense phases 0.207 px,
-// 5.48 pp; the lowest modes without the wall fields 0.253 px, 4.98 pp; the affine phase fit
-// instead of carriers that follow the motion 0.126 px, 2.55 pp; the wall loads' static
-// responses instead of the wall fields 0.113 px, 3.50 pp.
+// (smoother; defaults 0.125 px, E_rr 1.41 pp): the crossings without the dense phases 0.210 px,
+// 5.63 pp; the lowest modes without the wall fields 0.259 px, 4.97 pp; the affine phase fit
+// instead of carriers that follow the motion 0.130 px, 2.20 pp; the wall loads' static
+// responses instead of the wall fields 0.120 px, 3.14 pp.
 TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -179,7 +179,7 @@ TEST(LVTracking, LanczosModesGiveTheDenseEstimate) {
 
 // Frame 7 without tags (an empty image): no crossing and no phase there, the estimate comes from
 // the dynamics alone and stays finite; the tracker finds the crossings again in frame 8. The
-// cycle's error barely moves (measured 0.118 px against 0.117 with every frame).
+// cycle's error barely moves (measured 0.126 px against 0.125 with every frame).
 TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
   Scene s = snr10();
   s.frames[7].setZero();
@@ -195,7 +195,7 @@ TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
 }
 
 // Measurements on one side only (the left half of every frame blanked): the observed half is
-// estimated nearly as well as with the whole wall (measured 0.175 px; the whole wall 0.117); the
+// estimated nearly as well as with the whole wall (measured 0.193 px; the whole wall 0.125); the
 // other half is extrapolated by the modes and poorly determined (a plane-stress model of the
 // same scene reached 17 px against a true 5 px there), but finite.
 TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
@@ -278,7 +278,7 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
 // The FEM baseline (P1 ring mesh, same material, modes, measurements and smoother) on the SNR 10
 // scene: its node count is comparable to the EFG model's at the same spacing (measured 375
 // against 322 at 2 px), and its errors are at the measured level with the margins of the EFG
-// test (smoother 0.118 px, E_rr 1.60 pp, E_cc 0.62 pp; static penalty 0.303 px).
+// test (smoother 0.125 px, E_rr 1.45 pp, E_cc 0.65 pp; static penalty 0.329 px).
 TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   const Scene& s = snr10();
   LVFemModel fem(s.ed, {});
@@ -299,10 +299,10 @@ TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   std::printf("  fem: %td nodes (efg %td); smoother epe %.4f px, E_rr %.2f pp, E_cc %.2f pp, raw %.4f; static %.4f\n",
               fem.nodes().cols(), efg_model.nodes().cols(), e.epe, e.radial_pp, e.circumferential_pp, e.raw_epe,
               penalty.epe);
-  EXPECT_LT(e.epe, 0.15);  // measured 0.118 (EFG 0.117)
-  EXPECT_LT(e.circumferential_pp, 0.8);  // 0.62 (EFG 0.33)
-  EXPECT_LT(e.radial_pp, 2.0);  // 1.60 (EFG 1.65)
-  EXPECT_LT(penalty.epe, 0.40);  // 0.303 (EFG 0.320)
+  EXPECT_LT(e.epe, 0.15);  // measured 0.125 (EFG 0.125)
+  EXPECT_LT(e.circumferential_pp, 0.8);  // 0.65 (EFG 0.35)
+  EXPECT_LT(e.radial_pp, 2.0);  // 1.45 (EFG 1.41)
+  EXPECT_LT(penalty.epe, 0.40);  // 0.329 (EFG: see SmootherMeetsTheMeasuredLevelsAtSnr10)
 }
 
 TEST(LVTracking, FemBaselineBadInput) {

@@ -127,12 +127,16 @@ struct LVModelOptions {
 ///                    own answer to cavity pressure and twist;
 ///   wall_kinematics  the kinematics of a thick-walled incompressible cylinder about the
 ///                    endocardium's centre, u_r = R_endo / R (thickening at constant area) and
-///                    u_theta = R_endo / R (twist falling off across the wall), as nodal fields
-///                    (with_ritz_vectors): the static responses of a circular wall to pressure
-///                    and torque, without the discrete loads' boundary layer. They fit a wall
-///                    that is nearly circular, as a short-axis ventricle is (the phantom is
-///                    exactly). A dilation u_r = R was measured as a third field and left out:
-///                    the near-incompressible model resists it and the estimate got noisier.
+///                    u_theta = R_endo / R (twist falling off across the wall), fitted by least
+///                    squares into the model's shape functions (with_ritz_vectors): the static
+///                    responses of a circular wall to pressure and torque, without the discrete
+///                    loads' boundary layer. They fit a wall that is nearly circular, as a
+///                    short-axis ventricle is (the phantom is exactly). Measured and left out:
+///                    a dilation u_r = R (the near-incompressible model resists it and the
+///                    estimate got noisier), and the next terms (R_endo / R)^3 of the large
+///                    contraction, which halve the best fit's E_rr error at end systole but
+///                    are nearly collinear with the first over the wall, so that the estimate's
+///                    E_rr error rose (1.7 -> 2.6 pp at SNR 10, 1.3 -> 1.9 without noise).
 enum class LVRitzVectors { none, wall_loads, wall_kinematics };
 
 /// @param r the choice to name.
@@ -157,8 +161,11 @@ struct LVPhaseOptions {
   double stride_px = 1;     ///< pitch of the grid of material points, px (1: every pixel centre)
   double inset_px = 0.5;    ///< points at least this far inside both ED contours, px
   /// Error of one point's displacement along a tag normal at confidence 1, px. Neighbouring
-  /// points share most of their fit window, so this is larger than one fit's error.
-  double sigma_px = 0.35;
+  /// points share most of their fit window, so this is larger than one fit's error (about
+  /// 0.13 px at SNR 10). 0.2 was chosen over six noise realisations of the 128^2 phantom at
+  /// SNR 10 (mean E_rr error 1.91 pp, 0.35 gave 2.12); it weighs the phases more than the
+  /// crossings and the prior, which costs at SNR 5 (3.1 pp against 2.5 with 0.35).
+  double sigma_px = 0.2;
   double max_residual_rad = 1.5;  ///< larger phase residuals are left out (a slip to the next tag)
   /// true: each fit's carriers follow the estimated motion over the window
   /// (HarmonicPhase::at with CarrierPhases), so only the motion the estimate misses is averaged;
@@ -550,26 +557,65 @@ Eigen::MatrixXd wall_loads(const Model& model, const vision::WallContours& wall)
   return loads;
 }
 
-/// LVRitzVectors::wall_kinematics: the two fields at every node (the nodal parameters of an
-/// MLS model, which does not interpolate, approximate them; a P1 model's are exact), radial and
-/// tangential about the endocardium's vertex mean, with R_endo its mean radius.
+/// LVRitzVectors::wall_kinematics: the two fields, radial and tangential about the
+/// endocardium's vertex mean with R_endo its mean radius, as nodal parameters. An MLS model does
+/// not interpolate, so nodal values alone would represent a field only approximately (measured:
+/// the best fit of the phantom's end-systolic motion then leaves 2.0 pp of E_rr instead of
+/// 0.98 pp): the parameters are the least-squares fit of the field at sample points every
+/// 0.5 px in the ED wall, D^T D U = D^T f, with a small pull (1e-6 of D^T D's largest diagonal)
+/// toward the nodal values for the nodes no sample sees. For a P1 model the two agree.
 template <class Model>
-Eigen::MatrixXd wall_kinematics(const Model& model, const vision::Contour& endocardium) {
-  const Eigen::Vector2d centre = vertex_mean(endocardium);
+Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& ed_wall) {
+  const Eigen::Vector2d centre = vertex_mean(ed_wall.endocardium);
   double r_endo = 0;
-  for (const auto& p : endocardium) r_endo += (p - centre).norm();
-  r_endo /= static_cast<double>(endocardium.size());
-  const Eigen::Matrix2Xd& X = model.nodes();
-  Eigen::MatrixXd fields(model.unknowns(), 2);
-  for (Index i = 0; i < X.cols(); ++i) {
-    const Eigen::Vector2d d = X.col(i) - centre;
+  for (const auto& p : ed_wall.endocardium) r_endo += (p - centre).norm();
+  r_endo /= static_cast<double>(ed_wall.endocardium.size());
+  // The two fields at x: columns radial and tangential, R_endo / R times the unit vectors.
+  const auto fields_at = [&](const Eigen::Vector2d& x, const char* what, Index which) {
+    const Eigen::Vector2d d = x - centre;
     const double R = d.norm();
-    EFG_REQUIRE(R > 0, "track_lv: node ", i, " is the wall's centre; expected the nodes in the wall");
+    EFG_REQUIRE(R > 0, "track_lv: ", what, " ", which, " is the wall's centre; expected the wall around it");
     const Eigen::Vector2d radial = d / R, tangential(-radial.y(), radial.x());
-    fields.col(0).segment<2>(2 * i) = (r_endo / R) * radial;
-    fields.col(1).segment<2>(2 * i) = (r_endo / R) * tangential;
+    Eigen::Matrix2d f;
+    f.col(0) = (r_endo / R) * radial;
+    f.col(1) = (r_endo / R) * tangential;
+    return f;
+  };
+  const Eigen::Matrix2Xd& X = model.nodes();
+  Eigen::MatrixXd nodal(model.unknowns(), 2);
+  for (Index i = 0; i < X.cols(); ++i) nodal.middleRows<2>(2 * i) = fields_at(X.col(i), "node", i);
+
+  std::vector<Eigen::Vector2d> samples;
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const auto& q : ed_wall.epicardium) {
+    x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
+    y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
   }
-  return fields;
+  constexpr double step = 0.5;
+  for (double y = step * std::ceil(y0 / step); y <= y1; y += step)
+    for (double x = step * std::ceil(x0 / step); x <= x1; x += step) {
+      const Eigen::Vector2d p(x, y);
+      if (vision::detail::inside_polygon(p, ed_wall.epicardium) && !vision::detail::inside_polygon(p, ed_wall.endocardium))
+        samples.push_back(p);
+    }
+  if (samples.empty()) return nodal;
+  const SparseMatrix D = model.displacement_rows(samples);
+  Eigen::MatrixXd f(D.rows(), 2);
+  for (std::size_t q = 0; q < samples.size(); ++q)
+    f.middleRows<2>(static_cast<Index>(2 * q)) = fields_at(samples[q], "sample point", static_cast<Index>(q));
+  SparseMatrix normal = SparseMatrix(D.transpose() * D);
+  const double pull = 1e-6 * normal.diagonal().maxCoeff();
+  SparseMatrix identity(normal.rows(), normal.cols());
+  identity.setIdentity();
+  normal += pull * identity;
+  SparseSPDSolver solver;
+  solver.compute(normal);
+  EFG_REQUIRE(solver.info() == Eigen::Success, "track_lv: the wall kinematics' least-squares fit failed (",
+              solver.report().message, ")");
+  Eigen::MatrixXd fitted(model.unknowns(), 2);
+  for (Index j = 0; j < 2; ++j)
+    fitted.col(j) = solver.solve(Eigen::VectorXd(D.transpose() * f.col(j) + pull * nodal.col(j)));
+  return fitted;
 }
 
 inline void check_phase_options(const LVPhaseOptions& o) {
@@ -803,7 +849,7 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
     EFG_REQUIRE(modes.count() == count && modes.unknowns() == n, "track_lv: modes_of gave ", modes.count(),
                 " modes of ", modes.unknowns(), " unknowns; expected ", count, " of ", n);
     if (count < n && options.ritz == LVRitzVectors::wall_kinematics)
-      modes = with_ritz_vectors(system, modes, detail::wall_kinematics(model, ed_wall.endocardium));
+      modes = with_ritz_vectors(system, modes, detail::wall_kinematics(model, ed_wall));
     else if (count < n && options.ritz == LVRitzVectors::wall_loads)
       modes = with_static_corrections(system, modes, detail::wall_loads(model, ed_wall));
     dynamics = std::make_unique<ModalStateSpace>(std::move(modes), system.damping, 1.0);
