@@ -97,6 +97,19 @@ TEST(SparseSPDSolver, RefusesNonSymmetricMatrices) {
   efg::SPDSolverOptions unchecked;
   unchecked.symmetry_tolerance = -1;
   EXPECT_EQ(efg::SparseSPDSolver(skewed, unchecked).info(), Eigen::Success);  // the caller's choice
+  // An entry below the diagonal whose mirror is not stored (the insertion also leaves the matrix
+  // uncompressed): the check walks the stored entries, it does not assume a symmetric pattern.
+  efg::SparseMatrix unmatched = laplacian(6);
+  unmatched.coeffRef(3, 1) = 0.05;
+  ASSERT_FALSE(unmatched.isCompressed());
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(unmatched); }).find("entry (1, 3) = 0 but (3, 1) = 0.05"),
+            std::string::npos);
+  unmatched.makeCompressed();
+  EXPECT_NE(error_of([&] { efg::SparseSPDSolver s(unmatched); }).find("entry (1, 3) = 0 but (3, 1) = 0.05"),
+            std::string::npos);
+  // and its mirror stored above the diagonal, equal within the tolerance: accepted.
+  unmatched.coeffRef(1, 3) = 0.05 * (1 + 1e-14);
+  EXPECT_EQ(efg::SparseSPDSolver(unmatched).info(), Eigen::Success);
 }
 
 TEST(SparseSPDSolver, BadInputNamed) {

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/SparseCholesky>
@@ -94,7 +95,8 @@ void check_finite(const SparseMatrix& A, const Who& who) {
 }
 
 /// Throws unless A is stored as its lower triangle only or is symmetric to `tolerance` (see
-/// SPDSolverOptions::symmetry_tolerance); one pass over A and its transpose.
+/// SPDSolverOptions::symmetry_tolerance); one pass over A, with one cursor per column and no
+/// copy of A (a transpose would double the memory of a 1M-DOF EFG matrix for a check).
 template <class Who>
 void check_symmetric(const SparseMatrix& A, double tolerance, const Who& who) {
   if (tolerance < 0) return;
@@ -107,19 +109,40 @@ void check_symmetric(const SparseMatrix& A, double tolerance, const Who& who) {
       }
   if (!upper) return;  // lower-triangle storage
   const Eigen::VectorXd diag = A.diagonal().cwiseAbs();
-  const SparseMatrix skew = SparseMatrix(A.transpose()) - A;
-  for (Index k = 0; k < skew.outerSize(); ++k)
-    for (SparseMatrix::InnerIterator it(skew, k); it; ++it) {
-      const Index i = it.row(), j = it.col();
-      if (i >= j) continue;  // each pair once
-      const double a_ij = A.coeff(i, j), a_ji = A.coeff(j, i);
-      const double diagonal_scale = std::sqrt(diag[i] * diag[j]);
-      const double scale = diagonal_scale > 0 ? diagonal_scale : std::max(std::abs(a_ij), std::abs(a_ji));
-      EFG_REQUIRE(std::abs(it.value()) <= tolerance * scale, who, ": the matrix is not symmetric: entry (", i, ", ",
-                  j, ") = ", a_ij, " but (", j, ", ", i, ") = ", a_ji, " (beyond symmetry_tolerance ", tolerance,
-                  " of ", scale, "); expected a symmetric matrix stored in full or as its lower triangle (only the "
-                  "lower triangle is read, so an upper triangle alone reads as its diagonal)");
+  const Index n = A.outerSize();
+  const auto* outer = A.outerIndexPtr();
+  const auto* inner = A.innerIndexPtr();
+  const auto* nnz = A.innerNonZeroPtr();  // null when compressed
+  const double* value = A.valuePtr();
+  const auto column_end = [&](Index k) -> Index { return nnz ? outer[k] + nnz[k] : outer[k + 1]; };
+  // The pair (r, c), r < c: a_rc stored above the diagonal, a_cr below (0 when not stored).
+  const auto check_pair = [&](Index r, Index c, double a_rc, double a_cr) {
+    const double diagonal_scale = std::sqrt(diag[r] * diag[c]);
+    const double scale = diagonal_scale > 0 ? diagonal_scale : std::max(std::abs(a_rc), std::abs(a_cr));
+    EFG_REQUIRE(std::abs(a_cr - a_rc) <= tolerance * scale, who, ": the matrix is not symmetric: entry (", r, ", ",
+                c, ") = ", a_rc, " but (", c, ", ", r, ") = ", a_cr, " (beyond symmetry_tolerance ", tolerance,
+                " of ", scale, "); expected a symmetric matrix stored in full or as its lower triangle (only the "
+                "lower triangle is read, so an upper triangle alone reads as its diagonal)");
+  };
+  // Column j's entries below the diagonal, (i, j) with i > j, meet their mirrors (j, i) in
+  // column i in increasing j, so column i's cursor only moves forward; an entry above the
+  // diagonal that a cursor passes, or that is left at the end, has no mirror below.
+  std::vector<Index> cursor(static_cast<std::size_t>(n));
+  for (Index k = 0; k < n; ++k) cursor[static_cast<std::size_t>(k)] = outer[k];
+  for (Index j = 0; j < n; ++j)
+    for (Index e = outer[j]; e < column_end(j); ++e) {
+      const Index i = inner[e];
+      if (i <= j) continue;
+      Index& c = cursor[static_cast<std::size_t>(i)];
+      const Index end = column_end(i);
+      for (; c < end && inner[c] < j; ++c) check_pair(inner[c], i, value[c], 0.0);
+      double a_ji = 0;
+      if (c < end && inner[c] == j) a_ji = value[c++];
+      check_pair(j, i, a_ji, value[e]);
     }
+  for (Index i = 0; i < n; ++i)
+    for (Index c = cursor[static_cast<std::size_t>(i)]; c < column_end(i) && inner[c] < i; ++c)
+      check_pair(inner[c], i, value[c], 0.0);
 }
 
 /// FNV-1a over the sparsity pattern (sizes, column starts, row indices).
