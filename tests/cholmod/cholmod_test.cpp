@@ -1,5 +1,6 @@
 #include "efg/solve/cholmod.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -67,6 +68,21 @@ TEST(CholmodSolver, AgreesWithSimplicialLDLTOnEfgSystem) {
       ASSERT_EQ(other.info(), Eigen::Success) << other.report().message;
       EXPECT_LT((other.solve(b) - x2).norm(), 1e-8 * x2.norm()) << static_cast<int>(ordering) << " " << block;
     }
+  // Supernode relaxation changes the stored zeros, not the solution: none (exact supernodes) and
+  // a wider one than CHOLMOD's default.
+  const efg::CholmodOptions defaults;
+  for (int wide : {0, 1}) {
+    efg::CholmodOptions o;
+    for (int k = 0; k < 3; ++k) {
+      o.relax_columns[k] = wide ? 4 * defaults.relax_columns[k] : 0;
+      o.relax_zeros[k] = wide ? std::min(1.0, 2 * defaults.relax_zeros[k]) : 0.0;
+    }
+    efg::CholmodSolver other(A, o);
+    ASSERT_EQ(other.info(), Eigen::Success) << other.report().message;
+    EXPECT_LT((other.solve(b) - x2).norm(), 1e-8 * x2.norm()) << wide;
+    if (wide) EXPECT_GE(other.factor_nonzeros(), chol.factor_nonzeros());
+    else EXPECT_LE(other.factor_nonzeros(), chol.factor_nonzeros());
+  }
 }
 
 // The Petrov-Galerkin stiffness of consistent integration (jittered cantilever, quadratic basis,
@@ -167,6 +183,12 @@ TEST(CholmodSolver, BadInputNamed) {
   efg::CholmodOptions o;
   o.block_size = -1;
   EXPECT_NE(error_of([&] { efg::CholmodSolver s(o); }).find("block_size = -1"), std::string::npos);
+  efg::CholmodOptions relax;
+  relax.relax_columns[1] = 2;  // below relax_columns[0] = 4
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(relax); }).find("relax_columns[1] = 2"), std::string::npos);
+  relax = efg::CholmodOptions{};
+  relax.relax_zeros[2] = 1.5;
+  EXPECT_NE(error_of([&] { efg::CholmodSolver s(relax); }).find("relax_zeros[2] = 1.5"), std::string::npos);
 }
 
 }  // namespace

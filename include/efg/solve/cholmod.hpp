@@ -44,6 +44,13 @@ struct CholmodOptions {
   /// fewer edges for the same ordering quality on matrices with b unknowns per node. 0: b = 2
   /// when every column pair (2j, 2j+1) has one pattern (EFG and FEM elasticity), else 1.
   int block_size = 0;
+  /// Relaxed supernodal amalgamation (CHOLMOD's nrelax / zrelax): two adjacent supernodes of ns
+  /// columns in all, z the fraction of explicit zeros once merged, are merged when ns <=
+  /// relax_columns[0], or ns <= relax_columns[1] and z < relax_zeros[0], or ns <=
+  /// relax_columns[2] and z < relax_zeros[1], or z < relax_zeros[2]. Larger values: fewer,
+  /// larger supernodes (denser BLAS calls) and more stored zeros. Defaults: CHOLMOD's.
+  int relax_columns[3] = {4, 16, 48};
+  double relax_zeros[3] = {0.8, 0.1, 0.05};
 };
 
 namespace detail {
@@ -53,6 +60,13 @@ class InspectableSupernodalLLT : public Eigen::CholmodSupernodalLLT<SparseMatrix
 public:
   InspectableSupernodalLLT() {
     cholmod().print = 0;  // failures are reported through FactorReport, not printed by CHOLMOD
+  }
+  void set_relaxation(const int (&columns)[3], const double (&zeros)[3]) {
+    cholmod_common& c = cholmod();
+    for (int k = 0; k < 3; ++k) {
+      c.nrelax[k] = static_cast<std::size_t>(columns[k]);
+      c.zrelax[k] = zeros[k];
+    }
   }
   void set_ordering(CholmodOrdering o) {
     cholmod_common& c = cholmod();
@@ -170,6 +184,14 @@ public:
     check_options();
     EFG_REQUIRE(options.block_size >= 0 && options.block_size <= 16, "CholmodSolver: block_size = ", options.block_size,
                 ", expected 0 (automatic) .. 16");
+    for (int k = 0; k < 3; ++k) {
+      EFG_REQUIRE(options.relax_columns[k] >= 0 && (k == 0 || options.relax_columns[k] >= options.relax_columns[k - 1]),
+                  "CholmodSolver: relax_columns[", k, "] = ", options.relax_columns[k],
+                  ", expected >= 0 and not below relax_columns[", k > 0 ? k - 1 : 0, "]");
+      EFG_REQUIRE(options.relax_zeros[k] >= 0 && options.relax_zeros[k] <= 1, "CholmodSolver: relax_zeros[", k,
+                  "] = ", options.relax_zeros[k], ", expected 0 <= relax_zeros <= 1");
+    }
+    llt_.set_relaxation(options.relax_columns, options.relax_zeros);
     llt_.set_ordering(options.ordering);
   }
   explicit CholmodSolver(const SparseMatrix& A, CholmodOptions options = {}) : CholmodSolver(options) { compute(A); }
@@ -236,6 +258,14 @@ public:
   /// @return the nonzeros of L.
   double factor_nonzeros() const { return analysed() ? llt_.cholmod().lnz : 0.0; }
   double factor_flops() const { return analysed() ? llt_.cholmod().fl : 0.0; }
+  /// Entries L's storage holds: factor_nonzeros() plus the explicit zeros of the relaxed
+  /// supernodes (CholmodOptions::relax_columns / relax_zeros); 0 before analyze().
+  /// @return the stored entries of L (8 bytes each).
+  double factor_stored_entries() const {
+    if (!analysed() || !llt_.factor()) return 0.0;
+    const cholmod_factor* L = llt_.factor();
+    return static_cast<double>(L->is_super ? L->xsize : L->nzmax);
+  }
 
   /// @param b right-hand side(s), rows() rows.
   /// @return A^-1 b.
