@@ -419,8 +419,24 @@ private:
 
   // Shape functions of points [first, last) of a set: values (and gradients) per entry, in the
   // order of the covering lists; evaluated in parallel, entry layout independent of threads.
+  // Orders 0 and 1 go through the approximant's batch kernel (four points per SIMD lane group,
+  // the scalar kernel's results to round-off), order 2 point by point.
   void evaluate_chunk(const WeightedPoints2D& set, const CoveringLists& lists, Index first, Index last, int order,
                       std::vector<double>& values, std::vector<double>& gradients) {
+    if (order <= 1) {
+      const Index count = last - first;
+      batch_lists_.resize(static_cast<std::size_t>(count));
+      for (Index p = first; p < last; ++p)
+        batch_lists_[static_cast<std::size_t>(p - first)].assign(lists.data(p), lists.data(p) + lists.size(p));
+      batch_points_ = set.points.middleCols(first, count);
+      typename MLS::Table table = mls_.evaluate_batch(batch_points_, batch_lists_, order, options_.threads);
+      values = std::move(table.values);
+      if (order >= 1) gradients = std::move(table.gradients);
+      else gradients.clear();
+      report_.value_evaluations += count;
+      if (order >= 1) report_.gradient_evaluations += count;
+      return;
+    }
     const Index base = lists.begin(first), entries = lists.begin(last) - base;
     values.resize(static_cast<std::size_t>(entries));
     gradients.resize(order >= 1 ? static_cast<std::size_t>(2 * entries) : 0);
@@ -660,6 +676,8 @@ private:
   WeightedPoints2D domain_;
   AssemblyOptions options_;
   CoveringLists lists_;
+  std::vector<std::vector<Index>> batch_lists_;  // evaluate_chunk's covering lists, reused across chunks
+  typename MLS::Points batch_points_;            // and its points
   NodePairPattern pattern_;
   std::vector<Index> column_bounds_;
   int consistency_order_ = 0;
