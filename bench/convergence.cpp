@@ -19,7 +19,7 @@
 // peak_rss_mb is the peak resident set of the run: each run is a child process of its own
 // (fork), so memory kept by an earlier run's allocator does not count.
 //
-// Usage: convergence [--quick] [--depth N] [--max-dofs N] [--threads N] [--problems LIST]
+// Usage: convergence [--quick | --large] [--depth N] [--max-dofs N] [--threads N] [--problems LIST]
 //                    [--no-levers] [--no-plot] [--out DIR] [--csv FILE]
 
 #include <dlfcn.h>
@@ -95,8 +95,12 @@ struct Row {
   double t_shape = 0, t_assemble = 0, t_solve = 0, t_total = 0, peak_rss_mb = 0;
   // Not in the CSV: the solve split and setup, printed per run.
   double t_analyse = 0, t_factor = 0, t_backsolve = 0;
+  // EFG: t_shape = t_covering + shape functions; t_assemble = t_pattern + t_accumulate + the rest
+  // (boundary loads, penalty, K + K^b); t_setup = nodes, supports, kd-tree, background cells.
+  double t_covering = 0, t_pattern = 0, t_accumulate = 0, t_setup = 0;
   Index nonzeros = 0, points = 0;
   double lnz = 0, flops = 0;  // factor entries and flops (fixed orderings only)
+  double l_stored = 0;        // entries L's storage holds (with the relaxed supernodes' zeros)
   double cpu = 0;             // CPU seconds over t_total
   double tip = std::numeric_limits<double>::quiet_NaN();
 };
@@ -135,8 +139,12 @@ void print_row(const Row& r) {
               r.problem.c_str(), r.method.c_str(), r.basis.c_str(), r.weight.c_str(), r.dmax.c_str(), r.dofs, r.h,
               r.err_l2, r.err_energy, r.t_shape, r.t_assemble, r.t_solve, r.t_analyse, r.t_factor, r.t_backsolve,
               r.t_total, r.cpu, static_cast<double>(r.nonzeros) * 1e-6, r.points, r.peak_rss_mb);
+  if (r.t_pattern > 0)
+    std::printf(" | setup %.3f covering %.3f pattern %.3f accumulate %.3f", r.t_setup, r.t_covering, r.t_pattern,
+                r.t_accumulate);
   if (std::isfinite(r.tip)) std::printf(" | tip %.5e", r.tip);
   if (r.lnz > 0) std::printf(" | L %.1fM entries, %.2f Gflop", r.lnz * 1e-6, r.flops * 1e-9);
+  if (r.l_stored > 0) std::printf(", %.1fM stored", r.l_stored * 1e-6);
   std::printf("\n");
   std::fflush(stdout);
 }
@@ -145,10 +153,20 @@ enum class Ordering { library, amd, metis };
 
 // "library" is efg::CholmodSolver's default ordering (METIS on the node graph); amd / metis
 // choose one through CholmodOptions (the ordering lever, methods EFG-amd / EFG-metis).
-efg::CholmodOptions cholmod_options(Ordering ordering) {
+// Supernode relaxation (CholmodOptions::relax_columns / relax_zeros): CHOLMOD's default, none
+// (fundamental supernodes only, no relaxed zeros) or wide (4x the columns, 2x the zero fractions).
+enum class Supernodes { standard, tight, wide };
+
+efg::CholmodOptions cholmod_options(Ordering ordering, Supernodes supernodes = Supernodes::standard) {
   efg::CholmodOptions options;
   if (ordering == Ordering::amd) options.ordering = efg::CholmodOrdering::amd;
   if (ordering == Ordering::metis) options.ordering = efg::CholmodOrdering::metis;
+  const efg::CholmodOptions defaults;
+  for (int k = 0; k < 3 && supernodes != Supernodes::standard; ++k) {
+    const bool wide = supernodes == Supernodes::wide;
+    options.relax_columns[k] = wide ? 4 * defaults.relax_columns[k] : 0;
+    options.relax_zeros[k] = wide ? std::min(1.0, 2 * defaults.relax_zeros[k]) : 0.0;
+  }
   return options;
 }
 
@@ -191,7 +209,8 @@ constexpr double plate_side = 5.0;       // quarter model [0, 5]^2 minus the uni
 
 // Refinement parameter k: cantilever k = cells across the depth (4k along the length); plate
 // k = cells along one side of the square (EFG) or radial cells (FEM, 2k angular).
-const std::vector<int> ladder = {4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 160, 200, 256, 320};
+// 354 is the 1M-DOF cantilever (EFG: 1417 x 355 nodes, 1,006,070 DOFs), reached with --max-dofs.
+const std::vector<int> ladder = {4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 160, 200, 256, 320, 354};
 
 // ---- EFG ------------------------------------------------------------------------------------
 
@@ -203,8 +222,11 @@ struct EfgConfig {
   int cell_factor = 1;  // background cell = cell_factor node spacings
   Ordering ordering = Ordering::library;
   int consistency = 0;  // 0 plain Gauss; 1, 2 variationally consistent integration (LU solve)
+  Supernodes supernodes = Supernodes::standard;
   std::string method() const {
     std::string m = "EFG";
+    if (supernodes == Supernodes::tight) m += "-tight";
+    if (supernodes == Supernodes::wide) m += "-wide";
     if (consistency > 0) m += "-vci" + std::to_string(consistency);
     if (ordering == Ordering::amd) m += "-amd";
     if (ordering == Ordering::metis) m += "-metis";
@@ -229,10 +251,11 @@ template <class Model>
 Eigen::VectorXd efg_solve(Model& model, const EfgConfig& c, Row& row) {
   efg::ElasticitySolution s;
   if (c.consistency == 0) {
-    efg::CholmodSolver solver(cholmod_options(c.ordering));
+    efg::CholmodSolver solver(cholmod_options(c.ordering, c.supernodes));
     s = model.solve_with(solver);
     row.lnz = solver.factor_nonzeros();
     row.flops = solver.factor_flops();
+    row.l_stored = solver.factor_stored_entries();
   } else if (use_sparse_lu) {
     efg::SparseLUSolver solver;
     s = model.solve_with(solver);
@@ -304,6 +327,10 @@ Row run_efg(const std::string& problem, int k, const EfgConfig& c, int threads) 
   row.t_shape = report.covering_seconds + report.shape_seconds + report.correction_seconds;
   row.t_assemble =
       report.pattern_seconds + (model.times().assembly - report.shape_seconds - report.correction_seconds);
+  row.t_covering = report.covering_seconds;
+  row.t_pattern = report.pattern_seconds;
+  row.t_accumulate = report.accumulate_seconds;
+  row.t_setup = model.times().setup - report.covering_seconds - report.pattern_seconds;
   row.t_total = seconds_since(t0);
   row.cpu = cpu_seconds() - cpu0;
   row.peak_rss_mb = peak_rss_mb();
@@ -401,17 +428,24 @@ Row run_fem(const std::string& problem, int k, Ordering ordering) {
 
 // ---- driver ---------------------------------------------------------------------------------
 
-/// basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. "linear:cubic:1.5:2:1:amd".
+/// basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. "linear:cubic:1.5:2:1:amd".
 EfgConfig parse_config(const std::string& text) {
   std::vector<std::string> f;
   std::stringstream in(text);
   for (std::string part; std::getline(in, part, ':');) f.push_back(part);
+  Supernodes supernodes = Supernodes::standard;
+  if (f.size() >= 7 && (f.back() == "tight" || f.back() == "wide")) {
+    supernodes = f.back() == "tight" ? Supernodes::tight : Supernodes::wide;
+    f.pop_back();
+  }
   EFG_REQUIRE((f.size() == 6 || (f.size() == 7 && (f[6] == "vci1" || f[6] == "vci2"))) && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
                   (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
               "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
               "linear|quadratic, weight cubic|quartic, ordering library|amd|metis, optionally :vci1 or :vci2 "
-              "(variationally consistent integration of order 1 or 2)");
+              "(variationally consistent integration of order 1 or 2) and then :tight or :wide (CHOLMOD's "
+              "supernodes without relaxation, or relaxed 2-4x more than its default)");
   EfgConfig c;
+  c.supernodes = supernodes;
   c.basis_order = f[0] == "linear" ? 1 : 2;
   c.quartic = f[1] == "quartic";
   c.dmax = std::stod(f[2]);
@@ -445,6 +479,16 @@ const char* const consistent_configs[] = {
     "quadratic:cubic:2:3:1:library:vci2",
     "quadratic:cubic:1.7:3:1:library:vci2",
     "linear:cubic:2:2:1:library:vci1",
+};
+
+// --large: the 1M-DOF cantilever (ladder point k = 354) in the standard linear configuration,
+// the fastest one measured at d_max 2 (2 x 2 Gauss, AMD) and the one within 60 s and 6 GB, at
+// ten times the energy error (d_max 1.5); docs/convergence.md, "The 1M-DOF cantilever".
+constexpr int large_k = 354;
+const char* const large_configs[] = {
+    "linear:cubic:2:4:1:library",
+    "linear:cubic:2:2:1:amd",
+    "linear:cubic:1.5:2:1:amd",
 };
 
 struct Settings {
@@ -607,6 +651,12 @@ int run_main(int argc, char** argv) {
   CLI::App app{"EFG and FEM error against run time (Timoshenko cantilever, Kirsch plate with a hole)"};
   efg::programs::show_defaults(app);
   app.add_flag("--quick", s.quick, "smoke run: the three coarsest ladder points, no lever study");
+  bool large = false;
+  app.add_flag("--large", large,
+               "the 1M-DOF cantilever (k = 354, 1,006,070 DOFs) only, no lever study, no plot: the --config "
+               "configurations, by default linear:cubic:2:4:1:library (standard), linear:cubic:2:2:1:amd "
+               "(fastest at d_max 2) and linear:cubic:1.5:2:1:amd (within 60 s and 6 GB, 10x the energy "
+               "error); docs/convergence.md, 'The 1M-DOF cantilever'");
   app.add_option("--depth", s.depth, "ladder points per configuration (0: all up to --max-dofs)")->check(CLI::NonNegativeNumber);
   app.add_option("--max-dofs", s.max_dofs, "largest system size of the ladder")->check(CLI::PositiveNumber);
   efg::programs::add_threads_option(app, s.threads, "threads for EFG assembly, error evaluation and OpenBLAS (CHOLMOD)");
@@ -629,8 +679,16 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> configs;
   app.add_option("--config", configs,
                  "run only these EFG configurations instead of the standard set: "
-                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:library:vci2 (repeatable)");
+                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:library:vci2 (repeatable)");
   CLI11_PARSE(app, argc, argv);
+  if (large) {
+    if (configs.empty()) configs.assign(std::begin(large_configs), std::end(large_configs));
+    s.problems = {"cantilever"};
+    s.first_k = large_k;
+    s.depth = 1;
+    s.max_dofs = std::max<Index>(s.max_dofs, efg_dofs_estimate("cantilever", large_k));
+    no_levers = no_plot = true;
+  }
   std::vector<EfgConfig> custom;
   for (const std::string& text : configs) custom.push_back(parse_config(text));
   s.levers = !no_levers && !s.quick;
