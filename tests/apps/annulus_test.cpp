@@ -10,10 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "efg/apps/annulus.hpp"
-#include "efg/vision/wall_edges.hpp"
 #include "efg/vision/ring_phantoms.hpp"
 #include "efg/vision/tag_detection.hpp"
 #include "efg/vision/tagged_mri.hpp"
+#include "efg/vision/wall_edges.hpp"
+#include "support/circle.hpp"
 #include "support/error_of.hpp"
 
 namespace {
@@ -135,6 +136,28 @@ TEST(Annulus, TaggedEndDiastolicWallOnItsHarmonicMagnitude) {
       EXPECT_GT(refined, dice - 0.03) << snr;
     }
   }
+}
+
+// Noise seed 2 at SNR 5: a stretch of the inner contour folds, and re-spacing its particles
+// made it cross itself, which threw from the domain builder. The run now ends as a crossing
+// step does (stop = crossing), with the last contours that did not cross.
+TEST(Annulus, ReSpacingThatWouldCrossEndsTheRun) {
+  vision::TaggedMriParams p;
+  p.rows = p.cols = 128;
+  p.snr = 5;
+  p.seed = 2;
+  p.tag_offset_mm = 1.7;
+  const vision::TaggedMriPhantom ph(p);
+  const Eigen::ArrayXXd magnitude = vision::harmonic_magnitude(ph.image(0), ph.tag_grid());
+  const double r_in = ph.endo_radius_px(0), r_out = ph.epi_radius_px(0), wall = r_out - r_in;
+  AnnulusResult r;
+  ASSERT_NO_THROW(r = apps::segment_annulus(magnitude, efg::test::circle_contour(ph.centre(), r_in - 0.25 * wall, 48),
+                                            efg::test::circle_contour(ph.centre(), r_out + 0.25 * wall, 64)));
+  const double dice = vision::dice(r.mask(128, 128), ph.mask(0));
+  std::printf("  SNR 5, seed 2: %s after %d iterations, dice %.4f\n", apps::to_string(r.stop), r.iterations, dice);
+  EXPECT_EQ(r.stop, AnnulusStop::crossing);
+  expect_no_crossing(r);
+  EXPECT_GT(dice, 0.75);  // measured 0.823: the wall is found, short of converged
 }
 
 TEST(Annulus, ThinWallEachBoundaryOnItsOwnEdge) {

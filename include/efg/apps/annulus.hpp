@@ -518,11 +518,21 @@ AnnulusResult segment_annulus(const AnnulusForces& forces, const vision::Contour
     if (options.refine) {
       const double low = options.refine_below * options.spacing, high = options.refine_above * options.spacing;
       bool reseed = false;
-      for (auto& c : particles)
+      vision::Contour respaced[2] = {particles[0], particles[1]};
+      for (auto& c : respaced)
         if (detail::spacing_out_of_band(c, low, high)) {
           c = detail::respace(c, options.spacing);
           reseed = true;
         }
+      // Re-spacing a folded stretch can make it cross itself (measured: the tagged phantom at
+      // SNR 5, noise seed 2): that ends the run like a crossing step, with the last valid contours.
+      if (reseed && detail::any_crossing(respaced)) {
+        result.stop = AnnulusStop::crossing;
+        result.times.update += since(t0);
+        break;
+      }
+      particles[0] = std::move(respaced[0]);
+      particles[1] = std::move(respaced[1]);
       const Domain2D body = ring();
       for (Index I = boundary_count; I < nodes.cols() && !reseed; ++I)
         reseed = body.locate(nodes.col(I)) != PointLocation::inside;
