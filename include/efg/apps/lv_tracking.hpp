@@ -161,8 +161,8 @@ struct LVPhaseOptions {
   double stride_px = 1;     ///< pitch of the grid of material points, px (1: every pixel centre)
   double inset_px = 0.5;    ///< points at least this far inside both ED contours, px
   /// Error of one point's displacement along a tag normal at confidence 1, px. Neighbouring
-  /// points share most of their fit window, so this is larger than one fit's error (about
-  /// 0.13 px at SNR 10). 0.2 was chosen over six noise realisations of the 128^2 phantom at
+  /// points share most of their fit window, so this is larger than one fit's error (mean
+  /// absolute 0.08-0.13 px at SNR 10). 0.2 was chosen over six noise realisations of the 128^2 phantom at
   /// SNR 10 (mean E_rr error 1.91 pp, 0.35 gave 2.12); it weighs the phases more than the
   /// crossings and the prior, which costs at SNR 5 (3.1 pp against 2.5 with 0.35).
   double sigma_px = 0.2;
@@ -557,6 +557,29 @@ Eigen::MatrixXd wall_loads(const Model& model, const vision::WallContours& wall)
   return loads;
 }
 
+/// The points of the grid of pitch `step` (multiples of step in x and y) inside the wall and at
+/// least `inset` from both contours: the dense phases' material points and the samples of the
+/// wall fields' fit.
+inline std::vector<Eigen::Vector2d> wall_grid(const vision::WallContours& wall, double step, double inset) {
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (const auto& q : wall.epicardium) {
+    x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
+    y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+  }
+  std::vector<Eigen::Vector2d> points;
+  for (double y = step * std::ceil(y0 / step); y <= y1; y += step)
+    for (double x = step * std::ceil(x0 / step); x <= x1; x += step) {
+      const Eigen::Vector2d X(x, y);
+      if (!vision::detail::inside_polygon(X, wall.epicardium) || vision::detail::inside_polygon(X, wall.endocardium))
+        continue;
+      if (inset > 0 && (vision::distance_to_contour(X, wall.endocardium) < inset ||
+                        vision::distance_to_contour(X, wall.epicardium) < inset))
+        continue;
+      points.push_back(X);
+    }
+  return points;
+}
+
 /// LVRitzVectors::wall_kinematics: the two fields, radial and tangential about the
 /// endocardium's vertex mean with R_endo its mean radius, as nodal parameters. An MLS model does
 /// not interpolate, so nodal values alone would represent a field only approximately (measured:
@@ -585,19 +608,7 @@ Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& 
   Eigen::MatrixXd nodal(model.unknowns(), 2);
   for (Index i = 0; i < X.cols(); ++i) nodal.middleRows<2>(2 * i) = fields_at(X.col(i), "node", i);
 
-  std::vector<Eigen::Vector2d> samples;
-  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-  for (const auto& q : ed_wall.epicardium) {
-    x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
-    y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
-  }
-  constexpr double step = 0.5;
-  for (double y = step * std::ceil(y0 / step); y <= y1; y += step)
-    for (double x = step * std::ceil(x0 / step); x <= x1; x += step) {
-      const Eigen::Vector2d p(x, y);
-      if (vision::detail::inside_polygon(p, ed_wall.epicardium) && !vision::detail::inside_polygon(p, ed_wall.endocardium))
-        samples.push_back(p);
-    }
+  const std::vector<Eigen::Vector2d> samples = wall_grid(ed_wall, 0.5, 0.0);
   if (samples.empty()) return nodal;
   const SparseMatrix D = model.displacement_rows(samples);
   Eigen::MatrixXd f(D.rows(), 2);
@@ -645,23 +656,7 @@ template <class Model>
 class PhasePoints {
 public:
   PhasePoints(const Model& model, const vision::WallContours& ed_wall, const LVPhaseOptions& options)
-      : options_(options) {
-    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-    for (const auto& q : ed_wall.epicardium) {
-      x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
-      y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
-    }
-    const double h = options.stride_px;
-    for (double y = h * std::ceil(y0 / h); y <= y1; y += h)
-      for (double x = h * std::ceil(x0 / h); x <= x1; x += h) {
-        const Eigen::Vector2d X(x, y);
-        if (!vision::detail::inside_polygon(X, ed_wall.epicardium) || vision::detail::inside_polygon(X, ed_wall.endocardium))
-          continue;
-        if (vision::distance_to_contour(X, ed_wall.endocardium) < options.inset_px ||
-            vision::distance_to_contour(X, ed_wall.epicardium) < options.inset_px)
-          continue;
-        points_.push_back(X);
-      }
+      : options_(options), points_(wall_grid(ed_wall, options.stride_px, options.inset_px)) {
     rows_ = model.displacement_rows(points_);
     constexpr double step = 0.25;
     for (int axis = 0; axis < 2; ++axis) {
