@@ -21,6 +21,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -103,6 +104,7 @@ int main(int argc, char** argv) {
   std::string modes_by = "dense";
 #endif
   double snr = 10;
+  std::uint64_t noise_seed = 1;
   Index size = 128;
   bool segment = false, full_frame = false;
   double init_inner = -0.25, init_outer = 0.25, magnitude_window = 0.4;
@@ -110,6 +112,7 @@ int main(int argc, char** argv) {
   efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
   efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
+  app.add_option("--seed", noise_seed, "seed of the phantom's noise")->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")
       ->check(CLI::IsMember({"static", "kalman", "smoother", "h_infinity"}))
@@ -136,6 +139,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-phase", no_phase, "the tag crossings alone (no dense harmonic-phase measurements)");
   app.add_flag("--affine-phase", affine_phase, "fit the phases with affine carriers instead of the estimated motion");
   app.add_option("--phase-sigma", options.phase.sigma_px, "error of one phase measurement at confidence 1, px")
+      ->capture_default_str();
+  app.add_option("--phase-inset", options.phase.inset_px, "phase points at least this far inside both ED contours, px")
       ->capture_default_str();
   app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
@@ -170,6 +175,7 @@ int main(int argc, char** argv) {
     vision::TaggedMriParams params;
     params.rows = params.cols = size;
     params.snr = snr;
+    params.seed = noise_seed;
     params.tag_offset_mm = 1.7;
     const vision::TaggedMriPhantom phantom(params);
     std::vector<Eigen::ArrayXXd> frames;
@@ -317,8 +323,8 @@ int main(int argc, char** argv) {
       std::printf("model %s, estimator %s, %td modes; times_s: model %.3f detection %.3f estimation %.3f (tracking total %.3f)\n",
                   model_name.c_str(), apps::to_string(options.estimator), r.modes, r.times.model, r.times.detection, r.times.estimation,
                   r.times.total);
-      std::printf("raw crossings (no model) epe_px=%.3f; radial_err_pp=%.2f circumferential_err_pp=%.2f; dice=%.4f\n",
-                  total.raw_epe_px, total.radial_pp, total.circumferential_pp, dice);
+      std::printf("model radial_err_pp=%.2f circumferential_err_pp=%.2f; raw crossings (no model) epe_px=%.3f; dice=%.4f\n",
+                  total.radial_pp, total.circumferential_pp, total.raw_epe_px, dice);
       std::printf("lv frames=%d nodes=%td crossings=%zu epe_px=%.3f strain_err_pp=%.2f time_s=%.3f\n", phantom.frames(),
                   model.nodes().cols(), crossings, total.epe_px, 0.5 * (total.radial_pp + total.circumferential_pp),
                   time_s);
