@@ -66,11 +66,17 @@ Eigen::Matrix2d deformation_gradient_fd(const TaggedMriPhantom& ph, const Eigen:
 TEST(TaggedMri, ClosedFormStrainMatchesFiniteDifferences) {
   // E = (F^T F - I) / 2 with F from central differences of the map (h = 1e-4 px, error ~1e-8),
   // projected on the radial and circumferential directions at X, against the header's formulas.
-  // A missing (r ψ_R)^2 term alone would be off by ~0.02 at end systole.
+  // A missing (r ψ_R)^2 term alone would be off by ~0.02 at end systole; with hypokinesis
+  // 0.6 a missing r_Θ term would be off by up to ~0.01 in E_cc and E_rc.
   TaggedMriParams p = small_params();
-  for (const auto& [exponent, area_change] : {std::pair{1.0, 0.0}, std::pair{1.7, 0.15}}) {
-    p.transmural_exponent = exponent;
-    p.es_wall_area_change = area_change;
+  struct Case {
+    double exponent, area_change, hypokinesis;
+  };
+  for (const Case& c : {Case{1.0, 0.0, 0.0}, Case{1.7, 0.15, 0.0}, Case{1.0, 0.0, 0.6}, Case{1.7, -0.1, 0.9}}) {
+    p.transmural_exponent = c.exponent;
+    p.es_wall_area_change = c.area_change;
+    p.hypokinesis = c.hypokinesis;
+    p.hypokinesis_direction_deg = 40;
     p.endo_twist_deg = 12;
     p.epi_twist_deg = -3;
     const TaggedMriPhantom ph(p);
@@ -86,17 +92,22 @@ TEST(TaggedMri, ClosedFormStrainMatchesFiniteDifferences) {
         EXPECT_LT((ph.strain_tensor(x, frame) - e).cwiseAbs().maxCoeff(), 1e-6);
       }
     // The model contracts: at end systole the endocardium shortens circumferentially and the
-    // wall thickens radially.
-    const Eigen::Vector2d endo_point = ph.centre() + Eigen::Vector2d(ph.endo_radius_px(0) + 0.5, 0);
+    // wall thickens radially (with hypokinesis, in the sector opposite the weakest).
+    const double strongest = (p.hypokinesis_direction_deg + 180) * M_PI / 180;
+    const Eigen::Vector2d endo_point =
+        ph.centre() + (ph.endo_radius_px(0) + 0.5) * Eigen::Vector2d(std::cos(strongest), std::sin(strongest));
     EXPECT_LT(ph.strain(endo_point, 6).circumferential, -0.1);
     EXPECT_GT(ph.strain(endo_point, 6).radial, 0.1);
   }
 }
 
 TEST(TaggedMri, InverseMapRoundTrip) {
+  for (const double hypokinesis : {0.0, 0.7}) {
   TaggedMriParams p = small_params();
   p.es_wall_area_change = -0.1;
   p.transmural_exponent = 2;
+  p.hypokinesis = hypokinesis;  // the inverse is then a fixed point on R
+  p.hypokinesis_direction_deg = -120;
   const TaggedMriPhantom ph(p);
   for (int frame = 0; frame < ph.frames(); ++frame)
     for (const Eigen::Vector2d& big_x : wall_points(ph, 0)) {
@@ -109,6 +120,7 @@ TEST(TaggedMri, InverseMapRoundTrip) {
     }
   // Frame 0 is the reference configuration.
   for (const Eigen::Vector2d& big_x : wall_points(ph, 0)) EXPECT_LT(ph.displacement(big_x, 0).norm(), 1e-12);
+  }
 }
 
 TEST(TaggedMri, WallAreaConservedWhenIncompressible) {
@@ -133,16 +145,51 @@ TEST(TaggedMri, WallAreaConservedWhenIncompressible) {
   }
 }
 
-TEST(TaggedMri, MaskAndContoursAgree) {
-  const TaggedMriPhantom ph(small_params());
-  for (int frame : {0, 6, 12}) {
-    const efg::vision::Mask m = ph.mask(frame);
-    const efg::vision::Mask from_contours =
-        efg::vision::rasterize({ph.epicardium(frame, 1024), ph.endocardium(frame, 1024)}, 64, 64);
-    EXPECT_GT(efg::vision::dice(m, from_contours), 0.995) << "frame " << frame;
-    for (const Eigen::Vector2d& q : ph.endocardium(frame))
-      EXPECT_NEAR((q - ph.centre()).norm(), ph.endo_radius_px(frame), 1e-9);
+TEST(TaggedMri, HypokineticSectorShortensLess) {
+  // h = 0.6 towards +y: at end systole the endocardium at Θ_h has shortened 1 - h = 0.4 times as
+  // much as at the opposite side (radius 1 - 0.3 * 0.4 = 0.88 of R_endo against 0.7), the
+  // circumferential strain there is correspondingly smaller, and the wall's area is kept to
+  // within the twist's and the shortening's gradients (det F = 1 - r r_Θ ψ_R / R, below 0.015
+  // here).
+  TaggedMriParams p = small_params();
+  p.hypokinesis = 0.6;
+  p.hypokinesis_direction_deg = 90;
+  const TaggedMriPhantom ph(p);
+  const double r0 = p.endo_radius_mm / p.pixel_mm;
+  const Eigen::Vector2d weak = ph.centre() + Eigen::Vector2d(0, r0), strong = ph.centre() - Eigen::Vector2d(0, r0);
+  EXPECT_NEAR((ph.position(weak, 6) - ph.centre()).norm(), 0.88 * r0, 1e-9);
+  EXPECT_NEAR((ph.position(strong, 6) - ph.centre()).norm(), 0.70 * r0, 1e-9);
+  const Eigen::Vector2d inward(0, -0.5);
+  const double weak_cc = ph.strain(weak - inward, 6).circumferential, strong_cc = ph.strain(strong + inward, 6).circumferential;
+  EXPECT_LT(strong_cc, -0.2);
+  EXPECT_GT(weak_cc, 0.6 * strong_cc);
+  for (const Eigen::Vector2d& x : wall_points(ph, 0.3)) {
+    const double det = deformation_gradient_fd(ph, x, 6).determinant();
+    EXPECT_LT(std::abs(det - 1), 0.015);
   }
+  // Every other parameter as the axisymmetric phantom: at h = 0 the images are the same.
+  TaggedMriParams none = small_params();
+  none.hypokinesis_direction_deg = 90;
+  EXPECT_EQ((TaggedMriPhantom(none).clean_image(6) - TaggedMriPhantom(small_params()).clean_image(6)).abs().maxCoeff(), 0);
+}
+
+TEST(TaggedMri, MaskAndContoursAgree) {
+  TaggedMriParams hypokinetic = small_params();
+  hypokinetic.hypokinesis = 0.8;
+  for (const TaggedMriParams& p : {small_params(), hypokinetic}) {
+    const TaggedMriPhantom ph(p);
+    for (int frame : {0, 6, 12}) {
+      const efg::vision::Mask m = ph.mask(frame);
+      const efg::vision::Mask from_contours =
+          efg::vision::rasterize({ph.epicardium(frame, 1024), ph.endocardium(frame, 1024)}, 64, 64);
+      EXPECT_GT(efg::vision::dice(m, from_contours), 0.995) << "frame " << frame;
+      if (p.hypokinesis == 0) {
+        for (const Eigen::Vector2d& q : ph.endocardium(frame))
+          EXPECT_NEAR((q - ph.centre()).norm(), ph.endo_radius_px(frame), 1e-9);
+      }
+    }
+  }
+  const TaggedMriPhantom ph(small_params());
   // End systole: the cavity has shrunk, so fewer pixels are blood.
   EXPECT_GT(ph.mask(6).count(), 0);
   EXPECT_LT(ph.endo_radius_px(6), 0.71 * ph.endo_radius_px(0));
@@ -493,6 +540,9 @@ TEST(TaggedMri, RejectsInvalidParameters) {
   EXPECT_THAT(message([](TaggedMriParams& p) { p.end_systole_phase = 1; }), HasSubstr("end_systole_phase = 1"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.es_endo_fraction = 0; }), HasSubstr("es_endo_fraction = 0"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.es_wall_area_change = 0.9; }), HasSubstr("es_wall_area_change = 0.9"));
+  EXPECT_THAT(message([](TaggedMriParams& p) { p.hypokinesis = 1.5; }), HasSubstr("hypokinesis = 1.5"));
+  EXPECT_THAT(message([&](TaggedMriParams& p) { p.hypokinesis_direction_deg = nan; }),
+              HasSubstr("hypokinesis_direction_deg = nan"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.epi_twist_deg = 90; }), HasSubstr("epi = 90"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.endo_twist_deg = -50; }), HasSubstr("twist endo = -50"));
   EXPECT_THAT(message([](TaggedMriParams& p) { p.transmural_exponent = 0.5; }), HasSubstr("transmural_exponent = 0.5"));

@@ -20,13 +20,22 @@
 /// J = 1 is incompressible in-plane: the area between R_endo and any R is kept, so the epicardium
 /// follows from the endocardium. The map is closed-form invertible: R from r, then Θ = θ - ψ(R).
 ///
+/// Regional dysfunction (hypokinesis h > 0, default 0): the endocardium's shortening varies
+/// around the wall, r_endo(Θ, t) = R_endo (1 - (1 - es_endo_fraction) s(Θ) a(t)) with
+/// s(Θ) = 1 - h (1 + cos(Θ - Θ_h)) / 2, so the sector at Θ_h shortens 1 - h times as much as the
+/// opposite one, and r(R, Θ, t)^2 = r_endo(Θ, t)^2 + J (R^2 - R_endo^2) along each ray. A
+/// material point is then found from x by a fixed point on R (Θ = θ - ψ(R)), and F gains the
+/// column of ∂r/∂Θ = r_endo ∂r_endo/∂Θ / r. The area is then kept to within the product of the
+/// twist's and the shortening's gradients (det F = J - r r_Θ ψ_R / R).
+///
 /// Lagrangian strain with respect to end diastole, in the radial / circumferential basis at X
-/// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r / R) e_θ, C = F^T F, E = (C - I) / 2):
+/// (F maps E_R to r_R e_r + r ψ_R e_θ and E_Θ to (r_Θ / R) e_r + (r / R) e_θ, C = F^T F,
+/// E = (C - I) / 2; r_Θ = 0 without hypokinesis):
 /// ~~~
-///     r_R  = ∂r/∂R = J R / r,   ψ_R = ∂ψ/∂R
+///     r_R  = ∂r/∂R = J R / r,   r_Θ = ∂r/∂Θ,   ψ_R = ∂ψ/∂R
 ///     E_rr = ((r_R)^2 + (r ψ_R)^2 - 1) / 2
-///     E_cc = ((r / R)^2 - 1) / 2
-///     E_rc = r^2 ψ_R / (2 R)
+///     E_cc = ((r_Θ / R)^2 + (r / R)^2 - 1) / 2
+///     E_rc = (r_R r_Θ + r^2 ψ_R) / (2 R)
 /// ~~~
 /// (ψ_R is one-sided at the boundaries of the wall, where w has a kink.)
 ///
@@ -56,6 +65,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -79,6 +89,8 @@ struct TaggedMriParams {
   double end_systole_phase = 0.375;       ///< fraction of the cycle at which a(t) = 1
   double es_endo_fraction = 0.7;          ///< r_endo(end systole) / R_endo
   double es_wall_area_change = 0;         ///< J(end systole) - 1; 0 = incompressible in-plane
+  double hypokinesis = 0;                 ///< h in [0, 1]: regional dysfunction (see the file comment); 0 = axisymmetric
+  double hypokinesis_direction_deg = 0;   ///< Θ_h, the weakest sector, from +x toward +y
   double endo_twist_deg = 10;             ///< rotation at end systole, from +x toward +y
   double epi_twist_deg = 4;
   double transmural_exponent = 1;         ///< twist weight w = ((R - R_endo) / T)^p, p >= 1
@@ -138,7 +150,13 @@ public:
   ///         n_1's angle.
   TagGrid tag_grid() const { return {p_.tag_period_mm / p_.pixel_mm, p_.tag_angle_deg * efg::pi / 180}; }
 
+  /// Radii of the endo- and epicardium at `frame` (with hypokinesis: of the sector halfway
+  /// between the weakest and the strongest, whose share of the shortening is 1 - h/2).
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the radius, px.
   double endo_radius_px(int frame) const { return endo_radius_mm(require_frame(frame, "endo_radius_px")) / p_.pixel_mm; }
+  /// @param frame 0 .. frames() - 1 (else efg::Error).
+  /// @return the epicardium's radius (as endo_radius_px), px.
   double epi_radius_px(int frame) const { return epi_radius_mm(require_frame(frame, "epi_radius_px")) / p_.pixel_mm; }
 
   /// x(X, t): where the material point X (end-diastolic pixel position) is at `frame`. Defined
@@ -150,7 +168,7 @@ public:
   Eigen::Vector2d position(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "position");
     const auto [big_r, big_theta] = polar_mm(material, "position");
-    const double r = radius_mm(big_r, frame, material, "position");
+    const double r = radius_mm(big_r, big_theta, frame, material, "position");
     const double theta = big_theta + twist(big_r, frame);
     return centre_ + (r / p_.pixel_mm) * Eigen::Vector2d(std::cos(theta), std::sin(theta));
   }
@@ -162,10 +180,9 @@ public:
   Eigen::Vector2d material_point(const Eigen::Vector2d& spatial, int frame) const {
     require_frame(frame, "material_point");
     const auto [r, theta] = polar_mm(spatial, "material_point");
-    const double big_r = material_radius_mm(r, frame);
+    const auto [big_r, big_theta] = material_polar_mm(r, theta, frame);
     EFG_REQUIRE(big_r > 0, "material_point: spatial point (", spatial.x(), ", ", spatial.y(), ") at frame ", frame,
                 " is inside the cavity where no material point maps (r = ", r, " mm)");
-    const double big_theta = theta - twist(big_r, frame);
     return centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(big_theta), std::sin(big_theta));
   }
 
@@ -178,12 +195,14 @@ public:
 
   PolarStrain strain(const Eigen::Vector2d& material, int frame) const {
     require_frame(frame, "strain");
-    const double big_r = polar_mm(material, "strain").first;
-    const double r = radius_mm(big_r, frame, material, "strain");
+    const auto [big_r, big_theta] = polar_mm(material, "strain");
+    const double r = radius_mm(big_r, big_theta, frame, material, "strain");
     const double r_big_r = area_ratio(frame) * big_r / r;
+    const double r_big_theta = endo_radius_mm(frame, big_theta) * endo_radius_derivative_mm(frame, big_theta) / r;
     const double psi_big_r = twist_derivative(big_r, frame);
-    return {0.5 * (r_big_r * r_big_r + r * r * psi_big_r * psi_big_r - 1), 0.5 * ((r / big_r) * (r / big_r) - 1),
-            0.5 * r * r * psi_big_r / big_r};
+    const double hoop = r_big_theta / big_r, ring = r / big_r;
+    return {0.5 * (r_big_r * r_big_r + r * r * psi_big_r * psi_big_r - 1), 0.5 * (hoop * hoop + ring * ring - 1),
+            0.5 * (r_big_r * r_big_theta + r * r * psi_big_r) / big_r};
   }
 
   /// The same strain as a Cartesian 2 x 2 tensor (x, y components).
@@ -205,8 +224,13 @@ public:
     Mask m(p_.rows, p_.cols);
     for (Index c = 0; c < p_.cols; ++c)
       for (Index r = 0; r < p_.rows; ++r) {
-        const double d = radius_of(Eigen::Vector2d(static_cast<double>(c), static_cast<double>(r)));
-        m(r, c) = d > lo && d < hi;
+        const Eigen::Vector2d x(static_cast<double>(c), static_cast<double>(r));
+        if (axisymmetric()) {
+          const double d = radius_of(x);
+          m(r, c) = d > lo && d < hi;
+        } else {
+          m(r, c) = in_wall(x, frame);
+        }
       }
     return m;
   }
@@ -237,9 +261,10 @@ public:
             const Eigen::Vector2d x(static_cast<double>(c) - 0.5 + (m + 0.5) * inv,
                                     static_cast<double>(r) - 0.5 + (k + 0.5) * inv);
             const double d = radius_of(x);
-            if (d <= r_endo) {
+            const int region = axisymmetric() ? (d <= r_endo ? -1 : d >= r_epi ? 1 : 0) : wall_region(x, frame);
+            if (region < 0) {
               sum += p_.blood_density;
-            } else if (d >= r_epi) {
+            } else if (region > 0) {
               sum += p_.background_density;
             } else {
               const Eigen::Vector2d big_x = material_point(x, frame);
@@ -303,30 +328,69 @@ public:
 private:
   double endo_mm() const { return p_.endo_radius_mm; }
   double epi_mm() const { return p_.endo_radius_mm + p_.wall_thickness_mm; }
-  double endo_radius_mm(int frame) const { return endo_mm() * (1 - (1 - p_.es_endo_fraction) * contraction(frame)); }
+  bool axisymmetric() const { return p_.hypokinesis == 0; }
+  // s(Θ) of the file comment and its derivative: the share of the full shortening at Θ.
+  double shortening_share(double big_theta) const {
+    return 1 - 0.5 * p_.hypokinesis * (1 + std::cos(big_theta - hypokinesis_direction_rad()));
+  }
+  double hypokinesis_direction_rad() const { return p_.hypokinesis_direction_deg * efg::pi / 180; }
+  // At the mean share 1 - h/2 (the radius of the sector halfway between the weakest and the
+  // strongest; exact for h = 0), and at Θ.
+  double endo_radius_mm(int frame) const {
+    return endo_mm() * (1 - (1 - p_.es_endo_fraction) * (1 - 0.5 * p_.hypokinesis) * contraction(frame));
+  }
+  double endo_radius_mm(int frame, double big_theta) const {
+    if (axisymmetric()) return endo_radius_mm(frame);
+    return endo_mm() * (1 - (1 - p_.es_endo_fraction) * shortening_share(big_theta) * contraction(frame));
+  }
+  double endo_radius_derivative_mm(int frame, double big_theta) const {  // ∂r_endo/∂Θ
+    if (axisymmetric()) return 0;
+    const double share_derivative = 0.5 * p_.hypokinesis * std::sin(big_theta - hypokinesis_direction_rad());
+    return -endo_mm() * (1 - p_.es_endo_fraction) * share_derivative * contraction(frame);
+  }
   double area_ratio(int frame) const { return 1 + p_.es_wall_area_change * contraction(frame); }
 
-  double squared_radius_mm(double big_r, int frame) const {
-    const double re = endo_radius_mm(frame);
-    return re * re + area_ratio(frame) * (big_r * big_r - endo_mm() * endo_mm());
+  double squared_radius_mm(double big_r, double endo_radius, int frame) const {
+    return endo_radius * endo_radius + area_ratio(frame) * (big_r * big_r - endo_mm() * endo_mm());
   }
-  double epi_radius_mm(int frame) const { return std::sqrt(squared_radius_mm(epi_mm(), frame)); }
-  // r(R, t) of the material point X (for the message): the map folds where r^2 <= 0, deep in
+  double epi_radius_mm(int frame) const { return std::sqrt(squared_radius_mm(epi_mm(), endo_radius_mm(frame), frame)); }
+  // r(R, Θ, t) of the material point X (for the message): the map folds where r^2 <= 0, deep in
   // the cavity, so such points have no position.
-  double radius_mm(double big_r, int frame, const Eigen::Vector2d& material, const char* who) const {
-    const double r2 = squared_radius_mm(big_r, frame);
+  double radius_mm(double big_r, double big_theta, int frame, const Eigen::Vector2d& material, const char* who) const {
+    const double re = endo_radius_mm(frame, big_theta);
+    const double r2 = squared_radius_mm(big_r, re, frame);
     EFG_REQUIRE(r2 > 0, who, ": material point (", material.x(), ", ", material.y(), ") at R = ", big_r,
                 " mm lies in the cavity that closes by frame ", frame, "; the motion is defined for R > ",
-                std::sqrt(std::max(0.0, endo_mm() * endo_mm() -
-                                            endo_radius_mm(frame) * endo_radius_mm(frame) / area_ratio(frame))),
-                " mm there");
+                std::sqrt(std::max(0.0, endo_mm() * endo_mm() - re * re / area_ratio(frame))), " mm there");
     return std::sqrt(r2);
   }
-  // R(r, t), 0 where no material point maps (r below the image of the centre).
-  double material_radius_mm(double r, int frame) const {
-    const double re = endo_radius_mm(frame);
+  // R(r, Θ, t), 0 where no material point maps (r below the image of the centre).
+  double material_radius_mm(double r, double big_theta, int frame) const {
+    const double re = endo_radius_mm(frame, big_theta);
     return std::sqrt(std::max(0.0, endo_mm() * endo_mm() + (r * r - re * re) / area_ratio(frame)));
   }
+  // (R, Θ) of the material point at spatial (r, θ). Without hypokinesis R does not depend on Θ
+  // (one pass); with it, the fixed point R = R(r, θ - ψ(R)) contracts by |∂R/∂Θ ψ_R| << 1
+  // (twist and shortening gradients of a few degrees and percent per mm).
+  std::pair<double, double> material_polar_mm(double r, double theta, int frame) const {
+    double big_r = material_radius_mm(r, theta - twist(endo_mm(), frame), frame);
+    for (int pass = 0; pass < 60 && !axisymmetric(); ++pass) {
+      const double next = material_radius_mm(r, theta - twist(big_r, frame), frame);
+      const bool settled = std::abs(next - big_r) <= 1e-14 * endo_mm();
+      big_r = next;
+      if (settled) break;
+    }
+    return {big_r, theta - twist(big_r, frame)};
+  }
+  // -1 blood pool, 0 wall, +1 outside the epicardium, for a spatial point at `frame`.
+  int wall_region(const Eigen::Vector2d& x, int frame) const {
+    const Eigen::Vector2d d = x - centre_;
+    const double r = d.norm() * p_.pixel_mm;
+    if (!(r > 0)) return -1;
+    const double big_r = material_polar_mm(r, std::atan2(d.y(), d.x()), frame).first;
+    return big_r <= endo_mm() ? -1 : big_r >= epi_mm() ? 1 : 0;
+  }
+  bool in_wall(const Eigen::Vector2d& x, int frame) const { return wall_region(x, frame) == 0; }
 
   double twist_weight(double u) const {
     const double v = std::clamp(u, 0.0, 1.0);
@@ -397,6 +461,10 @@ private:
                 ", expected 0.05..0.95 of the cycle");
     EFG_REQUIRE(in(p_.es_endo_fraction, 0.1, 1.5), "TaggedMriPhantom: es_endo_fraction = ", p_.es_endo_fraction,
                 ", expected 0.1..1.5");
+    EFG_REQUIRE(in(p_.hypokinesis, 0, 1), "TaggedMriPhantom: hypokinesis = ", p_.hypokinesis,
+                ", expected 0..1 (0 = every sector shortens alike)");
+    EFG_REQUIRE(in(p_.hypokinesis_direction_deg, -360, 360), "TaggedMriPhantom: hypokinesis_direction_deg = ",
+                p_.hypokinesis_direction_deg, ", expected -360..360");
     EFG_REQUIRE(in(p_.es_wall_area_change, -0.5, 0.5), "TaggedMriPhantom: es_wall_area_change = ",
                 p_.es_wall_area_change, ", expected -0.5..0.5 (0 = incompressible)");
     EFG_REQUIRE(in(p_.endo_twist_deg, -45, 45) && in(p_.epi_twist_deg, -45, 45), "TaggedMriPhantom: twist endo = ",
@@ -425,7 +493,11 @@ private:
 
   void check_fits_image() const {
     double widest = 0;
-    for (int k = 0; k < p_.frames; ++k) widest = std::max(widest, epi_radius_px(k));
+    for (int k = 0; k < p_.frames; ++k)
+      for (const double share : {1.0, 1 - p_.hypokinesis}) {  // r_epi is monotone in the share
+        const double re = endo_mm() * (1 - (1 - p_.es_endo_fraction) * share * contraction(k));
+        widest = std::max(widest, std::sqrt(squared_radius_mm(epi_mm(), re, k)) / p_.pixel_mm);
+      }
     const double room = std::min({centre_.x(), centre_.y(), static_cast<double>(p_.cols) - 1 - centre_.x(),
                                   static_cast<double>(p_.rows) - 1 - centre_.y()});
     EFG_REQUIRE(widest + 1 <= room, "TaggedMriPhantom: the epicardium reaches ", widest, " px from the centre (",
