@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
 #endif
   double snr = 10;
   std::uint64_t noise_seed = 1;
+  double hypokinesis = 0, hypokinesis_direction_deg = 90;
   Index size = 128;
   bool segment = false, full_frame = false;
   double init_inner = -0.25, init_outer = 0.25, magnitude_window = 0.4;
@@ -113,6 +114,11 @@ int main(int argc, char** argv) {
   efg::programs::add_single_thread_option(app, threads, "LV tracking runs on one thread");
   app.add_option("--snr", snr, "signal-to-noise ratio (linear, per channel; inf: none)")->capture_default_str();
   app.add_option("--seed", noise_seed, "seed of the phantom's noise")->capture_default_str();
+  app.add_option("--hypokinesis", hypokinesis,
+                 "regional dysfunction of the phantom: the weakest sector shortens 1 - this as much (0: axisymmetric)")
+      ->capture_default_str();
+  app.add_option("--hypokinesis-direction", hypokinesis_direction_deg, "the weakest sector's direction, deg")
+      ->capture_default_str();
   app.add_option("--size", size, "image side, px")->capture_default_str();
   app.add_option("--estimator", estimator, "static | kalman | smoother | h_infinity")
       ->check(CLI::IsMember({"static", "kalman", "smoother", "h_infinity"}))
@@ -176,6 +182,8 @@ int main(int argc, char** argv) {
     params.rows = params.cols = size;
     params.snr = snr;
     params.seed = noise_seed;
+    params.hypokinesis = hypokinesis;
+    params.hypokinesis_direction_deg = hypokinesis_direction_deg;
     params.tag_offset_mm = 1.7;
     const vision::TaggedMriPhantom phantom(params);
     std::vector<Eigen::ArrayXXd> frames;

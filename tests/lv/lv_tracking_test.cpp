@@ -40,7 +40,8 @@ vision::TaggedMriParams phantom_params(double snr) {
 }
 
 struct Scene {
-  explicit Scene(double snr) : phantom(phantom_params(snr)) {
+  explicit Scene(double snr) : Scene(phantom_params(snr)) {}
+  explicit Scene(const vision::TaggedMriParams& params) : phantom(params) {
     for (int k = 0; k < phantom.frames(); ++k) frames.push_back(phantom.image(k));
     ed = {phantom.endocardium(0), phantom.epicardium(0)};
     const vision::Mask mask = phantom.mask(0);
@@ -144,6 +145,36 @@ TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
   EXPECT_GT(affine.radial_pp, full.radial_pp + 0.5);
   EXPECT_GT(loads.radial_pp, full.radial_pp + 0.8);
   EXPECT_LT(std::abs(loads.epe - full.epe), 0.03);
+}
+
+// The phantom with regional dysfunction (hypokinesis 0.8 toward +y: that sector shortens a fifth
+// as much as the opposite one) at SNR 10. The wall fields are axisymmetric, so the defaults must
+// get the rest from the lowest modes: measured 0.143 px, E_rr 1.62 pp, E_cc 0.52 pp (bounds
+// 0.17 px, the 2 pp, 0.7 pp). The rigid motions and the two fields alone, a basis that
+// on the axisymmetric phantom is even better in E_cc (0.23 against 0.37 pp at 128^2), cannot
+// follow the regional motion: measured 0.405 px, E_rr 3.52 pp, E_cc 2.30 pp.
+TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
+  vision::TaggedMriParams params = phantom_params(10);
+  params.hypokinesis = 0.8;
+  params.hypokinesis_direction_deg = 90;
+  const Scene s(params);
+  LVModel<> model(s.ed, {});
+  LVTrackingOptions options;
+  const LVTrackingResult regional = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(regional));
+  const Errors e = errors_of(s, model, regional);
+  options.model.modes = 3;  // the free ring's rigid motions
+  const LVTrackingResult axisymmetric = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(axisymmetric));
+  const Errors a = errors_of(s, model, axisymmetric);
+  std::printf("  hypokinesis 0.8: defaults epe %.4f px, E_rr %.3f pp, E_cc %.3f pp; rigid + fields epe %.4f px, "
+              "E_rr %.3f pp, E_cc %.3f pp\n",
+              e.epe, e.radial_pp, e.circumferential_pp, a.epe, a.radial_pp, a.circumferential_pp);
+  EXPECT_LT(e.epe, 0.17);
+  EXPECT_LT(e.radial_pp, 2.0);
+  EXPECT_LT(e.circumferential_pp, 0.7);
+  EXPECT_GT(a.epe, 2 * e.epe);
+  EXPECT_GT(a.circumferential_pp, 3 * e.circumferential_pp);
 }
 
 #ifdef EFG_TEST_HAVE_SPECTRA
