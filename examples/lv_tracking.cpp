@@ -148,6 +148,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--phase-inset", options.phase.inset_px, "phase points at least this far inside both ED contours, px")
       ->capture_default_str();
+  app.add_option("--radial-field-fraction", options.radial_field_endo_fraction,
+                 "r_endo / R_endo of the contraction whose shape the radial wall field takes (1: R_endo / R)")
+      ->capture_default_str();
   app.add_option("--passes", options.passes, "tracking passes per frame")->capture_default_str();
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
   app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();

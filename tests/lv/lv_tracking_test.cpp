@@ -152,7 +152,9 @@ TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
 // get the rest from the lowest modes: measured 0.143 px, E_rr 1.62 pp, E_cc 0.52 pp (bounds
 // 0.17 px, the 2 pp, 0.7 pp). The rigid motions and the two fields alone, a basis that
 // on the axisymmetric phantom is even better in E_cc (0.23 against 0.37 pp at 128^2), cannot
-// follow the regional motion: measured 0.405 px, E_rr 3.52 pp, E_cc 2.30 pp.
+// follow the regional motion: measured 0.405 px, E_rr 3.52 pp, E_cc 2.30 pp. The radial field's
+// large-contraction shape (radial_field_endo_fraction 0.75, which the segmented wall needs:
+// docs/lv_tracking.md) keeps the targets here: measured 0.143 px, E_rr 1.78 pp, E_cc 0.52 pp.
 TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
   vision::TaggedMriParams params = phantom_params(10);
   params.hypokinesis = 0.8;
@@ -167,14 +169,23 @@ TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
   const LVTrackingResult axisymmetric = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
   ASSERT_TRUE(all_finite(axisymmetric));
   const Errors a = errors_of(s, model, axisymmetric);
+  options.model.modes = 12;
+  options.radial_field_endo_fraction = 0.75;  // the radial field's large-contraction shape
+  const LVTrackingResult shaped = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(shaped));
+  const Errors f = errors_of(s, model, shaped);
   std::printf("  hypokinesis 0.8: defaults epe %.4f px, E_rr %.3f pp, E_cc %.3f pp; rigid + fields epe %.4f px, "
-              "E_rr %.3f pp, E_cc %.3f pp\n",
-              e.epe, e.radial_pp, e.circumferential_pp, a.epe, a.radial_pp, a.circumferential_pp);
+              "E_rr %.3f pp, E_cc %.3f pp; radial field of f = 0.75 epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n",
+              e.epe, e.radial_pp, e.circumferential_pp, a.epe, a.radial_pp, a.circumferential_pp, f.epe, f.radial_pp,
+              f.circumferential_pp);
   EXPECT_LT(e.epe, 0.17);
   EXPECT_LT(e.radial_pp, 2.0);
   EXPECT_LT(e.circumferential_pp, 0.7);
   EXPECT_GT(a.epe, 2 * e.epe);
   EXPECT_GT(a.circumferential_pp, 3 * e.circumferential_pp);
+  EXPECT_LT(f.epe, 0.17);
+  EXPECT_LT(f.radial_pp, 2.0);
+  EXPECT_GT(std::abs(f.radial_pp - e.radial_pp), 0.01) << "the option changes the basis";
 }
 
 #ifdef EFG_TEST_HAVE_SPECTRA
@@ -380,6 +391,10 @@ TEST(LVTracking, BadInput) {
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.min_confidence = 2; }, s.frames), HasSubstr("min_confidence = 2"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.force_noise = -1; }, s.frames), HasSubstr("force_noise = -1"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.passes = 0; }, s.frames), HasSubstr("passes = 0"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.radial_field_endo_fraction = 0.2; }, s.frames),
+              HasSubstr("radial_field_endo_fraction = 0.2"));
+  EXPECT_THAT(run([](LVTrackingOptions& o) { o.radial_field_endo_fraction = std::nan(""); }, s.frames),
+              HasSubstr("radial_field_endo_fraction = nan"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.h_infinity_gamma = -2; }, s.frames), HasSubstr("h_infinity_gamma = -2"));
   EXPECT_THAT(run([](LVTrackingOptions& o) { o.initial_velocity_sigma = std::nan(""); }, s.frames),
               HasSubstr("initial_velocity_sigma = nan"));

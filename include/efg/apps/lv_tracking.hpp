@@ -126,7 +126,8 @@ struct LVModelOptions {
 ///                    endocardium and on the epicardium (with_static_corrections): the model's
 ///                    own answer to cavity pressure and twist;
 ///   wall_kinematics  the kinematics of a thick-walled incompressible cylinder about the
-///                    endocardium's centre, u_r = R_endo / R (thickening at constant area) and
+///                    endocardium's centre, u_r = R_endo / R (thickening at constant area; or
+///                    its large-contraction shape, LVTrackingOptions::radial_field_endo_fraction) and
 ///                    u_theta = R_endo / R (twist falling off across the wall), fitted by least
 ///                    squares into the model's shape functions (with_ritz_vectors): the static
 ///                    responses of a circular wall to pressure and torque, without the discrete
@@ -192,6 +193,14 @@ struct LVTrackingOptions {
   /// What joins the lowest modes in the reduced basis: the contraction's thickening and twist,
   /// which the lowest modes of a free ring do not hold (see LVRitzVectors).
   LVRitzVectors ritz = LVRitzVectors::wall_kinematics;
+  /// wall_kinematics: r_endo / R_endo of the contraction whose shape the radial field takes, in
+  /// (0.3, 1]. 1 is the small-contraction field u_r = R_endo / R; f < 1 the incompressible
+  /// cylinder's displacement when its endocardium contracts to f R_endo,
+  /// u_r ∝ R - sqrt(R^2 - (1 - f^2) R_endo^2), whose large-contraction part (the terms in
+  /// 1 / R^3, ...) a non-circular wall's lowest modes do not supply. Measured in
+  /// docs/lv_tracking.md: 0.75 takes the segmented wall from 2.99 to about 1.8 pp of E_rr and
+  /// costs the true contours about 0.1 pp; the default stays 1 until the figures are re-measured.
+  double radial_field_endo_fraction = 1;
   /// The lowest `count` modes of the model's system (count < unknowns): empty is dense_modes
   /// (Eigen only, O(n^3)); efg::lowest_modes (efg/dynamics/sparse_modes.hpp, component spectra)
   /// finds them by shift-invert Lanczos at a fraction of the cost for hundreds of nodes. All
@@ -525,6 +534,10 @@ inline void check_tracking_options(const LVTrackingOptions& o) {
   EFG_REQUIRE(o.passes >= 1 && o.passes <= 10, "track_lv: passes = ", o.passes, "; expected 1..10");
   EFG_REQUIRE(std::isfinite(o.initial_velocity_sigma) && o.initial_velocity_sigma > 0,
               "track_lv: initial_velocity_sigma = ", o.initial_velocity_sigma, "; expected a finite positive value");
+  EFG_REQUIRE(std::isfinite(o.radial_field_endo_fraction) && o.radial_field_endo_fraction > 0.3 &&
+                  o.radial_field_endo_fraction <= 1,
+              "track_lv: radial_field_endo_fraction = ", o.radial_field_endo_fraction,
+              "; expected 0.3 < fraction <= 1 (1: the small-contraction field R_endo / R)");
   EFG_REQUIRE(o.h_infinity_gamma > 0, "track_lv: h_infinity_gamma = ", o.h_infinity_gamma,
               "; expected a positive bound (inf: the Kalman filter)");
 }
@@ -587,8 +600,9 @@ inline std::vector<Eigen::Vector2d> wall_grid(const vision::WallContours& wall, 
 /// 0.98 pp): the parameters are the least-squares fit of the field at sample points every
 /// 0.5 px in the ED wall, D^T D U = D^T f, with a small pull (1e-6 of D^T D's largest diagonal)
 /// toward the nodal values for the nodes no sample sees. For a P1 model the two agree.
+/// `endo_fraction` is LVTrackingOptions::radial_field_endo_fraction (the radial field's shape).
 template <class Model>
-Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& ed_wall) {
+Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& ed_wall, double endo_fraction = 1) {
   const Eigen::Vector2d centre = vertex_mean(ed_wall.endocardium);
   double r_endo = 0;
   for (const auto& p : ed_wall.endocardium) r_endo += (p - centre).norm();
@@ -600,7 +614,10 @@ Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& 
     EFG_REQUIRE(R > 0, "track_lv: ", what, " ", which, " is the wall's centre; expected the wall around it");
     const Eigen::Vector2d radial = d / R, tangential(-radial.y(), radial.x());
     Eigen::Matrix2d f;
-    f.col(0) = (r_endo / R) * radial;
+    // (R - sqrt(R^2 - c)) 2 R_endo / c -> R_endo / R as c -> 0; the wall is outside sqrt(c).
+    const double c = (1 - endo_fraction * endo_fraction) * r_endo * r_endo;
+    const double shape = c > 0 ? (R - std::sqrt(std::max(0.0, R * R - c))) * 2 * r_endo / c : r_endo / R;
+    f.col(0) = shape * radial;
     f.col(1) = (r_endo / R) * tangential;
     return f;
   };
@@ -844,7 +861,8 @@ LVTrackingResult track_lv(Model& model, const std::vector<Eigen::ArrayXXd>& fram
     EFG_REQUIRE(modes.count() == count && modes.unknowns() == n, "track_lv: modes_of gave ", modes.count(),
                 " modes of ", modes.unknowns(), " unknowns; expected ", count, " of ", n);
     if (count < n && options.ritz == LVRitzVectors::wall_kinematics)
-      modes = with_ritz_vectors(system, modes, detail::wall_kinematics(model, ed_wall));
+      modes = with_ritz_vectors(system, modes,
+                                detail::wall_kinematics(model, ed_wall, options.radial_field_endo_fraction));
     else if (count < n && options.ritz == LVRitzVectors::wall_loads)
       modes = with_static_corrections(system, modes, detail::wall_loads(model, ed_wall));
     dynamics = std::make_unique<ModalStateSpace>(std::move(modes), system.damping, 1.0);
