@@ -607,6 +607,9 @@ Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& 
   double r_endo = 0;
   for (const auto& p : ed_wall.endocardium) r_endo += (p - centre).norm();
   r_endo /= static_cast<double>(ed_wall.endocardium.size());
+  // The radial field's shape: (R - sqrt(R^2 - c)) 2 R_endo / c, which tends to R_endo / R as
+  // c -> 0 (f = 1); the wall lies outside sqrt(c).
+  const double c = (1 - endo_fraction * endo_fraction) * r_endo * r_endo;
   // The two fields at x: columns radial and tangential, R_endo / R times the unit vectors.
   const auto fields_at = [&](const Eigen::Vector2d& x, const char* what, Index which) {
     const Eigen::Vector2d d = x - centre;
@@ -614,8 +617,6 @@ Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& 
     EFG_REQUIRE(R > 0, "track_lv: ", what, " ", which, " is the wall's centre; expected the wall around it");
     const Eigen::Vector2d radial = d / R, tangential(-radial.y(), radial.x());
     Eigen::Matrix2d f;
-    // (R - sqrt(R^2 - c)) 2 R_endo / c -> R_endo / R as c -> 0; the wall is outside sqrt(c).
-    const double c = (1 - endo_fraction * endo_fraction) * r_endo * r_endo;
     const double shape = c > 0 ? (R - std::sqrt(std::max(0.0, R * R - c))) * 2 * r_endo / c : r_endo / R;
     f.col(0) = shape * radial;
     f.col(1) = (r_endo / R) * tangential;

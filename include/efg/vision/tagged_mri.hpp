@@ -261,13 +261,14 @@ public:
             const Eigen::Vector2d x(static_cast<double>(c) - 0.5 + (m + 0.5) * inv,
                                     static_cast<double>(r) - 0.5 + (k + 0.5) * inv);
             const double d = radius_of(x);
-            const int region = axisymmetric() ? (d <= r_endo ? -1 : d >= r_epi ? 1 : 0) : wall_region(x, frame);
+            Eigen::Vector2d big_x;  // with hypokinesis, found with the region (one inversion)
+            const int region = axisymmetric() ? (d <= r_endo ? -1 : d >= r_epi ? 1 : 0) : wall_region(x, frame, &big_x);
             if (region < 0) {
               sum += p_.blood_density;
             } else if (region > 0) {
               sum += p_.background_density;
             } else {
-              const Eigen::Vector2d big_x = material_point(x, frame);
+              if (axisymmetric()) big_x = material_point(x, frame);
               const Eigen::Vector2d offset = (big_x - centre_) * p_.pixel_mm;
               double grid = 1;
               for (const Eigen::Vector2d& n : normal_)
@@ -334,14 +335,14 @@ private:
     return 1 - 0.5 * p_.hypokinesis * (1 + std::cos(big_theta - hypokinesis_direction_rad()));
   }
   double hypokinesis_direction_rad() const { return p_.hypokinesis_direction_deg * efg::pi / 180; }
-  // At the mean share 1 - h/2 (the radius of the sector halfway between the weakest and the
-  // strongest; exact for h = 0), and at Θ.
-  double endo_radius_mm(int frame) const {
-    return endo_mm() * (1 - (1 - p_.es_endo_fraction) * (1 - 0.5 * p_.hypokinesis) * contraction(frame));
+  // r_endo where the share of the shortening is `share`; at the mean share 1 - h/2 (the radius
+  // of the sector halfway between the weakest and the strongest; exact for h = 0); and at Θ.
+  double endo_radius_at_share_mm(int frame, double share) const {
+    return endo_mm() * (1 - (1 - p_.es_endo_fraction) * share * contraction(frame));
   }
+  double endo_radius_mm(int frame) const { return endo_radius_at_share_mm(frame, 1 - 0.5 * p_.hypokinesis); }
   double endo_radius_mm(int frame, double big_theta) const {
-    if (axisymmetric()) return endo_radius_mm(frame);
-    return endo_mm() * (1 - (1 - p_.es_endo_fraction) * shortening_share(big_theta) * contraction(frame));
+    return axisymmetric() ? endo_radius_mm(frame) : endo_radius_at_share_mm(frame, shortening_share(big_theta));
   }
   double endo_radius_derivative_mm(int frame, double big_theta) const {  // ∂r_endo/∂Θ
     if (axisymmetric()) return 0;
@@ -382,13 +383,17 @@ private:
     }
     return {big_r, theta - twist(big_r, frame)};
   }
-  // -1 blood pool, 0 wall, +1 outside the epicardium, for a spatial point at `frame`.
-  int wall_region(const Eigen::Vector2d& x, int frame) const {
+  // -1 blood pool, 0 wall, +1 outside the epicardium, for a spatial point x at `frame`; in the
+  // wall, `material` (if given) gets x's material point, as material_point computes it.
+  int wall_region(const Eigen::Vector2d& x, int frame, Eigen::Vector2d* material = nullptr) const {
     const Eigen::Vector2d d = x - centre_;
     const double r = d.norm() * p_.pixel_mm;
     if (!(r > 0)) return -1;
-    const double big_r = material_polar_mm(r, std::atan2(d.y(), d.x()), frame).first;
-    return big_r <= endo_mm() ? -1 : big_r >= epi_mm() ? 1 : 0;
+    const auto [big_r, big_theta] = material_polar_mm(r, std::atan2(d.y(), d.x()), frame);
+    const int region = big_r <= endo_mm() ? -1 : big_r >= epi_mm() ? 1 : 0;
+    if (region == 0 && material)
+      *material = centre_ + (big_r / p_.pixel_mm) * Eigen::Vector2d(std::cos(big_theta), std::sin(big_theta));
+    return region;
   }
   bool in_wall(const Eigen::Vector2d& x, int frame) const { return wall_region(x, frame) == 0; }
 
@@ -494,10 +499,9 @@ private:
   void check_fits_image() const {
     double widest = 0;
     for (int k = 0; k < p_.frames; ++k)
-      for (const double share : {1.0, 1 - p_.hypokinesis}) {  // r_epi is monotone in the share
-        const double re = endo_mm() * (1 - (1 - p_.es_endo_fraction) * share * contraction(k));
-        widest = std::max(widest, std::sqrt(squared_radius_mm(epi_mm(), re, k)) / p_.pixel_mm);
-      }
+      for (const double share : {1.0, 1 - p_.hypokinesis})  // r_epi is monotone in the share
+        widest = std::max(widest,
+                          std::sqrt(squared_radius_mm(epi_mm(), endo_radius_at_share_mm(k, share), k)) / p_.pixel_mm);
     const double room = std::min({centre_.x(), centre_.y(), static_cast<double>(p_.cols) - 1 - centre_.x(),
                                   static_cast<double>(p_.rows) - 1 - centre_.y()});
     EFG_REQUIRE(widest + 1 <= room, "TaggedMriPhantom: the epicardium reaches ", widest, " px from the centre (",
