@@ -628,9 +628,11 @@ private:
           if (j0 == j1) continue;
           const double w = domain_.weights[p];
           const Index e0 = lists_.begin(p) - base;
-          const double* phi = values.data() + e0;
-          const double* grad = gradients.data() + 2 * e0;
-          const double* test_grad = (corrected ? test_gradients.data() : gradients.data()) + 2 * e0;
+          // A mass-only pass evaluates no gradients: their buffers stay empty (null data), and
+          // offsetting a null pointer is undefined even when it is never read.
+          const double* phi = mv ? values.data() + e0 : nullptr;
+          const double* grad = kv ? gradients.data() + 2 * e0 : nullptr;
+          const double* test_grad = kv ? (corrected ? test_gradients.data() : gradients.data()) + 2 * e0 : nullptr;
           for (const std::int32_t* jb = j0; jb != j1; ++jb) {
             const Index j = jb - nodes, b = *jb;
             const std::int32_t* adj = pattern_.neighbours(b);
