@@ -6,12 +6,15 @@
 #   2. every test program under AddressSanitizer + UndefinedBehaviorSanitizer (-O1, assertions on;
 #      tests/approx at -O0, see tests/CMakeLists.txt), and
 #   3. the threaded paths (tests/threads) under ThreadSanitizer: about a minute.
+# Stages 2 and 3 are compiled by Clang 16 (presets asan, tsan): on 2 cores it builds the sanitized
+# tests in 25 min of CPU against GCC's 46 and runs them as fast; GCC builds stage 1, so the headers
+# are compiled with both compilers' warnings as errors.
 # The test programs are built once, sanitized: on 2 cores a second, plain Release build of them
 # would double the suite's time. `cmake --preset release && ctest --preset release` runs them
 # without sanitizers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/install-deps.sh all
+bash scripts/install-deps.sh test
 jobs=$(nproc)
 passed=0
 failed=0

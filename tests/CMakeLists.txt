@@ -39,9 +39,10 @@ endfunction()
 # Areas whose sanitizer build is bound by compiling, not by running: built at -O0 there.
 # approx instantiates its typed tests over every basis x weight x shape; measured under
 # ASan+UBSan on 2 cores, its one translation unit compiles in 224 s at -O0 against 1142 s at -O1
-# (the critical path of CI's build), and its 219 tests then run in 38 s. The other areas run
-# Eigen's sparse kernels long enough that -O0 costs more at run time than it saves (assembly's
-# first 30 tests: 773 s at -O0), so they keep -O1.
+# with GCC (the critical path of CI's build), and with Clang 16 in 74 s at -O0 against more than
+# 330 s at -O1 (stopped there); its 219 tests then run in 38 s. The other areas run Eigen's
+# sparse kernels long enough that -O0 costs more at run time than it saves (assembly's first 30
+# tests: 773 s at -O0), so they keep -O1.
 set(EFG_SANITIZED_O0_AREAS approx CACHE STRING "Test areas compiled at -O0 in sanitizer builds")
 
 # area -> optional component it needs ("" for the core)

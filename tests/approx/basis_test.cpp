@@ -9,6 +9,7 @@
 
 #include "approx/clouds.hpp"
 #include "efg/approx/basis.hpp"
+#include "support/type_names.hpp"
 
 namespace {
 
@@ -23,7 +24,7 @@ class BasisTest : public ::testing::Test {};
 using Bases = ::testing::Types<efg::Monomial<1, 1>, efg::Monomial<1, 2>, efg::Monomial<1, 3>, efg::Monomial<2, 1>,
                                efg::Monomial<2, 2>, efg::Monomial<2, 3>, efg::Monomial<3, 1>, efg::Monomial<3, 2>,
                                efg::Monomial<3, 3>>;
-TYPED_TEST_SUITE(BasisTest, Bases);
+TYPED_TEST_SUITE(BasisTest, Bases, efg::test::BasisNames);
 
 TYPED_TEST(BasisTest, TermsAreTheCompleteMonomialsOrderedByDegreeThenPowerOfX) {
   using B = TypeParam;

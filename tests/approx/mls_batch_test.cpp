@@ -20,6 +20,7 @@
 #include "approx/clouds.hpp"
 #include "efg/efg.hpp"
 #include "support/fpe_guard.hpp"
+#include "support/sanitizers.hpp"
 
 namespace {
 
@@ -114,7 +115,7 @@ TEST(Batch, RectangularSupports3DAndMoreThreadsThanPoints) {
 // got no thread, with the same result. Sanitizers reserve terabytes of shadow memory, which no
 // address-space cap allows, so the check runs without them.
 TEST(Batch, RefusedThreadsRunOnTheCallingThread) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if EFG_TEST_ASAN || EFG_TEST_TSAN
   GTEST_SKIP() << "sanitizer shadow memory exceeds any address-space cap";
 #else
   const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, 8, 830, 6, 2.0, SupportShape::circular);

@@ -11,6 +11,7 @@
 #include "approx/clouds.hpp"
 #include "efg/approx/weight.hpp"
 #include "support/fpe_guard.hpp"
+#include "support/type_names.hpp"
 
 namespace {
 
@@ -46,7 +47,7 @@ struct WeightCase<efg::SingularWeight> {
 template <class W>
 class WeightTest : public ::testing::Test {};
 using Weights = ::testing::Types<efg::CubicSpline, efg::QuarticSpline, efg::TruncatedGaussian, efg::SingularWeight>;
-TYPED_TEST_SUITE(WeightTest, Weights);
+TYPED_TEST_SUITE(WeightTest, Weights, efg::test::NamedTypes);
 
 // r sampled densely on [0, 1), including points close to 1 and to 1/2.
 std::vector<double> inside_samples() {

@@ -15,6 +15,7 @@
 #include "efg/integration/gauss.hpp"
 #include "support/error_of.hpp"
 #include "support/mesh_area.hpp"
+#include "support/type_names.hpp"
 
 namespace mass_locate_test {
 
@@ -28,7 +29,7 @@ using testing::HasSubstr;
 template <class T>
 class MassOf : public ::testing::Test {};
 using Elements = ::testing::Types<P1, Q4, P2>;
-TYPED_TEST_SUITE(MassOf, Elements);
+TYPED_TEST_SUITE(MassOf, Elements, efg::test::NamedTypes);
 
 TYPED_TEST(MassOf, SumsToDensityTimesAreaPerComponentAndIsSymmetric) {
   using E = TypeParam;
@@ -82,7 +83,7 @@ TEST(Mass, BadDensityIsNamed) {
 
 template <class T>
 class LocateOf : public ::testing::Test {};
-TYPED_TEST_SUITE(LocateOf, Elements);
+TYPED_TEST_SUITE(LocateOf, Elements, efg::test::NamedTypes);
 
 // Random points of every element of the ring mesh (Q4 and P2 elements there are not affine:
 // trapezoids, curved-free P2 on chords) are found in that element (or a neighbour, on a shared

@@ -8,6 +8,7 @@
 #include "efg/fem/mesh.hpp"
 #include "support/error_of.hpp"
 #include "support/mesh_area.hpp"
+#include "support/type_names.hpp"
 
 namespace {
 
@@ -30,7 +31,7 @@ std::string message_of_validate(const efg::fem::Mesh<Element>& mesh) {
 template <class T>
 class MeshOf : public ::testing::Test {};
 using Elements = ::testing::Types<P1, Q4, P2>;
-TYPED_TEST_SUITE(MeshOf, Elements);
+TYPED_TEST_SUITE(MeshOf, Elements, efg::test::NamedTypes);
 
 TYPED_TEST(MeshOf, RectangleCountsAreaAndBoundaries) {
   using E = TypeParam;

@@ -1,4 +1,8 @@
 # Packaging: two translation units, the README example, and the three ways to consume efg.
+# The tsan build runs tests/threads alone, so it builds none of these.
+if(EFG_SANITIZE MATCHES "thread")
+  return()
+endif()
 
 # Two translation units that include the same headers link into one program (no ODR clash).
 add_executable(packaging_two_tu two_tu_main.cpp two_tu_other.cpp)
@@ -31,8 +35,12 @@ function(efg_doc_example test markdown)
 endfunction()
 
 efg_doc_example(readme_example README.md)
-efg_doc_example(tutorial_elasticity docs/tutorials/elasticity.md hdf5 vision)
-efg_doc_example(tutorial_snake docs/tutorials/snake.md vision)
+# The tutorials run in the Release build; the sanitizer build leaves them out (130 s of its
+# compile time), since every call they make is also made by tests under the sanitizers.
+if(NOT EFG_SANITIZE)
+  efg_doc_example(tutorial_elasticity docs/tutorials/elasticity.md hdf5 vision)
+  efg_doc_example(tutorial_snake docs/tutorials/snake.md vision)
+endif()
 
 # Every public header compiles on its own (it includes what it uses): bench/include_cost.sh at
 # -fsyntax-only over all of include/efg, where every optional component's dependency is present.

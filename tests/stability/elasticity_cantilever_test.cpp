@@ -7,10 +7,11 @@
 #include <gtest/gtest.h>
 
 #include "assembly/efg_problems.hpp"
+#include "support/sanitizers.hpp"
 
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
+#if EFG_TEST_ASAN
 constexpr int finest_level = 3;  // sanitizer builds run ~20x slower: one level less
 #else
 constexpr int finest_level = 4;

@@ -14,6 +14,7 @@
 #include "efg/integration/boundary.hpp"
 #include "efg/integration/quadtree.hpp"
 #include "efg/problem/elasticity.hpp"
+#include "support/sanitizers.hpp"
 
 namespace {
 
@@ -73,7 +74,7 @@ KirschResult<Basis> solve_kirsch(double h_min, double h_max) {
 // Asserted on the fine quadratic cloud (0.02..0.3; 0.04..0.4 in sanitizer builds, which run
 // ~20x slower): sigma_xx(0, a) within 2% of 3, sigma_yy(a, 0) within 6% of -1, displacements
 // within 1e-3.
-#if defined(__SANITIZE_ADDRESS__)
+#if EFG_TEST_ASAN
 constexpr double h_min = 0.04, h_max = 0.4;
 #else
 constexpr double h_min = 0.02, h_max = 0.3;
