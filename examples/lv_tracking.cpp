@@ -1,8 +1,9 @@
 // Left-ventricle motion from tagged MRI, end to end (efg/apps/lv_tracking.hpp, the seed's §3.2):
-// with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10 and its exact
-// end-diastolic contours (--segment: the elastic annulus on the harmonic magnitude of frame 0,
-// refined on the blurred wall's profile, instead: Dice 0.92); tag crossings and dense harmonic phases tracked; the EFG model, its
-// modal state space and the Kalman filter + RTS smoother estimate the
+// with no arguments, 16 frames of the 128 x 128 tagged-MRI phantom at SNR 10; the end-diastolic
+// wall segmented by the elastic annulus on the harmonic magnitude of frame 0 and refined on the
+// blurred wall's profile (Dice 0.92; --true-contours: the phantom's exact contours instead); tag
+// crossings and dense harmonic phases tracked; the EFG model, its modal state space and the
+// Kalman filter + RTS smoother estimate the
 // motion (--model fem: the P1 FEM baseline LVFemModel on the same wall instead of the EFG model);
 // errors against the phantom's exact displacement and strain. Writes into --out:
 //   fig5_frame0.png            frame 0 with the wall contours, the nodes and the crossings (tag-tag,
@@ -33,12 +34,10 @@
 
 #include "program_options.hpp"
 
-#include "efg/apps/annulus.hpp"
 #include "efg/apps/lv_tracking.hpp"
-#include "efg/vision/gvf.hpp"
+#include "efg/apps/tagged_wall.hpp"
 #include "efg/vision/image.hpp"
 #include "efg/vision/tagged_mri.hpp"
-#include "efg/vision/wall_edges.hpp"
 #ifdef EFG_EXAMPLE_HAVE_SPECTRA
 #include "efg/dynamics/sparse_modes.hpp"
 #endif
@@ -107,7 +106,7 @@ int main(int argc, char** argv) {
   std::uint64_t noise_seed = 1;
   double hypokinesis = 0, hypokinesis_direction_deg = 90;
   Index size = 128;
-  bool segment = false, full_frame = false;
+  bool true_contours = false, full_frame = false;
   double init_inner = -0.25, init_outer = 0.25, magnitude_window = 0.4;
   apps::LVTrackingOptions options;
   efg::programs::add_output_option(app, out, "the figures, frames.csv and the series");
@@ -155,13 +154,14 @@ int main(int argc, char** argv) {
   app.add_option("--init-inner", init_inner, "initial inner radius: true one + this x wall")->capture_default_str();
   app.add_option("--init-outer", init_outer, "initial outer radius: true one + this x wall")->capture_default_str();
   app.add_option("--magnitude-window", magnitude_window,
-                 "--segment: window of the harmonic magnitude, tag periods (0.2..2)")
+                 "segmentation: window of the harmonic magnitude, tag periods (0.2..2)")
       ->capture_default_str();
   app.add_flag("--full-frame", full_frame, "draw the figures on the whole frame (default: cropped to the heart)");
-  app.add_flag("--segment", segment,
-               "segment the ED wall with the elastic annulus on frame 0's harmonic magnitude instead of taking the "
-               "phantom's contours (docs/lv_tracking.md)");
+  app.add_flag("--true-contours", true_contours,
+               "take the phantom's exact ED contours instead of segmenting the wall with the elastic annulus on frame "
+               "0's harmonic magnitude (docs/lv_tracking.md)");
   CLI11_PARSE(app, argc, argv);
+  const bool segment = !true_contours;
   options.estimator = estimator == "static"       ? apps::LVEstimator::static_penalty
                       : estimator == "kalman"     ? apps::LVEstimator::kalman
                       : estimator == "h_infinity" ? apps::LVEstimator::h_infinity
@@ -201,20 +201,17 @@ int main(int argc, char** argv) {
     vision::WallContours ed{phantom.endocardium(0), phantom.epicardium(0)};
     double dice = 1;
     if (segment) {
-      const Eigen::ArrayXXd suppressed = vision::harmonic_magnitude(frames[0], phantom.tag_grid(), magnitude_window);
       const double r_in = phantom.endo_radius_px(0), r_out = phantom.epi_radius_px(0), wall = r_out - r_in;
-      const apps::AnnulusResult seg =
-          apps::segment_annulus(suppressed, circle(phantom.centre(), r_in + init_inner * wall, 48),
-                                circle(phantom.centre(), r_out + init_outer * wall, 64));
-      // The annulus stops short of the edges the window blurs (the wall ~2 px too thick): both
-      // contours are refined on the blurred wall's own profile (the window's sigma).
-      const double annulus_dice = vision::dice(seg.mask(size, size), phantom.mask(0));
-      vision::BlurredWallOptions refine;
-      refine.blur_sigma_px = magnitude_window * phantom.tag_grid().period_px;
-      ed = vision::fit_blurred_wall(suppressed, {seg.inner, seg.outer}, refine).wall;
+      apps::TaggedWallOptions seg_options;
+      seg_options.magnitude_window_periods = magnitude_window;
+      const apps::TaggedWallSegmentation seg = apps::segment_tagged_wall(
+          frames[0], phantom.tag_grid(), circle(phantom.centre(), r_in + init_inner * wall, 48),
+          circle(phantom.centre(), r_out + init_outer * wall, 64), seg_options);
+      ed = seg.wall;
+      const double annulus_dice = vision::dice(seg.annulus.mask(size, size), phantom.mask(0));
       dice = vision::dice(vision::rasterize({ed.epicardium, ed.endocardium}, size, size), phantom.mask(0));
       std::printf("segmentation: %s after %d iterations, dice %.4f (annulus %.4f, then refined on the blurred wall)\n",
-                  apps::to_string(seg.stop), seg.iterations, dice, annulus_dice);
+                  apps::to_string(seg.annulus.stop), seg.annulus.iterations, dice, annulus_dice);
     }
 
     // Tracking, errors and figures: the same code for either model.

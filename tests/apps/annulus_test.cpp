@@ -10,10 +10,10 @@
 #include <gtest/gtest.h>
 
 #include "efg/apps/annulus.hpp"
+#include "efg/apps/tagged_wall.hpp"
 #include "efg/vision/ring_phantoms.hpp"
 #include "efg/vision/tag_detection.hpp"
 #include "efg/vision/tagged_mri.hpp"
-#include "efg/vision/wall_edges.hpp"
 #include "support/circle.hpp"
 #include "support/error_of.hpp"
 
@@ -102,7 +102,6 @@ TEST(Annulus, TaggedEndDiastolicWallOnItsHarmonicMagnitude) {
     p.snr = snr;
     p.tag_offset_mm = 1.7;
     const vision::TaggedMriPhantom ph(p);
-    const Eigen::ArrayXXd magnitude = vision::harmonic_magnitude(ph.image(0), ph.tag_grid());
     const double r_in = ph.endo_radius_px(0), r_out = ph.epi_radius_px(0), wall = r_out - r_in;
     const auto circle = [&](double radius, int points) {
       vision::Contour c;
@@ -112,21 +111,20 @@ TEST(Annulus, TaggedEndDiastolicWallOnItsHarmonicMagnitude) {
       }
       return c;
     };
-    const AnnulusResult r = apps::segment_annulus(magnitude, circle(r_in - 0.25 * wall, 48), circle(r_out + 0.25 * wall, 64));
+    // The annulus stops where its image force balances, about 1.5 px into the blood and 0.7 px
+    // into the background on the blurred magnitude; fitting the blurred wall's profile along
+    // each normal (vision::fit_blurred_wall, the window's sigma) brings the edges back.
+    const apps::TaggedWallSegmentation seg =
+        apps::segment_tagged_wall(ph.image(0), ph.tag_grid(), circle(r_in - 0.25 * wall, 48), circle(r_out + 0.25 * wall, 64));
+    const AnnulusResult& r = seg.annulus;
     const double dice = vision::dice(r.mask(128, 128), ph.mask(0));
     std::printf("  tagged ED wall, SNR %g: %s after %d iterations, dice %.4f\n", snr, apps::to_string(r.stop),
                 r.iterations, dice);
     EXPECT_EQ(r.stop, AnnulusStop::converged) << snr;
     EXPECT_GT(dice, 0.86) << snr;
-    // The annulus stops where its image force balances, about 1.5 px into the blood and 0.7 px
-    // into the background on the blurred magnitude; fitting the blurred wall's profile along
-    // each normal (vision::fit_blurred_wall, the window's sigma) brings the edges back.
-    vision::BlurredWallOptions refine;
-    refine.blur_sigma_px = 0.4 * ph.tag_grid().period_px;  // harmonic_magnitude's default window
-    const vision::BlurredWallFit fit = vision::fit_blurred_wall(magnitude, {r.inner, r.outer}, refine);
-    const double refined = vision::dice(vision::rasterize({fit.wall.epicardium, fit.wall.endocardium}, 128, 128), ph.mask(0));
+    const double refined = vision::dice(vision::rasterize({seg.wall.epicardium, seg.wall.endocardium}, 128, 128), ph.mask(0));
     std::printf("  refined on the blurred wall's profile: dice %.4f (%zu + %zu vertices unfitted)\n", refined,
-                fit.unfitted_inner, fit.unfitted_outer);
+                seg.unfitted_inner, seg.unfitted_outer);
     // Measured: SNR 10 0.898 -> 0.920, SNR 5 0.889 -> 0.877: at SNR 5 the rays' noise outweighs
     // the annulus's bias, and the refinement does not help.
     if (snr >= 10) {
