@@ -13,10 +13,12 @@
 #include <gtest/gtest.h>
 
 #include "efg/apps/lv_tracking.hpp"
+#include "efg/apps/tagged_wall.hpp"
 #ifdef EFG_TEST_HAVE_SPECTRA
 #include "efg/dynamics/sparse_modes.hpp"
 #endif
 #include "efg/vision/tagged_mri.hpp"
+#include "support/circle.hpp"
 #include "support/error_of.hpp"
 
 namespace {
@@ -79,9 +81,10 @@ const Scene& snr10() {
 }
 
 // SNR 10 at the defaults (crossings and dense phases, 12 modes + 2 wall fields; measured:
-// smoother 0.125 px, E_rr 1.41 pp, E_cc 0.35 pp; Kalman 0.133 px). The targets are
-// 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.41 here; 1.5-2.5 over six
-// noise seeds of the 128^2 scene, mean 1.91: docs/lv_tracking.md).
+// smoother 0.126 px, E_rr 1.50 pp, E_cc 0.35 pp; Kalman 0.134 px). The targets are
+// 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.50 here; 1.7-2.5 over six
+// noise seeds of the 128^2 scene on these true contours, mean 2.01, and 1.55-2.47, mean 1.85,
+// on the segmented wall: docs/lv_tracking.md).
 TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -115,9 +118,9 @@ TEST(LVTracking, SmootherMeetsTheMeasuredLevelsAtSnr10) {
 }
 
 // Each lever of the defaults, removed alone on the SNR 10 scene, costs what was measured
-// (smoother; defaults 0.125 px, E_rr 1.41 pp): the crossings without the dense phases 0.210 px,
-// 5.63 pp; the lowest modes without the wall fields 0.259 px, 4.97 pp; the affine phase fit
-// instead of carriers that follow the motion 0.130 px, 2.20 pp; the wall loads' static
+// (smoother; defaults 0.126 px, E_rr 1.50 pp): the crossings without the dense phases 0.213 px,
+// 5.89 pp; the lowest modes without the wall fields 0.259 px, 4.97 pp; the affine phase fit
+// instead of carriers that follow the motion 0.129 px, 2.17 pp; the wall loads' static
 // responses instead of the wall fields 0.120 px, 3.14 pp.
 TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
   const Scene& s = snr10();
@@ -149,12 +152,12 @@ TEST(LVTracking, EachLeverOfTheDefaultsIsNeeded) {
 
 // The phantom with regional dysfunction (hypokinesis 0.8 toward +y: that sector shortens a fifth
 // as much as the opposite one) at SNR 10. The wall fields are axisymmetric, so the defaults must
-// get the rest from the lowest modes: measured 0.143 px, E_rr 1.62 pp, E_cc 0.52 pp (bounds
+// get the rest from the lowest modes: measured 0.143 px, E_rr 1.78 pp, E_cc 0.52 pp (bounds
 // 0.17 px, the 2 pp, 0.7 pp). The rigid motions and the two fields alone, a basis that
-// on the axisymmetric phantom is even better in E_cc (0.23 against 0.37 pp at 128^2), cannot
-// follow the regional motion: measured 0.405 px, E_rr 3.52 pp, E_cc 2.30 pp. The radial field's
-// large-contraction shape (radial_field_endo_fraction 0.75, which the segmented wall needs:
-// docs/lv_tracking.md) keeps the targets here: measured 0.143 px, E_rr 1.78 pp, E_cc 0.52 pp.
+// on the axisymmetric phantom is even better (E_cc 0.15 against 0.36 pp at 128^2), cannot
+// follow the regional motion: measured 0.405 px, E_rr 3.40 pp, E_cc 2.30 pp. The radial field's
+// small-contraction shape (radial_field_endo_fraction 1, the default before the segmented wall
+// needed the large-contraction one) keeps the targets too: 0.143 px, E_rr 1.62 pp, E_cc 0.52 pp.
 TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
   vision::TaggedMriParams params = phantom_params(10);
   params.hypokinesis = 0.8;
@@ -170,12 +173,12 @@ TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
   ASSERT_TRUE(all_finite(axisymmetric));
   const Errors a = errors_of(s, model, axisymmetric);
   options.model.modes = 12;
-  options.radial_field_endo_fraction = 0.75;  // the radial field's large-contraction shape
+  options.radial_field_endo_fraction = 1;  // the radial field's small-contraction shape R_endo / R
   const LVTrackingResult shaped = efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options);
   ASSERT_TRUE(all_finite(shaped));
   const Errors f = errors_of(s, model, shaped);
   std::printf("  hypokinesis 0.8: defaults epe %.4f px, E_rr %.3f pp, E_cc %.3f pp; rigid + fields epe %.4f px, "
-              "E_rr %.3f pp, E_cc %.3f pp; radial field of f = 0.75 epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n",
+              "E_rr %.3f pp, E_cc %.3f pp; radial field of f = 1 epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n",
               e.epe, e.radial_pp, e.circumferential_pp, a.epe, a.radial_pp, a.circumferential_pp, f.epe, f.radial_pp,
               f.circumferential_pp);
   EXPECT_LT(e.epe, 0.17);
@@ -186,6 +189,48 @@ TEST(LVTracking, RegionalHypokinesisIsTrackedAndAnAxisymmetricBasisIsNot) {
   EXPECT_LT(f.epe, 0.17);
   EXPECT_LT(f.radial_pp, 2.0);
   EXPECT_GT(std::abs(f.radial_pp - e.radial_pp), 0.01) << "the option changes the basis";
+}
+
+// The pipeline end to end: the ED wall segmented by apps::segment_tagged_wall (the
+// annulus on frame 0's harmonic magnitude, refined on the blurred wall; the demo's default)
+// instead of taken from the phantom, and the model built on it. On the segmented shape the
+// lowest modes no longer supply the large contraction's second radial shape, which the radial
+// field at radial_field_endo_fraction 0.75 (the default) carries (docs/lv_tracking.md): measured
+// Dice 0.932, 0.141 px, E_rr 1.42 pp, E_cc 0.47 pp, against 0.148 px, E_rr 2.60 pp, E_cc 0.53 pp
+// with the small-contraction field (f = 1). Errors over the true wall's pixels that the segmented
+// wall covers (938 of 992).
+TEST(LVTracking, SegmentedWallMeetsTheTargetsWithTheLargeContractionField) {
+  const Scene& s = snr10();
+  const double r_in = s.phantom.endo_radius_px(0), r_out = s.phantom.epi_radius_px(0), wall = r_out - r_in;
+  const efg::apps::TaggedWallSegmentation seg = efg::apps::segment_tagged_wall(
+      s.frames[0], s.phantom.tag_grid(), efg::test::circle_contour(s.phantom.centre(), r_in - 0.25 * wall, 48),
+      efg::test::circle_contour(s.phantom.centre(), r_out + 0.25 * wall, 64));
+  ASSERT_EQ(seg.annulus.stop, efg::apps::AnnulusStop::converged);
+  const Index side = s.frames[0].rows();
+  const vision::Mask covered = vision::rasterize({seg.wall.epicardium, seg.wall.endocardium}, side, side);
+  const double dice = vision::dice(covered, s.phantom.mask(0));
+  Scene on_segmented = s;
+  on_segmented.wall.clear();
+  for (const Eigen::Vector2d& X : s.wall)
+    if (covered(static_cast<Index>(X.y()), static_cast<Index>(X.x()))) on_segmented.wall.push_back(X);
+  LVModel<> model(seg.wall, {});
+  LVTrackingOptions options;
+  const LVTrackingResult r = efg::apps::track_lv(model, s.frames, seg.wall, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(r));
+  const Errors e = errors_of(on_segmented, model, r);
+  options.radial_field_endo_fraction = 1;
+  const LVTrackingResult small = efg::apps::track_lv(model, s.frames, seg.wall, s.phantom.tag_grid(), options);
+  ASSERT_TRUE(all_finite(small));
+  const Errors f1 = errors_of(on_segmented, model, small);
+  std::printf("  segmented wall (dice %.4f, %zu of %zu wall pixels): defaults epe %.4f px, E_rr %.3f pp, E_cc %.3f pp; "
+              "radial field of f = 1 epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n",
+              dice, on_segmented.wall.size(), s.wall.size(), e.epe, e.radial_pp, e.circumferential_pp, f1.epe,
+              f1.radial_pp, f1.circumferential_pp);
+  EXPECT_GT(dice, 0.85);
+  EXPECT_LT(e.epe, 0.2);
+  EXPECT_LT(e.radial_pp, 2.0);
+  EXPECT_LT(e.circumferential_pp, 1.0);
+  EXPECT_GT(f1.radial_pp, e.radial_pp + 0.5) << "the small-contraction field misses the segmented wall's thickening";
 }
 
 #ifdef EFG_TEST_HAVE_SPECTRA
@@ -221,7 +266,7 @@ TEST(LVTracking, LanczosModesGiveTheDenseEstimate) {
 
 // Frame 7 without tags (an empty image): no crossing and no phase there, the estimate comes from
 // the dynamics alone and stays finite; the tracker finds the crossings again in frame 8. The
-// cycle's error barely moves (measured 0.126 px against 0.125 with every frame).
+// cycle's error barely moves (measured 0.1264 px against 0.1262 with every frame).
 TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
   Scene s = snr10();
   s.frames[7].setZero();
@@ -237,7 +282,7 @@ TEST(LVTracking, AFrameWithoutCrossingsIsBridgedByTheDynamics) {
 }
 
 // Measurements on one side only (the left half of every frame blanked): the observed half is
-// estimated nearly as well as with the whole wall (measured 0.193 px; the whole wall 0.125); the
+// estimated nearly as well as with the whole wall (measured 0.190 px; the whole wall 0.126); the
 // other half is extrapolated by the modes and poorly determined (a plane-stress model of the
 // same scene reached 17 px against a true 5 px there), but finite.
 TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
@@ -261,7 +306,7 @@ TEST(LVTracking, OneSidedCrossingsEstimateTheObservedSide) {
 }
 
 // E x 1e6 with the same force noise: the elastic modes barely move, so the estimate is close to
-// the rigid motion (measured 2.04 px mean end-point error, asserted between 1 and 3 px); bounded,
+// the rigid motion (measured 2.07 px mean end-point error, asserted between 1 and 3 px); bounded,
 // not NaN.
 TEST(LVTracking, AVeryStiffModelGivesABoundedRigidEstimate) {
   const Scene& s = snr10();
@@ -279,7 +324,7 @@ TEST(LVTracking, AVeryStiffModelGivesABoundedRigidEstimate) {
 }
 
 // 0 dB (SNR 1): most crossings are lost or wrong and the phases mostly left out (residuals over
-// the bound); the run finishes with a finite estimate (measured 4.59 px, asserted below 8).
+// the bound); the run finishes with a finite estimate (measured 4.60 px, asserted below 8).
 TEST(LVTracking, ZeroDecibelsFinishesWithAFiniteEstimate) {
   const Scene s(1.0);
   LVModel<> model(s.ed, {});
@@ -293,8 +338,8 @@ TEST(LVTracking, ZeroDecibelsFinishesWithAFiniteEstimate) {
 // The H-infinity filter on the modal displacements: as gamma -> inf it is the Kalman filter (same
 // errors up to round-off of the information form); at the default bound it stays within a
 // stated margin of the Kalman filter; a bound below what the data allow is an efg::Error
-// naming gamma and the frame, never a NaN estimate. (Measured at SNR 10: Kalman 0.1309 px,
-// gamma = inf 0.1309, gamma = 10 0.1310.)
+// naming gamma and the frame, never a NaN estimate. (Measured at SNR 10: Kalman, gamma = inf
+// and gamma = 10 all 0.1335 px.)
 TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
   const Scene& s = snr10();
   LVModel<> model(s.ed, {});
@@ -311,7 +356,7 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
   std::printf("  epe px: kalman %.4f, h_infinity gamma=inf %.4f, gamma=10 %.4f\n", kalman.epe, unbounded.epe,
               bounded.epe);
   EXPECT_NEAR(unbounded.epe, kalman.epe, 1e-4);
-  EXPECT_LT(bounded.epe, kalman.epe + 0.02);  // measured 0.1310 against 0.1309
+  EXPECT_LT(bounded.epe, kalman.epe + 0.02);  // measured 0.1335 against 0.1335
   options.h_infinity_gamma = 1e-3;
   EXPECT_THAT(error_of([&] { efg::apps::track_lv(model, s.frames, s.ed, s.phantom.tag_grid(), options); }),
               testing::AllOf(HasSubstr("gamma = 0.001"), HasSubstr("raise gamma"), HasSubstr("frame")));
@@ -320,7 +365,7 @@ TEST(LVTracking, HInfinityFilterTendsToKalmanAndRefusesAnInfeasibleBound) {
 // The FEM baseline (P1 ring mesh, same material, modes, measurements and smoother) on the SNR 10
 // scene: its node count is comparable to the EFG model's at the same spacing (measured 375
 // against 322 at 2 px), and its errors are at the measured level with the margins of the EFG
-// test (smoother 0.125 px, E_rr 1.45 pp, E_cc 0.65 pp; static penalty 0.329 px).
+// test (smoother 0.126 px, E_rr 1.62 pp, E_cc 0.65 pp; static penalty 0.329 px).
 TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   const Scene& s = snr10();
   LVFemModel fem(s.ed, {});
@@ -341,9 +386,9 @@ TEST(LVTracking, FemBaselineTracksThePhantomAtSnr10) {
   std::printf("  fem: %td nodes (efg %td); smoother epe %.4f px, E_rr %.2f pp, E_cc %.2f pp, raw %.4f; static %.4f\n",
               fem.nodes().cols(), efg_model.nodes().cols(), e.epe, e.radial_pp, e.circumferential_pp, e.raw_epe,
               penalty.epe);
-  EXPECT_LT(e.epe, 0.15);  // measured 0.125 (EFG 0.125)
+  EXPECT_LT(e.epe, 0.15);  // measured 0.126 (EFG 0.126)
   EXPECT_LT(e.circumferential_pp, 0.8);  // 0.65 (EFG 0.35)
-  EXPECT_LT(e.radial_pp, 2.0);  // 1.45 (EFG 1.41)
+  EXPECT_LT(e.radial_pp, 2.0);  // 1.62 (EFG 1.50)
   EXPECT_LT(penalty.epe, 0.40);  // 0.329 (EFG: see SmootherMeetsTheMeasuredLevelsAtSnr10)
 }
 

@@ -126,9 +126,10 @@ struct LVModelOptions {
 ///                    endocardium and on the epicardium (with_static_corrections): the model's
 ///                    own answer to cavity pressure and twist;
 ///   wall_kinematics  the kinematics of a thick-walled incompressible cylinder about the
-///                    endocardium's centre, u_r = R_endo / R (thickening at constant area; or
-///                    its large-contraction shape, LVTrackingOptions::radial_field_endo_fraction) and
-///                    u_theta = R_endo / R (twist falling off across the wall), fitted by least
+///                    endocardium's centre, u_r of a contraction to f R_endo (thickening at
+///                    constant area; f = LVTrackingOptions::radial_field_endo_fraction, and
+///                    R_endo / R at f = 1) and u_theta = R_endo / R (twist falling off across
+///                    the wall), fitted by least
 ///                    squares into the model's shape functions (with_ritz_vectors): the static
 ///                    responses of a circular wall to pressure and torque, without the discrete
 ///                    loads' boundary layer. They fit a wall that is nearly circular, as a
@@ -194,13 +195,13 @@ struct LVTrackingOptions {
   /// which the lowest modes of a free ring do not hold (see LVRitzVectors).
   LVRitzVectors ritz = LVRitzVectors::wall_kinematics;
   /// wall_kinematics: r_endo / R_endo of the contraction whose shape the radial field takes, in
-  /// (0.3, 1]. 1 is the small-contraction field u_r = R_endo / R; f < 1 the incompressible
+  /// (0.3, 1]: a prior on how far the ventricle contracts. f < 1 is the incompressible
   /// cylinder's displacement when its endocardium contracts to f R_endo,
   /// u_r ∝ R - sqrt(R^2 - (1 - f^2) R_endo^2), whose large-contraction part (the terms in
-  /// 1 / R^3, ...) a non-circular wall's lowest modes do not supply. Measured in
-  /// docs/lv_tracking.md: 0.75 takes the segmented wall from 2.99 to about 1.8 pp of E_rr and
-  /// costs the true contours about 0.1 pp; the default stays 1 until the figures are re-measured.
-  double radial_field_endo_fraction = 1;
+  /// 1 / R^3, ...) a non-circular wall's lowest modes do not supply; 1 is the small-contraction
+  /// field u_r = R_endo / R. Measured in docs/lv_tracking.md: on the segmented wall 0.75 gives
+  /// 1.75 pp of E_rr where 1 gives 2.99, and on the exact contours 0.1 pp more than 1.
+  double radial_field_endo_fraction = 0.75;
   /// The lowest `count` modes of the model's system (count < unknowns): empty is dense_modes
   /// (Eigen only, O(n^3)); efg::lowest_modes (efg/dynamics/sparse_modes.hpp, component spectra)
   /// finds them by shift-invert Lanczos at a fraction of the cost for hundreds of nodes. All
@@ -602,7 +603,7 @@ inline std::vector<Eigen::Vector2d> wall_grid(const vision::WallContours& wall, 
 /// toward the nodal values for the nodes no sample sees. For a P1 model the two agree.
 /// `endo_fraction` is LVTrackingOptions::radial_field_endo_fraction (the radial field's shape).
 template <class Model>
-Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& ed_wall, double endo_fraction = 1) {
+Eigen::MatrixXd wall_kinematics(const Model& model, const vision::WallContours& ed_wall, double endo_fraction) {
   const Eigen::Vector2d centre = vertex_mean(ed_wall.endocardium);
   double r_endo = 0;
   for (const auto& p : ed_wall.endocardium) r_endo += (p - centre).norm();
