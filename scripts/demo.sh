@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main demo on built-in data: left-ventricle motion over 16 frames of the tagged-MRI phantom
-# at SNR 10 (examples/lv_tracking): tag crossings and dense harmonic phases, the EFG model,
+# at SNR 10 (examples/lv_tracking): the end-diastolic wall segmented by the elastic annulus, tag
+# crossings and dense harmonic phases, the EFG model,
 # Kalman filter + RTS smoother, displacement and strain against the exact ones. Writes its figures, CSV and HDF5/XDMF series
 # into lv_tracking/ (or the folder given with --out); extra arguments go to the example (--help
 # lists them). The MLS demo is examples/mls_fit.

@@ -165,8 +165,9 @@ struct LVPhaseOptions {
   /// Error of one point's displacement along a tag normal at confidence 1, px. Neighbouring
   /// points share most of their fit window, so this is larger than one fit's error (mean
   /// absolute 0.08-0.13 px at SNR 10). 0.2 was chosen over six noise realisations of the 128^2 phantom at
-  /// SNR 10 (mean E_rr error 1.91 pp, 0.35 gave 2.12); it weighs the phases more than the
-  /// crossings and the prior, which costs at SNR 5 (3.1 pp against 2.5 with 0.35).
+  /// SNR 10 (true contours, radial_field_endo_fraction 1: mean E_rr error 1.91 pp, 0.35 gave
+  /// 2.12); it weighs the phases more than the crossings and the prior, which costs at SNR 5
+  /// (3.1 pp against 2.5 with 0.35).
   double sigma_px = 0.2;
   double max_residual_rad = 1.5;  ///< larger phase residuals are left out (a slip to the next tag)
   /// true: each fit's carriers follow the estimated motion over the window
