@@ -51,6 +51,7 @@ struct TaggedWallSegmentation {
 /// @param inner, outer closed initial contours, the inner inside the outer: in the blood pool and
 ///        in the background, a fraction of the wall beyond its edges.
 /// @param options the window, the annulus and the refinement.
+/// @return the refined wall, the annulus's run and the vertices the refinement left unfitted.
 /// @throws efg::Error for an invalid frame, grid, window or contours, naming the value.
 /// The refinement runs whatever the annulus's stop; callers that need a converged annulus check
 /// result.annulus.stop. Basis and Weight are the annulus's (segment_annulus).
