@@ -64,9 +64,14 @@ struct Errors {
 };
 
 template <class Model>
-Errors errors_of(const Scene& s, const Model& model, const LVTrackingResult& r) {
-  const efg::apps::LVErrors m = efg::apps::lv_errors(s.phantom, model, r, s.wall).mean;
+Errors errors_of(const Scene& s, const Model& model, const LVTrackingResult& r, const std::vector<Eigen::Vector2d>& wall) {
+  const efg::apps::LVErrors m = efg::apps::lv_errors(s.phantom, model, r, wall).mean;
   return {m.epe_px, m.radial_pp, m.circumferential_pp, m.raw_epe_px};
+}
+
+template <class Model>
+Errors errors_of(const Scene& s, const Model& model, const LVTrackingResult& r) {
+  return errors_of(s, model, r, s.wall);
 }
 
 bool all_finite(const LVTrackingResult& r) {
@@ -81,7 +86,7 @@ const Scene& snr10() {
 }
 
 // SNR 10 at the defaults (crossings and dense phases, 12 modes + 2 wall fields; measured:
-// smoother 0.126 px, E_rr 1.50 pp, E_cc 0.35 pp; Kalman 0.134 px). The targets are
+// smoother 0.126 px, E_rr 1.50 pp, E_cc 0.35 pp; Kalman 0.133 px). The targets are
 // 0.2 px and 2 pp; the E_rr bound is the target itself (measured 1.50 here; 1.7-2.5 over six
 // noise seeds of the 128^2 scene on these true contours, mean 2.01, and 1.55-2.47, mean 1.85,
 // on the segmented wall: docs/lv_tracking.md).
@@ -209,22 +214,21 @@ TEST(LVTracking, SegmentedWallMeetsTheTargetsWithTheLargeContractionField) {
   const Index side = s.frames[0].rows();
   const vision::Mask covered = vision::rasterize({seg.wall.epicardium, seg.wall.endocardium}, side, side);
   const double dice = vision::dice(covered, s.phantom.mask(0));
-  Scene on_segmented = s;
-  on_segmented.wall.clear();
+  std::vector<Eigen::Vector2d> covered_wall;
   for (const Eigen::Vector2d& X : s.wall)
-    if (covered(static_cast<Index>(X.y()), static_cast<Index>(X.x()))) on_segmented.wall.push_back(X);
+    if (covered(static_cast<Index>(X.y()), static_cast<Index>(X.x()))) covered_wall.push_back(X);
   LVModel<> model(seg.wall, {});
   LVTrackingOptions options;
   const LVTrackingResult r = efg::apps::track_lv(model, s.frames, seg.wall, s.phantom.tag_grid(), options);
   ASSERT_TRUE(all_finite(r));
-  const Errors e = errors_of(on_segmented, model, r);
+  const Errors e = errors_of(s, model, r, covered_wall);
   options.radial_field_endo_fraction = 1;
   const LVTrackingResult small = efg::apps::track_lv(model, s.frames, seg.wall, s.phantom.tag_grid(), options);
   ASSERT_TRUE(all_finite(small));
-  const Errors f1 = errors_of(on_segmented, model, small);
+  const Errors f1 = errors_of(s, model, small, covered_wall);
   std::printf("  segmented wall (dice %.4f, %zu of %zu wall pixels): defaults epe %.4f px, E_rr %.3f pp, E_cc %.3f pp; "
               "radial field of f = 1 epe %.4f px, E_rr %.3f pp, E_cc %.3f pp\n",
-              dice, on_segmented.wall.size(), s.wall.size(), e.epe, e.radial_pp, e.circumferential_pp, f1.epe,
+              dice, covered_wall.size(), s.wall.size(), e.epe, e.radial_pp, e.circumferential_pp, f1.epe,
               f1.radial_pp, f1.circumferential_pp);
   EXPECT_GT(dice, 0.85);
   EXPECT_LT(e.epe, 0.2);
