@@ -132,18 +132,6 @@ public:
     return m_cholmodFactor != nullptr;
   }
 
-  /// 2 when the columns come in pairs (2j, 2j+1) with one pattern, else 1.
-  static int detect_block_size(const SparseMatrix& A) {
-    if (A.rows() % 2 != 0) return 1;
-    for (Index j = 0; j + 1 < A.cols(); j += 2) {
-      SparseMatrix::InnerIterator a(A, j), b(A, j + 1);
-      for (; a && b; ++a, ++b)
-        if (a.row() != b.row()) return 1;
-      if (a || b) return 1;
-    }
-    return 2;
-  }
-
   /// Squared diagonal of L in elimination order (entries 0 .. n-1).
   Eigen::VectorXd pivots() const {
     const cholmod_factor* L = m_cholmodFactor;
@@ -209,7 +197,7 @@ public:
     detail::check_square(A, "CholmodSolver::analyze");
     EFG_REQUIRE(A.isCompressed(), "CholmodSolver::analyze: the matrix is not compressed; call makeCompressed()");
     int block = cholmod_options_.block_size;
-    if (block == 0) block = detail::InspectableSupernodalLLT::detect_block_size(A);
+    if (block == 0) block = detail::node_block_size(A);
     if (cholmod_options_.ordering != CholmodOrdering::automatic && block > 1 && A.rows() % block == 0) {
       EFG_REQUIRE(llt_.analyze_blocked(A, block, cholmod_options_.ordering), "CholmodSolver::analyze: CHOLMOD's "
                   "symbolic analysis failed (status ", llt_.cholmod().status, ", e.g. out of memory)");

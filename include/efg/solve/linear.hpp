@@ -203,6 +203,22 @@ void classify_pivots(const Pivots& d, const Diagonal& diag, const ToInput& to_in
   }
 }
 
+/// Unknowns per node of a matrix numbered node by node: 2 when every column pair (2j, 2j+1) has
+/// one pattern (EFG and FEM elasticity), else 1. The block orderings and AMG's systems
+/// coarsening use it.
+/// @param A square.
+/// @return 2 or 1.
+inline int node_block_size(const SparseMatrix& A) {
+  if (A.rows() % 2 != 0) return 1;
+  for (Index j = 0; j + 1 < A.cols(); j += 2) {
+    SparseMatrix::InnerIterator a(A, j), b(A, j + 1);
+    for (; a && b; ++a, ++b)
+      if (a.row() != b.row()) return 1;
+    if (a || b) return 1;
+  }
+  return 2;
+}
+
 /// What every direct solver here shares: the analysed pattern (so compute() re-analyses only
 /// when it changes), the last factorisation's report, the checks of analyze / factorize /
 /// solve, and the counters tests use to see analysis reuse. Derived provides
