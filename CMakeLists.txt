@@ -64,7 +64,8 @@ if(EFG_INSTALL)
   write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/efgConfigVersion.cmake"
                                    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/efgConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/efgConfigVersion.cmake"
-                cmake/FindEfgCHOLMOD.cmake cmake/FindEfgHDF5.cmake cmake/efgProbeComponents.cmake
+                cmake/FindEfgCHOLMOD.cmake cmake/FindEfgHDF5.cmake cmake/FindEfgHYPRE.cmake
+                cmake/efgProbeComponents.cmake
           DESTINATION "${EFG_CMAKE_DIR}")
   # pkg-config for the core (header-only: include paths and Eigen; the components need CMake).
   configure_file(cmake/efg.pc.in "${CMAKE_CURRENT_BINARY_DIR}/efg.pc" @ONLY)

@@ -16,7 +16,8 @@ mkdir -p "$out"
 mode=(-O2 -c)
 [ "${EFG_SYNTAX_ONLY:-0}" = 1 ] && mode=(-fsyntax-only)
 flags=(-std=c++17 -I"$include" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4
-       -isystem /usr/include/suitesparse $(pkg-config --cflags hdf5-serial 2>/dev/null || true))
+       -isystem /usr/include/suitesparse -isystem /usr/include/hypre $(pkg-config --cflags hdf5-serial 2>/dev/null || true)
+       $(pkg-config --cflags mpi-c 2>/dev/null || pkg-config --cflags ompi-c 2>/dev/null || true))
 if [ $# -gt 0 ]; then headers=("$@"); else
   mapfile -t headers < <(cd "$include" && find efg -name '*.hpp' | sort)
 fi

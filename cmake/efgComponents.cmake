@@ -4,6 +4,7 @@
 #   vision   OpenCV core, imgproc, imgcodecs (efg/vision/*.hpp)
 #   hdf5     HDF5 C library (efg/io/hdf5.hpp)
 #   spectra  Spectra, header-only sparse eigensolvers (efg/dynamics/sparse_modes.hpp)
+#   hypre    hypre's BoomerAMG and PCG with MPI (efg/solve/hypre.hpp)
 # EFG_WITH_<NAME> = AUTO (default: build it when its dependency is found), ON (required: a
 # missing dependency stops the configure) or OFF. EFG_COMPONENTS lists the components defined.
 # The probes (efgProbeComponents.cmake) are shared with the installed package config.
@@ -16,6 +17,7 @@ macro(efg_define_components)
   set(_efg_links_vision opencv_core opencv_imgproc opencv_imgcodecs)
   set(_efg_links_hdf5 EfgHDF5::HDF5)
   set(_efg_links_spectra Spectra::Spectra)
+  set(_efg_links_hypre EfgHYPRE::HYPRE)
   foreach(_efg_c IN LISTS EFG_KNOWN_COMPONENTS)
     string(TOUPPER "${_efg_c}" _efg_C)
     set(EFG_WITH_${_efg_C} AUTO CACHE STRING "Build the efg::${_efg_c} component: AUTO (if found), ON (required) or OFF")

@@ -1,7 +1,7 @@
 # The dependency probes of efg's optional components, shared by the build (efgComponents.cmake)
 # and the installed package config (efgConfig.cmake), so both look for the same things.
 
-set(EFG_KNOWN_COMPONENTS cholmod vision hdf5 spectra)
+set(EFG_KNOWN_COMPONENTS cholmod vision hdf5 spectra hypre)
 
 # efg_probe_component(<name> <found-var> <missing-var>): finds the dependency of component
 # <name> quietly; <found-var> TRUE/FALSE, <missing-var> what is missing when FALSE.
@@ -23,5 +23,9 @@ macro(efg_probe_component _name _found _missing)
     find_package(spectra CONFIG QUIET)
     set(${_found} ${spectra_FOUND})
     set(${_missing} "Spectra's CMake package (Debian: libspectra-dev)")
+  elseif("${_name}" STREQUAL "hypre")
+    find_package(EfgHYPRE QUIET)
+    set(${_found} ${EfgHYPRE_FOUND})
+    set(${_missing} "hypre and its MPI (HYPRE.h, libHYPRE, mpi.h; Debian: libhypre-dev)")
   endif()
 endmacro()

@@ -47,7 +47,7 @@ set(EFG_SANITIZED_O0_AREAS approx CACHE STRING "Test areas compiled at -O0 in sa
 
 # area -> optional component it needs ("" for the core)
 set(EFG_TEST_AREAS approx: geometry: integration: assembly: solve: post: fem: stability: vision:vision
-                   apps:vision io:hdf5 cholmod:cholmod
+                   apps:vision io:hdf5 cholmod:cholmod hypre:hypre
                    dynamics:spectra estimation: problem: lv:)
 # tests/threads runs the threaded paths under ThreadSanitizer: a TSan build (preset tsan) builds
 # it alone, and other builds leave it out (its checks of thread-count independence are also in

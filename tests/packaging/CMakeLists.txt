@@ -47,7 +47,7 @@ endif()
 # Once per CI run: not in the sanitizer builds, whose flags it does not use (about 85 s).
 find_program(EFG_BASH bash)
 if(EFG_BASH AND NOT EFG_SANITIZE AND TARGET efg_vision AND TARGET efg_hdf5 AND TARGET efg_cholmod
-   AND TARGET efg_spectra)
+   AND TARGET efg_spectra AND TARGET efg_hypre)
   add_test(NAME packaging.headers_self_contained
            COMMAND ${EFG_BASH} ${PROJECT_SOURCE_DIR}/bench/include_cost.sh ${CMAKE_CURRENT_BINARY_DIR}/headers)
   set_tests_properties(packaging.headers_self_contained PROPERTIES ENVIRONMENT "EFG_SYNTAX_ONLY=1" TIMEOUT 900)

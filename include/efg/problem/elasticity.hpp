@@ -26,7 +26,8 @@
 //               symmetric system, NearSymmetricSolver<SPDSolver> after consistent integration,
 //               a saddle-point solve with multipliers. solve_with(solver) takes a solver the
 //               caller made (its options, its statistics afterwards) for penalty or Nitsche: any
-//               direct solver for a symmetric system; after consistent integration one that
+//               direct solver for a symmetric system, or HypreSolver (CG + AMG, component
+//               hypre; a solve that stops short is solved = false); after consistent integration one that
 //               factors non-symmetric matrices (solves_nonsymmetric: SparseLUSolver,
 //               NearSymmetricSolver<...>).
 // The model keeps the approximant, assembler, stiffness and mass, so callers that need more
