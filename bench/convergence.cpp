@@ -56,6 +56,9 @@
 #include "efg/post/fields.hpp"
 #include "efg/problem/elasticity.hpp"
 #include "efg/solve/cholmod.hpp"
+#if EFG_BENCH_HAVE_HYPRE
+#include "efg/solve/hypre.hpp"
+#endif
 
 #include "bench_common.hpp"
 
@@ -102,6 +105,7 @@ struct Row {
   double lnz = 0, flops = 0;  // factor entries and flops (fixed orderings only)
   double l_stored = 0;        // entries L's storage holds (with the relaxed supernodes' zeros)
   double cpu = 0;             // CPU seconds over t_total
+  int iterations = 0;         // CG iterations (amg)
   double tip = std::numeric_limits<double>::quiet_NaN();
 };
 
@@ -145,14 +149,18 @@ void print_row(const Row& r) {
   if (std::isfinite(r.tip)) std::printf(" | tip %.5e", r.tip);
   if (r.lnz > 0) std::printf(" | L %.1fM entries, %.2f Gflop", r.lnz * 1e-6, r.flops * 1e-9);
   if (r.l_stored > 0) std::printf(", %.1fM stored", r.l_stored * 1e-6);
+  if (r.iterations > 0) std::printf(" | CG + AMG %d iterations", r.iterations);
   std::printf("\n");
   std::fflush(stdout);
 }
 
-enum class Ordering { library, amd, metis };
+enum class Ordering { library, amd, metis, amg };
 
 // "library" is efg::CholmodSolver's default ordering (METIS on the node graph); amd / metis
-// choose one through CholmodOptions (the ordering lever, methods EFG-amd / EFG-metis).
+// choose one through CholmodOptions (the ordering lever, methods EFG-amd / EFG-metis). amg is
+// not an ordering but the other solver: CG + BoomerAMG (efg::HypreSolver, component hypre; its
+// defaults, tolerance 1e-8), method EFG-amg; "analyse" is then nothing, "factor" the hierarchy's
+// setup and "backsolve" the iterations.
 // Supernode relaxation (CholmodOptions::relax_columns / relax_zeros): CHOLMOD's default, none
 // (fundamental supernodes only, no relaxed zeros) or wide (4x the columns, 2x the zero fractions).
 enum class Supernodes { standard, tight, wide };
@@ -230,6 +238,7 @@ struct EfgConfig {
     if (consistency > 0) m += "-vci" + std::to_string(consistency);
     if (ordering == Ordering::amd) m += "-amd";
     if (ordering == Ordering::metis) m += "-metis";
+    if (ordering == Ordering::amg) m += "-amg";
     if (gauss != 4) m += "-g" + std::to_string(gauss);
     if (cell_factor != 1) m += "-c" + std::to_string(cell_factor);
     return m;
@@ -250,7 +259,15 @@ double mean_spacing(double area, Index nodes) { return std::sqrt(area / static_c
 template <class Model>
 Eigen::VectorXd efg_solve(Model& model, const EfgConfig& c, Row& row) {
   efg::ElasticitySolution s;
-  if (c.consistency == 0) {
+  if (c.ordering == Ordering::amg) {
+#if EFG_BENCH_HAVE_HYPRE
+    efg::HypreSolver solver;
+    s = model.solve_with(solver);
+    row.iterations = solver.iterations();
+#else
+    EFG_REQUIRE(false, "convergence: the solver amg needs efg's hypre component, which this build lacks (Debian: libhypre-dev)");
+#endif
+  } else if (c.consistency == 0) {
     efg::CholmodSolver solver(cholmod_options(c.ordering, c.supernodes));
     s = model.solve_with(solver);
     row.lnz = solver.factor_nonzeros();
@@ -428,7 +445,8 @@ Row run_fem(const std::string& problem, int k, Ordering ordering) {
 
 // ---- driver ---------------------------------------------------------------------------------
 
-/// basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. "linear:cubic:1.5:2:1:amd".
+/// basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. "linear:cubic:1.5:2:1:amd";
+/// ordering amg: CG + BoomerAMG (no vci, no supernode settings).
 EfgConfig parse_config(const std::string& text) {
   std::vector<std::string> f;
   std::stringstream in(text);
@@ -439,9 +457,9 @@ EfgConfig parse_config(const std::string& text) {
     f.pop_back();
   }
   EFG_REQUIRE((f.size() == 6 || (f.size() == 7 && (f[6] == "vci1" || f[6] == "vci2"))) && (f[0] == "linear" || f[0] == "quadratic") && (f[1] == "cubic" || f[1] == "quartic") &&
-                  (f[5] == "library" || f[5] == "amd" || f[5] == "metis"),
+                  (f[5] == "library" || f[5] == "amd" || f[5] == "metis" || f[5] == "amg"),
               "convergence: --config '", text, "', expected basis:weight:dmax:gauss:cell_factor:ordering with basis "
-              "linear|quadratic, weight cubic|quartic, ordering library|amd|metis, optionally :vci1 or :vci2 "
+              "linear|quadratic, weight cubic|quartic, ordering library|amd|metis (CHOLMOD) or amg (CG + BoomerAMG), optionally :vci1 or :vci2 "
               "(variationally consistent integration of order 1 or 2) and then :tight or :wide (CHOLMOD's "
               "supernodes without relaxation, or relaxed 2-4x more than its default)");
   EfgConfig c;
@@ -451,7 +469,12 @@ EfgConfig parse_config(const std::string& text) {
   c.dmax = std::stod(f[2]);
   c.gauss = std::stoi(f[3]);
   c.cell_factor = std::stoi(f[4]);
-  c.ordering = f[5] == "amd" ? Ordering::amd : f[5] == "metis" ? Ordering::metis : Ordering::library;
+  c.ordering = f[5] == "amd"     ? Ordering::amd
+               : f[5] == "metis" ? Ordering::metis
+               : f[5] == "amg"   ? Ordering::amg
+                                 : Ordering::library;
+  EFG_REQUIRE(c.ordering != Ordering::amg || (f.size() == 6 && supernodes == Supernodes::standard), "convergence: --config '",
+              text, "': amg solves symmetric systems without supernodes (no :vci1, :vci2, :tight or :wide)");
   c.consistency = f.size() == 7 ? f[6][3] - '0' : 0;
   EFG_REQUIRE(c.consistency <= c.basis_order, "convergence: --config '", text, "': vci", c.consistency,
               " needs a basis of order >= ", c.consistency);
@@ -482,13 +505,18 @@ const char* const consistent_configs[] = {
 };
 
 // --large: the 1M-DOF cantilever (ladder point k = 354) in the standard linear configuration,
-// the fastest one measured at d_max 2 (2 x 2 Gauss, AMD) and the one within 60 s and 6 GB, at
-// ten times the energy error (d_max 1.5); docs/convergence.md, "The 1M-DOF cantilever".
+// the fastest one by CHOLMOD at d_max 2 (2 x 2 Gauss, AMD), CHOLMOD's one within 60 s and 6 GB
+// at ten times the energy error (d_max 1.5), and with the hypre component CG + BoomerAMG at
+// d_max 2 with 2 x 2 and 4 x 4 Gauss; docs/convergence.md, "The 1M-DOF cantilever".
 constexpr int large_k = 354;
 const char* const large_configs[] = {
     "linear:cubic:2:4:1:library",
     "linear:cubic:2:2:1:amd",
     "linear:cubic:1.5:2:1:amd",
+#if EFG_BENCH_HAVE_HYPRE
+    "linear:cubic:2:2:1:amg",  // CG + BoomerAMG: the standard error within 60 s and 6 GB
+    "linear:cubic:2:4:1:amg",
+#endif
 };
 
 struct Settings {
@@ -655,8 +683,9 @@ int run_main(int argc, char** argv) {
   app.add_flag("--large", large,
                "the 1M-DOF cantilever (k = 354, 1,006,070 DOFs) only, no lever study, no plot: the --config "
                "configurations, by default linear:cubic:2:4:1:library (standard), linear:cubic:2:2:1:amd "
-               "(fastest at d_max 2) and linear:cubic:1.5:2:1:amd (within 60 s and 6 GB, 10x the energy "
-               "error); docs/convergence.md, 'The 1M-DOF cantilever'");
+               "(CHOLMOD's fastest at d_max 2), linear:cubic:1.5:2:1:amd (CHOLMOD within 60 s and 6 GB, 10x "
+               "the energy error) and, with the hypre component, linear:cubic:2:2:1:amg and "
+               "linear:cubic:2:4:1:amg (CG + BoomerAMG); docs/convergence.md, 'The 1M-DOF cantilever'");
   app.add_option("--depth", s.depth, "ladder points per configuration (0: all up to --max-dofs)")->check(CLI::NonNegativeNumber);
   app.add_option("--max-dofs", s.max_dofs, "largest system size of the ladder")->check(CLI::PositiveNumber);
   efg::programs::add_threads_option(app, s.threads, "threads for EFG assembly, error evaluation and OpenBLAS (CHOLMOD)");
@@ -679,7 +708,8 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> configs;
   app.add_option("--config", configs,
                  "run only these EFG configurations instead of the standard set: "
-                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:library:vci2 (repeatable)");
+                 "basis:weight:dmax:gauss:cell_factor:ordering[:vci1|:vci2][:tight|:wide], e.g. linear:cubic:1.5:2:1:amd or quadratic:cubic:2:3:1:library:vci2; "
+                 "ordering amg solves by CG + BoomerAMG instead of CHOLMOD (component hypre), e.g. linear:cubic:2:2:1:amg (repeatable)");
   CLI11_PARSE(app, argc, argv);
   if (large) {
     if (configs.empty()) configs.assign(std::begin(large_configs), std::end(large_configs));
