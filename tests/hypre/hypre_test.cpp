@@ -20,6 +20,18 @@
 #include "support/expect_error.hpp"
 #include "support/sanitizers.hpp"
 
+#if EFG_TEST_ASAN
+// OpenMPI keeps what its start-up (and its libevent progress thread) allocates until the process
+// ends, and its finalisation drops a few strings: LeakSanitizer is told to skip allocations made
+// inside those calls only, so a leak in efg's or hypre's code is still reported. The full
+// unwinder is needed to see them: OpenMPI's plugins have no frame pointers, and they are
+// unloaded before the report (their frames then read "unknown module").
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:MPI_Init_thread\nleak:ompi_mpi_init\nleak:ompi_mpi_finalize\nleak:event_base_loop\n";
+}
+extern "C" const char* __lsan_default_options() { return "fast_unwind_on_malloc=0"; }
+#endif
+
 namespace {
 
 using efg::test::expect_error;
