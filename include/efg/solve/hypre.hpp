@@ -183,8 +183,6 @@ public:
         finish_factorization();
         return *this;
       }
-    report_.relative_pivot = 1;  // no pivots: CG's failures show in solve()
-    report_.status = FactorStatus::success;
     if (stored_lower_only(A)) {
       const SparseMatrix full = A.selfadjointView<Eigen::Lower>();
       copy_into_hypre(full);
@@ -192,6 +190,8 @@ public:
       copy_into_hypre(A);
     }
     setup_hierarchy();
+    report_.relative_pivot = 1;  // no pivots: CG's failures show in solve()
+    report_.status = FactorStatus::success;
     finish_factorization();
     return *this;
   }
@@ -329,7 +329,10 @@ private:
     HYPRE_DescribeError(code, description);
     HYPRE_ClearAllErrors();
     release();
-    EFG_REQUIRE(false, "HypreSolver: hypre failed ", what, " (error ", code, ": ", description, ")");
+    report_ = FactorReport{};  // no hierarchy: solve() refuses until the next factorize()
+    report_.message = detail::concat("HypreSolver: hypre failed ", what, " (error ", code, ": ", description, ")");
+    finish_factorization();
+    EFG_REQUIRE(false, report_.message);
   }
 
   void release() {
