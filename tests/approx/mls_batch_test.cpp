@@ -163,6 +163,33 @@ TEST(Batch, WorkspaceOverloadsEqualAllocatingOnes) {
   }
 }
 
+// ShapeTable::reserve (what evaluate_batch sizes its tables with; above 4 MB it also advises
+// huge pages) keeps the entries, gives the capacity asked for the derivatives of the table's
+// order only, and later appends land after the kept entries.
+TEST(Batch, TableReserveKeepsEntriesAndSizesOnlyTheOrdersBuffers) {
+  const auto cloud = efg::test::make_cloud<2>(CloudKind::regular, 8, 830, 3, 2.5, SupportShape::circular);
+  const efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline> mls(cloud);
+  const auto points = efg::test::random_points<2>(9, 0.1, 0.9, 831);
+  const auto table = mls.evaluate_batch(points, 1);
+  efg::ShapeTable<2> reserved;
+  reserved.order = 1;
+  for (Index p = 0; p < 4; ++p) reserved.append(mls.evaluate(points.col(p), 1));
+  const std::size_t entries = std::size_t(1) << 20, point_count = std::size_t(1) << 16;  // 8-16 MB buffers
+  reserved.reserve(entries, point_count);
+  EXPECT_GE(reserved.nodes.capacity(), entries);
+  EXPECT_GE(reserved.values.capacity(), entries);
+  EXPECT_GE(reserved.gradients.capacity(), 2 * entries);
+  EXPECT_EQ(reserved.hessians.capacity(), 0u);  // order 1: no Hessian buffer
+  EXPECT_GE(reserved.rconds.capacity(), point_count);
+  EXPECT_GE(reserved.offsets.capacity(), point_count + 1);
+  for (Index p = 4; p < points.cols(); ++p) reserved.append(mls.evaluate(points.col(p), 1));
+  EXPECT_EQ(reserved.offsets, table.offsets);
+  EXPECT_EQ(reserved.nodes, table.nodes);
+  EXPECT_EQ(reserved.values, table.values);
+  EXPECT_EQ(reserved.gradients, table.gradients);
+  EXPECT_EQ(reserved.rconds, table.rconds);
+}
+
 TEST(Batch, ExtraNonCoveringNodesContributeZero) {
   const auto cloud = efg::test::make_cloud<2>(CloudKind::jittered, 8, 830, 3, 2.0, SupportShape::circular);
   using MLS = efg::MLSApproximant<efg::LinearBasis<2>, efg::CubicSpline>;

@@ -203,6 +203,18 @@ inline Lanes<W, K> lane_sqrt(const Lanes<W, K>& a) {
         continue;
       }
 #endif
+#if defined(__SSE2__) && defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+      if constexpr (K::width == 4) {
+        // Two SSE2 halves, split and joined in registers: std::sqrt per element (and halves
+        // joined through memory) stored scalars that the next vector load could not forward.
+        const __m128d low = _mm_sqrt_pd(__builtin_shufflevector(a.v[c], a.v[c], 0, 1));
+        const __m128d high = _mm_sqrt_pd(__builtin_shufflevector(a.v[c], a.v[c], 2, 3));
+        r.v[c] = __builtin_shufflevector(low, high, 0, 1, 2, 3);
+        continue;
+      }
+#endif
+#endif
       for (int i = 0; i < K::width; ++i) r.v[c][i] = std::sqrt(a.v[c][i]);
     }
   }

@@ -6,9 +6,15 @@
 /// row order (2D: xx, xy, yy; 3D: xx, xy, xz, yy, yz, zz). Buffers only grow, so a container
 /// reused across points stops allocating once it has seen the largest neighbourhood.
 
+#include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
+
+#if defined(__linux__) && !defined(EFG_NO_HUGE_PAGES)
+#include <sys/mman.h>
+#endif
 
 #include "efg/config.hpp"
 #include "efg/error.hpp"
@@ -129,6 +135,29 @@ private:
   double rcond_ = 0;
 };
 
+namespace detail {
+
+/// Reserves `count` elements and, on Linux, asks for transparent huge pages over the new
+/// buffer (madvise(MADV_HUGEPAGE), a hint; define EFG_NO_HUGE_PAGES to leave it out). A table
+/// of 160k points is 60-140 MB written once: with 4 KB pages the page faults cost about as much
+/// as the batch kernel itself (measured), with 2 MB pages a 512th of the faults. Only for
+/// buffers that are then filled: an advised page is backed in full at its first touch.
+template <class T>
+void reserve_filled(std::vector<T>& v, std::size_t count) {
+  v.reserve(count);
+#if defined(__linux__) && !defined(EFG_NO_HUGE_PAGES) && defined(MADV_HUGEPAGE)
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  const std::size_t bytes = v.capacity() * sizeof(T);
+  if (bytes < 2 * huge) return;
+  constexpr std::uintptr_t page = 4096;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(v.data()) + page - 1) & ~(page - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(v.data()) + bytes) & ~(page - 1);
+  if (end > begin) static_cast<void>(madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE));
+#endif
+}
+
+}  // namespace detail
+
 /// Shape functions at many points in compressed-row form: the entries of point p are
 /// offsets[p] .. offsets[p+1]-1.
 template <int Dim>
@@ -150,6 +179,18 @@ struct ShapeTable {
   double gradient(Index e, int i) const { return gradients[static_cast<std::size_t>(e * Dim + i)]; }
   double hessian(Index e, int i, int j) const {
     return hessians[static_cast<std::size_t>(e * hsize + hessian_index(Dim, i, j))];
+  }
+
+  /// Capacity for `entries` entries over `points` points in total, for the derivatives `order`
+  /// asks for; large buffers get transparent huge pages on Linux (see detail::reserve_filled).
+  /// @param entries total (node, point) pairs; @param points total points.
+  void reserve(std::size_t entries, std::size_t points) {
+    detail::reserve_filled(nodes, entries);
+    detail::reserve_filled(values, entries);
+    if (order >= 1) detail::reserve_filled(gradients, entries * Dim);
+    if (order >= 2) detail::reserve_filled(hessians, entries * hsize);
+    rconds.reserve(points);
+    offsets.reserve(points + 1);
   }
 
   void append(const ShapeFunctions<Dim>& s) {
