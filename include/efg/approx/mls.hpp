@@ -850,6 +850,10 @@ private:
   // Capacity for a block of `count` points (growing the table by doubling copies it and
   // touches fresh pages each time: as much time as the linear kernel itself, measured): the
   // exact entry count when the lists are given, else the first group's mean plus a quarter.
+  // Huge pages only for the exact count: with given lists they made the whole batch 1.3-1.5x
+  // faster, with the covering search they made the quadratic case 0-35 % slower and noisier
+  // (measured; why was not measured: perhaps the kd-tree sharing the caches with the clearing
+  // of whole 2 MB pages).
   static void reserve_like_first_group(Table& part, Index count,
                                        const std::vector<std::vector<Index>>* lists, Index first) {
     std::size_t entries = 0;
@@ -859,7 +863,7 @@ private:
       const double mean = static_cast<double>(part.nodes.size()) / static_cast<double>(part.point_count());
       entries = static_cast<std::size_t>(1.25 * mean * static_cast<double>(count)) + 64;
     }
-    part.reserve(entries, static_cast<std::size_t>(count));
+    part.reserve(entries, static_cast<std::size_t>(count), lists != nullptr);
   }
 
   // evaluate_batch with optional covering lists: blocks over threads; within a block, groups of

@@ -182,13 +182,21 @@ struct ShapeTable {
   }
 
   /// Capacity for `entries` entries over `points` points in total, for the derivatives `order`
-  /// asks for; large buffers get transparent huge pages on Linux (see detail::reserve_filled).
+  /// asks for.
   /// @param entries total (node, point) pairs; @param points total points.
-  void reserve(std::size_t entries, std::size_t points) {
-    detail::reserve_filled(nodes, entries);
-    detail::reserve_filled(values, entries);
-    if (order >= 1) detail::reserve_filled(gradients, entries * Dim);
-    if (order >= 2) detail::reserve_filled(hessians, entries * hsize);
+  /// @param huge_pages on Linux, advise transparent huge pages for large buffers (see
+  ///        detail::reserve_filled): for a table that will be filled up to about this size.
+  void reserve(std::size_t entries, std::size_t points, bool huge_pages = true) {
+    const auto reserve_buffer = [huge_pages](auto& buffer, std::size_t count) {
+      if (huge_pages)
+        detail::reserve_filled(buffer, count);
+      else
+        buffer.reserve(count);
+    };
+    reserve_buffer(nodes, entries);
+    reserve_buffer(values, entries);
+    if (order >= 1) reserve_buffer(gradients, entries * Dim);
+    if (order >= 2) reserve_buffer(hessians, entries * hsize);
     rconds.reserve(points);
     offsets.reserve(points + 1);
   }
