@@ -2,6 +2,7 @@
 #include <set>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -40,6 +41,38 @@ TEST(NodePairPattern, ExactAgainstBruteForce) {
       for (efg::Index k = 0; k < pattern.degree(J); ++k)
         for (int r = 0; r < 2; ++r)
           EXPECT_EQ(A.innerIndexPtr()[pattern.column_start(2, J, c) + 2 * k + r], 2 * pattern.neighbours(J)[k] + r);
+    }
+}
+
+// covering_lists groups runs of nearby points (one candidate query per run, then the exact
+// test per point): its lists must equal NodeCloud::covering point by point, for runs (Gauss
+// points in cell order), for points in random order (runs of one), for circular and
+// rectangular supports, and for clouds shifted to 1e6 or shrunk to 1e-6, where the candidate
+// query's rounding margin matters.
+TEST(CoveringLists, EqualPointwiseCoveringForRunsAndScatteredPoints) {
+  const std::pair<double, double> placements[] = {{1.0, 0.0}, {1e-6, 0.0}, {1.0, 1e6}};  // scale, shift
+  for (const auto shape : {efg::SupportShape::circular, efg::SupportShape::rectangular})
+    for (const auto& [scale, shift] : placements) {
+      SCOPED_TRACE(std::string(efg::to_string(shape)) + ", scale " + std::to_string(scale) + ", shift " +
+                   std::to_string(shift));
+      const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 3, 0, 2, 16, 11, 0.3);
+      const auto cloud = efg::make_node_cloud<2>(((nodes.array() * scale) + shift).matrix(),
+                                                 efg::SupportRule{1.7, 6, shape});
+      const auto q = efg::test::rectangle_rule(0, 3, 0, 2, 15, 10, 3);  // runs of 9 points per cell
+      const Eigen::Matrix2Xd points = ((q.points.array() * scale) + shift).matrix();
+      Eigen::Matrix2Xd scattered = points;  // the same points, a cell's points far apart
+      for (efg::Index p = 0; p < points.cols(); ++p)
+        scattered.col(p) = points.col((p * 7919) % points.cols());
+      for (const Eigen::Matrix2Xd* set : {&points, static_cast<const Eigen::Matrix2Xd*>(&scattered)})
+        for (int threads : {1, 3}) {
+          const efg::CoveringLists lists = efg::covering_lists(cloud, *set, threads);
+          ASSERT_EQ(lists.point_count(), set->cols());
+          for (efg::Index p = 0; p < set->cols(); ++p) {
+            const auto cover = cloud.covering(set->col(p));
+            const std::vector<efg::Index> listed(lists.data(p), lists.data(p) + lists.size(p));
+            ASSERT_EQ(listed, cover) << "point " << p << ", threads " << threads;
+          }
+        }
     }
 }
 

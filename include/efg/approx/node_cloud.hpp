@@ -162,10 +162,7 @@ public:
   /// @return true when x lies strictly inside the support of node i (where its weight is nonzero).
   bool covers(Index i, const Point& x) const {
     require_node(i, "covers");
-    const auto xi = data_->positions.col(i);
-    const auto h = data_->half_widths.col(i);
-    if (data_->shape == SupportShape::circular) return (x - xi).squaredNorm() < h[0] * h[0];
-    return ((x - xi).array().abs() < h.array()).all();
+    return covers_unchecked(i, x);
   }
 
   /// Indices, ascending, of all nodes whose support covers x (x finite).
@@ -181,11 +178,48 @@ public:
       level.tree->findNeighbors(collector, x.data(), detail::KdSearchParams());
       for (std::uint32_t local : buffer.hits) {
         const Index node = level.subset.members[local];
-        if (covers(node, x)) out.push_back(node);
+        if (covers_unchecked(node, x)) out.push_back(node);
       }
     }
     std::sort(out.begin(), out.end());
   }
+
+  /// Indices, ascending, of the nodes whose support may cover some point within `radius` of
+  /// `centre`: a superset of covering(x) for every such x, to be narrowed by covering_among.
+  /// One query for a run of nearby points (the Gauss points of a cell) instead of one each.
+  /// @param centre a finite point; @param radius >= 0.
+  /// @param[out] out the candidates (cleared first).
+  /// @param buffer scratch space of the calling thread.
+  void covering_candidates(const Point& centre, double radius, std::vector<Index>& out,
+                           CoverQueryBuffer& buffer) const {
+    out.clear();
+    if (!data_) return;
+    // Widened against rounding: the computed squared distances carry absolute errors of a few
+    // ulps of the coordinates, which matter when the supports are small against them.
+    const double scale = centre.cwiseAbs().maxCoeff();
+    for (const auto& level : data_->levels) {
+      const double reach = (level.search_radius + radius) * (1 + 1e-9) + 1e-14 * scale;
+      buffer.hits.clear();
+      detail::RadiusCollector collector{reach * reach, &buffer.hits};
+      level.tree->findNeighbors(collector, centre.data(), detail::KdSearchParams());
+      for (std::uint32_t local : buffer.hits) out.push_back(level.subset.members[local]);
+    }
+    std::sort(out.begin(), out.end());
+  }
+
+  /// covering(x) from candidates that include it (covering_candidates of a ball holding x): the
+  /// same nodes in the same order, by the exact test alone (the level test that covering()
+  /// applies first is implied by it: the levels' search radii carry a margin of 4 ulps).
+  /// @param x the point; @param candidates ascending node indices, valid for this cloud.
+  /// @param[out] out the nodes of `candidates` whose support covers x (cleared first).
+  void covering_among(const Point& x, const std::vector<Index>& candidates, std::vector<Index>& out) const {
+    out.clear();
+    for (const Index node : candidates)
+      if (covers_unchecked(node, x)) out.push_back(node);
+  }
+
+  /// @return the smallest support_radius(i) over the nodes (0 for an empty cloud).
+  double min_support_radius() const { return data_ ? data_->min_outer_radius : 0.0; }
 
   std::vector<Index> covering(const Point& x) const {
     std::vector<Index> out;
@@ -215,6 +249,13 @@ private:
     return none;
   }
 
+  bool covers_unchecked(Index i, const Point& x) const {
+    const auto xi = data_->positions.col(i);
+    const auto h = data_->half_widths.col(i);
+    if (data_->shape == SupportShape::circular) return (x - xi).squaredNorm() < h[0] * h[0];
+    return ((x - xi).array().abs() < h.array()).all();
+  }
+
   void require_node(Index i, const char* accessor) const {
     EFG_REQUIRE(i >= 0 && i < size(), "NodeCloud::", accessor, ": node index ", i, ", expected 0 <= index < ",
                 size(), size() == 0 ? " (the cloud is empty)" : "");
@@ -224,7 +265,7 @@ private:
     Points positions, half_widths;
     SupportShape shape = SupportShape::circular;
     std::vector<double> outer_radius;
-    double max_outer_radius = 0;
+    double max_outer_radius = 0, min_outer_radius = 0;
     detail::SupportLevel<Dim> all;  // every node; for nearest-neighbour queries
     std::vector<detail::SupportLevel<Dim>> levels;
   };
@@ -267,6 +308,7 @@ private:
       data->max_outer_radius = std::max(data->max_outer_radius, r);
     }
     const double min_radius = *std::min_element(data->outer_radius.begin(), data->outer_radius.end());
+    data->min_outer_radius = min_radius;
 
     data->all.subset.members.resize(static_cast<std::size_t>(n));
     for (Index i = 0; i < n; ++i) data->all.subset.members[static_cast<std::size_t>(i)] = i;
