@@ -5,7 +5,9 @@
 // These are exact set comparisons: no tolerance.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -102,7 +104,7 @@ void check_covering(const efg::test::Points<Dim>& pos, const efg::test::Points<D
   const auto cloud = build<Dim>(pos, half, shape);
   EXPECT_GE(cloud.level_count(), min_levels) << "the cloud should exercise several support levels";
   const auto queries = query_points<Dim>(pos, half, shape, seed);
-  std::vector<Index> reused;
+  std::vector<Index> reused, candidates;
   efg::CoverQueryBuffer buffer;
   Index total = 0;
   for (Index c = 0; c < queries.cols(); ++c) {
@@ -113,6 +115,15 @@ void check_covering(const efg::test::Points<Dim>& pos, const efg::test::Points<D
     cloud.covering(x, reused, buffer);
     ASSERT_EQ(reused, expected) << "buffer-reusing overload, query " << c;
     for (Index i : got) EXPECT_TRUE(cloud.covers(i, x));
+    // The candidates of a ball that holds x on its boundary (the worst case for rounding),
+    // narrowed by the exact test, give the same set (what covering_lists does for a run).
+    efg::test::Point<Dim> offset;
+    for (int d = 0; d < Dim; ++d) offset[d] = 0.05 * std::sin(3.0 * static_cast<double>(c + d) + 1.0);
+    const efg::test::Point<Dim> centre = x + offset;
+    cloud.covering_candidates(centre, (x - centre).norm(), candidates, buffer);
+    EXPECT_TRUE(std::is_sorted(candidates.begin(), candidates.end()));
+    cloud.covering_among(x, candidates, reused);
+    ASSERT_EQ(reused, expected) << "candidates of a ball through x, query " << c;
     total += static_cast<Index>(got.size());
   }
   // The test must not pass on empty sets only.
@@ -182,6 +193,28 @@ void check_nearest(std::uint64_t seed) {
       EXPECT_EQ(cloud.nearest(x, 1).front(), c);
     }
   }
+}
+
+TEST(NodeCloudCovering, CandidateQueriesRefuseBadInputByName) {
+  const auto [pos, half] = random_cloud<2>(50, 0.05, 2, SupportShape::circular, 41);
+  const auto cloud = build<2>(pos, half, SupportShape::circular);
+  std::vector<Index> out;
+  efg::CoverQueryBuffer buffer;
+  const Eigen::Vector2d inside(0.5, 0.5);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  EXPECT_THAT(efg::test::error_of([&] { cloud.covering_candidates(Eigen::Vector2d(nan, 0.5), 0.1, out, buffer); }),
+              testing::HasSubstr("covering_candidates: centre is not finite"));
+  for (const double radius : {-1.0, nan, inf})
+    EXPECT_THAT(efg::test::error_of([&] { cloud.covering_candidates(inside, radius, out, buffer); }),
+                testing::HasSubstr("expected a finite radius >= 0"))
+        << radius;
+  for (const Index bad : {Index(-1), Index(50)})
+    EXPECT_THAT(efg::test::error_of([&] { cloud.covering_among(inside, {0, bad}, out); }),
+                testing::HasSubstr("covering_among: node index " + std::to_string(bad)));
+  cloud.covering_candidates(inside, 0.0, out, buffer);  // a ball of radius 0 is a point
+  std::vector<Index> narrowed;
+  cloud.covering_among(inside, out, narrowed);
+  EXPECT_EQ(narrowed, cloud.covering(inside));
 }
 
 TEST(NodeCloudNearest, MatchesBruteForce) {

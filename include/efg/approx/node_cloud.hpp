@@ -187,11 +187,14 @@ public:
   /// Indices, ascending, of the nodes whose support may cover some point within `radius` of
   /// `centre`: a superset of covering(x) for every such x, to be narrowed by covering_among.
   /// One query for a run of nearby points (the Gauss points of a cell) instead of one each.
-  /// @param centre a finite point; @param radius >= 0.
+  /// @param centre a finite point; @param radius finite, >= 0 (else efg::Error for either).
   /// @param[out] out the candidates (cleared first).
   /// @param buffer scratch space of the calling thread.
   void covering_candidates(const Point& centre, double radius, std::vector<Index>& out,
                            CoverQueryBuffer& buffer) const {
+    EFG_REQUIRE(centre.allFinite(), "NodeCloud::covering_candidates: centre is not finite");
+    EFG_REQUIRE(radius >= 0 && std::isfinite(radius), "NodeCloud::covering_candidates: radius = ", radius,
+                ", expected a finite radius >= 0");
     out.clear();
     if (!data_) return;
     // Widened against rounding: the computed squared distances carry absolute errors of a few
@@ -210,12 +213,15 @@ public:
   /// covering(x) from candidates that include it (covering_candidates of a ball holding x): the
   /// same nodes in the same order, by the exact test alone (the level test that covering()
   /// applies first is implied by it: the levels' search radii carry a margin of 4 ulps).
-  /// @param x the point; @param candidates ascending node indices, valid for this cloud.
+  /// @param x the point; @param candidates ascending node indices, 0 <= index < size() (else
+  ///        efg::Error).
   /// @param[out] out the nodes of `candidates` whose support covers x (cleared first).
   void covering_among(const Point& x, const std::vector<Index>& candidates, std::vector<Index>& out) const {
     out.clear();
-    for (const Index node : candidates)
+    for (const Index node : candidates) {
+      if (static_cast<std::size_t>(node) >= static_cast<std::size_t>(size())) require_node(node, "covering_among");
       if (covers_unchecked(node, x)) out.push_back(node);
+    }
   }
 
   /// @return the smallest support_radius(i) over the nodes (0 for an empty cloud).
