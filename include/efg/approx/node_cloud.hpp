@@ -227,6 +227,50 @@ public:
   /// @return the smallest support_radius(i) over the nodes (0 for an empty cloud).
   double min_support_radius() const { return data_ ? data_->min_outer_radius : 0.0; }
 
+  /// covering() of columns first .. last-1 of `points`, handed to sink(p, nodes) in column
+  /// order. Runs of consecutive points within a ball of half the smallest support radius (up
+  /// to 64; the Gauss points of a background cell, listed cell by cell) share one
+  /// covering_candidates query and are narrowed by covering_among: the same lists, 2.4-3.5x
+  /// faster for Gauss points in cell order (docs/approximation.md). A run of one takes
+  /// covering() as before, so points in no particular order cost what they did.
+  /// @param points one column per point, finite (else efg::Error, naming the column).
+  /// @param first, last the columns, 0 <= first <= last <= points.cols().
+  /// @param sink called as sink(Index p, const std::vector<Index>& nodes) for p = first .. last-1.
+  /// @param buffer scratch space of the calling thread.
+  template <class Sink>
+  void covering_each(const Eigen::Matrix<double, Dim, Eigen::Dynamic>& points, Index first, Index last,
+                     Sink&& sink, CoverQueryBuffer& buffer) const {
+    EFG_REQUIRE(0 <= first && first <= last && last <= points.cols(), "NodeCloud::covering_each: columns [", first,
+                ", ", last, ") of ", points.cols(), "; expected 0 <= first <= last <= ", points.cols());
+    const double run_radius = 0.5 * min_support_radius();
+    constexpr Index max_run = 64;
+    std::vector<Index> cover, candidates;
+    for (Index p = first; p < last;) {
+      EFG_REQUIRE(points.col(p).allFinite(), "NodeCloud::covering_each: point ", p, " is not finite");
+      Point low = points.col(p), high = low;
+      Index q = p + 1;
+      for (; q < last && q - p < max_run; ++q) {
+        const Point x = points.col(q);
+        if (!x.allFinite()) break;  // refused when its run starts
+        const Point new_low = low.cwiseMin(x), new_high = high.cwiseMax(x);
+        if (0.5 * (new_high - new_low).norm() > run_radius) break;
+        low = new_low;
+        high = new_high;
+      }
+      if (q - p == 1) {
+        covering(points.col(p), cover, buffer);
+        sink(p, static_cast<const std::vector<Index>&>(cover));
+      } else {
+        covering_candidates(0.5 * (low + high), 0.5 * (high - low).norm(), candidates, buffer);
+        for (Index r = p; r < q; ++r) {
+          covering_among(points.col(r), candidates, cover);
+          sink(r, static_cast<const std::vector<Index>&>(cover));
+        }
+      }
+      p = q;
+    }
+  }
+
   std::vector<Index> covering(const Point& x) const {
     std::vector<Index> out;
     CoverQueryBuffer buffer;

@@ -55,40 +55,11 @@ CoveringLists covering_lists(const NodeCloud<Dim>& cloud, const Eigen::Matrix<do
   detail::parallel_blocks(count, static_cast<int>(blocks), [&](Index first, Index last, Index b) {
     CoveringLists& part = parts[static_cast<std::size_t>(b)];
     part.offsets.reserve(static_cast<std::size_t>(last - first + 1));
-    std::vector<Index> cover, candidates;
     CoverQueryBuffer buffer;
-    const auto append = [&part](const std::vector<Index>& nodes) {
+    cloud.covering_each(points, first, last, [&part](Index, const std::vector<Index>& nodes) {
       for (Index I : nodes) part.nodes.push_back(static_cast<std::int32_t>(I));
       part.offsets.push_back(static_cast<Index>(part.nodes.size()));
-    };
-    // Runs of consecutive points within a ball of a quarter of the smallest support radius
-    // (the Gauss points of one background cell, in the assemblers' order) share one candidate
-    // query and are narrowed by the exact test: the same lists as covering() point by point.
-    const double run_radius = 0.25 * cloud.min_support_radius();
-    constexpr Index max_run = 64;
-    for (Index p = first; p < last;) {
-      Eigen::Matrix<double, Dim, 1> low = points.col(p), high = low;
-      Index q = p + 1;
-      for (; q < last && q - p < max_run; ++q) {
-        const auto x = points.col(q);
-        const Eigen::Matrix<double, Dim, 1> new_low = low.cwiseMin(x), new_high = high.cwiseMax(x);
-        if (0.5 * (new_high - new_low).norm() > run_radius) break;
-        low = new_low;
-        high = new_high;
-      }
-      if (q - p == 1) {
-        cloud.covering(points.col(p), cover, buffer);
-        append(cover);
-      } else {
-        const Eigen::Matrix<double, Dim, 1> centre = 0.5 * (low + high);
-        cloud.covering_candidates(centre, 0.5 * (high - low).norm(), candidates, buffer);
-        for (Index r = p; r < q; ++r) {
-          cloud.covering_among(points.col(r), candidates, cover);
-          append(cover);
-        }
-      }
-      p = q;
-    }
+    }, buffer);
   });
   CoveringLists all = std::move(parts[0]);
   for (std::size_t b = 1; b < parts.size(); ++b) {

@@ -9,6 +9,7 @@
 /// Note that U holds nodal parameters, not nodal displacements: MLS shape functions do not
 /// interpolate, so u^h(x_I) differs from (U_2I, U_2I+1); evaluate the field instead.
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -73,19 +74,7 @@ public:
   /// @return the three fields at x.
   FieldSample sample(const Eigen::Vector2d& x, Shape& s, Workspace& ws) const {
     mls_.evaluate(x, 1, s, ws);
-    FieldSample f;
-    f.displacement.setZero();
-    f.strain.setZero();
-    for (Index k = 0; k < s.size(); ++k) {
-      const Eigen::Vector2d u = U_.segment<2>(2 * s.node(k));
-      const double gx = s.gradient(k, 0), gy = s.gradient(k, 1);
-      f.displacement += s.value(k) * u;
-      f.strain[0] += gx * u.x();
-      f.strain[1] += gy * u.y();
-      f.strain[2] += gy * u.x() + gx * u.y();
-    }
-    f.stress = material_.stress(f.strain);
-    return f;
+    return fields(s.size(), s.nodes().data(), s.value_data(), s.gradient_data());
   }
 
   /// @param x a point covered by the nodes.
@@ -106,18 +95,53 @@ public:
   /// @param points one column per point, each covered by the nodes.
   /// @param threads 1..1024; the result does not depend on it.
   /// @return one sample per point, in column order.
+  /// The same samples as sample() point by point, bit for bit, computed per block in chunks:
+  /// the covering lists by NodeCloud::covering_each (nearby points share a candidate query),
+  /// then the shape functions by the MLS batch kernel.
   std::vector<FieldSample> samples(const Eigen::Matrix2Xd& points, int threads = 1) const {
     detail::require_threads(threads, "ElasticField::samples");
     std::vector<FieldSample> out(static_cast<std::size_t>(points.cols()));
     detail::parallel_blocks(points.cols(), threads, [&](Index first, Index last, Index) {
-      Shape s;
-      Workspace ws;
-      for (Index p = first; p < last; ++p) out[static_cast<std::size_t>(p)] = sample(points.col(p), s, ws);
+      constexpr Index chunk = 4096;
+      std::vector<std::vector<Index>> lists;
+      CoverQueryBuffer buffer;
+      for (Index a = first; a < last; a += chunk) {
+        const Index b = std::min(last, a + chunk);
+        for (Index p = a; p < b; ++p)
+          if (!points.col(p).allFinite()) static_cast<void>(sample(points.col(p)));  // raises evaluate's error
+        lists.resize(static_cast<std::size_t>(b - a));
+        mls_.cloud().covering_each(
+            points, a, b,
+            [&](Index p, const std::vector<Index>& nodes) { lists[static_cast<std::size_t>(p - a)] = nodes; }, buffer);
+        const typename MLS::Table table = mls_.evaluate_batch(points.middleCols(a, b - a), lists, 1, 1);
+        for (Index p = a; p < b; ++p) {
+          const Index e = table.begin(p - a);
+          out[static_cast<std::size_t>(p)] = fields(table.end(p - a) - e, table.nodes.data() + e,
+                                                    table.values.data() + e, table.gradients.data() + 2 * e);
+        }
+      }
     });
     return out;
   }
 
 private:
+  // u, eps and sigma from n shape functions: values phi_k, gradients (dphi/dx, dphi/dy)_k.
+  FieldSample fields(Index n, const Index* nodes, const double* values, const double* gradients) const {
+    FieldSample f;
+    f.displacement.setZero();
+    f.strain.setZero();
+    for (Index k = 0; k < n; ++k) {
+      const Eigen::Vector2d u = U_.segment<2>(2 * nodes[k]);
+      const double gx = gradients[2 * k], gy = gradients[2 * k + 1];
+      f.displacement += values[k] * u;
+      f.strain[0] += gx * u.x();
+      f.strain[1] += gy * u.y();
+      f.strain[2] += gy * u.x() + gx * u.y();
+    }
+    f.stress = material_.stress(f.strain);
+    return f;
+  }
+
   MLS mls_;
   Elasticity2D material_;
   Eigen::VectorXd U_;
