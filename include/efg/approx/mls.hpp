@@ -763,8 +763,8 @@ private:
       for (std::size_t k = 0; k < n[l]; ++k)
         for (int i = 0; i < dim; ++i)
           if (!std::isfinite(results[(k * slot + 1 + i) * batch_lanes + l])) return false;
-    // One resize per group and plain stores: per point, an insert and two resizes cost about a
-    // fifth of the linear kernel (measured).
+    // One resize per buffer per group and plain stores, instead of an insert and two resizes
+    // per point (not timed alone: measured together with the huge pages, docs/benchmarks.md).
     std::size_t total = 0;
     for (int l = 0; l < active; ++l) total += n[l];
     const std::size_t first = table.nodes.size();

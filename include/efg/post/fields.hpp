@@ -91,13 +91,13 @@ public:
   /// @return the Voigt stress at x.
   Eigen::Vector3d stress(const Eigen::Vector2d& x) const { return sample(x).stress; }
 
-  /// Samples at many points (one column each), split over `threads` threads.
+  /// Samples at many points (one column each), split over `threads` threads: the same samples
+  /// as sample() point by point, bit for bit, computed per block in chunks (the covering lists
+  /// by NodeCloud::covering_each, where nearby points share a candidate query, then the shape
+  /// functions by the MLS batch kernel).
   /// @param points one column per point, each covered by the nodes.
   /// @param threads 1..1024; the result does not depend on it.
   /// @return one sample per point, in column order.
-  /// The same samples as sample() point by point, bit for bit, computed per block in chunks:
-  /// the covering lists by NodeCloud::covering_each (nearby points share a candidate query),
-  /// then the shape functions by the MLS batch kernel.
   std::vector<FieldSample> samples(const Eigen::Matrix2Xd& points, int threads = 1) const {
     detail::require_threads(threads, "ElasticField::samples");
     std::vector<FieldSample> out(static_cast<std::size_t>(points.cols()));
