@@ -277,6 +277,42 @@ TEST(ConsistentIntegration, CachedDeterministicAndOnlyForStiffness) {
   EXPECT_LT(efg::SparseMatrix(M - efg::SparseMatrix(M.transpose())).norm(), 1e-15 * M.norm());
 }
 
+// The correction pass's shape functions kept for the stiffness (AssemblyOptions::reuse_bytes):
+// the same K bit for bit whether all, some leading chunks or none are kept, and each kept
+// chunk is one evaluation fewer.
+TEST(ConsistentIntegration, KeptShapeFunctionsGiveTheSameStiffness) {
+  const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 9, 9, 0.3, 13);
+  const Quadratic mls = efg::test::make_mls<efg::QuadraticBasis<2>>(nodes, 2.6);
+  const efg::Elasticity2D material{efg::PlaneStress{1.0, 0.3}};
+  const auto domain = efg::test::rectangle_rule(0, 1, 0, 1, 8, 8, 3);
+  const Index chunk = 37, points = domain.size();
+  // Bytes of the first two chunks' values and gradients: 3 doubles per node-point entry.
+  std::size_t two_chunks = 0;
+  for (Index q = 0; q < 2 * chunk; ++q) two_chunks += 3 * sizeof(double) * mls.cloud().covering(domain.points.col(q)).size();
+  struct Case {
+    std::size_t budget;
+    Index kept_points;
+  };
+  const Case cases[] = {{0, 0}, {two_chunks, 2 * chunk}, {two_chunks - 1, chunk}, {std::size_t{1} << 30, points}};
+  efg::SparseMatrix reference;
+  for (const Case& c : cases) {
+    efg::AssemblyOptions o;
+    o.threads = 2;
+    o.chunk = chunk;
+    o.reuse_bytes = c.budget;
+    efg::ElasticityAssembler<Quadratic> a(mls, material, domain, o);
+    a.use_consistent_integration(efg::test::rectangle_boundary(0, 1, 0, 1, 8, 8, 3), 2);
+    const efg::SparseMatrix K = a.stiffness();
+    EXPECT_EQ(a.report().gradient_evaluations, 2 * points - c.kept_points) << "budget " << c.budget;
+    if (reference.size() == 0) {
+      reference = K;
+      continue;
+    }
+    ASSERT_EQ(K.nonZeros(), reference.nonZeros());
+    for (Index k = 0; k < K.nonZeros(); ++k) ASSERT_EQ(K.valuePtr()[k], reference.valuePtr()[k]) << "budget " << c.budget;
+  }
+}
+
 TEST(ConsistentIntegration, RejectsBadInput) {
   const Eigen::Matrix2Xd nodes = efg::test::grid_cloud(0, 1, 0, 1, 11, 11);
   const Linear lin = efg::test::make_mls<efg::LinearBasis<2>>(nodes, 2.0);

@@ -36,13 +36,15 @@
 /// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
 /// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
 /// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
-/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the domain gradients are evaluated twice,
-/// and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
+/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the correction needs a pass over the domain
+/// points of its own (its shape functions are kept for the stiffness up to
+/// AssemblyOptions::reuse_bytes, else evaluated twice), and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
 /// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -134,6 +136,13 @@ double largest_support_radius(const NodeCloud<Dim>& cloud, const std::int32_t* n
 struct AssemblyOptions {
   int threads = 1;        ///< worker threads (results do not depend on it)
   Index chunk = 16384;    ///< points whose shape functions are held at once
+  /// Consistent integration evaluates the domain's shape functions for its correction pass and
+  /// again for the stiffness; up to this many bytes of them (24 per node-point entry) are kept
+  /// from the first pass for the second instead (0: always evaluate twice). The same K either
+  /// way. Kept chunks cost fresh memory where evaluated ones reuse the last chunk's: measured a
+  /// gain up to ~50 MB kept (quadratic cantilever, 1.3k-19k DOFs: K 10-20 % faster) and a wash
+  /// at 80-250 MB, hence the default.
+  std::size_t reuse_bytes = std::size_t{64} << 20;
 
   void check() const {
     detail::require_threads(threads, "AssemblyOptions");
@@ -507,13 +516,17 @@ private:
   //   a_Ik = sum_q w_q d_k phi_I p
   //   r_Ik = sum_b w_b phi_I p n_k - sum_q w_q phi_I d_k p
   // (discrete integration by parts against each term p). Accumulated in point order: deterministic.
-  void compute_corrections() {
+  // keep: the stiffness pass follows, so the leading chunks' shape functions are kept for it
+  // (kept_chunks_, up to AssemblyOptions::reuse_bytes).
+  void compute_corrections(bool keep = false) {
     auto t0 = clock::now();
     const Index N = node_count();
     const int P = correction_terms();
     std::vector<double> G(static_cast<std::size_t>(N * P * P), 0.0), rhs(static_cast<std::size_t>(N * 2 * P), 0.0);
     std::vector<double> values, gradients;
     double p[3];
+    kept_chunks_.clear();
+    std::size_t kept_budget = options_.reuse_bytes;
     for (Index first = 0; first < domain_.size(); first += options_.chunk) {
       const Index last = std::min(domain_.size(), first + options_.chunk);
       evaluate_chunk(domain_, lists_, first, last, 1, values, gradients);
@@ -538,6 +551,11 @@ private:
             r[1 * P + 2] -= w * phi / s;
           }
         }
+      }
+      const std::size_t bytes = sizeof(double) * (values.size() + gradients.size());
+      if (keep && static_cast<Index>(kept_chunks_.size()) == first / options_.chunk && bytes <= kept_budget) {
+        kept_budget -= bytes;
+        kept_chunks_.push_back(KeptChunk{std::move(values), std::move(gradients)});
       }
     }
     const CoveringLists blists = covering_lists(mls_.cloud(), correction_boundary_.points, options_.threads);
@@ -610,12 +628,25 @@ private:
     double* kv = K ? K->valuePtr() : nullptr;
     double* mv = M ? M->valuePtr() : nullptr;
     const bool corrected = kv && consistency_order_ > 0;
-    if (corrected && correction_.empty()) compute_corrections();
+    if (corrected && correction_.empty()) {
+      try {
+        compute_corrections(true);
+      } catch (...) {
+        kept_chunks_.clear();
+        throw;
+      }
+    }
     std::vector<double> values, gradients, test_gradients;
-    for (Index first = 0; first < domain_.size(); first += options_.chunk) {
+    for (Index first = 0, c = 0; first < domain_.size(); first += options_.chunk, ++c) {
       const Index last = std::min(domain_.size(), first + options_.chunk);
       auto t0 = clock::now();
-      evaluate_chunk(domain_, lists_, first, last, order, values, gradients);
+      if (c < static_cast<Index>(kept_chunks_.size())) {
+        KeptChunk& kept = kept_chunks_[static_cast<std::size_t>(c)];
+        values = std::move(kept.values);
+        gradients = std::move(kept.gradients);
+      } else {
+        evaluate_chunk(domain_, lists_, first, last, order, values, gradients);
+      }
       if (corrected) corrected_gradients(first, last, gradients, test_gradients);
       auto t1 = clock::now();
       const Index base = lists_.begin(first);
@@ -671,6 +702,8 @@ private:
       report_.shape_seconds += seconds(t0, t1);
       report_.accumulate_seconds += seconds(t1, t2);
     }
+    kept_chunks_.clear();
+    kept_chunks_.shrink_to_fit();
   }
 
   MLS mls_;
@@ -685,6 +718,10 @@ private:
   int consistency_order_ = 0;
   WeightedPoints2D correction_boundary_;
   std::vector<double> correction_;  // xi, see consistency_corrections()
+  struct KeptChunk {
+    std::vector<double> values, gradients;
+  };
+  std::vector<KeptChunk> kept_chunks_;  // the correction pass's leading chunks, for the stiffness pass
   AssemblyReport report_;
 };
 
