@@ -405,13 +405,23 @@ Index fem_dofs_estimate(const std::string& problem, int k) {
   return 2 * (s * nx + 1) * (s * ny + 1);
 }
 
+Ordering parse_ordering(const std::string& name) {
+  return name == "amd" ? Ordering::amd : name == "metis" ? Ordering::metis : Ordering::library;
+}
+
+// P2, P2-amd, P2-metis: the element and the FEM system's CHOLMOD ordering.
+template <class Element>
+std::string fem_method(Ordering ordering) {
+  return std::string(Element::name) + (ordering == Ordering::amd ? "-amd" : ordering == Ordering::metis ? "-metis" : "");
+}
+
 template <class Element>
 Row run_fem(const std::string& problem, int k, Ordering ordering) {
   const bool cantilever = problem == "cantilever";
   const efg::Elasticity2D material = cantilever ? efg::fem::material_of(beam) : efg::fem::material_of(plate);
   Row row;
   row.problem = problem;
-  row.method = Element::name;
+  row.method = fem_method<Element>(ordering);
   const double cpu0 = cpu_seconds();
   const auto t0 = Clock::now();
   const efg::fem::Mesh<Element> mesh = fem_mesh<Element>(problem, k);
@@ -529,6 +539,10 @@ struct Settings {
   int first_k = 0;                // skip ladder points below this refinement parameter
   double max_run_seconds = 25;    // stop a ladder after a run that took longer than this
   int repeat = 1;                 // runs per ladder point; the fastest is kept
+  // CHOLMOD orderings of the FEM systems, one ladder each: EFG's configurations choose theirs,
+  // so FEM gets the same choice (AMD alone is 1.5x faster than the default METIS for P2 at
+  // 4k-45k DOFs, measured).
+  std::vector<std::string> fem_orderings = {"library", "amd"};
   bool levers = true;
   bool plot = true;
   std::string out = ".";  // folder of the default CSV (and so of the plot)
@@ -562,8 +576,8 @@ public:
   }
 
   template <class Element>
-  static std::string fem_label(const std::string& problem) {
-    return problem + " " + Element::name;
+  static std::string fem_label(const std::string& problem, Ordering ordering) {
+    return problem + " " + fem_method<Element>(ordering);
   }
 
   // Runs `run(k)` over the ladder while the estimated size stays within max_dofs.
@@ -659,9 +673,10 @@ public:
   }
 
   template <class Element>
-  void fem(const std::string& problem) {
+  void fem(const std::string& problem, Ordering ordering) {
     ladder_run([&](int k) { return fem_dofs_estimate<Element>(problem, k); },
-               [&](int k) { return run_fem<Element>(problem, k, Ordering::library); }, fem_label<Element>(problem), s_.max_dofs);
+               [&](int k) { return run_fem<Element>(problem, k, ordering); }, fem_label<Element>(problem, ordering),
+               s_.max_dofs);
   }
 
   int failures() const { return failures_; }
@@ -695,6 +710,10 @@ int run_main(int argc, char** argv) {
   app.add_flag("--no-plot", no_plot, "do not run bench/plot_convergence.py at the end");
   efg::programs::add_output_option(app, s.out, "convergence.csv, convergence_detail.csv and the plot");
   app.add_option("--csv", s.csv, "output CSV file (default <out>/convergence.csv; its folder is created if missing)");
+  app.add_option("--fem-ordering", s.fem_orderings,
+                 "CHOLMOD ordering(s) of the FEM systems, one ladder each (methods P2, P2-amd, P2-metis): library "
+                 "(CholmodSolver's default, METIS on the node graph), amd, metis")
+      ->check(CLI::IsMember({"library", "amd", "metis"}));
   app.add_flag("--lu", use_sparse_lu, "solve consistent-integration (vci) systems by SparseLU instead of CHOLMOD-preconditioned BiCGSTAB");
   app.add_option("--only", s.only,
                  "run only configurations whose label ('problem method basis weight dmax', e.g. 'cantilever EFG "
@@ -747,7 +766,11 @@ int run_main(int argc, char** argv) {
   };
   auto add_fem = [&](const std::string& problem, auto element) {
     using Element = decltype(element);
-    configurations.push_back({Bench::fem_label<Element>(problem), [&bench, problem] { bench.fem<Element>(problem); }});
+    for (const std::string& name : s.fem_orderings) {
+      const Ordering ordering = parse_ordering(name);
+      configurations.push_back({Bench::fem_label<Element>(problem, ordering),
+                                [&bench, problem, ordering] { bench.fem<Element>(problem, ordering); }});
+    }
   };
   for (const std::string& problem : s.problems) {
     if (!custom.empty()) {

@@ -17,7 +17,9 @@ dmax 1.5 and 3 are in the summary table only. The summary printed to stdout (als
 written beside the PNG as <png name>_summary.md) gives, per configuration, the measured rates
 (slope of log error over log h for 2k to 40k DOFs), the time to reach relative energy errors
 1e-2, 1e-3 and 1e-4 (interpolated linearly in log-log between the two ladder points that bracket the
-target; '-' when the ladder never reaches it), and each method's time over P2's at equal error,
+target; '-' when the ladder never reaches it), and each method's time over P2's at equal error
+(the faster of the P2 ladders, P2 and P2-amd, at each target: the FEM ladders come once per
+CHOLMOD ordering, as EFG's configurations choose theirs),
 in wall time (t_total_s) and in CPU time (cpu_s of the side file <csv>_detail.csv, when present:
 on shared cores it is the steadier measure of the work).
 
@@ -118,7 +120,7 @@ def summary(runs):
     lines = []
     for problem, configs in runs.items():
         lines.append("## %s\n" % problem)
-        p2 = configs.get("P2")
+        p2s = [rows for label, rows in configs.items() if fem_family(label) == "P2"]
         head = "| method | finest dofs | err_energy | t_total [s] | L2 rate | energy rate |"
         sep = "|---|---|---|---|---|---|"
         for t in TARGETS:
@@ -133,7 +135,8 @@ def summary(runs):
             for t in TARGETS:
                 for time in ("t_total_s", "cpu_s"):
                     tt = time_to_reach(rows, t, time=time)
-                    tp = time_to_reach(p2, t, time=time) if p2 else None
+                    p2_times = [x for x in (time_to_reach(rows, t, time=time) for rows in p2s) if x is not None]
+                    tp = min(p2_times) if p2_times else None
                     ratio = tt / tp if tt is not None and tp else None
                     line += " %s | %s |" % (fmt(tt), fmt(ratio, "%.1f"))
             lines.append(line)
@@ -164,6 +167,11 @@ def is_efg(label):
     return label.startswith("EFG")
 
 
+def fem_family(label):
+    """P2 of 'P2' and 'P2-amd' (the FEM ladders, one per CHOLMOD ordering)."""
+    return label.split("-")[0]
+
+
 def is_lever(label):
     """Variants of the lever study; the consistent-integration runs belong to the standard set."""
     return label.startswith("EFG-") and not label.startswith("EFG-vci")
@@ -171,7 +179,8 @@ def is_lever(label):
 
 def legend_name(label):
     if not is_efg(label):
-        return {"P1": "FEM P1", "Q4": "FEM Q4", "P2": "FEM P2"}.get(label, label)
+        name = {"P1": "FEM P1", "Q4": "FEM Q4", "P2": "FEM P2"}.get(fem_family(label), label)
+        return name + (", AMD" if label.endswith("-amd") else ", METIS" if label.endswith("-metis") else "")
     method, basis, weight, dmax = parts(label)
     name = "EFG %s, %s weight, dmax %s" % (basis, weight, dmax)
     extras = []
@@ -190,7 +199,7 @@ def legend_name(label):
 
 def style(label, lever_index=None):
     if not is_efg(label):
-        return dict(color=FEM_COLOURS.get(label, "k"), lw=2.2, ls="-", marker="s", ms=4)
+        return dict(color=FEM_COLOURS.get(fem_family(label), "k"), lw=2.2, ls="--" if "-" in label else "-", marker="s", ms=4)
     method, basis, weight, dmax = parts(label)
     ls = "--" if weight == "quartic" else "-"
     if lever_index is not None:
@@ -213,7 +222,7 @@ def panels_of(runs):
         plain = lambda basis, weight=None: lambda l: (l.split(" ")[0] == "EFG" and parts(l)[1] == basis  # noqa: E731
                                                       and (weight is None or parts(l)[2] == weight))
         fem = pick(lambda l: not is_efg(l))
-        p2 = pick(lambda l: l == "P2")
+        p2 = pick(lambda l: fem_family(l) == "P2")
         d2 = lambda basis, weight="cubic": lambda l: plain(basis, weight)(l) and parts(l)[3] == "2"  # noqa: E731
         panels.append(("%s: FEM and EFG linear (cubic weight)" % problem, "t_total_s", fem + pick(plain("linear", "cubic"))))
         # The other panels only when the runs they compare are there.
@@ -232,7 +241,7 @@ def panels_of(runs):
         for basis in ("linear", "quadratic"):
             levers = [(problem, l) for l in configs if is_lever(l) and parts(l)[1] == basis]
             if levers:
-                base = [(problem, l) for l in configs if l in ("P2", "EFG %s cubi d2" % basis[:4])]
+                base = [(problem, l) for l in configs if fem_family(l) == "P2" or l == "EFG %s cubi d2" % basis[:4]]
                 panels.append(("%s: levers, EFG %s" % (problem, basis), "t_total_s", base + levers))
     for problem, configs in runs.items():
         chosen = [l for l in configs if not is_efg(l) or l in ("EFG line cubi d2", "EFG quad cubi d2")
