@@ -36,10 +36,11 @@
 /// (order 2: also against p = x, y, which makes quadratic fields pass with a quadratic basis)
 /// holds for the given quadrature. A field the basis reproduces is then solved exactly whatever
 /// the Gauss order. The price: K becomes a Petrov-Galerkin matrix (not symmetric: solve it with
-/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the correction needs a pass over the domain
-/// points of its own (its shape functions are kept for the stiffness up to
-/// AssemblyOptions::reuse_bytes, else evaluated twice), and the L2 error loses the extra order the symmetric Galerkin form gives it (energy-norm
-/// accuracy improves, displacements get ~10x worse at equal DOFs: docs/convergence.md).
+/// NearSymmetricSolver, efg/solve/near_symmetric.hpp), the correction needs a pass over the
+/// domain points of its own (its shape functions are kept for the stiffness up to
+/// AssemblyOptions::reuse_bytes, else evaluated twice), and the L2 error loses the extra order
+/// the symmetric Galerkin form gives it (energy-norm accuracy improves, displacements get ~10x
+/// worse at equal DOFs: docs/convergence.md).
 
 #include <algorithm>
 #include <chrono>

@@ -14,7 +14,9 @@
 // Only the lower triangle of A is read. The ordering defaults to METIS nested dissection
 // (CholmodOptions::ordering): CHOLMOD's own default tries several orderings and, on a 200k-DOF
 // EFG matrix, spends longer in the analysis than in the factorisation. The dense kernels run in the BLAS CHOLMOD was built
-// with (OpenBLAS on Debian), whose thread count is set by that library's own means.
+// with (OpenBLAS on Debian), whose thread count is set by that library's own means; on busy
+// cores its spinning threads make small factorisations tens of times slower (measured:
+// docs/elasticity.md), so set OPENBLAS_NUM_THREADS=1 there.
 
 #include <cstdint>
 #include <string>
