@@ -58,6 +58,19 @@ TEST(CholmodSolver, AgreesWithSimplicialLDLTOnEfgSystem) {
   // L holds at least the lower triangle of A.
   EXPECT_GE(chol.factor_nonzeros(), 0.5 * (A.nonZeros() + A.rows()));
   EXPECT_GT(chol.factor_flops(), chol.factor_nonzeros());
+  // Stored as its lower triangle (what NearSymmetricSolver hands over): the same 2x2-block
+  // analysis, the same factor and the same solution bit for bit, for both solvers.
+  const efg::SparseMatrix lower = A.triangularView<Eigen::Lower>();
+  efg::CholmodSolver chol_lower(lower);
+  efg::SparseSPDSolver ldlt_lower(lower);
+  ASSERT_EQ(chol_lower.info(), Eigen::Success) << chol_lower.report().message;
+  ASSERT_EQ(ldlt_lower.info(), Eigen::Success) << ldlt_lower.report().message;
+  EXPECT_EQ(chol_lower.factor_nonzeros(), chol.factor_nonzeros());
+  const Eigen::VectorXd x1_lower = chol_lower.solve(b), x2_lower = ldlt_lower.solve(b);
+  for (efg::Index i = 0; i < b.size(); ++i) {
+    ASSERT_EQ(x1_lower[i], x1[i]) << i;
+    ASSERT_EQ(x2_lower[i], x2[i]) << i;
+  }
   // Every ordering (scalar or 2x2-block graph) gives the same solution to round-off.
   for (auto ordering : {efg::CholmodOrdering::automatic, efg::CholmodOrdering::amd, efg::CholmodOrdering::metis})
     for (int block : {0, 1, 2}) {

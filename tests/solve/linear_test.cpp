@@ -112,6 +112,31 @@ TEST(SparseSPDSolver, RefusesNonSymmetricMatrices) {
   EXPECT_EQ(efg::SparseSPDSolver(unmatched).info(), Eigen::Success);
 }
 
+// Two unknowns per node are detected in full storage and in lower-triangle storage (where
+// column 2j holds row 2j above column 2j+1's pattern); a pattern that breaks the blocks, a
+// scalar problem and an odd size give one.
+TEST(NodeBlockSize, FullAndLowerTriangleStorage) {
+  const efg::SparseMatrix nodes = laplacian(7);
+  std::vector<Eigen::Triplet<double>> t;
+  for (efg::Index J = 0; J < nodes.outerSize(); ++J)
+    for (efg::SparseMatrix::InnerIterator it(nodes, J); it; ++it)
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) t.emplace_back(2 * it.row() + a, 2 * J + b, it.value() * (a == b ? 2.0 : 0.5));
+  efg::SparseMatrix blocked(14, 14);
+  blocked.setFromTriplets(t.begin(), t.end());
+  const efg::SparseMatrix lower = blocked.triangularView<Eigen::Lower>();
+  EXPECT_EQ(efg::detail::node_block_size(blocked), 2);
+  EXPECT_EQ(efg::detail::node_block_size(lower), 2);
+  // Entry (9, 6) removed from the lower triangle: columns 6 and 7 no longer share rows 8 and 9.
+  efg::SparseMatrix broken = lower;
+  broken.coeffRef(9, 6) = 0;
+  broken.prune([](efg::Index r, efg::Index c, double) { return !(r == 9 && c == 6); });
+  EXPECT_EQ(efg::detail::node_block_size(broken), 1);
+  EXPECT_EQ(efg::detail::node_block_size(laplacian(8)), 1);
+  EXPECT_EQ(efg::detail::node_block_size(efg::SparseMatrix(laplacian(8).triangularView<Eigen::Lower>())), 1);
+  EXPECT_EQ(efg::detail::node_block_size(laplacian(7)), 1);
+}
+
 TEST(SparseSPDSolver, BadInputNamed) {
   efg::test::FpeTrapsOff guard;
   efg::SparseMatrix rect(3, 4);

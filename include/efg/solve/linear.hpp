@@ -204,19 +204,27 @@ void classify_pivots(const Pivots& d, const Diagonal& diag, const ToInput& to_in
 }
 
 /// Unknowns per node of a matrix numbered node by node: 2 when every column pair (2j, 2j+1) has
-/// one pattern (EFG and FEM elasticity), else 1. The block orderings and AMG's systems
-/// coarsening use it.
+/// one pattern (EFG and FEM elasticity) or, for a matrix stored as its lower triangle, when
+/// column 2j is column 2j+1's pattern with row 2j in front; else 1. The block orderings and
+/// AMG's systems coarsening use it.
 /// @param A square.
 /// @return 2 or 1.
 inline int node_block_size(const SparseMatrix& A) {
   if (A.rows() % 2 != 0) return 1;
-  for (Index j = 0; j + 1 < A.cols(); j += 2) {
-    SparseMatrix::InnerIterator a(A, j), b(A, j + 1);
-    for (; a && b; ++a, ++b)
-      if (a.row() != b.row()) return 1;
-    if (a || b) return 1;
-  }
-  return 2;
+  const auto pairs_share_a_pattern = [&A](bool lower) {
+    for (Index j = 0; j + 1 < A.cols(); j += 2) {
+      SparseMatrix::InnerIterator a(A, j), b(A, j + 1);
+      if (lower) {
+        if (!a || a.row() != j) return false;
+        ++a;
+      }
+      for (; a && b; ++a, ++b)
+        if (a.row() != b.row()) return false;
+      if (a || b) return false;
+    }
+    return true;
+  };
+  return pairs_share_a_pattern(false) || pairs_share_a_pattern(true) ? 2 : 1;
 }
 
 /// What every direct solver here shares: the analysed pattern (so compute() re-analyses only
