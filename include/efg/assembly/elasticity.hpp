@@ -141,7 +141,7 @@ struct AssemblyOptions {
   /// again for the stiffness; up to this many bytes of them (24 per node-point entry) are kept
   /// from the first pass for the second instead (0: always evaluate twice). The same K either
   /// way. Kept chunks cost fresh memory where evaluated ones reuse the last chunk's: measured a
-  /// gain up to ~50 MB kept (quadratic cantilever, 1.3k-19k DOFs: K 10-20 % faster) and a wash
+  /// gain up to ~50 MB kept (quadratic cantilever, 1.3k-19k DOFs: K 9-22 % faster) and a wash
   /// at 80-250 MB, hence the default.
   std::size_t reuse_bytes = std::size_t{64} << 20;
 
